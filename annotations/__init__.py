@@ -1,0 +1,1 @@
+"""rliac_data.annotations: pixelwise ground truth (bootstrap, browser annotator, COCO/LabelMe)."""

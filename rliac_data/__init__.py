@@ -1,0 +1,37 @@
+"""rliac_data: the unified MCAP dataset of RL-IAC and its core API.
+
+Typical use::
+
+    from rliac_data import open_dataset
+    ds = open_dataset("office.mcap")
+    for frame in ds:
+        frame.rgb, frame.depth_mm, frame.pose_map_camera
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from rliac_data.camera import Camera
+from rliac_data.errors import (
+    ConversionError,
+    DatasetError,
+    EvaluationError,
+    RliacError,
+    SegmentationError,
+)
+from rliac_data.frame import Box, Frame
+from rliac_data.grid import OccupancyGrid
+
+__all__ = [
+    "Box",
+    "Camera",
+    "ConversionError",
+    "DatasetError",
+    "EvaluationError",
+    "Frame",
+    "OccupancyGrid",
+    "RliacError",
+    "SegmentationError",
+    "__version__",
+]

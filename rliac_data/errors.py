@@ -1,0 +1,36 @@
+"""The exception hierarchy of rliac: one root, one subclass per layer.
+
+CLIs catch :class:`RliacError` and print its message on one line with exit
+code 1; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+
+class RliacError(Exception):
+    """Root of every error rliac raises on purpose."""
+
+
+class DatasetError(RliacError):
+    """A dataset file is missing, unreadable, malformed or not ours."""
+
+
+class ConversionError(RliacError):
+    """A source recording cannot be converted into the unified schema."""
+
+
+class SegmentationError(RliacError):
+    """Depth segmentation was asked for something it cannot do."""
+
+
+class EvaluationError(RliacError):
+    """An evaluation lacks inputs or got inconsistent ones."""
+
+
+__all__ = [
+    "ConversionError",
+    "DatasetError",
+    "EvaluationError",
+    "RliacError",
+    "SegmentationError",
+]

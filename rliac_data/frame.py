@@ -1,0 +1,108 @@
+"""Typed records of one RGB-D frame and its annotations.
+
+Image arrays keep their unit in the field name: ``depth_mm`` is uint16
+millimetres with 0 = no reading; ``pose_map_camera`` is the 4x4 homogeneous
+transform of the camera optical frame in the map frame (metres), so that
+``p_map = pose_map_camera @ p_camera``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned image box in pixels, edges inclusive-exclusive.
+
+    Attributes:
+        x_min, y_min: top-left corner (px).
+        x_max, y_max: bottom-right corner (px), ``x_max > x_min``.
+        label: class name (ground truth) or candidate label (SegBoxes).
+        score: confidence in [0, 1] or a method's score.
+        instance: instance identifier, "" when unknown.
+    """
+
+    x_min: float
+    y_min: float
+    x_max: float
+    y_max: float
+    label: str = ""
+    score: float = 1.0
+    instance: str = ""
+
+    @property
+    def width(self) -> float:
+        """Width (px)."""
+        return self.x_max - self.x_min
+
+    @property
+    def height(self) -> float:
+        """Height (px)."""
+        return self.y_max - self.y_min
+
+    @property
+    def area(self) -> float:
+        """Area (px^2)."""
+        return max(self.width, 0.0) * max(self.height, 0.0)
+
+    def as_xyxy(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max) in pixels."""
+        return self.x_min, self.y_min, self.x_max, self.y_max
+
+
+def _empty_layers() -> Mapping[str, np.ndarray]:
+    return MappingProxyType({})
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One RGB-D frame with everything the unified schema holds for it.
+
+    Attributes:
+        name: stable frame name, e.g. ``desk_1/desk_1_17``.
+        stamp_ns: header stamp shared by all messages of the frame (ns).
+        rgb: HxWx3 uint8, RGB channel order.
+        depth_mm: HxW uint16 depth registered to rgb (mm), 0 = no reading.
+        pose_map_camera: 4x4 float64 camera optical frame in map (m), or None.
+        gt_saliency: HxW uint8 (255 salient, 0 not salient, 128 ignore) or None.
+        gt_boxes: ground-truth object boxes with class.
+        area: area of the building (lab, corridor, ...) or None.
+        segmentation: HxW uint8 depth segmentation (0/75/125/255) or None.
+        seg_boxes: SegBoxes (every candidate, with its label).
+        saliency: method name -> HxW uint8 saliency map (0..255).
+    """
+
+    name: str
+    stamp_ns: int
+    rgb: np.ndarray
+    depth_mm: np.ndarray
+    pose_map_camera: np.ndarray | None = None
+    gt_saliency: np.ndarray | None = None
+    gt_boxes: tuple[Box, ...] = ()
+    area: str | None = None
+    segmentation: np.ndarray | None = None
+    seg_boxes: tuple[Box, ...] = ()
+    saliency: Mapping[str, np.ndarray] = field(default_factory=_empty_layers)
+
+    @property
+    def height(self) -> int:
+        """Image height (px)."""
+        return int(self.rgb.shape[0])
+
+    @property
+    def width(self) -> int:
+        """Image width (px)."""
+        return int(self.rgb.shape[1])
+
+    @property
+    def depth_m(self) -> np.ndarray:
+        """Depth in metres as float32, 0 where there is no reading."""
+        return self.depth_mm.astype(np.float32) * np.float32(1e-3)
+
+
+__all__ = ["Box", "Frame"]
