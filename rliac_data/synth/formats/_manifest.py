@@ -1,0 +1,285 @@
+"""``manifest.json``: the exact ground truth a native-format writer used.
+
+Every writer in :mod:`rliac_data.synth.formats` puts a manifest beside its
+output so converter tests compare what they read with what was written. The
+manifest holds JSON only: images are identified by :func:`array_digest` (a
+SHA-256 over dtype, shape and bytes), so "bit-identical" is a string compare;
+poses are 4x4 lists (m, camera optical frame in map); boxes are pixel boxes.
+
+Layout (``version`` 1)::
+
+    {"version": 1, "format": "ensta-rosbag", "output": "office.bag",
+     "building": {"name", "profile", "frame_count", "camera", "base_to_camera",
+                  "areas", "eval_split", "regions", "grid"},
+     "frames": [{"name", "source_name", "sequence", "index", "stamp_ns",
+                 "pose_map_camera", "area", "boxes", "rgb_sha256",
+                 "depth_sha256", "gt_sha256", ...format extras}],
+     "eval_split": [frame names as the converter will name them],
+     "files": {...format extras}, ...}
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from rliac_data.camera import Camera
+from rliac_data.errors import DatasetError
+from rliac_data.frame import Box, Frame
+from rliac_data.grid import OccupancyGrid
+
+MANIFEST_NAME = "manifest.json"
+MANIFEST_VERSION = 1
+
+
+class BuildingLike(Protocol):
+    """The parts of a generated building (``rliac_data.synth.generate``) a manifest reads."""
+
+    name: str
+    camera: Camera
+    grid: OccupancyGrid
+    base_to_camera: np.ndarray
+    frame_count: int
+
+    @property
+    def areas(self) -> Any: ...
+
+    @property
+    def eval_split(self) -> Any: ...
+
+    @property
+    def regions(self) -> Any: ...
+
+    @property
+    def profile(self) -> Any: ...
+
+
+def manifest_path(out: Path) -> Path:
+    """Where the manifest of output ``out`` lives.
+
+    A folder output holds it (``out/manifest.json``); a file output (``.bag``,
+    ``.mcap``) has it beside, in the same folder (``out.parent/manifest.json``).
+    """
+    out = Path(out)
+    return out / MANIFEST_NAME if out.is_dir() else out.parent / MANIFEST_NAME
+
+
+def array_digest(array: np.ndarray) -> str:
+    """SHA-256 hex digest of an array's dtype, shape and C-order bytes."""
+    a = np.ascontiguousarray(array)
+    h = hashlib.sha256()
+    h.update(f"{a.dtype.str}{a.shape}".encode())
+    h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def box_to_json(box: Box) -> dict[str, Any]:
+    """A :class:`Box` as a JSON object (px)."""
+    return {
+        "x_min": box.x_min,
+        "y_min": box.y_min,
+        "x_max": box.x_max,
+        "y_max": box.y_max,
+        "label": box.label,
+        "score": box.score,
+        "instance": box.instance,
+    }
+
+
+def box_from_json(obj: Mapping[str, Any]) -> Box:
+    """The :class:`Box` of :func:`box_to_json`."""
+    return Box(
+        float(obj["x_min"]),
+        float(obj["y_min"]),
+        float(obj["x_max"]),
+        float(obj["y_max"]),
+        label=str(obj.get("label", "")),
+        score=float(obj.get("score", 1.0)),
+        instance=str(obj.get("instance", "")),
+    )
+
+
+def camera_to_json(camera: Camera) -> dict[str, Any]:
+    """A :class:`Camera` as a JSON object (px)."""
+    return {
+        "width": camera.width,
+        "height": camera.height,
+        "fx": camera.fx,
+        "fy": camera.fy,
+        "cx": camera.cx,
+        "cy": camera.cy,
+        "distortion": list(camera.distortion),
+        "frame_id": camera.frame_id,
+        "distortion_model": camera.distortion_model,
+    }
+
+
+def camera_from_json(obj: Mapping[str, Any]) -> Camera:
+    """The :class:`Camera` of :func:`camera_to_json`."""
+    return Camera(
+        width=int(obj["width"]),
+        height=int(obj["height"]),
+        fx=float(obj["fx"]),
+        fy=float(obj["fy"]),
+        cx=float(obj["cx"]),
+        cy=float(obj["cy"]),
+        distortion=tuple(float(d) for d in obj.get("distortion", (0.0,) * 5)),
+        frame_id=str(obj.get("frame_id", "camera_rgb_optical_frame")),
+        distortion_model=str(obj.get("distortion_model", "plumb_bob")),
+    )
+
+
+def grid_to_json(grid: OccupancyGrid) -> dict[str, Any]:
+    """Geometry and digest of an :class:`OccupancyGrid` (m, map frame)."""
+    return {
+        "width": grid.width,
+        "height": grid.height,
+        "resolution_m": grid.resolution_m,
+        "origin_x_m": grid.origin_x_m,
+        "origin_y_m": grid.origin_y_m,
+        "frame_id": grid.frame_id,
+        "data_sha256": array_digest(grid.data),
+    }
+
+
+def frame_record(frame: Frame, *, name: str | None = None, **extra: Any) -> dict[str, Any]:
+    """The manifest entry of one frame.
+
+    Args:
+        frame: the frame as the generator made it.
+        name: the name a converter will give it (default ``frame.name``).
+        **extra: format-specific fields (file names, per-topic stamps, ...).
+    """
+    pose = frame.pose_map_camera
+    record: dict[str, Any] = {
+        "name": frame.name if name is None else name,
+        "source_name": frame.name,
+        "stamp_ns": int(frame.stamp_ns),
+        "pose_map_camera": None if pose is None else np.asarray(pose, dtype=float).tolist(),
+        "area": frame.area,
+        "boxes": [box_to_json(b) for b in frame.gt_boxes],
+        "width": frame.width,
+        "height": frame.height,
+        "rgb_sha256": array_digest(frame.rgb),
+        "depth_sha256": array_digest(frame.depth_mm),
+        "gt_sha256": None if frame.gt_saliency is None else array_digest(frame.gt_saliency),
+    }
+    record.update(extra)
+    return record
+
+
+def _jsonable(value: Any) -> Any:
+    if hasattr(value, "to_json"):
+        encoded = value.to_json()
+        return json.loads(encoded) if isinstance(encoded, str) else _jsonable(encoded)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, set, frozenset)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.integer, np.floating)):
+        return value.item()
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return str(value)
+
+
+def building_record(building: BuildingLike) -> dict[str, Any]:
+    """Building-wide ground truth: camera, mounting, areas, eval split, regions, grid."""
+    return {
+        "name": building.name,
+        "profile": _jsonable(building.profile),
+        "frame_count": int(building.frame_count),
+        "camera": camera_to_json(building.camera),
+        "base_to_camera": np.asarray(building.base_to_camera, dtype=float).tolist(),
+        "areas": _jsonable(building.areas),
+        "eval_split": _jsonable(building.eval_split),
+        "regions": None if building.regions is None else _jsonable(building.regions),
+        "grid": grid_to_json(building.grid),
+    }
+
+
+def write_manifest(
+    out: Path,
+    building: BuildingLike,
+    *,
+    format_name: str,
+    frames: Iterable[Mapping[str, Any]],
+    eval_split: Sequence[str] | None = None,
+    force: bool = False,
+    **extra: Any,
+) -> Path:
+    """Write the manifest of output ``out`` (see :func:`manifest_path`).
+
+    Args:
+        out: the native-format output (file or folder), already written.
+        building: the generated building.
+        format_name: ``--format`` name (``ensta-rosbag``, ``washington-v1``, ...).
+        frames: one :func:`frame_record` per frame, in output order.
+        eval_split: eval-split frame names as a converter will name them
+            (default: the building's own names).
+        force: overwrite an existing manifest.
+        **extra: format-specific top-level fields (must be JSON-serialisable).
+
+    Returns:
+        The manifest path.
+    """
+    path = manifest_path(out)
+    if path.exists() and not force:
+        msg = f"{path} exists already; pass force=True (--force) to overwrite it"
+        raise DatasetError(msg)
+    doc: dict[str, Any] = {
+        "version": MANIFEST_VERSION,
+        "format": format_name,
+        "output": Path(out).name,
+        "building": building_record(building),
+        "frames": [dict(f) for f in frames],
+        "eval_split": list(
+            (_jsonable(building.eval_split) or []) if eval_split is None else eval_split
+        ),
+    }
+    doc.update({k: _jsonable(v) for k, v in extra.items()})
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n", encoding="utf-8")
+    tmp.replace(path)
+    return path
+
+
+def read_manifest(path: Path) -> dict[str, Any]:
+    """Load a manifest (a ``manifest.json`` or the output it sits beside)."""
+    path = Path(path)
+    if path.name != MANIFEST_NAME:
+        path = manifest_path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as err:
+        msg = f"Cannot read the manifest {path}: {err}"
+        raise DatasetError(msg) from err
+    if not isinstance(doc, dict) or doc.get("version") != MANIFEST_VERSION:
+        msg = f"Expected a version {MANIFEST_VERSION} manifest in {path}"
+        raise DatasetError(msg)
+    return doc
+
+
+__all__ = [
+    "MANIFEST_NAME",
+    "MANIFEST_VERSION",
+    "BuildingLike",
+    "array_digest",
+    "box_from_json",
+    "box_to_json",
+    "building_record",
+    "camera_from_json",
+    "camera_to_json",
+    "frame_record",
+    "grid_to_json",
+    "manifest_path",
+    "read_manifest",
+    "write_manifest",
+]
