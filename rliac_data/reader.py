@@ -1,0 +1,512 @@
+"""Read unified-schema MCAP files: one dataset from one or several files.
+
+Frames are located through the MCAP summary (chunk indexes by time) and the
+``rliac.index`` metadata record (frame names and stamps), so random access
+decompresses only the chunk(s) holding the frame, and iteration holds one
+chunk at a time.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import IO, Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+
+from rliac_data import messages, schema
+from rliac_data.camera import Camera
+from rliac_data.errors import DatasetError
+from rliac_data.frame import Frame
+from rliac_data.grid import OccupancyGrid
+from rliac_data.images import depth_mm_array, image_array, rgb_array
+from rliac_data.typestore import deserialize
+
+#: Frame fields that ``fields=`` may name, and the topics each needs.
+FIELD_TOPICS: dict[str, tuple[str, ...]] = {
+    "rgb": (schema.RGB.name,),
+    "depth_mm": (schema.DEPTH.name,),
+    "pose_map_camera": (schema.POSE.name,),
+    "gt_saliency": (schema.GT_SALIENCY.name,),
+    "gt_boxes": (schema.GT_BOXES.name,),
+    "area": (schema.AREA.name,),
+    "segmentation": (schema.SEG_MASK.name,),
+    "seg_boxes": (schema.SEG_BOXES.name,),
+    "saliency": (),  # every /saliency/<method> topic
+}
+ALL_FIELDS = tuple(FIELD_TOPICS)
+_EMPTY = np.zeros((0,), dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class DatasetInfo:
+    """The ``rliac`` metadata record of a dataset (summed over its files).
+
+    Attributes:
+        schema_version: unified schema version.
+        dataset_name: name of the dataset.
+        source_format: format converted from.
+        converter, converter_version: program that wrote it.
+        frame_count: frames over all base files.
+        depth_unit: ``mm``.
+        depth_metric: False when depth is normalised, not metric.
+        poses: ``measured``, ``estimated`` or ``none``.
+        eval_split: frame names held out for evaluation.
+        areas: area names of the building.
+        content_hash: sha256 of the messages (joined with ``+`` over files).
+        segmentation_profile: profile hint or "".
+        files: the files, base files first.
+        layers: topics provided by layer files.
+    """
+
+    schema_version: str
+    dataset_name: str
+    source_format: str
+    converter: str
+    converter_version: str
+    frame_count: int
+    depth_unit: str
+    depth_metric: bool
+    poses: str
+    eval_split: tuple[str, ...]
+    areas: tuple[str, ...]
+    content_hash: str
+    segmentation_profile: str = ""
+    files: tuple[str, ...] = ()
+    layers: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {
+            "schema_version": self.schema_version,
+            "dataset_name": self.dataset_name,
+            "source_format": self.source_format,
+            "converter": self.converter,
+            "converter_version": self.converter_version,
+            "frame_count": self.frame_count,
+            "depth_unit": self.depth_unit,
+            "depth_metric": self.depth_metric,
+            "poses": self.poses,
+            "eval_split": list(self.eval_split),
+            "areas": list(self.areas),
+            "content_hash": self.content_hash,
+            "segmentation_profile": self.segmentation_profile,
+            "files": list(self.files),
+            "layers": list(self.layers),
+        }
+
+
+@dataclass
+class _FrameMessages:
+    name: str
+    stamp_ns: int
+    topics: dict[str, tuple[str, bytes]] = field(default_factory=dict)
+
+
+class McapFile:
+    """One unified-schema MCAP file opened for indexed reading."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        if not path.exists():
+            msg = f"{path}: no such file"
+            raise DatasetError(msg)
+        if path.is_dir():
+            msg = f"{path}: is a folder, expected an .mcap file"
+            raise DatasetError(msg)
+        if path.stat().st_size == 0:
+            msg = f"{path}: empty file, expected an MCAP file"
+            raise DatasetError(msg)
+        self._stream: IO[bytes] = open(path, "rb")  # noqa: SIM115
+        try:
+            self._reader = SeekingReader(self._stream)
+            summary = self._reader.get_summary()
+        except (McapError, ValueError, EOFError, OSError) as err:
+            self._stream.close()
+            msg = f"{path}: not a readable MCAP file ({err}); was it truncated?"
+            raise DatasetError(msg) from err
+        except Exception as err:  # the mcap library raises assorted errors on garbage
+            self._stream.close()
+            msg = f"{path}: not a readable MCAP file ({type(err).__name__}: {err})"
+            raise DatasetError(msg) from err
+        if summary is None:
+            self._stream.close()
+            msg = f"{path}: MCAP file without a summary section (truncated or not finished)"
+            raise DatasetError(msg)
+        self.summary = summary
+        self.topic_types = {
+            c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()
+        }
+        self.metadata = self._read_metadata()
+        meta = self.metadata.get(schema.METADATA_NAME)
+        if meta is None:
+            self._stream.close()
+            msg = f"{path}: MCAP file without the 'rliac' metadata record; convert it with rliac-data convert"
+            raise DatasetError(msg)
+        self.meta = meta
+        self.kind = meta.get("kind", "dataset")
+        index = self.metadata.get(schema.INDEX_METADATA_NAME)
+        if index is not None:
+            pairs = json.loads(index["frames"])
+            self.names: list[str] = [str(n) for n, _ in pairs]
+            self.stamps: list[int] = [int(s) for _, s in pairs]
+        else:
+            self.names, self.stamps = [], []
+            for _, channel, message in self._reader.iter_messages(topics=[schema.FRAME.name]):
+                del channel
+                self.names.append(str(deserialize(message.data, schema.FRAME.msgtype).data))
+                self.stamps.append(int(message.log_time))
+        self.stamp_of = dict(zip(self.names, self.stamps, strict=True))
+        if self.kind == "dataset":
+            missing = [t for t in (schema.RGB.name, schema.DEPTH.name) if t not in self.topic_types]
+            if missing and self.names:
+                msg = f"{path}: required topics missing: {', '.join(missing)}"
+                raise DatasetError(msg)
+
+    def _read_metadata(self) -> dict[str, dict[str, str]]:
+        out: dict[str, dict[str, str]] = {}
+        try:
+            for record in self._reader.iter_metadata():
+                out[record.name] = dict(record.metadata)
+        except Exception as err:
+            msg = f"{self.path}: unreadable metadata ({err})"
+            raise DatasetError(msg) from err
+        return out
+
+    def close(self) -> None:
+        """Close the file."""
+        self._stream.close()
+
+    def camera(self) -> Camera:
+        """Intrinsics from the metadata (px)."""
+        c = json.loads(self.meta["camera"])
+        return Camera(
+            width=int(c["width"]),
+            height=int(c["height"]),
+            fx=float(c["fx"]),
+            fy=float(c["fy"]),
+            cx=float(c["cx"]),
+            cy=float(c["cy"]),
+            distortion=tuple(float(x) for x in c.get("distortion", ())),
+            frame_id=str(c.get("frame_id", schema.CAMERA_FRAME)),
+            distortion_model=str(c.get("distortion_model", "plumb_bob")),
+        )
+
+    def iter_raw(
+        self, topics: Sequence[str] | None, start: int | None = None, end: int | None = None
+    ) -> Iterator[tuple[str, str, int, bytes]]:
+        """(topic, msgtype, log_time ns, cdr bytes) in log-time order."""
+        wanted = None if topics is None else [t for t in topics if t in self.topic_types]
+        if wanted is not None and not wanted:
+            return
+        kwargs: dict[str, Any] = {}
+        if start is not None:
+            kwargs["start_time"] = start
+        if end is not None:
+            kwargs["end_time"] = end
+        try:
+            for sch, channel, message in self._reader.iter_messages(topics=wanted, **kwargs):
+                name = sch.name if sch is not None else ""
+                yield channel.topic, name, int(message.log_time), bytes(message.data)
+        except McapError as err:
+            msg = f"{self.path}: corrupt MCAP data ({err})"
+            raise DatasetError(msg) from err
+
+    def frame_topics(self, fields: Iterable[str]) -> list[str]:
+        """Topics of this file that carry ``fields``."""
+        topics: list[str] = []
+        for f in fields:
+            if f == "saliency":
+                topics += [t for t in self.topic_types if t.startswith(schema.SALIENCY_PREFIX)]
+            else:
+                topics += [t for t in FIELD_TOPICS[f] if t in self.topic_types]
+        return topics
+
+    def iter_frames(self, fields: Iterable[str]) -> Iterator[_FrameMessages]:
+        """Messages of each frame, in stamp order."""
+        topics = [schema.FRAME.name, *self.frame_topics(fields)]
+        current: _FrameMessages | None = None
+        for topic, msgtype, stamp, data in self.iter_raw(topics):
+            if topic == schema.FRAME.name:
+                if current is not None:
+                    yield current
+                name = str(deserialize(data, msgtype).data)
+                current = _FrameMessages(name, stamp)
+            elif current is not None and stamp == current.stamp_ns:
+                current.topics[topic] = (msgtype, data)
+        if current is not None:
+            yield current
+
+    def read_frame(self, name: str, fields: Iterable[str]) -> _FrameMessages:
+        """Messages of frame ``name`` (only the chunks at its stamp are read)."""
+        stamp = self.stamp_of[name]
+        out = _FrameMessages(name, stamp)
+        for topic, msgtype, _, data in self.iter_raw(self.frame_topics(fields), stamp, stamp + 1):
+            out.topics[topic] = (msgtype, data)
+        return out
+
+
+def _decode_frame(parts: Sequence[_FrameMessages], fields: Sequence[str]) -> Frame:
+    topics: dict[str, tuple[str, bytes]] = {}
+    for part in parts:
+        topics.update(part.topics)
+    base = parts[0]
+
+    def msg(topic: str) -> Any | None:
+        entry = topics.get(topic)
+        return None if entry is None else deserialize(entry[1], entry[0])
+
+    rgb = msg(schema.RGB.name)
+    depth = msg(schema.DEPTH.name)
+    pose = msg(schema.POSE.name)
+    gt = msg(schema.GT_SALIENCY.name)
+    gt_boxes = msg(schema.GT_BOXES.name)
+    area = msg(schema.AREA.name)
+    seg = msg(schema.SEG_MASK.name)
+    seg_boxes = msg(schema.SEG_BOXES.name)
+    saliency = {
+        t.removeprefix(schema.SALIENCY_PREFIX): image_array(msg(t))
+        for t in sorted(topics)
+        if t.startswith(schema.SALIENCY_PREFIX)
+    }
+    del fields
+    return Frame(
+        name=base.name,
+        stamp_ns=base.stamp_ns,
+        rgb=_EMPTY if rgb is None else rgb_array(rgb),
+        depth_mm=_EMPTY.astype(np.uint16) if depth is None else depth_mm_array(depth),
+        pose_map_camera=None if pose is None else messages.pose_matrix(pose.pose),
+        gt_saliency=None if gt is None else image_array(gt),
+        gt_boxes=() if gt_boxes is None else messages.boxes_from_msg(gt_boxes),
+        area=None if area is None else str(area.data),
+        segmentation=None if seg is None else image_array(seg),
+        seg_boxes=() if seg_boxes is None else messages.boxes_from_msg(seg_boxes),
+        saliency=MappingProxyType(saliency),
+    )
+
+
+class Dataset:
+    """Frames of one or several unified MCAP files, as one dataset.
+
+    Base files (``kind = dataset``) provide frames; layer files add derived
+    topics (segmentation, saliency maps) to the frames of the same name.
+    Iteration is in stamp order over all base files.
+    """
+
+    def __init__(self, files: Sequence[McapFile]) -> None:
+        self._base = [f for f in files if f.kind == "dataset"]
+        self._layers = [f for f in files if f.kind != "dataset"]
+        if not self._base:
+            paths = ", ".join(str(f.path) for f in files)
+            msg = f"{paths}: only layer files given; add the dataset file they derive from"
+            raise DatasetError(msg)
+        entries = sorted(
+            (stamp, i, name)
+            for i, f in enumerate(self._base)
+            for name, stamp in zip(f.names, f.stamps, strict=True)
+        )
+        self._order: list[tuple[int, int, str]] = entries
+        self._file_of: dict[str, int] = {}
+        for _, i, name in entries:
+            if name in self._file_of:
+                msg = f"{self._base[i].path}: frame name {name!r} appears in two files"
+                raise DatasetError(msg)
+            self._file_of[name] = i
+        self.names: tuple[str, ...] = tuple(name for _, _, name in entries)
+        self._position = {name: k for k, name in enumerate(self.names)}
+        self.camera: Camera = self._base[0].camera()
+        self.info = self._make_info()
+
+    def _make_info(self) -> DatasetInfo:
+        first = self._base[0].meta
+        split: list[str] = []
+        areas: list[str] = []
+        for f in self._base:
+            split += json.loads(f.meta.get("eval_split", "[]"))
+            areas += [a for a in json.loads(f.meta.get("areas", "[]")) if a not in areas]
+        layer_topics = sorted(
+            {t for f in self._layers for t in f.topic_types if t != schema.FRAME.name}
+        )
+        return DatasetInfo(
+            schema_version=first.get("schema_version", ""),
+            dataset_name=first.get("dataset_name", ""),
+            source_format=first.get("source_format", ""),
+            converter=first.get("converter", ""),
+            converter_version=first.get("converter_version", ""),
+            frame_count=len(self.names),
+            depth_unit=first.get("depth_unit", schema.DEPTH_UNIT),
+            depth_metric=first.get("depth_metric", "true") == "true",
+            poses=first.get("poses", "none"),
+            eval_split=tuple(split),
+            areas=tuple(areas),
+            content_hash="+".join(f.meta.get("content_hash", "") for f in self._base),
+            segmentation_profile=first.get("segmentation_profile", ""),
+            files=tuple(str(f.path) for f in [*self._base, *self._layers]),
+            layers=tuple(layer_topics),
+        )
+
+    # -- container protocol ---------------------------------------------------------
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __iter__(self) -> Iterator[Frame]:
+        return self.iter_frames()
+
+    def __getitem__(self, key: int | str) -> Frame:
+        return self.read(key)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._position
+
+    def index(self, name: str) -> int:
+        """Position of frame ``name`` in stamp order."""
+        try:
+            return self._position[name]
+        except KeyError:
+            msg = f"{self.info.files[0]}: no frame named {name!r}"
+            raise DatasetError(msg) from None
+
+    @property
+    def eval_split(self) -> tuple[str, ...]:
+        """Frame names held out for evaluation."""
+        return self.info.eval_split
+
+    @property
+    def files(self) -> tuple[McapFile, ...]:
+        """The open files, base files first."""
+        return (*self._base, *self._layers)
+
+    def metadata(self, name: str) -> dict[str, str] | None:
+        """An extra metadata record (e.g. ``rliac.regions``) of the first file that has it."""
+        for f in self.files:
+            if name in f.metadata:
+                return dict(f.metadata[name])
+        return None
+
+    def topic_types(self) -> dict[str, str]:
+        """Topic -> message type over all files."""
+        out: dict[str, str] = {}
+        for f in self.files:
+            out.update(f.topic_types)
+        return out
+
+    # -- frames ---------------------------------------------------------------------
+
+    def read(self, key: int | str, fields: Sequence[str] = ALL_FIELDS) -> Frame:
+        """Frame at position ``key`` or named ``key``, decoding only ``fields``."""
+        _check_fields(fields)
+        if isinstance(key, int | np.integer):
+            k = int(key)
+            if not -len(self) <= k < len(self):
+                msg = f"{self.info.files[0]}: frame index {k} out of range (0..{len(self) - 1})"
+                raise DatasetError(msg)
+            name = self.names[k]
+        else:
+            name = key
+            self.index(name)
+        base = self._base[self._file_of[name]]
+        parts = [base.read_frame(name, fields)]
+        parts += [lay.read_frame(name, fields) for lay in self._layers if name in lay.stamp_of]
+        return _decode_frame(parts, fields)
+
+    def iter_frames(
+        self, fields: Sequence[str] = ALL_FIELDS, names: Iterable[str] | None = None
+    ) -> Iterator[Frame]:
+        """Frames in stamp order (only those in ``names`` if given), decoding only ``fields``.
+
+        Reads each file front to back, holding one chunk per file at a time.
+        """
+        _check_fields(fields)
+        wanted = None if names is None else set(names)
+        streams = [
+            ((p.stamp_ns, i, p) for p in f.iter_frames(fields)) for i, f in enumerate(self._base)
+        ]
+        layer_iters = [iter(lay.iter_frames(fields)) for lay in self._layers]
+        pending: list[_FrameMessages | None] = [next(it, None) for it in layer_iters]
+        for _, _, part in heapq.merge(*streams, key=lambda e: (e[0], e[1])):
+            if wanted is not None and part.name not in wanted:
+                continue
+            parts = [part]
+            for j, lay in enumerate(self._layers):
+                if part.name not in lay.stamp_of:
+                    continue
+                # Layers usually follow the source order: consume in step, else seek.
+                while pending[j] is not None and pending[j].stamp_ns < lay.stamp_of[part.name]:  # type: ignore[union-attr]
+                    pending[j] = next(layer_iters[j], None)
+                current = pending[j]
+                if current is not None and current.name == part.name:
+                    parts.append(current)
+                    pending[j] = next(layer_iters[j], None)
+                else:
+                    parts.append(lay.read_frame(part.name, fields))
+            yield _decode_frame(parts, fields)
+
+    def occupancy_grids(self) -> Iterator[OccupancyGrid]:
+        """Every /map grid, in stamp order."""
+        for f in self._base:
+            for _, msgtype, _, data in f.iter_raw([schema.MAP.name]):
+                yield messages.grid_from_msg(deserialize(data, msgtype))
+
+    def occupancy_grid(self) -> OccupancyGrid | None:
+        """The last /map grid, or None when the dataset has none."""
+        last: OccupancyGrid | None = None
+        for f in self._base:
+            if schema.MAP.name not in f.topic_types:
+                continue
+            for sch, _, message in f._reader.iter_messages(topics=[schema.MAP.name], reverse=True):
+                grid = messages.grid_from_msg(deserialize(message.data, sch.name if sch else ""))
+                if last is None or grid.stamp_ns >= last.stamp_ns:
+                    last = grid
+                break
+        return last
+
+    def close(self) -> None:
+        """Close every file."""
+        for f in self.files:
+            f.close()
+
+    def __enter__(self) -> Dataset:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _check_fields(fields: Sequence[str]) -> None:
+    unknown = [f for f in fields if f not in FIELD_TOPICS]
+    if unknown:
+        msg = f"Unknown frame fields {unknown}; expected some of {list(FIELD_TOPICS)}"
+        raise DatasetError(msg)
+
+
+def open_dataset(paths: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> Dataset:
+    """Open one or several unified MCAP files as one :class:`Dataset`.
+
+    Args:
+        paths: a file, or files: dataset files and layer files in any order.
+    """
+    if isinstance(paths, str | os.PathLike):
+        paths = [paths]
+    if not paths:
+        msg = "Expected at least one .mcap file"
+        raise DatasetError(msg)
+    files: list[McapFile] = []
+    try:
+        for p in paths:
+            files.append(McapFile(Path(p)))
+        return Dataset(files)
+    except BaseException:
+        for f in files:
+            f.close()
+        raise
+
+
+__all__ = ["ALL_FIELDS", "FIELD_TOPICS", "Dataset", "DatasetInfo", "McapFile", "open_dataset"]
