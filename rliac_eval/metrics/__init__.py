@@ -1,0 +1,41 @@
+"""Saliency and proposal metrics: streaming objects and one-shot functions.
+
+Streaming objects follow torchmetrics: ``update(pred, target, mask)``,
+``compute()``, ``reset()``, plus ``merge(other)`` for shards. Maps are scored
+exactly through 256-bin (8-bit) or 65536-bin (16-bit, and quantised float)
+confusion histograms.
+"""
+
+from __future__ import annotations
+
+from rliac_eval.metrics.detection import DetectionRate, box_iou, detection_rate
+from rliac_eval.metrics.mae import MAE, mae
+from rliac_eval.metrics.pr import (
+    FMeasure,
+    PrCurve,
+    PrecisionRecall,
+    max_f_measure,
+    pr_curve,
+)
+from rliac_eval.metrics.roc import ROC, FrameAUC, RocCurve, roc_auc, roc_curve
+from rliac_eval.metrics.summary import SaliencyMetrics, SaliencyScores
+
+__all__ = [
+    "MAE",
+    "ROC",
+    "DetectionRate",
+    "FMeasure",
+    "FrameAUC",
+    "PrCurve",
+    "PrecisionRecall",
+    "RocCurve",
+    "SaliencyMetrics",
+    "SaliencyScores",
+    "box_iou",
+    "detection_rate",
+    "mae",
+    "max_f_measure",
+    "pr_curve",
+    "roc_auc",
+    "roc_curve",
+]

@@ -1,0 +1,101 @@
+"""Every saliency metric of the benchmark from one histogram per frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rliac_eval.metrics._counts import histogram_of, totals
+from rliac_eval.metrics.mae import MAE
+from rliac_eval.metrics.pr import DEFAULT_BETA2, FMeasure, PrCurve, PrecisionRecall
+from rliac_eval.metrics.roc import ROC, FrameAUC, RocCurve
+
+
+@dataclass(frozen=True, eq=False)
+class SaliencyScores:
+    """What :class:`SaliencyMetrics` computes.
+
+    Attributes:
+        auc: AUC of the pooled ROC (all pixels of all frames).
+        mean_frame_auc: mean of the per-frame AUC (frames with one class left out).
+        f_measure: best pooled F-measure and its threshold.
+        mae: mean over frames of the per-frame mean absolute error.
+        roc: pooled ROC curve.
+        pr: pooled precision-recall curve.
+        frames: frames added.
+        frames_single_class: frames left out of ``mean_frame_auc``.
+        positives, negatives: pixels counted (ignore pixels excluded).
+    """
+
+    auc: float
+    mean_frame_auc: float
+    f_measure: FMeasure
+    mae: float
+    roc: RocCurve
+    pr: PrCurve
+    frames: int
+    frames_single_class: int
+    positives: int
+    negatives: int
+
+
+class SaliencyMetrics:
+    """Pooled ROC and PR, mean frame AUC and MAE, sharing one histogram per frame.
+
+    Memory is one (2, 65536) histogram at most, whatever the number of
+    frames; :meth:`merge` combines shards evaluated elsewhere.
+    """
+
+    def __init__(self, beta2: float = DEFAULT_BETA2) -> None:
+        self.beta2 = beta2
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every update."""
+        self.roc = ROC()
+        self.pr = PrecisionRecall(self.beta2)
+        self.frame_auc = FrameAUC()
+        self.mae = MAE()
+        self.frames = 0
+
+    def update(self, pred: np.ndarray, target: np.ndarray, mask: np.ndarray | None = None) -> None:
+        """Add one frame: a map against its binary target (mask: pixels that count)."""
+        self.update_counts(histogram_of(pred, target, mask))
+
+    def update_counts(self, counts: np.ndarray) -> None:
+        """Add one frame's confusion histogram."""
+        self.roc.update_counts(counts)
+        self.pr.update_counts(counts)
+        self.frame_auc.update_counts(counts)
+        self.mae.update_counts(counts)
+        self.frames += 1
+
+    def merge(self, other: SaliencyMetrics) -> None:
+        """Add the state of ``other``."""
+        self.roc.merge(other.roc)
+        self.pr.merge(other.pr)
+        self.frame_auc.merge(other.frame_auc)
+        self.mae.merge(other.mae)
+        self.frames += other.frames
+
+    def compute(self) -> SaliencyScores:
+        """All scores of the frames added so far."""
+        roc = self.roc.compute()
+        counts = self.roc._require_counts()
+        n_pos, n_neg = totals(counts)
+        return SaliencyScores(
+            auc=roc.auc,
+            mean_frame_auc=self.frame_auc.compute(),
+            f_measure=self.pr.compute_f_measure(),
+            mae=self.mae.compute(),
+            roc=roc,
+            pr=self.pr.compute(),
+            frames=self.frames,
+            frames_single_class=self.frame_auc.skipped,
+            positives=n_pos,
+            negatives=n_neg,
+        )
+
+
+__all__ = ["SaliencyMetrics", "SaliencyScores"]
