@@ -167,7 +167,8 @@ def grid_from_msg(msg: Any) -> OccupancyGrid:
     data = np.asarray(msg.data, dtype=np.int8).reshape(int(info.height), int(info.width))
     return OccupancyGrid(
         data=data.copy(),
-        resolution_m=float(info.resolution),
+        # resolution is float32 on the wire: keep the decimal value that was written
+        resolution_m=float(f"{float(info.resolution):.7g}"),
         origin_x_m=float(info.origin.position.x),
         origin_y_m=float(info.origin.position.y),
         stamp_ns=stamp_ns(msg.header.stamp),

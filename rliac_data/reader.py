@@ -43,6 +43,7 @@ FIELD_TOPICS: dict[str, tuple[str, ...]] = {
 }
 ALL_FIELDS = tuple(FIELD_TOPICS)
 _EMPTY = np.zeros((0,), dtype=np.uint8)
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -125,6 +126,11 @@ class McapFile:
             msg = f"{path}: empty file, expected an MCAP file"
             raise DatasetError(msg)
         self._stream: IO[bytes] = open(path, "rb")  # noqa: SIM115
+        if self._stream.read(8) != MCAP_MAGIC:
+            self._stream.close()
+            msg = f"{path}: not an MCAP file (it does not start with the MCAP magic bytes)"
+            raise DatasetError(msg)
+        self._stream.seek(0)
         try:
             self._reader = SeekingReader(self._stream)
             summary = self._reader.get_summary()
@@ -208,9 +214,9 @@ class McapFile:
             return
         kwargs: dict[str, Any] = {}
         if start is not None:
-            kwargs["start_time"] = start
+            kwargs["starting_at"] = start
         if end is not None:
-            kwargs["end_time"] = end
+            kwargs["ending_before"] = end
         try:
             for sch, channel, message in self._reader.iter_messages(topics=wanted, **kwargs):
                 name = sch.name if sch is not None else ""

@@ -1,0 +1,32 @@
+# make demo   set up, then run the main job on the synthetic default and write a leaderboard
+# make test   set up, then lint (ruff), type-check (mypy) and run the tests (pytest)
+# make bench  set up, then run every benchmark in benchmarks/
+
+VENV ?= .venv
+PY := $(VENV)/bin/python
+DEMO ?= demo
+
+.PHONY: setup test lint demo bench clean docs
+
+setup:
+	@bash scripts/setup.sh
+
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy rliac_data rliac_eval converters annotations
+
+test: lint
+	$(VENV)/bin/pytest -q -n 2 --durations=15
+
+demo: setup
+	@bash scripts/demo.sh $(DEMO)
+
+bench: setup
+	@set -e; for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b; done
+
+docs: setup
+	$(PY) -m rliac_data.docs
+
+clean:
+	rm -rf $(DEMO) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache

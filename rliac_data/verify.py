@@ -1,0 +1,167 @@
+"""Full check of a unified MCAP file: records, CRCs, messages, frame structure."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+from rliac_data import messages, schema
+from rliac_data.errors import DatasetError
+from rliac_data.images import image_array
+from rliac_data.typestore import deserialize
+
+_IMAGE_TOPICS = (schema.RGB.name, schema.DEPTH.name, schema.GT_SALIENCY.name, schema.SEG_MASK.name)
+
+
+@dataclass
+class VerifyReport:
+    """What :func:`verify` found.
+
+    Attributes:
+        path: the file.
+        messages: messages decoded.
+        frames: frames found (``/frame`` messages).
+        problems: one line per problem; empty when the file is sound.
+    """
+
+    path: str
+    messages: int = 0
+    frames: int = 0
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True when no problem was found."""
+        return not self.problems
+
+
+@dataclass
+class _FrameCheck:
+    name: str
+    stamp: int
+    sizes: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+
+def _check_frame(frame: _FrameCheck, kind: str, report: VerifyReport) -> None:
+    where = f"frame {frame.name} ({frame.stamp} ns)"
+    if kind == "dataset":
+        for topic in (schema.RGB.name, schema.DEPTH.name, schema.CAMERA_INFO.name):
+            if topic not in frame.sizes:
+                report.problems.append(f"{where}: no {topic} at the frame's stamp")
+    sizes = set(frame.sizes.values())
+    if len(sizes) > 1:
+        detail = ", ".join(f"{t} {w}x{h}" for t, (w, h) in sorted(frame.sizes.items()))
+        report.problems.append(f"{where}: inconsistent image sizes: {detail}")
+
+
+def verify(path: str | os.PathLike[str]) -> VerifyReport:
+    """Read every record of ``path`` with CRC checks and decode every message.
+
+    Checks that each frame has rgb, depth and camera_info at the frame's
+    stamp with consistent sizes, that header stamps equal log times, that
+    stamps never decrease and that the ``rliac`` metadata is present.
+
+    Raises:
+        DatasetError: when the file does not exist.
+    """
+    p = Path(path)
+    if not p.is_file():
+        msg = f"{p}: no such file"
+        raise DatasetError(msg)
+    report = VerifyReport(str(p))
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    meta: dict[str, str] | None = None
+    index: list[Any] | None = None
+    last_time = -1
+    frame: _FrameCheck | None = None
+    names: set[str] = set()
+    with open(p, "rb") as stream:
+        try:
+            for record in StreamReader(stream, validate_crcs=True).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Metadata):
+                    if record.name == schema.METADATA_NAME:
+                        meta = dict(record.metadata)
+                    elif record.name == schema.INDEX_METADATA_NAME:
+                        index = json.loads(record.metadata.get("frames", "[]"))
+                elif isinstance(record, Message):
+                    report.messages += 1
+                    channel = channels.get(record.channel_id)
+                    if channel is None:
+                        report.problems.append(f"message on unknown channel {record.channel_id}")
+                        continue
+                    if record.log_time < last_time:
+                        report.problems.append(
+                            f"{channel.topic} at {record.log_time} ns: stamps decrease"
+                        )
+                    last_time = record.log_time
+                    sch = schemas.get(channel.schema_id)
+                    if sch is None:
+                        report.problems.append(f"{channel.topic}: channel without schema")
+                        continue
+                    try:
+                        msg = deserialize(record.data, sch.name)
+                    except Exception as err:
+                        report.problems.append(
+                            f"{channel.topic} at {record.log_time} ns: does not decode as "
+                            f"{sch.name} ({err})"
+                        )
+                        continue
+                    hdr = getattr(msg, "header", None)
+                    if hdr is not None and messages.stamp_ns(hdr.stamp) != record.log_time:
+                        report.problems.append(
+                            f"{channel.topic} at {record.log_time} ns: header stamp "
+                            f"{messages.stamp_ns(hdr.stamp)} ns differs from log time"
+                        )
+                    if channel.topic == schema.FRAME.name:
+                        if frame is not None:
+                            _check_frame(frame, meta_kind(meta), report)
+                        name = str(msg.data)
+                        if name in names:
+                            report.problems.append(f"frame name {name!r} appears twice")
+                        names.add(name)
+                        report.frames += 1
+                        frame = _FrameCheck(name, record.log_time)
+                    elif frame is not None and record.log_time == frame.stamp:
+                        if channel.topic in _IMAGE_TOPICS or channel.topic.startswith(
+                            schema.SALIENCY_PREFIX
+                        ):
+                            try:
+                                arr = image_array(msg)
+                            except DatasetError as err:
+                                report.problems.append(f"frame {frame.name}: {channel.topic}: {err}")
+                                continue
+                            frame.sizes[channel.topic] = (arr.shape[1], arr.shape[0])
+                        elif channel.topic == schema.CAMERA_INFO.name:
+                            frame.sizes[channel.topic] = (int(msg.width), int(msg.height))
+        except Exception as err:  # a corrupt record, a CRC mismatch, a truncated file
+            report.problems.append(f"unreadable MCAP data: {type(err).__name__}: {err}")
+    if frame is not None:
+        _check_frame(frame, meta_kind(meta), report)
+    if meta is None:
+        report.problems.append("no 'rliac' metadata record")
+    elif int(meta.get("frame_count", "-1")) != report.frames:
+        report.problems.append(
+            f"metadata frame_count {meta.get('frame_count')} but {report.frames} frames found"
+        )
+    if index is not None and len(index) != report.frames:
+        report.problems.append(f"frame index lists {len(index)} frames, file has {report.frames}")
+    return report
+
+
+def meta_kind(meta: dict[str, str] | None) -> str:
+    """``dataset`` or ``layer`` from a metadata record (dataset when unknown)."""
+    return "dataset" if meta is None else meta.get("kind", "dataset")
+
+
+__all__ = ["VerifyReport", "verify"]
