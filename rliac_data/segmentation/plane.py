@@ -1,0 +1,200 @@
+"""The major plane (floor or tabletop): RANSAC detection and tracking across frames.
+
+Planes are in the camera optical frame (m): ``height(p) = normal . p + offset_m``
+with a unit normal oriented so that the camera (the origin) is on the positive
+side, i.e. heights are positive above the plane when the camera is above it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rliac_data.segmentation.params import SegmentationParams
+
+#: Warnings of the plane stage (fixed text, so that they can be counted).
+WARN_NO_PLANE = "no major plane found"
+WARN_PLANE_LOST = "tracked major plane lost, re-detecting"
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A plane in the camera optical frame.
+
+    Attributes:
+        normal: unit normal (x, y, z), pointing to the camera's side.
+        offset_m: signed height of the camera above the plane (m), >= 0.
+    """
+
+    normal: tuple[float, float, float]
+    offset_m: float
+
+    @classmethod
+    def from_coefficients(cls, a: float, b: float, c: float, d: float) -> Plane:
+        """The plane ``a x + b y + c z + d = 0``, normalised and oriented to the camera."""
+        n = np.array([a, b, c], dtype=np.float64)
+        norm = float(np.linalg.norm(n))
+        n, d = n / norm, float(d) / norm
+        if d < 0:
+            n, d = -n, -d
+        return cls((float(n[0]), float(n[1]), float(n[2])), d)
+
+    @property
+    def normal_array(self) -> np.ndarray:
+        """The unit normal as a float64 array."""
+        return np.asarray(self.normal, dtype=np.float64)
+
+    @property
+    def coefficients(self) -> tuple[float, float, float, float]:
+        """(a, b, c, d) with ``a x + b y + c z + d = 0`` in the camera frame (m)."""
+        return (*self.normal, self.offset_m)
+
+    def heights(self, points: np.ndarray) -> np.ndarray:
+        """Signed distances (m) of Nx3 camera-frame points, positive on the camera side."""
+        n = self.normal_array.astype(points.dtype)
+        return points @ n + points.dtype.type(self.offset_m)
+
+    def cos_to(self, direction: np.ndarray) -> float:
+        """Signed cosine between the normal and ``direction``."""
+        d = np.asarray(direction, dtype=np.float64)
+        return float(self.normal_array @ d / np.linalg.norm(d))
+
+
+def fit_plane(points: np.ndarray) -> Plane | None:
+    """Least-squares plane through Nx3 points (m), or None for fewer than 3."""
+    if points.shape[0] < 3:
+        return None
+    p = np.asarray(points, dtype=np.float64)
+    centre = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - centre, full_matrices=False)
+    n = vt[-1]
+    return Plane.from_coefficients(n[0], n[1], n[2], -float(n @ centre))
+
+
+def ransac_plane(
+    points: np.ndarray, threshold_m: float, iterations: int, seed: int
+) -> tuple[Plane, np.ndarray] | None:
+    """The largest plane of Nx3 points by Open3D's RANSAC, and its inlier indices."""
+    import open3d as o3d
+
+    if points.shape[0] < 3:
+        return None
+    o3d.utility.random.seed(seed)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    coefficients, inliers = cloud.segment_plane(
+        distance_threshold=threshold_m, ransac_n=3, num_iterations=iterations
+    )
+    idx = np.asarray(inliers, dtype=np.int64)
+    if idx.shape[0] < 3 or not np.all(np.isfinite(coefficients)):
+        return None
+    return Plane.from_coefficients(*coefficients), idx
+
+
+def refine_plane(plane: Plane, points: np.ndarray, threshold_m: float, rounds: int = 2) -> Plane:
+    """Refit ``plane`` by least squares on its inliers among Nx3 points, ``rounds`` times."""
+    for _ in range(rounds):
+        inliers = points[np.abs(plane.heights(points)) < threshold_m]
+        fitted = fit_plane(inliers)
+        if fitted is None:
+            break
+        plane = fitted
+    return plane
+
+
+class PlaneTracker:
+    """Finds the major plane of each frame, keeping the plane of the sequence.
+
+    A frame first tries the previous plane: it is refined on the frame's
+    points and kept when it still has enough inliers and its normal stayed
+    within ``plane_cos_threshold`` of the previous one. Otherwise (or on the
+    first frame) the largest RANSAC planes are tried in turn, and the first
+    whose normal is within the threshold of the reference direction (the
+    previous normal if there is one, else the expected up direction) and that
+    has enough inliers becomes the major plane. Walls are perpendicular to
+    both references, so the tracker never jumps to a wall.
+    """
+
+    def __init__(self, params: SegmentationParams) -> None:
+        self.params = params
+        self.plane_: Plane | None = None
+
+    def reset(self) -> None:
+        """Forget the tracked plane (start of a new sequence)."""
+        self.plane_ = None
+
+    def update(
+        self,
+        sample: np.ndarray,
+        points: np.ndarray,
+        min_points: int,
+        up_camera: np.ndarray,
+    ) -> tuple[Plane | None, list[str]]:
+        """The major plane of one frame.
+
+        Args:
+            sample: Mx3 voxel centroids of the frame (m, camera frame) for RANSAC.
+            points: Nx3 points of every valid pixel (m, camera frame) to count inliers.
+            min_points: inlier pixels the plane needs.
+            up_camera: expected up direction in the camera frame (first detection).
+
+        Returns:
+            The plane (or None) and the warnings of this frame.
+        """
+        p = self.params
+        warnings: list[str] = []
+        previous = self.plane_
+        if previous is not None:
+            tracked = refine_plane(previous, sample, p.plane_threshold_m)
+            if self._accept(tracked, previous.normal_array, points, min_points):
+                self.plane_ = tracked
+                return tracked, warnings
+            warnings.append(WARN_PLANE_LOST)
+            reference = previous.normal_array
+        else:
+            reference = np.asarray(up_camera, dtype=np.float64)
+        found = self._detect(sample, points, min_points, reference)
+        if found is None:
+            warnings.append(WARN_NO_PLANE)
+            return None, warnings
+        self.plane_ = found
+        return found, warnings
+
+    def _accept(
+        self, plane: Plane, reference: np.ndarray, points: np.ndarray, min_points: int
+    ) -> bool:
+        if plane.cos_to(reference) < self.params.plane_cos_threshold:
+            return False
+        inliers = int(
+            np.count_nonzero(np.abs(plane.heights(points)) < self.params.plane_threshold_m)
+        )
+        return inliers >= max(min_points, 3)
+
+    def _detect(
+        self, sample: np.ndarray, points: np.ndarray, min_points: int, reference: np.ndarray
+    ) -> Plane | None:
+        p = self.params
+        remaining = sample
+        for attempt in range(p.max_plane_attempts):
+            found = ransac_plane(
+                remaining, p.plane_threshold_m, p.ransac_iterations, p.seed + attempt
+            )
+            if found is None:
+                return None
+            plane, inliers = found
+            refined = refine_plane(plane, remaining, p.plane_threshold_m)
+            if self._accept(refined, reference, points, min_points):
+                return refined
+            remaining = np.delete(remaining, inliers, axis=0)
+        return None
+
+
+__all__ = [
+    "WARN_NO_PLANE",
+    "WARN_PLANE_LOST",
+    "Plane",
+    "PlaneTracker",
+    "fit_plane",
+    "ransac_plane",
+    "refine_plane",
+]

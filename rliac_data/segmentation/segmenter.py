@@ -1,0 +1,187 @@
+"""Depth-based object segmentation of one frame or a sequence (PAPER.md section 1).
+
+Depth -> point cloud (camera optical frame, m) -> voxel grid -> RANSAC major
+plane (tracked over the sequence) -> walls perpendicular to it -> Euclidean
+clusters of the points above the plane -> filters -> per-pixel mask and
+SegBoxes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rliac_data.camera import Camera
+from rliac_data.frame import Box
+from rliac_data.segmentation.cloud import Backprojector, depth_to_metres, voxelize
+from rliac_data.segmentation.clusters import (
+    Candidate,
+    candidates_from_clusters,
+    euclidean_clusters,
+)
+from rliac_data.segmentation.mask import border_band, compose_mask
+from rliac_data.segmentation.params import SegmentationParams
+from rliac_data.segmentation.plane import Plane, PlaneTracker
+from rliac_data.segmentation.walls import Wall, find_walls
+
+#: Warning of a frame without any usable depth (fixed text, so it can be counted).
+WARN_NO_DEPTH = "no valid depth within range"
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentationResult:
+    """The segmentation of one frame.
+
+    Attributes:
+        mask: HxW uint8: 255 salient, 0 not salient, 125 undetermined, 75 unavailable.
+        candidates: every object candidate, kept or rejected, with its box.
+        plane_camera: major plane (a, b, c, d), ``a x + b y + c z + d = 0`` in
+            the camera optical frame (m), unit normal towards the camera; None
+            when no plane was found.
+        walls: the walls found.
+        warnings: what went wrong with this frame (fixed texts, countable).
+    """
+
+    mask: np.ndarray
+    candidates: tuple[Candidate, ...]
+    plane_camera: tuple[float, float, float, float] | None
+    walls: tuple[Wall, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def boxes(self) -> tuple[Box, ...]:
+        """The SegBoxes: one box per candidate, labelled ``object`` or the rejecting filter."""
+        return tuple(c.box for c in self.candidates)
+
+    @property
+    def kept(self) -> tuple[Candidate, ...]:
+        """The candidates accepted as objects."""
+        return tuple(c for c in self.candidates if c.kept)
+
+
+def up_from_pose(pose_map_camera: np.ndarray) -> np.ndarray:
+    """The map's up axis (+z) in the camera optical frame, from a 4x4 camera pose."""
+    rotation = np.asarray(pose_map_camera, dtype=np.float64)[:3, :3]
+    return rotation.T @ np.array([0.0, 0.0, 1.0])
+
+
+class Segmenter:
+    """Segments the frames of one sequence in order, tracking the major plane.
+
+    Args:
+        camera: intrinsics of the (registered) depth image.
+        params: parameters; default the ``floor`` profile.
+
+    Example:
+        >>> seg = Segmenter(Camera.kinect(), SegmentationParams.profile("floor"))
+        >>> result = seg(depth_mm)            # doctest: +SKIP
+        >>> result.mask, result.candidates    # doctest: +SKIP
+    """
+
+    def __init__(self, camera: Camera, params: SegmentationParams | None = None) -> None:
+        self.camera = camera
+        self.params = params if params is not None else SegmentationParams.profile("floor")
+        self._rays = Backprojector(camera)
+        self._tracker = PlaneTracker(self.params)
+        self._band = border_band(camera.height, camera.width, self.params.border_px)
+        self._min_plane_points = self.params.plane_points_for(camera.width * camera.height)
+        stride = self.params.sample_stride_px
+        if stride == 0:
+            focal = min(camera.fx, camera.fy)
+            stride = math.floor(self.params.voxel_leaf_m * focal / self.params.max_range_m)
+        self._stride = max(1, stride)
+
+    @property
+    def plane_(self) -> Plane | None:
+        """The tracked major plane (camera frame), or None."""
+        return self._tracker.plane_
+
+    def reset(self) -> None:
+        """Forget the tracked plane, e.g. at the start of another sequence."""
+        self._tracker.reset()
+
+    def __call__(
+        self, depth_mm: np.ndarray, *, up_camera: np.ndarray | None = None
+    ) -> SegmentationResult:
+        """Segment one frame.
+
+        Args:
+            depth_mm: HxW depth (mm); uint16 with 0 = no reading, or float where
+                NaN / infinite / negative values are no reading.
+            up_camera: expected up direction in the camera frame for this frame
+                (e.g. :func:`up_from_pose`); default ``params.up_camera``.
+        """
+        p = self.params
+        depth_m, warnings = depth_to_metres(depth_mm, self.camera)
+        valid = (depth_m > 0) & (depth_m <= np.float32(p.max_range_m))
+        if not bool(valid.any()):
+            warnings.append(WARN_NO_DEPTH)
+            return self._empty(valid, warnings)
+        cloud = self._rays.cloud(depth_m, valid)
+        sample = voxelize(self._rays.cloud(depth_m, valid, self._stride).points, p.voxel_leaf_m)
+        up = np.asarray(p.up_camera if up_camera is None else up_camera, dtype=np.float64)
+        plane, plane_warnings = self._tracker.update(
+            sample.centroids, cloud.points, self._min_plane_points, up
+        )
+        warnings += plane_warnings
+        if plane is None:
+            return self._empty(valid, warnings)
+
+        heights = plane.heights(cloud.points)
+        on_plane = np.abs(heights) < np.float32(p.plane_threshold_m)
+        sample_heights = plane.heights(sample.centroids)
+        walls = find_walls(
+            sample.centroids[np.abs(sample_heights) >= p.plane_threshold_m], plane, p
+        )
+        on_wall = np.zeros(len(cloud), dtype=bool)
+        for wall in walls:
+            on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
+        on_wall &= ~on_plane
+        above = (heights >= np.float32(p.plane_threshold_m)) & ~on_wall
+
+        points = cloud.points[above]
+        voxels = voxelize(points, p.voxel_leaf_m)
+        voxel_cluster = euclidean_clusters(voxels.centroids, p.cluster_distance_m)
+        candidates, point_candidate = candidates_from_clusters(
+            pixels=cloud.pixels[above],
+            points=points,
+            heights=heights[above],
+            voxel_of_point=voxels.inverse,
+            voxel_centroids=voxels.centroids,
+            voxel_cluster=voxel_cluster,
+            walls=walls,
+            image_size=self.camera.size,
+            params=p,
+        )
+        # One False past the end: points of no candidate (index -1) are not salient.
+        kept = np.array([c.kept for c in candidates] + [False], dtype=bool)
+        salient_px = cloud.pixels[above][kept[point_candidate]]
+        mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
+        return SegmentationResult(
+            mask=mask,
+            candidates=candidates,
+            plane_camera=plane.coefficients,
+            walls=walls,
+            warnings=tuple(warnings),
+        )
+
+    def _empty(self, valid: np.ndarray, warnings: list[str]) -> SegmentationResult:
+        empty = np.zeros(0, dtype=np.int64)
+        mask = compose_mask(valid, self._band, empty, empty)
+        return SegmentationResult(mask, (), None, (), tuple(warnings))
+
+
+def segment(
+    depth_mm: np.ndarray,
+    camera: Camera,
+    params: SegmentationParams | None = None,
+    *,
+    up_camera: np.ndarray | None = None,
+) -> SegmentationResult:
+    """Segment one frame on its own (no plane tracking); see :class:`Segmenter`."""
+    return Segmenter(camera, params)(depth_mm, up_camera=up_camera)
+
+
+__all__ = ["WARN_NO_DEPTH", "SegmentationResult", "Segmenter", "segment", "up_from_pose"]
