@@ -109,4 +109,135 @@ def image_fields(array: np.ndarray, encoding: str) -> dict[str, Any]:
     }
 
 
-__all__ = ["depth_mm_array", "image_array", "image_fields", "rgb_array"]
+# -- sensor_msgs/CompressedImage (image_transport "compressed" / "compressedDepth") --
+
+#: Length of the compressedDepth config header: int32 format, float32 depthParam[2].
+COMPRESSED_DEPTH_HEADER_BYTES = 12
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+_JPEG_MAGIC = b"\xff\xd8"
+
+
+def _imdecode(data: np.ndarray | bytes | memoryview, flags: int, what: str) -> np.ndarray:
+    import cv2
+
+    buf = np.frombuffer(data, dtype=np.uint8) if not isinstance(data, np.ndarray) else data
+    image = cv2.imdecode(buf.reshape(-1).view(np.uint8), flags) if buf.size else None
+    if image is None:
+        msg = f"Cannot decode the {what}: {buf.size} bytes are not a readable PNG or JPEG"
+        raise DatasetError(msg)
+    return np.asarray(image)
+
+
+def compressed_rgb_array(msg: Any) -> np.ndarray:
+    """HxWx3 uint8 RGB pixels of a sensor_msgs/CompressedImage (jpeg or png).
+
+    The ``format`` field (``"bgr8; jpeg compressed bgr8"``, ``"png"``, ...) names
+    the codec; cv2 decodes to BGR, mono images are expanded to three channels.
+    """
+    import cv2
+
+    fmt = str(msg.format).lower()
+    data = np.asarray(msg.data, dtype=np.uint8)
+    head = data[:8].tobytes()
+    if not (
+        "jpeg" in fmt or "jpg" in fmt or "png" in fmt or head.startswith((_PNG_MAGIC, _JPEG_MAGIC))
+    ):
+        msg_ = f"Unknown CompressedImage format {msg.format!r}; expected jpeg or png"
+        raise DatasetError(msg_)
+    image = _imdecode(data, cv2.IMREAD_UNCHANGED, f"compressed image ({msg.format})")
+    if image.dtype != np.uint8:
+        msg_ = f"Expected an 8-bit colour CompressedImage, but got {image.dtype} pixels"
+        raise DatasetError(msg_)
+    if image.ndim == 2:
+        return np.repeat(image[:, :, None], 3, axis=2)
+    if image.shape[2] == 4:
+        image = image[:, :, :3]
+    return np.ascontiguousarray(image[:, :, ::-1])
+
+
+def compressed_depth_mm_array(msg: Any) -> np.ndarray:
+    """HxW uint16 depth (mm, 0 = no reading) of a ``compressedDepth`` CompressedImage.
+
+    The payload is a 12-byte config header followed by a 16-bit PNG (format
+    ``"16UC1; compressedDepth"`` or ``"16UC1; compressedDepth png"``). The
+    inverse-depth 32FC1 variant is not supported.
+    """
+    import cv2
+
+    fmt = str(msg.format)
+    if "compressedDepth" not in fmt or not fmt.strip().startswith(("16UC1", "mono16")):
+        msg_ = f"Unknown compressedDepth format {fmt!r}; expected '16UC1; compressedDepth'"
+        raise DatasetError(msg_)
+    data = np.asarray(msg.data, dtype=np.uint8)
+    payload = data[COMPRESSED_DEPTH_HEADER_BYTES:]
+    if payload[:8].tobytes() != _PNG_MAGIC:
+        # Some drivers omit the config header: accept a bare PNG too.
+        payload = data if data[:8].tobytes() == _PNG_MAGIC else payload
+    depth = _imdecode(payload, cv2.IMREAD_UNCHANGED, f"compressedDepth image ({fmt})")
+    if depth.dtype != np.uint16 or depth.ndim != 2:
+        msg_ = f"Expected a 16-bit one-channel depth PNG, but got {depth.dtype} {depth.shape}"
+        raise DatasetError(msg_)
+    return depth
+
+
+def encode_compressed_rgb(
+    rgb: np.ndarray, codec: str = "png", *, jpeg_quality: int = 95
+) -> tuple[str, np.ndarray]:
+    """``(format, data)`` fields of a CompressedImage of HxWx3 uint8 RGB pixels.
+
+    Args:
+        rgb: HxWx3 uint8, RGB order.
+        codec: ``png`` (lossless) or ``jpeg``.
+        jpeg_quality: 0..100 for jpeg.
+    """
+    import cv2
+
+    if codec not in ("png", "jpeg"):
+        msg = f"Expected codec png or jpeg, but got {codec!r}"
+        raise DatasetError(msg)
+    bgr = np.ascontiguousarray(rgb[:, :, ::-1])
+    params = (
+        [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality]
+        if codec == "jpeg"
+        else [cv2.IMWRITE_PNG_COMPRESSION, 1]
+    )
+    ok, buf = cv2.imencode(".jpg" if codec == "jpeg" else ".png", bgr, params)
+    if not ok:
+        msg = f"cv2 could not encode a {rgb.shape} image as {codec}"
+        raise DatasetError(msg)
+    return f"bgr8; {codec} compressed bgr8", np.asarray(buf, dtype=np.uint8).reshape(-1)
+
+
+def encode_compressed_depth(depth_mm: np.ndarray) -> tuple[str, np.ndarray]:
+    """``(format, data)`` fields of a compressedDepth CompressedImage of uint16 mm depth.
+
+    The data is the 12-byte config header (format PNG = 1, two unused float
+    parameters) followed by a 16-bit PNG, as image_transport's plugin writes it.
+    """
+    import cv2
+
+    if depth_mm.dtype != np.uint16 or depth_mm.ndim != 2:
+        msg = f"Expected HxW uint16 depth (mm), but got {depth_mm.dtype} {depth_mm.shape}"
+        raise DatasetError(msg)
+    ok, buf = cv2.imencode(".png", depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    if not ok:
+        msg = f"cv2 could not encode a {depth_mm.shape} depth image as PNG"
+        raise DatasetError(msg)
+    header = np.array([1], dtype="<i4").tobytes() + np.zeros(2, dtype="<f4").tobytes()
+    data = np.concatenate(
+        [np.frombuffer(header, dtype=np.uint8), np.asarray(buf, np.uint8).reshape(-1)]
+    )
+    return "16UC1; compressedDepth png", data
+
+
+__all__ = [
+    "COMPRESSED_DEPTH_HEADER_BYTES",
+    "compressed_depth_mm_array",
+    "compressed_rgb_array",
+    "depth_mm_array",
+    "encode_compressed_depth",
+    "encode_compressed_rgb",
+    "image_array",
+    "image_fields",
+    "rgb_array",
+]
