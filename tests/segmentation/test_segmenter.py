@@ -245,7 +245,7 @@ def test_frames_without_usable_depth_are_unavailable(depth: np.ndarray) -> None:
 
 
 def test_nan_and_negative_pixels_are_ignored_with_a_warning() -> None:
-    depth, labels = TWO_BOXES.render(CAMERA)
+    depth, _ = TWO_BOXES.render(CAMERA)
     bad = depth.astype(np.float64)
     bad[::7, ::5] = np.nan
     bad[3::11, ::3] = -100.0
