@@ -1,8 +1,11 @@
-"""Options every converter takes and the summary every converter returns.
+"""Options every converter takes, what it says about a source, and its summary.
 
-``rliac-data convert`` builds one :class:`ConvertOptions` from its flags and
-hands it to ``converter_module(name).convert(source, writer, options)``; the
-converter returns a :class:`ConversionSummary` that the command prints.
+``rliac-data convert`` builds one :class:`ConvertOptions` from its flags, asks
+``converter_module(name).probe(source, options)`` for a :class:`SourceInfo`
+(the camera and names the :class:`~rliac_data.writer.DatasetWriter` needs
+before the first frame), opens the writer with :meth:`SourceInfo.writer_kwargs`
+and hands it to ``convert(source, writer, options)``, which returns a
+:class:`ConversionSummary` that the command prints.
 """
 
 from __future__ import annotations
@@ -10,7 +13,11 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
+import numpy as np
+
+from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError
 
 
@@ -64,6 +71,46 @@ def read_eval_split(path: Path) -> tuple[str, ...]:
         raise ConversionError(msg) from err
     names = [line.split("#", 1)[0].strip() for line in text.splitlines()]
     return tuple(n for n in names if n)
+
+
+@dataclass(frozen=True, eq=False)
+class SourceInfo:
+    """What a converter found in a source before converting it.
+
+    Attributes:
+        dataset_name: name for the output metadata (e.g. the bag stem).
+        camera: intrinsics of the rgb camera (px); depth is registered to it.
+        source_format: ``source_format`` metadata value (``ensta-rosbag``, ...).
+        converter: ``converter`` metadata value (e.g. ``rliac rosbag``).
+        poses: ``measured``, ``estimated`` or ``none``.
+        depth_metric: False when depth is normalised, not millimetres.
+        base_to_camera: 4x4 ``T_base_link_camera`` (m), None = identity.
+        segmentation_profile: segmentation profile suiting the data, or None.
+        description: one line for ``--from auto`` ("ROS 1 bag, 4000 rgb frames").
+    """
+
+    dataset_name: str
+    camera: Camera
+    source_format: str
+    converter: str
+    poses: str = "measured"
+    depth_metric: bool = True
+    base_to_camera: np.ndarray | None = None
+    segmentation_profile: str | None = None
+    description: str = ""
+
+    def writer_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`~rliac_data.writer.DatasetWriter` (all but path/force)."""
+        return {
+            "dataset_name": self.dataset_name,
+            "camera": self.camera,
+            "source_format": self.source_format,
+            "converter": self.converter,
+            "poses": self.poses,
+            "depth_metric": self.depth_metric,
+            "base_to_camera": self.base_to_camera,
+            "segmentation_profile": self.segmentation_profile,
+        }
 
 
 class Subsampler:
@@ -167,6 +214,7 @@ __all__ = [
     "ConversionSummary",
     "ConvertOptions",
     "Skipped",
+    "SourceInfo",
     "Subsampler",
     "read_eval_split",
 ]
