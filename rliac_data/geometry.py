@@ -37,9 +37,7 @@ def invert(transform: np.ndarray) -> np.ndarray:
     return make_transform(r.T, -r.T @ transform[:3, 3])
 
 
-def interpolate(
-    stamps_ns: np.ndarray, transforms: np.ndarray, query_ns: np.ndarray
-) -> np.ndarray:
+def interpolate(stamps_ns: np.ndarray, transforms: np.ndarray, query_ns: np.ndarray) -> np.ndarray:
     """Transforms at ``query_ns``: translation linear, rotation SLERP.
 
     Args:

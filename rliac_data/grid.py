@@ -73,7 +73,9 @@ class OccupancyGrid:
     def contains(self, rc: np.ndarray) -> np.ndarray:
         """Boolean mask of the Nx2 (row, col) cells that lie inside the grid."""
         rc = np.atleast_2d(rc)
-        return (rc[:, 0] >= 0) & (rc[:, 0] < self.height) & (rc[:, 1] >= 0) & (rc[:, 1] < self.width)
+        return (
+            (rc[:, 0] >= 0) & (rc[:, 0] < self.height) & (rc[:, 1] >= 0) & (rc[:, 1] < self.width)
+        )
 
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid"]
