@@ -1,0 +1,119 @@
+"""Registry of saliency methods by name.
+
+A method is a class with hyperparameters in ``__init__`` (sklearn style) and
+``predict(frame) -> HxW`` map (float32 in [0, 1] or uint8 0..255). Register
+one without touching the CLI::
+
+    from rliac_eval.methods import SaliencyMethod, register_method
+
+    @register_method("mine")
+    class Mine(SaliencyMethod):
+        fields = ("rgb",)
+        def predict(self, frame): ...
+"""
+
+from __future__ import annotations
+
+import inspect
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+
+from rliac_data.errors import EvaluationError
+from rliac_data.frame import Frame
+
+
+class SaliencyMethod(ABC):
+    """A saliency method: frame in, HxW map out.
+
+    Class attributes:
+        name: registry name (set by :func:`register_method`).
+        fields: frame fields ``predict`` reads (``rgb``, ``depth_mm``,
+            ``segmentation``, ...), so readers decode only those.
+    """
+
+    name: ClassVar[str] = ""
+    fields: ClassVar[tuple[str, ...]] = ("rgb",)
+
+    @abstractmethod
+    def predict(self, frame: Frame) -> np.ndarray:
+        """Saliency map of ``frame``: HxW float32 in [0, 1] or uint8, same size as the frame."""
+
+    @classmethod
+    def for_dataset(cls, dataset: Any, **params: Any) -> SaliencyMethod:
+        """An instance for ``dataset`` (a reader Dataset); override to read e.g. its camera."""
+        del dataset
+        return cls(**params)
+
+    def get_params(self) -> dict[str, Any]:
+        """Hyperparameters (the ``__init__`` arguments) by name, for provenance."""
+        names = [
+            p
+            for p in inspect.signature(type(self).__init__).parameters
+            if p != "self" and not p.startswith("_")
+        ]
+        return {p: getattr(self, p) for p in names if hasattr(self, p)}
+
+
+M = TypeVar("M", bound=type[SaliencyMethod])
+
+_REGISTRY: dict[str, type[SaliencyMethod]] = {}
+
+
+def register_method(name: str) -> Callable[[M], M]:
+    """Class decorator: make a :class:`SaliencyMethod` available as ``name``."""
+
+    def decorate(cls: M) -> M:
+        if name in _REGISTRY and _REGISTRY[name] is not cls:
+            msg = f"Saliency method {name!r} is already registered by {_REGISTRY[name].__name__}"
+            raise EvaluationError(msg)
+        cls.name = name
+        _REGISTRY[name] = cls
+        return cls
+
+    return decorate
+
+
+def method_class(name: str) -> type[SaliencyMethod]:
+    """The class registered as ``name``.
+
+    Raises:
+        EvaluationError: unknown name (the message lists the known ones).
+    """
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        known = ", ".join(available_methods()) or "none"
+        msg = f"Unknown saliency method {name!r}; available: {known}"
+        raise EvaluationError(msg) from None
+
+
+def get_method(name: str, **params: Any) -> SaliencyMethod:
+    """A new instance of the method registered as ``name``, with ``params``."""
+    return method_class(name)(**params)
+
+
+def available_methods() -> tuple[str, ...]:
+    """Registered method names, sorted."""
+    return tuple(sorted(_REGISTRY))
+
+
+def as_unit_float(smap: np.ndarray) -> np.ndarray:
+    """Min-max normalise a real-valued map to float32 [0, 1] (zeros if constant)."""
+    smap = np.asarray(smap, dtype=np.float32)
+    lo, hi = float(smap.min()), float(smap.max())
+    if not hi > lo:
+        return np.zeros_like(smap)
+    return np.clip((smap - lo) / (hi - lo), 0.0, 1.0)
+
+
+__all__ = [
+    "SaliencyMethod",
+    "as_unit_float",
+    "available_methods",
+    "get_method",
+    "method_class",
+    "register_method",
+]

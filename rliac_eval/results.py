@@ -1,0 +1,239 @@
+"""The results JSON shared by every task (saliency, boxes, exploration).
+
+One file per task x dataset x method::
+
+    {"format": "rliac-results", "version": 1,
+     "task": "saliency", "dataset": "office", "method": "bms",
+     "metrics": {"auc": 0.81, ...},
+     "curves": {"roc": {"fpr": [...], "tpr": [...], "thresholds": [...]}},
+     "provenance": {"dataset_content_hash": "...", "tool": "rliac",
+                    "tool_version": "0.1.0", "parameters": {...}, "seed": null,
+                    "created": "2026-01-01T00:00:00Z"}}
+
+NaN and infinities are written as ``null`` (strict JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from rliac_data import __version__
+from rliac_data.errors import EvaluationError
+
+RESULTS_FORMAT = "rliac-results"
+RESULTS_VERSION = 1
+
+Scalar = float | int | str | bool | None
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """How a task's results are ranked.
+
+    Attributes:
+        main_metric: key of ``metrics`` the leaderboard sorts by.
+        higher_is_better: sort direction.
+        columns: metrics shown in leaderboard tables, in order.
+    """
+
+    main_metric: str
+    higher_is_better: bool = True
+    columns: tuple[str, ...] = ()
+
+
+_TASKS: dict[str, TaskSpec] = {}
+
+
+def register_task(task: str, spec: TaskSpec) -> None:
+    """Declare the main metric of ``task`` (each task module calls this once)."""
+    _TASKS[task] = spec
+
+
+def task_spec(task: str) -> TaskSpec | None:
+    """The spec of ``task``, or None when no module registered it."""
+    return _TASKS.get(task)
+
+
+register_task(
+    "saliency",
+    TaskSpec(
+        main_metric="auc",
+        columns=(
+            "auc",
+            "mean_frame_auc",
+            "max_f",
+            "max_f_threshold",
+            "mae",
+            "frames_used",
+            "frames_missing",
+        ),
+    ),
+)
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where a result comes from.
+
+    Attributes:
+        dataset_content_hash: ``ds.info.content_hash`` of the evaluated dataset.
+        tool_version: rliac version that computed it.
+        parameters: every option of the evaluation and of the method.
+        seed: random seed, None when nothing was random.
+        created: UTC time of computation, ISO 8601.
+        tool: program name.
+    """
+
+    dataset_content_hash: str
+    tool_version: str = __version__
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    seed: int | None = None
+    created: str = ""
+    tool: str = "rliac"
+
+
+@dataclass(frozen=True)
+class Results:
+    """One result file: a method scored on a dataset for a task.
+
+    Attributes:
+        task: ``saliency``, ``boxes``, ``exploration``, ...
+        dataset: dataset name.
+        method: method (or strategy) name.
+        metrics: scalar metrics by name.
+        curves: curve name -> column name -> values (same length per curve).
+        provenance: where it comes from.
+    """
+
+    task: str
+    dataset: str
+    method: str
+    metrics: Mapping[str, Scalar]
+    curves: Mapping[str, Mapping[str, list[float | None]]]
+    provenance: Provenance
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (NaN and infinities as None)."""
+        prov = self.provenance
+        return {
+            "format": RESULTS_FORMAT,
+            "version": RESULTS_VERSION,
+            "task": self.task,
+            "dataset": self.dataset,
+            "method": self.method,
+            "metrics": {k: _clean(v) for k, v in self.metrics.items()},
+            "curves": {
+                name: {col: [_clean(x) for x in vals] for col, vals in cols.items()}
+                for name, cols in self.curves.items()
+            },
+            "provenance": {
+                "dataset_content_hash": prov.dataset_content_hash,
+                "tool": prov.tool,
+                "tool_version": prov.tool_version,
+                "parameters": _clean_tree(prov.parameters),
+                "seed": prov.seed,
+                "created": prov.created or _now(),
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "results") -> Results:
+        """Parse a dict written by :meth:`to_dict`; ``source`` names it in errors."""
+        if data.get("format") != RESULTS_FORMAT:
+            msg = f"{source}: expected a results file (format {RESULTS_FORMAT!r}), but got {data.get('format')!r}"
+            raise EvaluationError(msg)
+        if int(data.get("version", 0)) > RESULTS_VERSION:
+            msg = f"{source}: results version {data.get('version')} is newer than this tool ({RESULTS_VERSION})"
+            raise EvaluationError(msg)
+        missing = [
+            k for k in ("task", "dataset", "method", "metrics", "provenance") if k not in data
+        ]
+        if missing:
+            msg = f"{source}: results file lacks {', '.join(missing)}"
+            raise EvaluationError(msg)
+        prov = data["provenance"]
+        return cls(
+            task=str(data["task"]),
+            dataset=str(data["dataset"]),
+            method=str(data["method"]),
+            metrics=dict(data["metrics"]),
+            curves={k: dict(v) for k, v in data.get("curves", {}).items()},
+            provenance=Provenance(
+                dataset_content_hash=str(prov.get("dataset_content_hash", "")),
+                tool=str(prov.get("tool", "rliac")),
+                tool_version=str(prov.get("tool_version", "")),
+                parameters=dict(prov.get("parameters", {})),
+                seed=prov.get("seed"),
+                created=str(prov.get("created", "")),
+            ),
+        )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the JSON file (atomically: temporary file, then rename)."""
+        target = Path(path)
+        tmp = target.with_name(f".{target.name}.{os.getpid()}.part")
+        tmp.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
+        tmp.replace(target)
+        return target
+
+
+def load_results(path: str | os.PathLike[str]) -> Results:
+    """Read a results JSON file.
+
+    Raises:
+        EvaluationError: missing, unreadable or not a results file.
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        msg = f"{p}: no such results file"
+        raise EvaluationError(msg) from None
+    except (OSError, ValueError) as err:
+        msg = f"{p}: not a readable JSON results file ({err})"
+        raise EvaluationError(msg) from err
+    if not isinstance(data, dict):
+        msg = f"{p}: expected a JSON object, but got {type(data).__name__}"
+        raise EvaluationError(msg)
+    return Results.from_dict(data, str(p))
+
+
+def _now() -> str:
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if hasattr(value, "item"):  # numpy scalar
+        return _clean(value.item())
+    return value
+
+
+def _clean_tree(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _clean_tree(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean_tree(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return _clean(value)
+
+
+__all__ = [
+    "RESULTS_FORMAT",
+    "RESULTS_VERSION",
+    "Provenance",
+    "Results",
+    "TaskSpec",
+    "load_results",
+    "register_task",
+    "task_spec",
+]
