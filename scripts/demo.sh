@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The main job on the synthetic default, as a user with the real robot bag
+# would run it: generate an ENSTA-style ROS 1 bag, convert it, inspect and
+# verify it, segment it, learn ISL, score saliency maps, run a short
+# exploration benchmark and write the leaderboard. Under 10 minutes here.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${1:-demo}
+BIN=.venv/bin
+FRAMES=${DEMO_FRAMES:-300}
+SIZE=${DEMO_SIZE:-320x240}
+mkdir -p "$OUT"
+step() { printf '\n== %s\n' "$*"; }
+t0=$(date +%s)
+
+step "1/8 generate a synthetic office building as an ENSTA-style ROS 1 bag"
+$BIN/rliac-data synth "$OUT/bag" --building office --frames "$FRAMES" --size "$SIZE" \
+  --format ensta-rosbag --seed 0 --force
+bag=$(ls "$OUT"/bag/*.bag | head -n 1)
+
+step "2/8 convert the bag into the unified MCAP schema"
+$BIN/rliac-data convert "$bag" "$OUT/office.mcap" --eval-split "$OUT/bag/eval_split.txt" --force
+
+step "3/8 inspect and verify"
+$BIN/rliac-data info "$OUT/office.mcap"
+$BIN/rliac-data verify "$OUT/office.mcap"
+
+step "4/8 depth segmentation (the learning signal) as a layer"
+$BIN/rliac-data segment "$OUT/office.mcap" -o "$OUT/office.seg.mcap" --force
+
+step "5/8 ISL: learn saliency online from the segmentation, predict the eval frames"
+$BIN/rliac-eval isl "$OUT/office.mcap" "$OUT/office.seg.mcap" --out "$OUT/maps/isl" --seed 0
+
+step "6/8 saliency ROC: ISL against the built-in baselines"
+$BIN/rliac-eval saliency "$OUT/office.mcap" "$OUT/office.seg.mcap" --method "isl=$OUT/maps/isl" \
+  --builtin bms,spectral,finegrained,segmentation --out "$OUT/results/saliency"
+
+step "7/8 exploration: RL-IAC against its baselines on the synthetic long corridor"
+$BIN/rliac-eval exploration long-corridor --strategy rliac --strategy uniform \
+  --strategy schmidhuber --strategy random --runs 2 --steps 300 --seed 0 \
+  --out "$OUT/results/exploration"
+
+step "8/8 leaderboard"
+$BIN/rliac-eval leaderboard "$OUT"/results/*/*.json --format md --out "$OUT/leaderboard.md"
+cat "$OUT/leaderboard.md"
+printf '\ndemo finished in %ss; outputs in %s/\n' "$(( $(date +%s) - t0 ))" "$OUT"
