@@ -1,0 +1,75 @@
+"""``rliac-data segment``: depth segmentation of every frame into a layer file."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from rliac_data.cli import main
+from rliac_data.cli._base import quiet_option
+
+
+@main.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="Layer file to write (.mcap): /segmentation/mask, /segmentation/boxes and annotations.",
+)
+@click.option(
+    "--profile",
+    type=click.Choice(["floor", "tabletop"]),
+    default=None,
+    help="Parameter profile; default the dataset's hint, else floor.",
+)
+@click.option(
+    "--jobs",
+    "-j",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Worker processes (frames split in contiguous chunks at sequence boundaries).",
+)
+@click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@quiet_option
+def segment(
+    file: str,
+    output: str,
+    profile: str | None,
+    jobs: int,
+    force: bool,
+    as_json: bool,
+    quiet: bool,
+) -> None:
+    """Segment the depth of every frame of FILE (objects on the floor or a tabletop).
+
+    Writes the masks (255 salient, 0 not salient, 125 undetermined, 75
+    unavailable) and the SegBoxes (every candidate, labelled `object` or by
+    the filter that rejected it) to OUTPUT, a layer that `open_dataset` (and
+    every command taking several files) merges with FILE by frame name. The
+    major plane is tracked along each sequence of frames.
+
+    \b
+    Example:
+      rliac-data segment office.mcap -o office.seg.mcap --jobs 2
+      rliac-data info office.mcap office.seg.mcap
+    """
+    from rliac_data.segmentation.dataset import segment_dataset
+
+    summary = segment_dataset(file, output, profile=profile, jobs=jobs, force=force, quiet=quiet)
+    if as_json:
+        click.echo(json.dumps(summary.as_dict(), indent=2))
+        return
+    click.echo(
+        f"{summary.output}: {summary.frames} frames segmented with profile {summary.profile} "
+        f"in {summary.seconds:.1f} s; {summary.kept} of {summary.candidates} candidates kept"
+    )
+    if summary.warnings:
+        for text, count in summary.warnings.items():
+            click.echo(f"  warning: {text}: {count} frames")
+    else:
+        click.echo("  no warnings")
