@@ -69,7 +69,7 @@ class SegmentationSummary:
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready dict."""
-        out = dataclasses.asdict(self)
+        out: dict[str, object] = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["warnings"] = dict(self.warnings)
         return out
 
