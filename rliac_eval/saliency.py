@@ -1,0 +1,902 @@
+"""The saliency evaluation job: maps of several methods against pixelwise ground truth.
+
+Maps come from a folder of ``<frame name>.png`` (8- or 16-bit, any size with
+the ground truth's aspect ratio), from a ``/saliency/<name>`` layer topic, or
+from a registered method run on the fly. Ground truth comes from
+``/ground_truth/saliency`` (255 salient, 0 not salient, 128 ignore) or an
+annotations file. Frames are read and scored in shards, in this process, in a
+process pool (``jobs > 1``) or on a Dask cluster (``scheduler``); each shard
+returns only confusion histograms, so memory does not grow with the number
+of frames.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import warnings
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rliac_data import __version__, schema
+from rliac_data.errors import EvaluationError
+from rliac_data.frame import Frame
+from rliac_eval.methods import SaliencyMethod, method_class
+from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
+from rliac_eval.metrics._counts import histogram, to_codes
+from rliac_eval.metrics.pr import DEFAULT_BETA2
+from rliac_eval.results import Provenance, Results
+
+#: Relative tolerance on the aspect ratio of a map against its ground truth.
+ASPECT_TOLERANCE = 0.02
+#: How many missing frame names an error message lists.
+SHOW_MISSING = 5
+
+
+class SaliencyWarning(UserWarning):
+    """A suspicious map (constant) or ground truth; the evaluation goes on."""
+
+
+@dataclass(frozen=True)
+class MapSource:
+    """Where the maps of one method come from.
+
+    Attributes:
+        name: method name in the results.
+        kind: ``folder`` (PNG files), ``layer`` (``/saliency/<name>`` topic)
+            or ``builtin`` (a registered method run on each frame).
+        path: the folder for ``folder``; the layer file (added to the
+            dataset) or None (already in the dataset) for ``layer``.
+        params: method parameters for ``builtin``.
+    """
+
+    name: str
+    kind: str
+    path: Path | None = None
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description for provenance."""
+        return {
+            "kind": self.kind,
+            "path": None if self.path is None else str(self.path),
+            "params": dict(self.params),
+        }
+
+
+def parse_method_spec(spec: str) -> MapSource:
+    """``NAME=PATH`` (folder of PNGs or layer ``.mcap``) or ``NAME`` (a layer already open).
+
+    Raises:
+        EvaluationError: empty name or a path that does not exist.
+    """
+    name, sep, path = spec.partition("=")
+    name = name.strip()
+    if not name:
+        msg = f"Expected --method NAME=PATH or NAME, but got {spec!r}"
+        raise EvaluationError(msg)
+    if not sep:
+        return MapSource(name, "layer")
+    p = Path(path)
+    if p.is_dir():
+        return MapSource(name, "folder", p)
+    if p.suffix == ".mcap" and p.is_file():
+        return MapSource(name, "layer", p)
+    msg = f"--method {spec}: {p} is neither a folder of PNG maps nor an .mcap layer file"
+    raise EvaluationError(msg)
+
+
+def builtin_sources(names: Iterable[str]) -> list[MapSource]:
+    """Sources of registered methods, checking each name exists."""
+    out = []
+    for name in names:
+        method_class(name)
+        out.append(MapSource(name, "builtin"))
+    return out
+
+
+# -- ground truth ----------------------------------------------------------------------
+
+_GT_LABELS = np.full(256, 2, dtype=np.uint8)
+_GT_LABELS[: schema.GT_IGNORE] = 0
+_GT_LABELS[schema.GT_IGNORE + 1 :] = 1
+
+
+def gt_labels(gt: np.ndarray) -> np.ndarray:
+    """Labels of a mono8 ground truth: 1 salient (> 128), 0 not salient (< 128), 2 ignore (128)."""
+    if gt.dtype != np.uint8 or gt.ndim != 2:
+        msg = f"Expected ground truth as HxW uint8, but got {gt.shape} {gt.dtype}"
+        raise EvaluationError(msg)
+    return _GT_LABELS[gt]
+
+
+def load_annotations(path: str | os.PathLike[str]) -> dict[str, Path]:
+    """Frame name -> ground-truth mask PNG of an annotations file.
+
+    The file is JSON: ``{"masks": {"<frame name>": "<png path>"}}``; relative
+    paths are relative to the file. Masks are mono8 with the
+    ``/ground_truth/saliency`` values (255 salient, 0 not salient, 128 ignore).
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        msg = f"{p}: no such annotations file"
+        raise EvaluationError(msg) from None
+    except (OSError, ValueError) as err:
+        msg = f"{p}: not a readable JSON annotations file ({err})"
+        raise EvaluationError(msg) from err
+    masks = data.get("masks") if isinstance(data, dict) else None
+    if not isinstance(masks, dict):
+        msg = f'{p}: expected {{"masks": {{"<frame name>": "<png>"}}}}, but got no "masks" object'
+        raise EvaluationError(msg)
+    return {str(k): (p.parent / str(v)) for k, v in masks.items()}
+
+
+# -- reading maps ----------------------------------------------------------------------
+
+
+def map_path(folder: Path, frame_name: str) -> Path:
+    """``folder/<frame name>.png``; names with ``/`` map to subfolders.
+
+    Raises:
+        EvaluationError: a name that would leave the folder (absolute, ``..``).
+    """
+    parts = frame_name.split("/")
+    if frame_name.startswith("/") or any(part in ("", ".", "..") for part in parts):
+        msg = f"frame name {frame_name!r} cannot be a file name under {folder}"
+        raise EvaluationError(msg)
+    return folder.joinpath(*parts[:-1], parts[-1] + ".png")
+
+
+def read_map_png(path: Path) -> np.ndarray:
+    """An 8- or 16-bit PNG map as HxW uint8 / uint16 (colour converted to grey)."""
+    import cv2
+
+    smap = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if smap is None:
+        msg = f"{path}: not a readable image"
+        raise EvaluationError(msg)
+    if smap.ndim == 3:
+        code = cv2.COLOR_BGRA2GRAY if smap.shape[2] == 4 else cv2.COLOR_BGR2GRAY
+        smap = cv2.cvtColor(smap, code)
+    if smap.dtype not in (np.uint8, np.uint16):
+        msg = f"{path}: expected an 8- or 16-bit map, but got {smap.dtype}"
+        raise EvaluationError(msg)
+    return np.asarray(smap)
+
+
+def fit_to(smap: np.ndarray, shape: tuple[int, int], *, where: str) -> np.ndarray:
+    """``smap`` resized (INTER_LINEAR, dtype kept) to ``shape`` = (H, W) of the ground truth.
+
+    Raises:
+        EvaluationError: NaN values or another aspect ratio (naming ``where`` and both sizes).
+    """
+    import cv2
+
+    smap = np.asarray(smap)
+    if smap.ndim == 3 and smap.shape[2] == 1:
+        smap = smap[:, :, 0]
+    if smap.ndim != 2 or smap.size == 0:
+        msg = f"{where}: expected an HxW map, but got shape {smap.shape}"
+        raise EvaluationError(msg)
+    if np.issubdtype(smap.dtype, np.floating) and np.isnan(smap).any():
+        msg = f"{where}: the map has NaN values"
+        raise EvaluationError(msg)
+    h, w = smap.shape
+    gh, gw = shape
+    if (h, w) == (gh, gw):
+        return smap
+    if abs((w / h) / (gw / gh) - 1.0) > ASPECT_TOLERANCE:
+        msg = f"{where}: map of {w}x{h} has another aspect ratio than the ground truth of {gw}x{gh}"
+        raise EvaluationError(msg)
+    if smap.dtype == np.float64 or smap.dtype not in (np.uint8, np.uint16, np.float32):
+        smap = smap.astype(np.float32)
+    return np.asarray(cv2.resize(smap, (gw, gh), interpolation=cv2.INTER_LINEAR))
+
+
+# -- shards ----------------------------------------------------------------------------
+
+
+@dataclass
+class MethodState:
+    """What one shard learnt about one method (summable)."""
+
+    metrics: SaliencyMetrics
+    missing: int = 0
+    missing_names: list[str] = field(default_factory=list)
+    constant: int = 0
+    constant_names: list[str] = field(default_factory=list)
+
+    def merge(self, other: MethodState) -> None:
+        """Add ``other``."""
+        self.metrics.merge(other.metrics)
+        self.missing += other.missing
+        self.missing_names = (self.missing_names + other.missing_names)[:SHOW_MISSING]
+        self.constant += other.constant
+        self.constant_names = (self.constant_names + other.constant_names)[:SHOW_MISSING]
+
+
+@dataclass(frozen=True)
+class ShardTask:
+    """Everything a worker needs to score some frames (picklable)."""
+
+    dataset_paths: tuple[str, ...]
+    names: tuple[str, ...]
+    sources: tuple[MapSource, ...]
+    methods: Mapping[str, SaliencyMethod]
+    annotations: Mapping[str, Path] | None
+    beta2: float
+    sequential: bool = False
+
+
+@dataclass
+class ShardResult:
+    """Per-method states of a shard and its frames without ground truth."""
+
+    states: dict[str, MethodState]
+    frames: int = 0
+    no_gt: int = 0
+    no_gt_names: list[str] = field(default_factory=list)
+
+
+_OPEN: dict[tuple[int, tuple[str, ...]], Any] = {}
+
+
+def _dataset(paths: tuple[str, ...]) -> Any:
+    """The dataset of ``paths``, opened once per process.
+
+    Keyed by process id: a forked worker must not share the parent's file
+    offsets, so it opens its own.
+    """
+    from rliac_data.reader import open_dataset
+
+    key = (os.getpid(), paths)
+    ds = _OPEN.get(key)
+    if ds is None:
+        ds = open_dataset(list(paths))
+        _OPEN[key] = ds
+    return ds
+
+
+def _close_datasets() -> None:
+    """Close the datasets this process opened through :func:`_dataset`."""
+    pid = os.getpid()
+    for key in [k for k in _OPEN if k[0] == pid]:
+        _OPEN.pop(key).close()
+
+
+def _fields(task: ShardTask) -> tuple[str, ...]:
+    wanted = set() if task.annotations is not None else {"gt_saliency"}
+    for source in task.sources:
+        if source.kind == "layer":
+            wanted.add("saliency")
+        elif source.kind == "builtin":
+            wanted.update(task.methods[source.name].fields)
+    return tuple(sorted(wanted))
+
+
+def _frames(task: ShardTask) -> Iterator[Frame]:
+    ds = _dataset(task.dataset_paths)
+    fields = _fields(task)
+    if task.sequential:
+        yield from ds.iter_frames(fields, names=task.names)
+    else:
+        for name in task.names:
+            yield ds.read(name, fields)
+
+
+def _ground_truth(task: ShardTask, frame: Frame) -> np.ndarray | None:
+    if task.annotations is None:
+        gt = frame.gt_saliency
+        return None if gt is None or gt.size == 0 else gt
+    path = task.annotations.get(frame.name)
+    if path is None:
+        return None
+    gt = read_map_png(path)
+    if gt.dtype != np.uint8:
+        msg = f"{path}: expected an 8-bit ground-truth mask, but got {gt.dtype}"
+        raise EvaluationError(msg)
+    return gt
+
+
+def _load_map(task: ShardTask, source: MapSource, frame: Frame) -> np.ndarray | None:
+    if source.kind == "folder":
+        assert source.path is not None
+        path = map_path(source.path, frame.name)
+        return read_map_png(path) if path.is_file() else None
+    if source.kind == "layer":
+        return frame.saliency.get(source.name)
+    return task.methods[source.name].predict(frame)
+
+
+def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = None) -> ShardResult:
+    """Score the frames of ``task`` for every source (runs in a worker process).
+
+    ``on_frame(1)`` is called after each frame (in-process runs only).
+    """
+    result = ShardResult({s.name: MethodState(SaliencyMetrics(task.beta2)) for s in task.sources})
+    for frame in _frames(task):
+        if on_frame is not None and result.frames:
+            on_frame(1)
+        result.frames += 1
+        gt = _ground_truth(task, frame)
+        if gt is None:
+            result.no_gt += 1
+            if len(result.no_gt_names) < SHOW_MISSING:
+                result.no_gt_names.append(frame.name)
+            continue
+        labels = gt_labels(gt)
+        for source in task.sources:
+            state = result.states[source.name]
+            smap = _load_map(task, source, frame)
+            if smap is None:
+                state.missing += 1
+                if len(state.missing_names) < SHOW_MISSING:
+                    state.missing_names.append(frame.name)
+                continue
+            where = f"frame {frame.name}, method {source.name}"
+            smap = fit_to(smap, labels.shape, where=where)
+            if smap.min() == smap.max():
+                state.constant += 1
+                if len(state.constant_names) < SHOW_MISSING:
+                    state.constant_names.append(frame.name)
+            try:
+                codes, n_bins = to_codes(smap)
+            except EvaluationError as err:
+                raise EvaluationError(f"{where}: {err}") from err
+            state.metrics.update_counts(histogram(codes, labels, n_bins))
+    return result
+
+
+def shard_names(names: Sequence[str], shards: int) -> list[tuple[str, ...]]:
+    """``names`` cut into at most ``shards`` contiguous, near-equal parts."""
+    shards = max(1, min(shards, len(names)))
+    bounds = np.linspace(0, len(names), shards + 1).round().astype(int)
+    return [tuple(names[a:b]) for a, b in itertools.pairwise(bounds) if b > a]
+
+
+def run_shards(
+    tasks: Sequence[Any],
+    func: Callable[[Any], Any],
+    *,
+    jobs: int = 1,
+    scheduler: str | None = None,
+) -> Iterator[Any]:
+    """Results of ``func`` over ``tasks``, as they complete.
+
+    In this process when ``jobs <= 1`` and no scheduler, else in a process
+    pool of ``jobs`` workers, or on the Dask cluster at ``scheduler``.
+    """
+    if scheduler:
+        try:
+            from distributed import Client
+            from distributed import as_completed as dask_completed
+        except ImportError as err:
+            msg = "--scheduler needs dask[distributed] (pip install 'rliac[dist]')"
+            raise EvaluationError(msg) from err
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as err:
+            msg = f"cannot reach the Dask scheduler at {scheduler} ({err})"
+            raise EvaluationError(msg) from err
+        try:
+            dask_futures = client.map(func, list(tasks), pure=False)
+            for dask_future in dask_completed(dask_futures):
+                yield dask_future.result()
+        finally:
+            client.close()
+        return
+    if jobs <= 1:
+        for task in tasks:
+            yield func(task)
+        return
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(func, task) for task in tasks]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+# -- the job ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MethodEvaluation:
+    """The outcome for one method.
+
+    Attributes:
+        source: where its maps came from.
+        scores: metrics and curves.
+        frames_used: frames scored.
+        frames_missing: eval frames without a map.
+        frames_constant: frames whose map is constant.
+        results: the results record written to JSON.
+    """
+
+    source: MapSource
+    scores: SaliencyScores
+    frames_used: int
+    frames_missing: int
+    frames_constant: int
+    results: Results
+
+
+def split_names(dataset: Any, split: str) -> tuple[str, ...]:
+    """Frame names of ``split`` (``eval``: the dataset's eval split; ``all``: every frame)."""
+    if split == "all":
+        return tuple(dataset.names)
+    if split != "eval":
+        msg = f"Expected split 'eval' or 'all', but got {split!r}"
+        raise EvaluationError(msg)
+    names = tuple(n for n in dataset.names if n in set(dataset.eval_split))
+    if not names:
+        msg = f"{dataset.info.files[0]}: the dataset has no eval split; use --split all"
+        raise EvaluationError(msg)
+    return names
+
+
+def _missing_message(name: str, count: int, total: int, first: Sequence[str]) -> str:
+    shown = ", ".join(first)
+    return (
+        f"method {name}: no map for {count} of {total} eval frames (first: {shown}); "
+        "pass --allow-missing to score the others"
+    )
+
+
+def evaluate_saliency(
+    dataset_paths: Sequence[str | os.PathLike[str]],
+    sources: Sequence[MapSource],
+    *,
+    split: str = "eval",
+    annotations: str | os.PathLike[str] | None = None,
+    allow_missing: bool = False,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    beta2: float = DEFAULT_BETA2,
+    on_progress: Callable[[int], None] | None = None,
+) -> list[MethodEvaluation]:
+    """Score every source against the ground truth of ``split``.
+
+    Args:
+        dataset_paths: the dataset's files (base and layers); layer files of
+            ``layer`` sources are added.
+        sources: methods to score (names must be unique).
+        split: ``eval`` or ``all``.
+        annotations: an annotations file to use instead of ``/ground_truth/saliency``.
+        allow_missing: score methods that lack maps for some frames instead of failing.
+        jobs: worker processes (1 = this process).
+        scheduler: Dask scheduler address; overrides ``jobs``.
+        beta2: beta^2 of the F-measure.
+        on_progress: called with the number of frames of each finished shard.
+
+    Raises:
+        EvaluationError: missing maps (unless ``allow_missing``), NaN maps,
+            other aspect ratios, no ground truth, no eval split.
+    """
+    from rliac_data.reader import open_dataset
+
+    if not sources:
+        msg = "Expected at least one method (--method or --builtin), but got none"
+        raise EvaluationError(msg)
+    seen: set[str] = set()
+    for source in sources:
+        if source.name in seen:
+            msg = f"method name {source.name!r} given twice"
+            raise EvaluationError(msg)
+        seen.add(source.name)
+    paths = [str(p) for p in dataset_paths]
+    paths += [str(s.path) for s in sources if s.kind == "layer" and s.path is not None]
+    paths = list(dict.fromkeys(paths))
+    with open_dataset(paths) as ds:
+        names = split_names(ds, split)
+        info = ds.info
+        methods = {
+            s.name: method_class(s.name).for_dataset(ds, **s.params)
+            for s in sources
+            if s.kind == "builtin"
+        }
+        layer_topics = set(ds.topic_types())
+    for source in sources:
+        if source.kind == "layer":
+            topic = schema.SALIENCY_PREFIX + source.name
+            if topic not in layer_topics:
+                msg = f"method {source.name}: no topic {topic} in {', '.join(paths)}"
+                raise EvaluationError(msg)
+    gt_files = None if annotations is None else load_annotations(annotations)
+    if not allow_missing:
+        _check_folders(sources, names)
+    parallel = jobs > 1 or bool(scheduler)
+    workers = jobs if jobs > 1 else 2
+    chunks = shard_names(names, workers * 4) if parallel else [names]
+    tasks = [
+        ShardTask(
+            dataset_paths=tuple(paths),
+            names=chunk,
+            sources=tuple(sources),
+            methods=methods,
+            annotations=gt_files,
+            beta2=beta2,
+            sequential=not parallel,
+        )
+        for chunk in chunks
+    ]
+    total: ShardResult | None = None
+    if parallel:
+        parts: Iterable[ShardResult] = run_shards(
+            tasks, evaluate_shard, jobs=jobs, scheduler=scheduler
+        )
+    else:
+        try:
+            parts = [evaluate_shard(tasks[0], on_progress)]
+        finally:
+            _close_datasets()
+    for part in parts:
+        if total is None:
+            total = part
+        else:
+            total.frames += part.frames
+            total.no_gt += part.no_gt
+            total.no_gt_names = (total.no_gt_names + part.no_gt_names)[:SHOW_MISSING]
+            for key, state in part.states.items():
+                total.states[key].merge(state)
+        if on_progress is not None:
+            on_progress(part.frames if parallel else min(part.frames, 1))
+    assert total is not None
+    scored = total.frames - total.no_gt
+    if scored == 0:
+        where = "the annotations file" if annotations else schema.GT_SALIENCY.name
+        msg = f"no frame of the {split} split has ground truth in {where}"
+        raise EvaluationError(msg)
+    if total.no_gt and split == "eval":
+        warnings.warn(
+            f"{total.no_gt} eval frames have no ground truth and were skipped "
+            f"(first: {', '.join(total.no_gt_names)})",
+            SaliencyWarning,
+            stacklevel=2,
+        )
+    out = []
+    for source in sources:
+        state = total.states[source.name]
+        if state.missing and not allow_missing:
+            raise EvaluationError(
+                _missing_message(source.name, state.missing, scored, state.missing_names)
+            )
+        if state.metrics.frames == 0:
+            msg = f"method {source.name}: no map for any of the {scored} frames with ground truth"
+            raise EvaluationError(msg)
+        if state.constant:
+            warnings.warn(
+                f"method {source.name}: constant map on {state.constant} frames "
+                f"(first: {', '.join(state.constant_names)})",
+                SaliencyWarning,
+                stacklevel=2,
+            )
+        scores = state.metrics.compute()
+        params = {
+            "split": split,
+            "frames_in_split": len(names),
+            "annotations": None if annotations is None else str(annotations),
+            "allow_missing": allow_missing,
+            "beta2": beta2,
+            "resize": "INTER_LINEAR to the ground-truth size",
+            "source": source.describe(),
+        }
+        if source.kind == "builtin":
+            params["method"] = methods[source.name].get_params()
+        results = scores_to_results(
+            scores,
+            dataset=info.dataset_name,
+            method=source.name,
+            content_hash=info.content_hash,
+            parameters=params,
+            frames_missing=state.missing,
+            frames_constant=state.constant,
+        )
+        out.append(
+            MethodEvaluation(
+                source=source,
+                scores=scores,
+                frames_used=scores.frames,
+                frames_missing=state.missing,
+                frames_constant=state.constant,
+                results=results,
+            )
+        )
+    return out
+
+
+def _check_folders(sources: Sequence[MapSource], names: Sequence[str]) -> None:
+    """Fail early when a folder lacks maps of some frames."""
+    for source in sources:
+        if source.kind != "folder" or source.path is None:
+            continue
+        missing = [n for n in names if not map_path(source.path, n).is_file()]
+        if missing:
+            raise EvaluationError(
+                _missing_message(source.name, len(missing), len(names), missing[:SHOW_MISSING])
+            )
+
+
+def thin_curve(*columns: np.ndarray) -> np.ndarray:
+    """Indices of the points of a curve that are not collinear with their neighbours.
+
+    The first two columns are x and y; dropping collinear points changes
+    neither the drawn curve nor its trapezoid area.
+    """
+    x, y = columns[0], columns[1]
+    if len(x) <= 2:
+        return np.arange(len(x))
+    keep = np.ones(len(x), dtype=bool)
+    dx1, dy1 = x[1:-1] - x[:-2], y[1:-1] - y[:-2]
+    dx2, dy2 = x[2:] - x[1:-1], y[2:] - y[1:-1]
+    keep[1:-1] = np.abs(dx1 * dy2 - dy1 * dx2) > 1e-15
+    return np.flatnonzero(keep)
+
+
+def scores_to_results(
+    scores: SaliencyScores,
+    *,
+    dataset: str,
+    method: str,
+    content_hash: str,
+    parameters: Mapping[str, Any],
+    frames_missing: int = 0,
+    frames_constant: int = 0,
+) -> Results:
+    """The results record of a saliency evaluation."""
+    roc, pr = scores.roc, scores.pr
+    r = thin_curve(roc.fpr, roc.tpr)
+    p = thin_curve(pr.recall, pr.precision)
+    return Results(
+        task="saliency",
+        dataset=dataset,
+        method=method,
+        metrics={
+            "auc": scores.auc,
+            "mean_frame_auc": scores.mean_frame_auc,
+            "max_f": scores.f_measure.value,
+            "max_f_threshold": scores.f_measure.threshold,
+            "beta2": scores.f_measure.beta2,
+            "mae": scores.mae,
+            "frames_used": scores.frames,
+            "frames_missing": frames_missing,
+            "frames_constant": frames_constant,
+            "frames_single_class": scores.frames_single_class,
+            "positive_pixels": scores.positives,
+            "negative_pixels": scores.negatives,
+        },
+        curves={
+            "roc": {
+                "fpr": roc.fpr[r].tolist(),
+                "tpr": roc.tpr[r].tolist(),
+                "thresholds": roc.thresholds[r].tolist(),
+            },
+            "pr": {
+                "recall": pr.recall[p].tolist(),
+                "precision": pr.precision[p].tolist(),
+                "thresholds": pr.thresholds[p].tolist(),
+            },
+        },
+        provenance=Provenance(
+            dataset_content_hash=content_hash, tool_version=__version__, parameters=parameters
+        ),
+    )
+
+
+# -- outputs ---------------------------------------------------------------------------
+
+
+def results_filename(results: Results) -> str:
+    """``<task>_<dataset>_<method>.json`` with unsafe characters replaced."""
+    raw = f"{results.task}_{results.dataset}_{results.method}"
+    safe = "".join(c if c.isalnum() or c in "-_." else "-" for c in raw)
+    return f"{safe}.json"
+
+
+def write_roc_csv(evaluations: Sequence[MethodEvaluation], path: Path) -> Path:
+    """Long-format CSV: method, fpr, tpr, threshold (one row per curve point)."""
+    import pandas as pd
+
+    frames = []
+    for ev in evaluations:
+        roc = ev.results.curves["roc"]
+        frames.append(
+            pd.DataFrame(
+                {
+                    "method": ev.source.name,
+                    "fpr": roc["fpr"],
+                    "tpr": roc["tpr"],
+                    "threshold": roc["thresholds"],
+                }
+            )
+        )
+    pd.concat(frames, ignore_index=True).to_csv(path, index=False)
+    return path
+
+
+def plot_roc(evaluations: Sequence[MethodEvaluation], path: Path, *, title: str = "") -> Path:
+    """All ROC curves on one plot with the AUC in the legend (PNG, matplotlib Agg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5), dpi=150)
+    try:
+        ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", linewidth=0.8)
+        ranked = sorted(evaluations, key=lambda e: -np.nan_to_num(e.scores.auc, nan=-1.0))
+        for ev in ranked:
+            roc = ev.scores.roc
+            ax.plot(
+                roc.fpr, roc.tpr, linewidth=1.5, label=f"{ev.source.name} ({ev.scores.auc:.3f})"
+            )
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("False positive rate")
+        ax.set_ylabel("True positive rate")
+        if title:
+            ax.set_title(title)
+        ax.grid(True, linewidth=0.4, alpha=0.5)
+        ax.legend(loc="lower right", fontsize=8, title="method (AUC)", title_fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def write_outputs(evaluations: Sequence[MethodEvaluation], out_dir: Path) -> list[Path]:
+    """Results JSON per method, ``roc.csv`` and ``roc.png`` in ``out_dir`` (created)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = [ev.results.save(out_dir / results_filename(ev.results)) for ev in evaluations]
+    written.append(write_roc_csv(evaluations, out_dir / "roc.csv"))
+    title = evaluations[0].results.dataset if evaluations else ""
+    written.append(plot_roc(evaluations, out_dir / "roc.png", title=title))
+    return written
+
+
+def summary_table(evaluations: Sequence[MethodEvaluation]) -> Any:
+    """pandas DataFrame of the headline scores, best pooled AUC first."""
+    import pandas as pd
+
+    rows = [
+        {
+            "method": ev.source.name,
+            "AUC": ev.scores.auc,
+            "mean frame AUC": ev.scores.mean_frame_auc,
+            "max F": ev.scores.f_measure.value,
+            "F threshold": ev.scores.f_measure.threshold,
+            "MAE": ev.scores.mae,
+            "frames": ev.frames_used,
+            "missing": ev.frames_missing,
+        }
+        for ev in evaluations
+    ]
+    table = pd.DataFrame(rows)
+    return table.sort_values("AUC", ascending=False, ignore_index=True)
+
+
+# -- predict ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PredictTask:
+    """Frames for a worker to predict and write as PNGs."""
+
+    dataset_paths: tuple[str, ...]
+    names: tuple[str, ...]
+    method: SaliencyMethod
+    out_dir: Path
+    bits: int = 8
+    sequential: bool = False
+
+
+def to_png_array(smap: np.ndarray, bits: int = 8) -> np.ndarray:
+    """A map as uint8 (``bits=8``) or uint16 (16) for a PNG file; floats in [0, 1] scaled."""
+    smap = np.asarray(smap)
+    top = 255 if bits == 8 else 65535
+    dtype = np.uint8 if bits == 8 else np.uint16
+    codes, n_bins = to_codes(smap)
+    if n_bins - 1 == top:
+        return codes.astype(dtype)
+    return np.rint(codes.astype(np.float64) * (top / (n_bins - 1))).astype(dtype)
+
+
+def predict_shard(task: PredictTask) -> int:
+    """Predict and write the maps of ``task``; returns how many frames were written."""
+    import cv2
+
+    ds = _dataset(task.dataset_paths)
+    fields = tuple(task.method.fields)
+    frames = (
+        ds.iter_frames(fields, names=task.names)
+        if task.sequential
+        else (ds.read(n, fields) for n in task.names)
+    )
+    count = 0
+    for frame in frames:
+        smap = task.method.predict(frame)
+        where = f"frame {frame.name}, method {task.method.name}"
+        try:
+            image = to_png_array(smap, task.bits)
+        except EvaluationError as err:
+            raise EvaluationError(f"{where}: {err}") from err
+        path = map_path(task.out_dir, frame.name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not cv2.imwrite(str(path), image):
+            msg = f"{path}: could not write the map"
+            raise EvaluationError(msg)
+        count += 1
+    return count
+
+
+def predict_maps(
+    dataset_paths: Sequence[str | os.PathLike[str]],
+    method: str,
+    out_dir: str | os.PathLike[str],
+    *,
+    split: str = "eval",
+    jobs: int = 1,
+    bits: int = 8,
+    params: Mapping[str, Any] | None = None,
+    on_progress: Callable[[int], None] | None = None,
+) -> int:
+    """Write a registered method's maps as ``out_dir/<frame name>.png``; returns the count."""
+    from rliac_data.reader import open_dataset
+
+    if bits not in (8, 16):
+        msg = f"Expected 8 or 16 bits per map, but got {bits}"
+        raise EvaluationError(msg)
+    paths = [str(p) for p in dataset_paths]
+    with open_dataset(paths) as ds:
+        names = split_names(ds, split)
+        instance = method_class(method).for_dataset(ds, **dict(params or {}))
+    target = Path(out_dir)
+    target.mkdir(parents=True, exist_ok=True)
+    parallel = jobs > 1
+    chunks = shard_names(names, jobs * 4) if parallel else [names]
+    tasks = [
+        PredictTask(tuple(paths), chunk, instance, target, bits, sequential=not parallel)
+        for chunk in chunks
+    ]
+    total = 0
+    try:
+        for count in run_shards(tasks, predict_shard, jobs=jobs):
+            total += count
+            if on_progress is not None:
+                on_progress(count)
+    finally:
+        _close_datasets()
+    return total
+
+
+__all__ = [
+    "MapSource",
+    "MethodEvaluation",
+    "SaliencyWarning",
+    "builtin_sources",
+    "evaluate_saliency",
+    "fit_to",
+    "gt_labels",
+    "load_annotations",
+    "map_path",
+    "parse_method_spec",
+    "plot_roc",
+    "predict_maps",
+    "read_map_png",
+    "run_shards",
+    "scores_to_results",
+    "shard_names",
+    "split_names",
+    "summary_table",
+    "thin_curve",
+    "write_outputs",
+    "write_roc_csv",
+]
