@@ -28,7 +28,7 @@ generator's pose.
 Beside the bag: ``manifest.json`` (frame names as the converter gives them,
 ``<bag stem>/<bag stem>_<n>`` for the n-th rgb message, stamps, poses,
 digests, boxes, areas, eval split) and ``ground_truth/<bag stem>/<bag
-stem>_<n>.png``: the saliency mask of each frame (mono8 255/0/128), as the
+stem>_<n>_gt.png``: the saliency mask of each frame (mono8 255/0/128), as the
 hand-labelled frames of the real release sit beside its bag.
 """
 
@@ -359,7 +359,7 @@ def _events(
         name = f"{stem}/{stem}_{n}"
         gt_file = None
         if frame.gt_saliency is not None:
-            gt_path = gt_dir / f"{stem}_{n}.png"
+            gt_path = gt_dir / f"{stem}_{n}_gt.png"
             if not cv2.imwrite(str(gt_path), frame.gt_saliency):
                 msg = f"Cannot write the ground-truth mask {gt_path}"
                 raise DatasetError(msg)

@@ -1,0 +1,791 @@
+"""Robot ROS bags (ROS 1 ``.bag`` files, ROS 2 bag folders) into the unified schema.
+
+Read through rosbags' ``AnyReader``. A TOML profile (default
+``profiles/ensta.toml``) names the topics and frames; each frame of the
+output is one rgb message plus the depth message nearest in header stamp
+within the pairing tolerance (:class:`rliac_data.pairing.StreamPairer`); its
+pose is ``map -> camera`` from the tf buffer at the rgb stamp
+(:class:`rliac_data.tf.TfBuffer`), or ``/slam_out_pose`` composed with the
+static chain when tf does not connect the two. The bag is read once:
+frames wait in a short queue until tf has passed their stamp.
+
+Frame names are ``<bag stem>/<bag stem>_<n>`` for the n-th rgb message of
+the bag (0-based, before subsampling), so names are stable whatever
+``--every`` / ``--rate`` keep. ``/map`` grids are kept once per
+``map.keep_every_s`` plus the last one. A ``manifest.json`` beside the bag
+(the labels sidecar the generator writes, see
+:mod:`rliac_data.synth.formats.ensta_rosbag`) provides the eval split, areas,
+ground-truth masks and boxes of the frames it names.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import tomllib
+from collections import deque
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rliac_data import images
+from rliac_data.camera import Camera
+from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.frame import Frame
+from rliac_data.grid import OccupancyGrid
+from rliac_data.messages import camera_from_info, grid_from_msg, pose_matrix
+from rliac_data.pairing import Pair, StreamPairer
+from rliac_data.progress import progress
+from rliac_data.tf import TfBuffer, TfLookupError, normalize_frame
+from rliac_data.writer import DatasetWriter
+
+from ._options import ConversionSummary, ConvertOptions, Skipped, SourceInfo
+
+CONVERTER_NAME = "rliac rosbag"
+DEFAULT_PROFILE = "ensta.toml"
+
+IMAGE_TYPE = "sensor_msgs/msg/Image"
+COMPRESSED_TYPE = "sensor_msgs/msg/CompressedImage"
+TF_TYPES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
+RGB_ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8", "mono8", "8UC1")
+DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
+
+#: Frames waiting for tf beyond this many are decided with what tf has.
+MAX_PENDING_FRAMES = 64
+
+_REINDEX_HINT = (
+    "it is corrupt, truncated or was not closed properly (unindexed). Reindex a ROS 1 "
+    "bag with `rosbag reindex {name}` (it writes the fixed bag and keeps a .orig.bag "
+    "backup), a ROS 2 bag with `ros2 bag reindex {name}`, then convert again"
+)
+
+
+@dataclass(frozen=True)
+class BagProfile:
+    """Topic and frame names of a robot, from a TOML profile.
+
+    Attributes:
+        name: dataset name ("" = the bag's stem).
+        source_format: ``source_format`` metadata value.
+        rgb, depth, camera_info, tf, tf_static, map, slam_pose: candidate
+            topics, first one present wins.
+        map_frame, base_frame: tf frame names of the map and of the robot base.
+        camera_frame: rgb optical frame ("" = camera_info's / the images' frame_id).
+        float_scale_m: metres per unit of 32FC1 depth.
+        uint16_scale_mm: millimetres per unit of 16UC1 depth.
+        tolerance_ms: rgb/depth pairing tolerance (ms).
+        tf_extrapolation_ms: how far (ms) a pose lookup may pass the tf samples.
+        map_keep_every_s: keep one /map per this period (s), 0 = only the last.
+        fx, fy, cx, cy: intrinsics (px) when the bag has no camera_info (0 = Kinect).
+    """
+
+    name: str = ""
+    source_format: str = "ensta-rosbag"
+    rgb: tuple[str, ...] = ("/camera/rgb/image_color",)
+    depth: tuple[str, ...] = ("/camera/depth_registered/image_raw",)
+    camera_info: tuple[str, ...] = ("/camera/rgb/camera_info",)
+    tf: tuple[str, ...] = ("/tf",)
+    tf_static: tuple[str, ...] = ("/tf_static",)
+    map: tuple[str, ...] = ("/map",)
+    slam_pose: tuple[str, ...] = ("/slam_out_pose",)
+    map_frame: str = "map"
+    base_frame: str = "base_link"
+    camera_frame: str = ""
+    float_scale_m: float = 1.0
+    uint16_scale_mm: float = 1.0
+    tolerance_ms: float = 20.0
+    tf_extrapolation_ms: float = 0.0
+    map_keep_every_s: float = 10.0
+    fx: float = 0.0
+    fy: float = 0.0
+    cx: float = 0.0
+    cy: float = 0.0
+
+    @property
+    def tolerance_ns(self) -> int:
+        """Pairing tolerance (ns)."""
+        return round(self.tolerance_ms * 1e6)
+
+
+_PROFILE_KEYS: dict[str, dict[str, str]] = {
+    "dataset": {"name": "name", "source_format": "source_format"},
+    "topics": {
+        k: k for k in ("rgb", "depth", "camera_info", "tf", "tf_static", "map", "slam_pose")
+    },
+    "frames": {"map": "map_frame", "base": "base_frame", "camera": "camera_frame"},
+    "depth": {"float_scale_m": "float_scale_m", "uint16_scale_mm": "uint16_scale_mm"},
+    "pairing": {"tolerance_ms": "tolerance_ms", "tf_extrapolation_ms": "tf_extrapolation_ms"},
+    "map": {"keep_every_s": "map_keep_every_s"},
+    "camera": {"fx": "fx", "fy": "fy", "cx": "cx", "cy": "cy"},
+}
+
+
+def load_profile(path: Path | None = None) -> BagProfile:
+    """The profile in TOML file ``path`` (None = the default ENSTA profile).
+
+    Keys missing from the file keep the default profile's values.
+    """
+    try:
+        if path is None:
+            text = (resources.files(__package__) / "profiles" / DEFAULT_PROFILE).read_text("utf-8")
+            where = f"profiles/{DEFAULT_PROFILE}"
+        else:
+            text, where = Path(path).read_text("utf-8"), str(path)
+        doc = tomllib.loads(text)
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        msg = f"Cannot read the bag profile {path}: {err}"
+        raise ConversionError(msg) from err
+    base = load_profile() if path is not None else BagProfile()
+    values: dict[str, Any] = {}
+    for section, table in doc.items():
+        keys = _PROFILE_KEYS.get(section)
+        if keys is None or not isinstance(table, dict):
+            msg = (
+                f"{where}: unknown section [{section}]; expected one of {', '.join(_PROFILE_KEYS)}"
+            )
+            raise ConversionError(msg)
+        for key, value in table.items():
+            if key not in keys:
+                msg = f"{where}: unknown key {key!r} in [{section}]; expected {', '.join(keys)}"
+                raise ConversionError(msg)
+            attr = keys[key]
+            if section == "topics":
+                value = (value,) if isinstance(value, str) else tuple(str(v) for v in value)
+            elif isinstance(getattr(base, attr), float):
+                value = float(value)
+            values[attr] = value
+    return replace(base, **values)
+
+
+# -- opening ---------------------------------------------------------------------------
+
+
+def bag_paths(source: Path) -> list[Path]:
+    """The rosbags paths of ``source``: a ``.bag`` file, ROS 1 split bags in a
+    folder, or a ROS 2 bag folder (with ``metadata.yaml``)."""
+    source = Path(source)
+    if source.is_file():
+        return [source]
+    if source.is_dir():
+        if (source / "metadata.yaml").is_file():
+            return [source]
+        bags = sorted(source.glob("*.bag"))
+        if bags:
+            return bags
+    if not source.exists():
+        msg = f"{source}: no such file or folder"
+        raise ConversionError(msg)
+    msg = f"{source}: expected a ROS 1 .bag file or a ROS 2 bag folder (with metadata.yaml)"
+    raise ConversionError(msg)
+
+
+def _bag_error(source: Path, err: BaseException) -> ConversionError:
+    detail = " ".join(str(a) for a in err.args) or type(err).__name__
+    msg = f"{source}: cannot read the bag ({detail}); " + _REINDEX_HINT.format(name=source.name)
+    return ConversionError(msg)
+
+
+def _reader_errors() -> tuple[type[BaseException], ...]:
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Reader1Error
+    from rosbags.rosbag2 import ReaderError as Reader2Error
+
+    return (AnyReaderError, Reader1Error, Reader2Error, OSError, EOFError, struct.error)
+
+
+def open_bag(source: Path) -> Any:
+    """An open rosbags ``AnyReader`` of ``source`` (close it), with clear errors."""
+    from rosbags.highlevel import AnyReader
+
+    paths = bag_paths(source)
+    if paths[0].suffix == ".bag":
+        for p in paths:
+            with p.open("rb") as f:
+                if f.read(13) != b"#ROSBAG V2.0\n":
+                    msg = f"{p}: not a ROS 1 bag (it does not start with '#ROSBAG V2.0')"
+                    raise ConversionError(msg)
+    try:
+        reader = AnyReader(paths)
+        reader.open()
+    except _reader_errors() as err:
+        raise _bag_error(source, err) from err
+    return reader
+
+
+def detect(source: Path) -> str | None:
+    """One line saying what bag ``source`` is, or None if it is no bag."""
+    source = Path(source)
+    if source.is_file() and source.suffix == ".bag":
+        with source.open("rb") as f:
+            if f.read(13) == b"#ROSBAG V2.0\n":
+                return f"ROS 1 bag {source.name} ({source.stat().st_size / 2**20:.1f} MiB)"
+        return None
+    if source.is_dir():
+        if (source / "metadata.yaml").is_file():
+            return f"ROS 2 bag folder {source.name}"
+        bags = sorted(source.glob("*.bag"))
+        if bags:
+            return f"{len(bags)} ROS 1 bag(s) in {source.name}"
+    return None
+
+
+# -- topics ---------------------------------------------------------------------------
+
+
+@dataclass
+class _Topics:
+    """The connections chosen for each role."""
+
+    rgb: list[Any] = field(default_factory=list)
+    depth: list[Any] = field(default_factory=list)
+    camera_info: list[Any] = field(default_factory=list)
+    tf: list[Any] = field(default_factory=list)
+    tf_static: list[Any] = field(default_factory=list)
+    map: list[Any] = field(default_factory=list)
+    slam_pose: list[Any] = field(default_factory=list)
+    names: dict[str, str] = field(default_factory=dict)
+
+    def all(self) -> list[Any]:
+        return [
+            *self.rgb,
+            *self.depth,
+            *self.camera_info,
+            *self.tf,
+            *self.tf_static,
+            *self.map,
+            *self.slam_pose,
+        ]
+
+
+def _bag_topics(reader: Any) -> str:
+    return ", ".join(
+        f"{c.topic} ({c.msgtype})" for c in sorted(reader.connections, key=lambda c: c.topic)
+    )
+
+
+def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
+    """Pick the connections of each role; rgb and depth are required."""
+    by_topic: dict[str, list[Any]] = {}
+    for conn in reader.connections:
+        by_topic.setdefault(conn.topic, []).append(conn)
+    chosen = _Topics()
+    expected = {
+        "rgb": (IMAGE_TYPE, COMPRESSED_TYPE),
+        "depth": (IMAGE_TYPE, COMPRESSED_TYPE),
+        "camera_info": ("sensor_msgs/msg/CameraInfo",),
+        "tf": TF_TYPES,
+        "tf_static": TF_TYPES,
+        "map": ("nav_msgs/msg/OccupancyGrid",),
+        "slam_pose": ("geometry_msgs/msg/PoseStamped",),
+    }
+    for role, types in expected.items():
+        for topic in getattr(profile, role):
+            conns = [c for c in by_topic.get(topic, []) if c.msgtype in types]
+            if conns:
+                setattr(chosen, role, conns)
+                chosen.names[role] = topic
+                break
+            if topic in by_topic:
+                got = by_topic[topic][0].msgtype
+                msg = f"{source}: topic {topic} has type {got}; expected {' or '.join(types)}"
+                raise ConversionError(msg)
+    for role in ("rgb", "depth"):
+        if role not in chosen.names:
+            looked = ", ".join(getattr(profile, role))
+            msg = (
+                f"{source}: no {role} topic (looked for {looked}); the bag has: "
+                f"{_bag_topics(reader) or 'no topics'}. Name the right topic in a profile "
+                "(copy converters/profiles/ensta.toml) and pass --profile"
+            )
+            raise ConversionError(msg)
+    return chosen
+
+
+def _header_stamp_ns(raw: bytes | memoryview, is2: bool) -> int:
+    """Header stamp (ns) of a message whose first field is a std_msgs/Header."""
+    if is2:  # 4-byte CDR encapsulation, then int32 sec, uint32 nanosec
+        sec, nsec = struct.unpack_from("<iI", raw, 4)
+    else:  # uint32 seq, uint32 sec, uint32 nsec
+        sec, nsec = struct.unpack_from("<II", raw, 4)
+    return int(sec) * 1_000_000_000 + int(nsec)
+
+
+# -- probing ---------------------------------------------------------------------------
+
+
+def _first(reader: Any, conns: Sequence[Any]) -> Any | None:
+    for conn, _, raw in reader.messages(connections=list(conns)):
+        return reader.deserialize(raw, conn.msgtype)
+    return None
+
+
+def _static_buffer(reader: Any, topics: _Topics) -> TfBuffer:
+    buffer = TfBuffer()
+    if topics.tf_static:
+        for conn, _, raw in reader.messages(connections=topics.tf_static):
+            buffer.add_message(reader.deserialize(raw, conn.msgtype), static=True)
+    return buffer
+
+
+def _camera(reader: Any, topics: _Topics, profile: BagProfile, source: Path) -> Camera:
+    info = _first(reader, topics.camera_info) if topics.camera_info else None
+    if info is not None:
+        camera = camera_from_info(info)
+    else:
+        image = _first(reader, topics.rgb)
+        if image is None:
+            msg = f"{source}: the rgb topic {topics.names['rgb']} has no messages"
+            raise ConversionError(msg)
+        size = _image_size(image)
+        kinect = Camera.kinect(*size)
+        camera = Camera(
+            width=size[0],
+            height=size[1],
+            fx=profile.fx or kinect.fx,
+            fy=profile.fy or kinect.fy,
+            cx=profile.cx or kinect.cx,
+            cy=profile.cy or kinect.cy,
+            frame_id=image.header.frame_id or "camera_rgb_optical_frame",
+        )
+    frame_id = normalize_frame(profile.camera_frame or camera.frame_id)
+    return replace(camera, frame_id=frame_id or "camera_rgb_optical_frame")
+
+
+def _image_size(msg: Any) -> tuple[int, int]:
+    if hasattr(msg, "width"):
+        return int(msg.width), int(msg.height)
+    return images.compressed_rgb_array(msg).shape[1::-1]
+
+
+def probe(source: Path, options: ConvertOptions) -> SourceInfo:
+    """Camera, mounting and names of bag ``source`` (reads camera_info and /tf_static)."""
+    source = Path(source)
+    profile = load_profile(options.profile)
+    reader = open_bag(source)
+    try:
+        topics = _select(reader, profile, source)
+        camera = _camera(reader, topics, profile, source)
+        static = _static_buffer(reader, topics)
+        base = normalize_frame(profile.base_frame)
+        base_to_camera = None
+        if static.can_transform(base, camera.frame_id) and base in static.frames:
+            base_to_camera = static.lookup(base, camera.frame_id, 0)
+        has_poses = bool(topics.tf or topics.slam_pose)
+        count = sum(c.msgcount for c in topics.rgb)
+        kind = "ROS 2 bag" if reader.is2 else "ROS 1 bag"
+    except _reader_errors() as err:
+        raise _bag_error(source, err) from err
+    finally:
+        reader.close()
+    return SourceInfo(
+        dataset_name=profile.name or _stem(source),
+        camera=camera,
+        source_format=profile.source_format,
+        converter=CONVERTER_NAME,
+        poses="measured" if has_poses else "none",
+        base_to_camera=base_to_camera,
+        description=(
+            f"{kind} with {count} rgb frames on {topics.names['rgb']}, depth on "
+            f"{topics.names['depth']}, {camera.width}x{camera.height}"
+        ),
+    )
+
+
+def _stem(source: Path) -> str:
+    source = Path(source)
+    return source.stem if source.is_file() else source.name
+
+
+# -- labels sidecar --------------------------------------------------------------------
+
+
+def _sidecar(source: Path) -> dict[str, Any] | None:
+    """The generator's manifest beside the bag, if it describes this bag."""
+    from rliac_data.synth.formats._manifest import manifest_path, read_manifest
+
+    path = manifest_path(source)
+    if not path.is_file():
+        return None
+    try:
+        doc = read_manifest(path)
+    except DatasetError:
+        return None
+    if doc.get("format") != "ensta-rosbag" or doc.get("output") != Path(source).name:
+        return None
+    return doc
+
+
+@dataclass
+class _Labels:
+    root: Path
+    frames: dict[str, dict[str, Any]]
+    eval_split: tuple[str, ...]
+    areas: tuple[str, ...]
+    regions: Any
+
+    @classmethod
+    def of(cls, source: Path) -> _Labels | None:
+        doc = _sidecar(source)
+        if doc is None:
+            return None
+        building = doc.get("building") or {}
+        areas = building.get("areas") or ()
+        return cls(
+            root=Path(source).parent if Path(source).is_file() else Path(source),
+            frames={f["name"]: f for f in doc.get("frames", [])},
+            eval_split=tuple(doc.get("eval_split") or ()),
+            areas=tuple(a if isinstance(a, str) else str(a.get("name", a)) for a in areas),
+            regions=building.get("regions"),
+        )
+
+    def apply(self, frame: Frame) -> Frame:
+        import cv2
+
+        from rliac_data.synth.formats._manifest import box_from_json
+
+        entry = self.frames.get(frame.name)
+        if entry is None:
+            return frame
+        gt = None
+        if entry.get("gt_file"):
+            path = self.root / entry["gt_file"]
+            gt = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+            if gt is None:
+                msg = f"{path}: cannot read the ground-truth mask of frame {frame.name}"
+                raise ConversionError(msg)
+        boxes = tuple(box_from_json(b) for b in entry.get("boxes", ()))
+        return replace(frame, gt_saliency=gt, gt_boxes=boxes, area=entry.get("area"))
+
+
+# -- conversion ------------------------------------------------------------------------
+
+
+@dataclass
+class _Candidate:
+    """An rgb message with its depth partner, waiting to become a frame."""
+
+    index: int
+    pair: Pair[tuple[Any, bytes], tuple[Any, bytes]]
+
+
+class _BagStream:
+    """Reads the bag once: tf, poses and maps into buffers; rgb/depth pairs out."""
+
+    def __init__(self, reader: Any, topics: _Topics, profile: BagProfile) -> None:
+        self.reader, self.topics, self.profile = reader, topics, profile
+        extrapolation = round(profile.tf_extrapolation_ms * 1e6)
+        self.tf = TfBuffer(max_extrapolation_ns=extrapolation)
+        self.fallback = TfBuffer(max_extrapolation_ns=extrapolation)
+        self.pairer: StreamPairer[tuple[Any, bytes], tuple[Any, bytes]] = StreamPairer(
+            profile.tolerance_ns
+        )
+        self.maps: list[OccupancyGrid] = []
+        self.maps_seen = 0
+        self.last_map: OccupancyGrid | None = None
+        self.rgb_count = 0
+        self.roles = {id(c): role for role in topics.names for c in getattr(topics, role)}
+
+    def _pose_horizon(self) -> int | None:
+        stamps = [s for s in (self.tf.latest_stamp_ns(), self.fallback.latest_stamp_ns()) if s]
+        return max(stamps) if stamps else None
+
+    def _keep_map(self, grid: OccupancyGrid) -> None:
+        self.maps_seen += 1
+        self.last_map = grid
+        period = round(self.profile.map_keep_every_s * 1e9)
+        if period <= 0:
+            return
+        if not self.maps or grid.stamp_ns - self.maps[-1].stamp_ns >= period:
+            self.maps.append(grid)
+
+    def candidates(self) -> Iterator[_Candidate]:
+        """Pairs in rgb order, each once tf covers its stamp (or the bag ended)."""
+        reader, is2 = self.reader, bool(self.reader.is2)
+        pending: deque[_Candidate] = deque()
+        indices: deque[int] = deque()
+        base = normalize_frame(self.profile.base_frame)
+        map_frame = normalize_frame(self.profile.map_frame)
+        for conn, _, raw in reader.messages(connections=self.topics.all()):
+            role = self.roles[id(conn)]
+            decided: list[Pair[tuple[Any, bytes], tuple[Any, bytes]]] = []
+            if role == "rgb":
+                indices.append(self.rgb_count)
+                self.rgb_count += 1
+                decided = self.pairer.add_left(_header_stamp_ns(raw, is2), (conn, raw))
+            elif role == "depth":
+                decided = self.pairer.add_right(_header_stamp_ns(raw, is2), (conn, raw))
+            elif role in ("tf", "tf_static"):
+                msg = reader.deserialize(raw, conn.msgtype)
+                self.tf.add_message(msg, static=role == "tf_static")
+                if role == "tf_static":
+                    self.fallback.add_message(msg, static=True)
+            elif role == "slam_pose":
+                msg = reader.deserialize(raw, conn.msgtype)
+                stamp = _header_stamp_ns(raw, is2)
+                parent = normalize_frame(msg.header.frame_id) or map_frame
+                self.fallback.add_transform(parent, base, stamp, pose_matrix(msg.pose))
+            elif role == "map":
+                self._keep_map(grid_from_msg(reader.deserialize(raw, conn.msgtype)))
+            for pair in decided:
+                pending.append(_Candidate(indices.popleft(), pair))
+            horizon = self._pose_horizon()
+            while pending and (
+                len(pending) > MAX_PENDING_FRAMES
+                or (horizon is not None and pending[0].pair.left_ns <= horizon)
+            ):
+                yield pending.popleft()
+        for pair in self.pairer.finish():
+            pending.append(_Candidate(indices.popleft(), pair))
+        yield from pending
+
+    def pose(self, camera_frame: str, stamp_ns: int) -> np.ndarray:
+        """``T_map_camera`` at ``stamp_ns``: tf chain first, then slam pose + static chain."""
+        map_frame = self.profile.map_frame
+        if self.tf.can_transform(map_frame, camera_frame):
+            try:
+                return self.tf.lookup(map_frame, camera_frame, stamp_ns)
+            except TfLookupError:
+                if not self.fallback.can_transform(map_frame, camera_frame):
+                    raise
+        return self.fallback.lookup(map_frame, camera_frame, stamp_ns)
+
+
+def _decode_rgb(msg: Any, msgtype: str, topic: str, name: str) -> np.ndarray:
+    if msgtype == COMPRESSED_TYPE:
+        fmt = str(msg.format).lower()
+        if not any(c in fmt for c in ("jpeg", "jpg", "png")):
+            error = f"frame {name}: unknown CompressedImage format {msg.format!r} on {topic}; expected jpeg or png"
+            raise ConversionError(error)
+        return images.compressed_rgb_array(msg)
+    if msg.encoding not in RGB_ENCODINGS:
+        error = (
+            f"frame {name}: unknown rgb encoding {msg.encoding!r} on {topic}; expected one of "
+            f"{', '.join(RGB_ENCODINGS)}"
+        )
+        raise ConversionError(error)
+    return images.rgb_array(msg)
+
+
+def _decode_depth(msg: Any, msgtype: str, topic: str, name: str, profile: BagProfile) -> np.ndarray:
+    if msgtype == COMPRESSED_TYPE:
+        fmt = str(msg.format)
+        if "compressedDepth" not in fmt or not fmt.strip().startswith(("16UC1", "mono16")):
+            error = f"frame {name}: unknown depth format {fmt!r} on {topic}; expected '16UC1; compressedDepth'"
+            raise ConversionError(error)
+        depth = images.compressed_depth_mm_array(msg)
+    else:
+        if msg.encoding not in DEPTH_ENCODINGS:
+            error = (
+                f"frame {name}: unknown depth encoding {msg.encoding!r} on {topic}; expected one "
+                f"of {', '.join(DEPTH_ENCODINGS)}"
+            )
+            raise ConversionError(error)
+        depth = images.depth_mm_array(msg, scale_m=profile.float_scale_m)
+        if msg.encoding == "32FC1":
+            return depth
+    if profile.uint16_scale_mm != 1.0:
+        mm = np.rint(depth.astype(np.float64) * profile.uint16_scale_mm)
+        depth = np.clip(mm, 0, 65535).astype(np.uint16)
+    return depth
+
+
+class _Converter:
+    """State of one bag conversion."""
+
+    def __init__(self, source: Path, writer: DatasetWriter, options: ConvertOptions) -> None:
+        self.source, self.writer, self.options = source, writer, options
+        self.profile = load_profile(options.profile)
+        self.stem = _stem(source)
+        self.skipped: list[Skipped] = []
+        self.subsampled = 0
+        self.written: list[str] = []
+        self.maps_written: set[int] = set()
+        self.end_stamp = 0  # newest stamp given to the writer (ns)
+
+    def skip(self, name: str, reason: str, detail: str = "") -> None:
+        if self.options.strict:
+            msg = f"{self.source}: frame {name}: {reason}" + (f" ({detail})" if detail else "")
+            msg += "; without --strict such frames are skipped"
+            raise ConversionError(msg)
+        self.skipped.append(Skipped(name, reason, detail))
+
+    def _write_maps_until(self, maps: list[OccupancyGrid], stamp_ns: int) -> None:
+        for i, grid in enumerate(maps):
+            if i not in self.maps_written and grid.stamp_ns <= stamp_ns:
+                self.writer.write_map(grid)
+                self.maps_written.add(i)
+                self.end_stamp = max(self.end_stamp, grid.stamp_ns)
+
+    def run(self) -> ConversionSummary:
+        reader = open_bag(self.source)
+        try:
+            return self._run(reader)
+        except _reader_errors() as err:
+            raise _bag_error(self.source, err) from err
+        finally:
+            reader.close()
+
+    def _run(self, reader: Any) -> ConversionSummary:
+        profile, writer, options = self.profile, self.writer, self.options
+        topics = _select(reader, profile, self.source)
+        stream = _BagStream(reader, topics, profile)
+        labels = _Labels.of(self.source)
+        camera = writer.camera
+        has_poses = bool(topics.tf or topics.slam_pose)
+        subsampler = options.subsampler()
+        last_stamp: int | None = None
+        tol_ms = f"{profile.tolerance_ms:g} ms"
+        total = sum(c.msgcount for c in topics.rgb)
+        for cand in progress(stream.candidates(), total=total, desc="convert", quiet=options.quiet):
+            name = f"{self.stem}/{self.stem}_{cand.index}"
+            pair = cand.pair
+            stamp = pair.left_ns
+            if pair.right is None:
+                self.skip(name, f"no depth within {tol_ms}", f"rgb at {stamp} ns")
+                continue
+            if last_stamp is not None and stamp < last_stamp:
+                self.skip(name, "rgb stamp out of order", f"{stamp} ns after {last_stamp} ns")
+                continue
+            if not subsampler.keep(stamp):
+                self.subsampled += 1
+                continue
+            pose = None
+            if has_poses:
+                try:
+                    pose = stream.pose(camera.frame_id, stamp)
+                except TfLookupError as err:
+                    self.skip(name, "no pose at the rgb stamp", str(err))
+                    continue
+            frame = self._decode(name, stamp, pair, reader, topics, pose)
+            if frame is None:
+                continue
+            if labels is not None:
+                frame = labels.apply(frame)
+            self._write_maps_until(stream.maps, stamp)
+            writer.write_frame(frame)
+            self.written.append(name)
+            last_stamp = self.end_stamp = stamp
+        return self._finish(stream, labels)
+
+    def _decode(
+        self,
+        name: str,
+        stamp: int,
+        pair: Pair[tuple[Any, bytes], tuple[Any, bytes]],
+        reader: Any,
+        topics: _Topics,
+        pose: np.ndarray | None,
+    ) -> Frame | None:
+        (rgb_conn, rgb_raw), right = pair.left, pair.right
+        assert right is not None
+        depth_conn, depth_raw = right
+        try:
+            rgb_msg = reader.deserialize(rgb_raw, rgb_conn.msgtype)
+            rgb = _decode_rgb(rgb_msg, rgb_conn.msgtype, rgb_conn.topic, name)
+        except DatasetError as err:
+            self.skip(name, "unreadable rgb", str(err))
+            return None
+        except _reader_errors() as err:
+            self.skip(name, "unreadable rgb", f"{type(err).__name__}: {err}")
+            return None
+        try:
+            depth_msg = reader.deserialize(depth_raw, depth_conn.msgtype)
+            depth = _decode_depth(
+                depth_msg, depth_conn.msgtype, depth_conn.topic, name, self.profile
+            )
+        except DatasetError as err:
+            self.skip(name, "unreadable depth", str(err))
+            return None
+        except _reader_errors() as err:
+            self.skip(name, "unreadable depth", f"{type(err).__name__}: {err}")
+            return None
+        camera = self.writer.camera
+        if rgb.shape[:2] != depth.shape or rgb.shape[:2] != (camera.height, camera.width):
+            msg = (
+                f"{self.source}: frame {name}: rgb is {rgb.shape[1]}x{rgb.shape[0]} "
+                f"({rgb_conn.topic}), depth is {depth.shape[1]}x{depth.shape[0]} "
+                f"({depth_conn.topic}), camera_info says {camera.width}x{camera.height}; "
+                "depth must be registered to rgb (use the depth_registered topic in the profile)"
+            )
+            raise ConversionError(msg)
+        return Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, pose_map_camera=pose)
+
+    def _finish(self, stream: _BagStream, labels: _Labels | None) -> ConversionSummary:
+        writer = self.writer
+        to_write = [g for i, g in enumerate(stream.maps) if i not in self.maps_written]
+        last = stream.last_map
+        if last is not None and not (stream.maps and last is stream.maps[-1]):
+            to_write.append(last)  # the last grid is always kept
+        end = self.end_stamp
+        for grid in to_write:
+            # The writer needs stamps in order: a grid older than the last frame moves up.
+            stamp = max(grid.stamp_ns, end)
+            writer.write_map(replace(grid, stamp_ns=stamp) if stamp != grid.stamp_ns else grid)
+            end = stamp
+        kept = len(self.maps_written) + len(to_write)
+        notes: list[str] = []
+        unmatched_depth = len(stream.pairer.dropped_right)
+        if unmatched_depth:
+            notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
+        notes.append(f"/map grids: {stream.maps_seen} in the bag, {kept} kept")
+        split = self.options.eval_split
+        if split is None and labels is not None:
+            split = labels.eval_split
+            notes.append("eval split, areas and ground truth from the manifest beside the bag")
+        if split:
+            written = set(self.written)
+            missing = [n for n in split if n not in written]
+            writer.set_eval_split([n for n in split if n in written])
+            notes.append(f"eval split: {len(split) - len(missing)} frames")
+            if missing:
+                notes.append(f"eval-split names not written: {len(missing)} (e.g. {missing[0]})")
+        if labels is not None:
+            writer.set_areas(labels.areas)
+            if labels.regions is not None:
+                writer.add_metadata("rliac.regions", {"json": json.dumps(labels.regions)})
+        return ConversionSummary(
+            source=self.source,
+            source_format="ensta",
+            frames_written=len(self.written),
+            skipped=tuple(self.skipped),
+            subsampled=self.subsampled,
+            notes=tuple(notes),
+        )
+
+
+def convert(source: Path, writer: Any, options: ConvertOptions) -> ConversionSummary:
+    """Convert bag ``source`` into ``writer``.
+
+    Args:
+        source: a ``.bag`` file, a folder of split ``.bag`` files or a ROS 2 bag folder.
+        writer: an open :class:`~rliac_data.writer.DatasetWriter` (its camera must
+            match the bag's), or a callable that opens one from the keyword
+            arguments of :meth:`SourceInfo.writer_kwargs` (what ``rliac-data
+            convert`` passes: the camera is known only once the bag is read).
+        options: the user's options.
+
+    Raises:
+        ConversionError: missing topic, unknown encoding, rgb/depth size
+            mismatch, corrupt or unindexed bag, or (with ``options.strict``)
+            an unreadable frame.
+    """
+    source = Path(source)
+    if callable(writer) and not hasattr(writer, "write_frame"):
+        writer = writer(**probe(source, options).writer_kwargs())
+    return _Converter(source, writer, options).run()
+
+
+__all__ = [
+    "CONVERTER_NAME",
+    "BagProfile",
+    "bag_paths",
+    "convert",
+    "detect",
+    "load_profile",
+    "open_bag",
+    "probe",
+]

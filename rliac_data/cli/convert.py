@@ -1,0 +1,92 @@
+"""``rliac-data convert``: a source dataset into one unified MCAP file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from rliac_data.cli import main
+from rliac_data.cli._base import quiet_option
+
+_FORMATS = ("auto", "ensta", "washington", "ciptadi", "rliac-folder")
+
+
+@main.command()
+@click.argument("source", type=click.Path(path_type=Path))
+@click.argument("out", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--from",
+    "source_format",
+    type=click.Choice(_FORMATS),
+    default="auto",
+    show_default=True,
+    help="Source format; auto recognises the layout and says what it found.",
+)
+@click.option(
+    "--profile",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="TOML profile: topics, frames, intrinsics, depth scale (default: the format's own).",
+)
+@click.option("--every", type=int, default=1, show_default=True, help="Keep one frame in N.")
+@click.option("--rate", "rate_hz", type=float, help="Keep at most this many frames per second.")
+@click.option(
+    "--eval-split",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="File of frame names (one a line) held out for evaluation.",
+)
+@click.option(
+    "--estimate-poses",
+    is_flag=True,
+    help="Compute poses where the source has none (RGB-D odometry).",
+)
+@click.option("--force", is_flag=True, help="Overwrite OUT if it exists.")
+@click.option(
+    "--strict", is_flag=True, help="Fail on the first unreadable frame instead of skipping it."
+)
+@quiet_option
+def convert(
+    source: Path,
+    out: Path,
+    source_format: str,
+    profile: Path | None,
+    every: int,
+    rate_hz: float | None,
+    eval_split: Path | None,
+    estimate_poses: bool,
+    force: bool,
+    strict: bool,
+    quiet: bool,
+) -> None:
+    """Convert SOURCE (a ROS bag, Washington, Ciptadi or reference folder) into OUT.mcap.
+
+    OUT is written atomically: on an error or Ctrl-C it keeps its old content
+    (or does not exist). Unreadable frames are skipped and counted (--strict
+    fails instead); a summary ends the run.
+
+    \b
+    Example:
+      rliac-data convert office.bag office.mcap
+      rliac-data convert robot.bag robot.mcap --profile my_robot.toml --rate 2
+      rliac-data convert rgbd-scenes/ scenes.mcap --from washington --estimate-poses
+    """
+    from rliac_data.converters._options import ConvertOptions, read_eval_split
+    from rliac_data.converters.detect import run_conversion
+
+    options = ConvertOptions(
+        profile=profile,
+        every=every,
+        rate_hz=rate_hz,
+        eval_split=None if eval_split is None else read_eval_split(eval_split),
+        estimate_poses=estimate_poses,
+        strict=strict,
+        quiet=quiet,
+    )
+    summary, found = run_conversion(
+        source, out, source_format=source_format, options=options, force=force
+    )
+    if source_format == "auto":
+        click.echo(f"recognised: {found.description} (--from {found.name})")
+    click.echo(f"wrote {out}")
+    for line in summary.lines():
+        click.echo(line)
