@@ -1,0 +1,519 @@
+"""Synthetic buildings: recordings, ground truth and lazily rendered views.
+
+:func:`generate` builds the scene, the trajectories and the region layout
+(cheap); every view is rendered on demand from its own seeded generator, so
+any frame can be rendered alone, in any order, with identical arrays.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from rliac_data.camera import Camera
+from rliac_data.errors import DatasetError
+from rliac_data.frame import Box, Frame
+from rliac_data.grid import OccupancyGrid
+from rliac_data.synth.kinect import KinectModel
+from rliac_data.synth.labels import OBJECT
+from rliac_data.synth.layouts import (
+    REGION_SIZE_M,
+    ROBOT_MOUNT,
+    TEMPLATES,
+    WALK_MOUNT,
+    Layout,
+    SequenceSpec,
+)
+from rliac_data.synth.plans import RESOLUTION_M, Rect
+from rliac_data.synth.regions import EdgeSet, RegionLayout, centroids_of, grid_regions
+from rliac_data.synth.render import Renderer
+from rliac_data.synth.scene import SceneGeometry, SceneObject, box_mesh
+from rliac_data.synth.trajectory import base_transforms, handheld_poses, robot_base_poses
+
+#: Building names, in the order of the docs.
+BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
+#: Bumped whenever the same seed would give different arrays.
+GENERATOR_VERSION = 1
+#: Stamp of the first frame (ns): 2017-07-14, about when the paper's data was recorded.
+START_NS = 1_500_000_000 * 10**9
+#: 5 Hz.
+FRAME_PERIOD_NS = 200_000_000
+#: Pause between two sequences (ns).
+SEQUENCE_GAP_NS = 10 * 10**9
+#: Fewest object pixels for a ground-truth box, at 640x480 (scaled with the image area).
+MIN_BOX_PIXELS_640 = 50
+
+
+@dataclass(frozen=True, eq=False)
+class SyntheticView:
+    """One rendered frame with the exact data behind it.
+
+    Attributes:
+        frame: the frame as the unified schema stores it.
+        sequence: sequence name.
+        index: index of the frame within its sequence.
+        instance_id: HxW int32 instance per pixel, 0 = structure (floor, walls, ceiling).
+        semantic: HxW uint8 class per pixel (rliac_data.synth.labels).
+        depth_true_m: HxW float32 exact depth along the optical axis (m), 0 = miss.
+        region: region id, or None when the building has no region layout.
+    """
+
+    frame: Frame
+    sequence: str
+    index: int
+    instance_id: np.ndarray
+    semantic: np.ndarray
+    depth_true_m: np.ndarray
+    region: int | None = None
+
+
+class SyntheticSequence:
+    """One recording (a room, a corridor walk or the robot's tour)."""
+
+    def __init__(
+        self,
+        building: SyntheticBuilding,
+        number: int,
+        spec: SequenceSpec,
+        poses: np.ndarray,
+        positions_xy: np.ndarray,
+        areas: tuple[str, ...],
+        start_ns: int,
+    ) -> None:
+        self.building = building
+        self.number = number
+        self.spec = spec
+        self.name = spec.name
+        self.poses = poses
+        self.positions_xy = positions_xy
+        self.areas = areas
+        self.stamps_ns = tuple(start_ns + i * FRAME_PERIOD_NS for i in range(len(poses)))
+        self.frame_names = tuple(f"{self.name}/{self.name}_{i}" for i in range(len(poses)))
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+    @property
+    def support_z_m(self) -> float:
+        """Height of the major plane: 0 for the floor, the table top in rooms (m)."""
+        return self.spec.support_z
+
+    def view(self, index: int) -> SyntheticView:
+        """Render frame ``index`` of this sequence."""
+        if not 0 <= index < len(self):
+            msg = f"Sequence {self.name} has {len(self)} frames; there is no frame {index}"
+            raise DatasetError(msg)
+        return self.building._render(self, index)
+
+    def views(self) -> Iterator[SyntheticView]:
+        """Every frame in stamp order, rendered one at a time."""
+        for i in range(len(self)):
+            yield self.view(i)
+
+
+class SyntheticBuilding:
+    """A generated building: scene, recordings and ground truth.
+
+    Use :func:`generate`; the attributes follow the contract in docs/synth.md.
+    """
+
+    def __init__(
+        self, layout: Layout, seed: int, frames: int | None, size: tuple[int, int], threads: int
+    ) -> None:
+        self.building = layout.building
+        self.seed = seed
+        self.name = f"synthetic-{layout.building}"
+        self.layout = layout
+        self.profile = layout.profile
+        self.camera = Camera.kinect(*size)
+        self.base_to_camera = ROBOT_MOUNT.copy()
+        self.threads = threads
+        self.kinect = KinectModel()
+        self._bindex = BUILDINGS.index(layout.building)
+        self.geometry: SceneGeometry = layout.builder.build(self._seed_list(3))
+        self.objects: tuple[SceneObject, ...] = self.geometry.objects
+        self._object_by_instance = {o.instance: o for o in self.objects}
+        plan = layout.plan
+        self.grid: OccupancyGrid = plan.grid(layout.obstacles)
+        counts = _distribute(frames, layout.sequences)
+        seqs: list[SyntheticSequence] = []
+        start = START_NS
+        for k, (spec, n) in enumerate(zip(layout.sequences, counts, strict=True)):
+            poses, xy = self._poses(k, spec, n)
+            if spec.kind == "robot":
+                idx = plan.room_at(xy)
+                areas = tuple(plan.rooms[int(i)].area for i in idx)
+            else:
+                areas = (plan.rooms[spec.room].area,) * n
+            seqs.append(SyntheticSequence(self, k, spec, poses, xy, areas, start))
+            start += n * FRAME_PERIOD_NS + SEQUENCE_GAP_NS
+        self.sequences: tuple[SyntheticSequence, ...] = tuple(seqs)
+        self.frame_count = sum(len(s) for s in seqs)
+        seen: dict[str, None] = {}
+        for s in seqs:
+            for a in s.areas:
+                seen.setdefault(a, None)
+        self.areas: tuple[str, ...] = tuple(seen)
+        self.eval_split: tuple[str, ...] = tuple(
+            s.frame_names[i] for s in seqs for i in _spread(len(s), max(1, round(len(s) / 10)))
+        )
+        self.regions: RegionLayout | None = self._region_layout()
+        self.min_box_pixels = max(1, round(MIN_BOX_PIXELS_640 * size[0] * size[1] / 307200))
+
+    # -- construction helpers -------------------------------------------------
+
+    def _seed_list(self, *extra: int) -> list[int]:
+        return [self.seed, self._bindex, GENERATOR_VERSION, *extra]
+
+    def _poses(self, k: int, spec: SequenceSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
+        rng = np.random.default_rng(self._seed_list(1, k))
+        if spec.kind == "handheld":
+            o = spec.orbit
+            assert o is not None
+            poses = handheld_poses(
+                rng, n, o.center_xy, o.target_z, o.radius_m, o.height_m, o.arc_rad, o.start_rad
+            )
+            return poses, poses[:, :2, 3].copy()
+        assert spec.waypoints is not None
+        robot = spec.kind == "robot"
+        xy, yaw = robot_base_poses(
+            spec.waypoints,
+            n,
+            sway_rad=0.35 if robot else 0.15,
+            phase=float(rng.uniform(0, 2 * np.pi)),
+        )
+        camera_mount = ROBOT_MOUNT if robot else WALK_MOUNT
+        return base_transforms(xy, yaw) @ camera_mount, xy
+
+    def _region_layout(self) -> RegionLayout | None:
+        if self.building == "office":
+            return self._grid_layout()
+        frame_region: dict[str, int] = {}
+        region_area: dict[int, str] = {}
+        members: dict[int, list[int]] = {}  # sequence number -> its region ids
+        xy: dict[str, np.ndarray] = {}
+        next_id = 0
+        for s in self.sequences:
+            parts = s.spec.subsequences
+            n = len(s)
+            ids = list(range(next_id, next_id + parts))
+            members[s.number] = ids
+            for i, name in enumerate(s.frame_names):
+                r = ids[min(i * parts // n, parts - 1)]
+                frame_region[name] = r
+                region_area[r] = s.areas[i]
+                xy[name] = s.positions_xy[i]
+            next_id += parts
+        centroids = centroids_of(frame_region, xy)
+        edges = EdgeSet(centroids)
+        plan = self.layout.plan
+        corridors = {s.spec.room: s for s in self.sequences if s.spec.kind == "walk"}
+        for s in self.sequences:
+            ids = members[s.number]
+            if s.spec.kind == "walk":
+                rect = plan.rooms[s.spec.room].rect
+                direction = "right" if rect.width >= rect.depth else "up"
+                for a, b in itertools.pairwise(ids):
+                    edges.add(a, b, direction)
+            else:
+                for a, b in itertools.pairwise(ids):
+                    edges.add(a, b)
+        # Corridor junctions: join the closest segment regions of touching corridors.
+        walk_list = list(corridors.values())
+        for i, ca in enumerate(walk_list):
+            for cb in walk_list[i + 1 :]:
+                ra, rb = plan.rooms[ca.spec.room].rect, plan.rooms[cb.spec.room].rect
+                if not _touch(ra, rb):
+                    continue
+                pa, pb = members[ca.number], members[cb.number]
+                pairs = sorted(
+                    (np.hypot(*np.subtract(centroids[a], centroids[b])), a, b)
+                    for a in pa
+                    for b in pb
+                )
+                for _, a, b in pairs:
+                    if edges.add(a, b):
+                        break
+        # Doors: the room region nearest the door joins the corridor segment at the door.
+        by_room = {s.spec.room: s for s in self.sequences}
+        for door in plan.doors:
+            room_seq, corr_seq = by_room.get(door.room), corridors.get(door.corridor)
+            if room_seq is None or corr_seq is None:
+                continue
+            room_ids = sorted(
+                members[room_seq.number],
+                key=lambda r: np.hypot(*np.subtract(centroids[r], door.inside_xy)),
+            )
+            corr_ids = sorted(
+                members[corr_seq.number],
+                key=lambda r: np.hypot(*np.subtract(centroids[r], door.outside_xy)),
+            )
+            done = False
+            for c in corr_ids[:2]:
+                for r in room_ids:
+                    if edges.add(r, c):
+                        done = True
+                        break
+                if done:
+                    break
+        return RegionLayout(frame_region, region_area, edges.edges(), centroids)
+
+    def _grid_layout(self) -> RegionLayout:
+        plan = self.layout.plan
+        free, _, _ = plan.rasters()
+        b = plan.bounds
+        cell_of_frame: dict[str, tuple[int, int]] = {}
+        xy: dict[str, np.ndarray] = {}
+        area_of: dict[str, str] = {}
+        for s in self.sequences:
+            for i, name in enumerate(s.frame_names):
+                p = s.positions_xy[i]
+                cell_of_frame[name] = (
+                    int((p[1] - b.y0) / RESOLUTION_M),
+                    int((p[0] - b.x0) / RESOLUTION_M),
+                )
+                xy[name] = p
+                area_of[name] = s.areas[i]
+        cells = round(REGION_SIZE_M / RESOLUTION_M)
+        frame_region, candidates = grid_regions(free, cell_of_frame, cells)
+        centroids = centroids_of(frame_region, xy)
+        votes: dict[int, dict[str, int]] = {}
+        for name, r in frame_region.items():
+            v = votes.setdefault(r, {})
+            v[area_of[name]] = v.get(area_of[name], 0) + 1
+        region_area = {r: max(v, key=lambda a: (v[a], a)) for r, v in votes.items()}
+        edges = EdgeSet(centroids)
+        for a, bb, d, _ in candidates:
+            edges.add(a, bb, d)
+        return RegionLayout(frame_region, region_area, edges.edges(), centroids)
+
+    # -- rendering --------------------------------------------------------------
+
+    @functools.cached_property
+    def renderer(self) -> Renderer:
+        """The renderer of this building (built on first use)."""
+        return Renderer(
+            self.geometry,
+            self.camera,
+            self.layout.lighting,
+            self.kinect,
+            threads=self.threads,
+            seed=self._seed_list(4),
+        )
+
+    def _render(self, seq: SyntheticSequence, index: int) -> SyntheticView:
+        rng = np.random.default_rng(self._seed_list(2, seq.number, index))
+        pose = seq.poses[index]
+        out = self.renderer.render(pose, rng)
+        name = seq.frame_names[index]
+        frame = Frame(
+            name=name,
+            stamp_ns=seq.stamps_ns[index],
+            rgb=out.rgb,
+            depth_mm=out.depth_mm,
+            pose_map_camera=pose.copy(),
+            gt_saliency=out.gt_saliency,
+            gt_boxes=self._boxes(out.instance_id),
+            area=seq.areas[index],
+        )
+        region = None if self.regions is None else self.regions.frame_region.get(name)
+        return SyntheticView(
+            frame, seq.name, index, out.instance_id, out.semantic, out.depth_true_m, region
+        )
+
+    def _boxes(self, instance_id: np.ndarray) -> tuple[Box, ...]:
+        from scipy.ndimage import find_objects
+
+        top = len(self.objects)
+        counts = np.bincount(instance_id.ravel(), minlength=top + 1)
+        slices = find_objects(instance_id, max_label=top)
+        boxes = []
+        for inst in np.flatnonzero(counts >= self.min_box_pixels):
+            obj = self._object_by_instance.get(int(inst))
+            if obj is None or obj.semantic != OBJECT:
+                continue
+            sl = slices[inst - 1]
+            boxes.append(
+                Box(
+                    float(sl[1].start),
+                    float(sl[0].start),
+                    float(sl[1].stop),
+                    float(sl[0].stop),
+                    label=obj.label,
+                    instance=str(obj.instance),
+                )
+            )
+        return tuple(boxes)
+
+    # -- public API ------------------------------------------------------------
+
+    def views(self) -> Iterator[SyntheticView]:
+        """Every frame of every sequence in stamp order, rendered lazily."""
+        for s in self.sequences:
+            yield from s.views()
+
+    def sequence(self, name: str) -> SyntheticSequence:
+        """The sequence called ``name``."""
+        for s in self.sequences:
+            if s.name == name:
+                return s
+        known = ", ".join(s.name for s in self.sequences)
+        msg = f"Building {self.building} has no sequence {name!r}; it has: {known}"
+        raise DatasetError(msg)
+
+    def view(self, frame_name: str) -> SyntheticView:
+        """Render the frame called ``frame_name`` (``<sequence>/<sequence>_<n>``)."""
+        seq_name, _, _rest = frame_name.partition("/")
+        seq = self.sequence(seq_name)
+        try:
+            index = seq.frame_names.index(frame_name)
+        except ValueError:
+            msg = f"Sequence {seq_name} has no frame {frame_name!r} ({len(seq)} frames)"
+            raise DatasetError(msg) from None
+        return seq.view(index)
+
+    def floor_plane_camera(self, view: SyntheticView) -> tuple[float, float, float, float]:
+        """Plane (a, b, c, d) of the floor (table top in rooms) in the camera frame.
+
+        Points p (m, optical frame) on the plane satisfy a x + b y + c z + d = 0;
+        (a, b, c) is the unit normal pointing up, d > 0 is the camera height above it.
+        """
+        seq = self.sequence(view.sequence)
+        pose = view.frame.pose_map_camera
+        assert pose is not None
+        n = pose[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+        d = float(pose[2, 3] - seq.support_z_m)
+        return float(n[0]), float(n[1]), float(n[2]), d
+
+    def scene_points(
+        self, sequence_name: str, spacing_m: float = 0.01
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Point cloud of the room a sequence was recorded in (Washington v2 style).
+
+        Surfaces are sampled uniformly at random, about one point per
+        ``spacing_m`` squared, with the unlit albedo as colour.
+
+        Returns:
+            (points Nx3 float64 (m, map frame), colors Nx3 uint8 RGB,
+            instance labels N int32, 0 = structure).
+        """
+        seq = self.sequence(sequence_name)
+        plan = self.layout.plan
+        rect = plan.rooms[seq.spec.room].rect if seq.spec.room >= 0 else plan.bounds
+        clip = Rect(rect.x0 - 0.15, rect.y0 - 0.15, rect.x1 + 0.15, rect.y1 + 0.15)
+        rng = np.random.default_rng(self._seed_list(5, seq.number))
+        pts_all, nrm_all, idx_all = [], [], []
+        for i, part in enumerate(self.geometry.parts):
+            lo, hi = part.vertices.min(0), part.vertices.max(0)
+            if lo[0] >= clip.x1 or hi[0] <= clip.x0 or lo[1] >= clip.y1 or hi[1] <= clip.y0:
+                continue
+            verts, tris = part.vertices, part.triangles
+            if len(verts) == 8 and (
+                lo[0] < clip.x0 or hi[0] > clip.x1 or lo[1] < clip.y0 or hi[1] > clip.y1
+            ):
+                lo2 = np.maximum(lo, [clip.x0, clip.y0, -np.inf])
+                hi2 = np.minimum(hi, [clip.x1, clip.y1, np.inf])
+                verts, tris = box_mesh(lo2, hi2)
+            p, nrm = _sample_triangles(rng, verts.astype(np.float64), tris, spacing_m)
+            pts_all.append(p)
+            nrm_all.append(nrm)
+            idx_all.append(np.full(len(p), i, dtype=np.intp))
+        points = np.concatenate(pts_all)
+        normals = np.concatenate(nrm_all)
+        index = np.concatenate(idx_all)
+        albedo = self.geometry.albedo(points.astype(np.float32), normals.astype(np.float32), index)
+        colors = np.clip(albedo * 255.0, 0, 255).astype(np.uint8)
+        return points, colors, self.geometry.instance[index].astype(np.int32)
+
+
+def _touch(a: Rect, b: Rect) -> bool:
+    eps = 1e-6
+    return a.x0 <= b.x1 + eps and b.x0 <= a.x1 + eps and a.y0 <= b.y1 + eps and b.y0 <= a.y1 + eps
+
+
+def _sample_triangles(
+    rng: np.random.Generator, verts: np.ndarray, tris: np.ndarray, spacing_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
+    cross = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    total = float(area.sum())
+    n = max(1, round(total / spacing_m**2))
+    pick = rng.choice(len(tris), size=n, p=area / total)
+    r1, r2 = rng.random(n), rng.random(n)
+    flip = r1 + r2 > 1
+    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
+    pts = a[pick] + r1[:, None] * (b - a)[pick] + r2[:, None] * (c - a)[pick]
+    normals = cross[pick] / np.maximum(np.linalg.norm(cross[pick], axis=1, keepdims=True), 1e-12)
+    return pts, normals
+
+
+def _spread(n: int, m: int) -> list[int]:
+    """``m`` indices spread evenly over range(n)."""
+    return sorted({min(n - 1, int((k + 0.5) * n / m)) for k in range(m)})
+
+
+def _distribute(total: int | None, specs: list[SequenceSpec]) -> list[int]:
+    """Frames per sequence: proportional to the defaults, at least each minimum."""
+    defaults = np.array([s.default_frames for s in specs], dtype=float)
+    minima = np.array([s.min_frames for s in specs])
+    if total is None:
+        return [int(v) for v in np.maximum(defaults.astype(int), minima)]
+    if total < minima.sum():
+        msg = f"Expected at least {int(minima.sum())} frames for this building, but got {total}"
+        raise DatasetError(msg)
+    spare = total - minima.sum()
+    share = defaults / defaults.sum() * spare
+    extra = np.floor(share).astype(int)
+    order = np.argsort(-(share - extra), kind="stable")
+    extra[order[: spare - extra.sum()]] += 1
+    return [int(v) for v in minima + extra]
+
+
+def generate(
+    building: str,
+    frames: int | None = None,
+    seed: int = 0,
+    size: tuple[int, int] = (640, 480),
+    *,
+    threads: int = 1,
+) -> SyntheticBuilding:
+    """Build a synthetic building (scene, trajectories, ground truth); renders nothing yet.
+
+    Args:
+        building: one of :data:`BUILDINGS`.
+        frames: total frame count, spread over the sequences (None: the default
+            of the building: office 4000, room 300, short-corridor ~1050,
+            long-corridor ~2780).
+        seed: the same seed and generator version give identical arrays.
+        size: image (width, height) in pixels.
+        threads: Embree threads for rendering (1 = one core, 0 = all).
+    """
+    if building not in TEMPLATES:
+        msg = f"Unknown building {building!r}; expected one of: {', '.join(BUILDINGS)}"
+        raise DatasetError(msg)
+    if size[0] < 16 or size[1] < 12:
+        msg = f"Expected an image size of at least 16x12 px, but got {size[0]}x{size[1]}"
+        raise DatasetError(msg)
+    if frames is not None and frames < 1:
+        msg = f"Expected a positive frame count, but got {frames}"
+        raise DatasetError(msg)
+    rng = np.random.default_rng([seed, BUILDINGS.index(building), GENERATOR_VERSION, 0])
+    layout = TEMPLATES[building](rng)
+    return SyntheticBuilding(layout, seed, frames, (int(size[0]), int(size[1])), threads)
+
+
+__all__ = [
+    "BUILDINGS",
+    "FRAME_PERIOD_NS",
+    "GENERATOR_VERSION",
+    "START_NS",
+    "SyntheticBuilding",
+    "SyntheticSequence",
+    "SyntheticView",
+    "generate",
+]

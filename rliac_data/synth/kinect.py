@@ -1,0 +1,88 @@
+"""A Kinect 1 depth model applied to exact ray depth.
+
+Steps, in the sensor's own terms: structured light measures disparity
+``d = f B / z`` (f = 580 px, B = 7.5 cm), so Gaussian disparity noise of
+``sigma_d`` px gives a depth error ``sigma_z = z^2 sigma_d / (f B)`` that grows
+with z squared; disparity is quantised to 1/8 px; depth is reported in
+whole millimetres inside the valid range 0.5-4.5 m, 0 elsewhere. No reading
+either where the surface is seen at a grazing angle or in the shadow band
+on the far side of a depth discontinuity, nor on black / reflective
+materials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Valid range of the sensor (m).
+MIN_DEPTH_M = 0.5
+MAX_DEPTH_M = 4.5
+
+
+@dataclass(frozen=True)
+class KinectModel:
+    """Parameters of the depth model.
+
+    Attributes:
+        focal_px: IR focal length at the native 640 px width (px).
+        baseline_m: projector-camera baseline (m).
+        disparity_sigma_px: disparity noise (px).
+        subpixel: disparity quantisation steps per pixel.
+        min_cos_incidence: cosine between ray and normal below which no reading.
+        edge_jump_m: depth jump (m, plus 2% of depth) that casts a shadow.
+        shadow_px: width of the shadow band at 640 px (px).
+    """
+
+    focal_px: float = 580.0
+    baseline_m: float = 0.075
+    disparity_sigma_px: float = 0.07
+    subpixel: int = 8
+    min_cos_incidence: float = 0.17
+    edge_jump_m: float = 0.08
+    shadow_px: int = 2
+
+    def sigma_m(self, z_m: np.ndarray) -> np.ndarray:
+        """Depth noise standard deviation (m) at depth ``z_m``."""
+        return z_m * z_m * (self.disparity_sigma_px / (self.focal_px * self.baseline_m))
+
+    def apply(
+        self,
+        z_m: np.ndarray,
+        cos_incidence: np.ndarray,
+        no_depth: np.ndarray,
+        rng: np.random.Generator,
+    ) -> np.ndarray:
+        """Measured depth (HxW uint16 mm, 0 = no reading).
+
+        Args:
+            z_m: HxW float32 exact depth along the optical axis (m), 0 = no hit.
+            cos_incidence: HxW |cos| of the angle between ray and surface normal.
+            no_depth: HxW bool, surfaces that return nothing.
+            rng: generator for the noise of this frame.
+        """
+        fb = np.float32(self.focal_px * self.baseline_m)
+        valid = (z_m >= MIN_DEPTH_M) & (z_m <= MAX_DEPTH_M)
+        valid &= cos_incidence >= self.min_cos_incidence
+        valid &= ~no_depth
+        width = z_m.shape[1]
+        band = max(1, round(self.shadow_px * width / 640))
+        import cv2
+
+        far = np.where(z_m > 0, z_m, np.float32(1e3)).astype(np.float32)
+        near = cv2.erode(far, np.ones((2 * band + 1, 2 * band + 1), np.uint8))
+        valid &= far - near <= self.edge_jump_m + 0.02 * far
+        safe = np.where(valid, z_m, np.float32(1.0))
+        disparity = fb / safe
+        disparity += rng.standard_normal(z_m.shape, dtype=np.float32) * np.float32(
+            self.disparity_sigma_px
+        )
+        disparity = np.maximum(np.round(disparity * self.subpixel), 1.0) / self.subpixel
+        depth_mm = np.round(fb / disparity * 1000.0)
+        depth_mm[~valid] = 0
+        valid_mm = (depth_mm >= MIN_DEPTH_M * 1000) & (depth_mm <= MAX_DEPTH_M * 1000)
+        return np.where(valid_mm, depth_mm, 0).astype(np.uint16)
+
+
+__all__ = ["MAX_DEPTH_M", "MIN_DEPTH_M", "KinectModel"]
