@@ -1,0 +1,32 @@
+"""Exploration benchmark of RL-IAC: regions, navigation graph, meta-learner, strategies.
+
+Modules: :mod:`.regions` (incremental regions and the navigation graph),
+:mod:`.metalearner` (error history, learning progress), :mod:`.strategies`
+(RL-IAC and baselines, one registry), :mod:`.environment` (what the robot
+explores), :mod:`.pixels` (cached features and labels), :mod:`.learners`,
+:mod:`.simulator` (the semi-simulated loop), :mod:`.logs`, :mod:`.curves`,
+:mod:`.render` and :mod:`.runner` (parallel, resumable experiments).
+"""
+
+from __future__ import annotations
+
+from rliac_eval.exploration.environment import Environment
+from rliac_eval.exploration.metalearner import MetaLearner, learning_progress
+from rliac_eval.exploration.regions import ActionTable, RegionBuilder, navigation_graph
+from rliac_eval.exploration.simulator import CostModel, SimulationConfig, simulate
+from rliac_eval.exploration.strategies import STRATEGIES, Strategy, register_strategy
+
+__all__ = [
+    "STRATEGIES",
+    "ActionTable",
+    "CostModel",
+    "Environment",
+    "MetaLearner",
+    "RegionBuilder",
+    "SimulationConfig",
+    "Strategy",
+    "learning_progress",
+    "navigation_graph",
+    "register_strategy",
+    "simulate",
+]

@@ -1,0 +1,113 @@
+"""Saliency learners the loop can drive, by name.
+
+The loop works on cached pixel samples (:mod:`rliac_eval.exploration.pixels`),
+so a learner only needs ``partial_fit(X, y)`` and ``predict_proba(X)``
+(sklearn conventions). Names:
+
+- ``isl``: the incremental random forest of the ISL package (PAPER.md 3),
+  when that package is installed;
+- ``sgd``: sklearn's logistic SGD (fast; for smoke runs and tests);
+- ``nb``: sklearn's Gaussian naive Bayes (fast).
+
+A learner spec is a name plus keyword parameters, so that worker processes
+can build their own learner from a picklable description.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rliac_data.errors import EvaluationError
+from rliac_eval.exploration.simulator import PixelLearner
+
+_CLASSES = np.array([False, True])
+
+
+class SklearnPixelLearner:
+    """Adapts an sklearn estimator with ``partial_fit(X, y, classes)`` to the loop.
+
+    Args:
+        estimator: an unfitted sklearn classifier supporting ``partial_fit``.
+    """
+
+    def __init__(self, estimator: Any) -> None:
+        self.estimator = estimator
+        self.n_samples_ = 0
+
+    def partial_fit(self, x: np.ndarray, y: np.ndarray) -> SklearnPixelLearner:
+        """Update the estimator with NxD samples and N boolean labels."""
+        self.estimator.partial_fit(x, np.asarray(y, dtype=bool), classes=_CLASSES)
+        self.n_samples_ += len(y)
+        return self
+
+    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+        """Nx2 probabilities (column 1 = salient)."""
+        p = np.asarray(self.estimator.predict_proba(x))
+        if p.shape[1] == 1:  # only one class seen so far
+            seen = bool(self.estimator.classes_[0])
+            return (
+                np.column_stack([1.0 - p[:, 0], p[:, 0]])
+                if seen
+                else np.column_stack([p[:, 0], 1.0 - p[:, 0]])
+            )
+        return p
+
+
+def _sgd(seed: int, **params: Any) -> PixelLearner:
+    from sklearn.linear_model import SGDClassifier
+
+    kwargs = {"loss": "log_loss", "alpha": 1e-4, "random_state": seed, **params}
+    return SklearnPixelLearner(SGDClassifier(**kwargs))
+
+
+def _nb(seed: int, **params: Any) -> PixelLearner:
+    from sklearn.naive_bayes import GaussianNB
+
+    return SklearnPixelLearner(GaussianNB(**params))
+
+
+def _isl(seed: int, **params: Any) -> PixelLearner:
+    try:
+        module = importlib.import_module("rliac_eval.methods.isl")
+    except ImportError as err:
+        msg = f"The ISL learner is not available ({err}); choose another with --learner"
+        raise EvaluationError(msg) from err
+    for name in ("OnlineRandomForest", "OnlineForest", "IncrementalForest"):
+        cls = getattr(module, name, None)
+        if cls is not None:
+            return cls(random_state=seed, **params)
+    msg = "rliac_eval.methods.isl offers no forest with partial_fit / predict_proba"
+    raise EvaluationError(msg)
+
+
+LEARNERS: dict[str, Callable[..., PixelLearner]] = {"isl": _isl, "sgd": _sgd, "nb": _nb}
+
+
+def register_learner(name: str, build: Callable[..., PixelLearner]) -> None:
+    """Add a learner builder ``build(seed, **params)`` under ``name``."""
+    LEARNERS[name] = build
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A picklable description of a learner: registry name and parameters."""
+
+    name: str = "isl"
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    def build(self, seed: int) -> PixelLearner:
+        """A fresh learner seeded with ``seed``."""
+        try:
+            builder = LEARNERS[self.name]
+        except KeyError:
+            msg = f"Unknown learner {self.name!r}; expected one of {sorted(LEARNERS)}"
+            raise EvaluationError(msg) from None
+        return builder(seed, **dict(self.params))
+
+
+__all__ = ["LEARNERS", "LearnerSpec", "SklearnPixelLearner", "register_learner"]

@@ -1,0 +1,334 @@
+"""Incremental regions over an occupancy grid and the navigation graph (PAPER.md 6).
+
+The grid is cut into square proto-regions of ``proto_size_m`` (5 m) aligned on
+the grid origin. Each view brings the set V of visible free cells; inside every
+proto-region P that V overlaps, each connected component C of V∩P (walls and
+unseen cells split it) is compared with the regions of P that it *meets*
+(overlaps or touches with a shared cell edge):
+
+- none: C becomes a new region;
+- one: that region is extended with C;
+- two or more: they are merged with C into a new region (the old ids vanish).
+
+The navigation graph has one node per region (its centroid, metres, map frame)
+and an edge between regions of 4-adjacent proto-regions that share a border,
+weighted by the centroid distance (m). Each node keeps at most one neighbour
+per direction (``up`` = +y, ``down`` = -y, ``left`` = -x, ``right`` = +x in the
+map frame), so at most 4; where several regions compete for one direction the
+longest shared border wins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+from scipy import ndimage
+
+from rliac_data.camera import Camera
+from rliac_data.errors import EvaluationError
+from rliac_data.grid import OccupancyGrid
+
+#: Action names in the order of the columns of :class:`ActionTable`.
+DIRECTIONS: tuple[str, ...] = ("up", "down", "left", "right")
+OPPOSITE = {"up": "down", "down": "up", "left": "right", "right": "left"}
+
+#: Cells whose occupancy is below this value (percent) count as free.
+FREE_THRESHOLD = 50
+
+_CROSS = ndimage.generate_binary_structure(2, 1)
+
+
+def free_cells(grid: OccupancyGrid) -> np.ndarray:
+    """HxW boolean mask of the known free cells of ``grid``."""
+    return (grid.data >= 0) & (grid.data < FREE_THRESHOLD)
+
+
+class RegionBuilder:
+    """Builds regions incrementally from views, as the robot explores.
+
+    Args:
+        grid: the occupancy grid (its free cells bound every view).
+        proto_size_m: edge of the square proto-regions (m).
+
+    Attributes:
+        labels_: HxW int32 region id per cell, -1 where no region.
+        proto_cells: edge of a proto-region (cells).
+    """
+
+    def __init__(self, grid: OccupancyGrid, proto_size_m: float = 5.0) -> None:
+        if proto_size_m <= 0:
+            msg = f"Expected a positive proto-region size, but got {proto_size_m} m"
+            raise EvaluationError(msg)
+        self.grid = grid
+        self.proto_size_m = proto_size_m
+        self.proto_cells = max(1, round(proto_size_m / grid.resolution_m))
+        self.labels_ = np.full(grid.data.shape, -1, dtype=np.int32)
+        self._next_id = 0
+        self._free = free_cells(grid)
+
+    @property
+    def region_ids(self) -> tuple[int, ...]:
+        """Ids of the non-empty regions, ascending."""
+        ids = np.unique(self.labels_)
+        return tuple(int(i) for i in ids[ids >= 0])
+
+    def proto_of(self, rc: np.ndarray) -> np.ndarray:
+        """Nx2 (proto row, proto col) of Nx2 (row, col) cells."""
+        return np.atleast_2d(rc) // self.proto_cells
+
+    def update(self, visible: np.ndarray) -> None:
+        """Add one view.
+
+        Args:
+            visible: HxW boolean mask of the cells seen by the view; only the
+                free cells of the grid among them are used.
+        """
+        if visible.shape != self.labels_.shape:
+            msg = f"Expected a visibility mask of shape {self.labels_.shape}, got {visible.shape}"
+            raise EvaluationError(msg)
+        v = visible.astype(bool) & self._free
+        rows, cols = np.nonzero(v)
+        if rows.size == 0:
+            return
+        p = self.proto_cells
+        for pr, pc in np.unique(np.stack([rows // p, cols // p], axis=1), axis=0):
+            window = (slice(pr * p, (pr + 1) * p), slice(pc * p, (pc + 1) * p))
+            self._update_proto(v[window], self.labels_[window])
+
+    def _update_proto(self, v: np.ndarray, labels: np.ndarray) -> None:
+        """Apply the create / extend / merge rules inside one proto-region (in place)."""
+        components, count = ndimage.label(v, structure=_CROSS)
+        for k in range(1, count + 1):
+            comp = components == k
+            near = ndimage.binary_dilation(comp, structure=_CROSS)
+            met = np.unique(labels[near & (labels >= 0)])
+            if met.size == 1:
+                labels[comp] = met[0]
+                continue
+            new_id = self._next_id
+            self._next_id += 1
+            if met.size > 1:
+                labels[np.isin(labels, met)] = new_id
+            labels[comp] = new_id
+
+    def graph(self) -> nx.Graph:
+        """The navigation graph of the current regions (see :func:`navigation_graph`)."""
+        return navigation_graph(self.labels_, self.grid, self.proto_cells)
+
+
+def navigation_graph(labels: np.ndarray, grid: OccupancyGrid, proto_cells: int) -> nx.Graph:
+    """Navigation graph of a region labelling.
+
+    Args:
+        labels: HxW int region id per cell, -1 where none.
+        grid: the grid the labels lie on (for cell -> metre conversion).
+        proto_cells: edge of a proto-region (cells).
+
+    Returns:
+        An undirected graph; node attributes ``pos`` (x, y centroid in m, map
+        frame) and ``cells`` (count); edge attributes ``weight`` (centroid
+        distance, m), ``border`` (shared border, cells) and ``moves``
+        ({node: direction from that node to the other}).
+    """
+    g = nx.Graph()
+    ids = np.unique(labels)
+    ids = ids[ids >= 0]
+    if ids.size == 0:
+        return g
+    rows, cols = np.nonzero(labels >= 0)
+    lab = labels[rows, cols]
+    centres = grid.cell_to_world(np.stack([rows, cols], axis=1))
+    counts = np.bincount(np.searchsorted(ids, lab), minlength=ids.size)
+    sums_x = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 0], minlength=ids.size)
+    sums_y = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 1], minlength=ids.size)
+    for i, rid in enumerate(ids):
+        pos = (float(sums_x[i] / counts[i]), float(sums_y[i] / counts[i]))
+        g.add_node(int(rid), pos=pos, cells=int(counts[i]))
+    # Candidate pairs across proto-region borders: (a, b, direction of b seen from a).
+    candidates: list[tuple[int, int, int, str]] = []
+    for axis, direction in ((1, "right"), (0, "up")):
+        a = labels[:, :-1] if axis == 1 else labels[:-1, :]
+        b = labels[:, 1:] if axis == 1 else labels[1:, :]
+        index = np.arange(labels.shape[axis] - 1)
+        crosses = (index + 1) % proto_cells == 0
+        crosses = crosses[None, :] if axis == 1 else crosses[:, None]
+        ok = (a >= 0) & (b >= 0) & (a != b) & crosses
+        if not ok.any():
+            continue
+        pairs, border = np.unique(np.stack([a[ok], b[ok]], axis=1), axis=0, return_counts=True)
+        candidates += [
+            (int(n), int(x), int(y), direction) for (x, y), n in zip(pairs, border, strict=True)
+        ]
+    taken: set[tuple[int, str]] = set()
+    for border_len, u, v, direction in sorted(candidates, key=lambda c: (-c[0], c[1], c[2])):
+        back = OPPOSITE[direction]
+        if (u, direction) in taken or (v, back) in taken or g.has_edge(u, v):
+            continue
+        taken.update({(u, direction), (v, back)})
+        weight = float(np.hypot(*np.subtract(g.nodes[u]["pos"], g.nodes[v]["pos"])))
+        g.add_edge(u, v, weight=weight, border=border_len, moves={u: direction, v: back})
+    return g
+
+
+def graph_from_edges(
+    centroids_m: dict[int, tuple[float, float]],
+    edges: tuple[tuple[int, int, str], ...] | list[tuple[int, int, str]],
+) -> nx.Graph:
+    """Navigation graph from a given layout (e.g. the generator's region layout).
+
+    Args:
+        centroids_m: region id -> (x, y) centroid (m, map frame).
+        edges: (a, b, direction of b seen from a); direction in :data:`DIRECTIONS`.
+
+    Returns:
+        A graph with the attributes of :func:`navigation_graph`; ``weight`` is
+        the centroid distance (m).
+    """
+    g = nx.Graph()
+    for rid in sorted(centroids_m):
+        x, y = centroids_m[rid]
+        g.add_node(int(rid), pos=(float(x), float(y)), cells=0)
+    for a, b, direction in edges:
+        if direction not in OPPOSITE:
+            msg = f"Expected an edge direction in {DIRECTIONS}, but got {direction!r} ({a}-{b})"
+            raise EvaluationError(msg)
+        if a not in g or b not in g:
+            msg = f"Edge {a}-{b} names a region without a centroid"
+            raise EvaluationError(msg)
+        weight = float(np.hypot(*np.subtract(g.nodes[a]["pos"], g.nodes[b]["pos"])))
+        g.add_edge(
+            int(a), int(b), weight=weight, border=0, moves={a: direction, b: OPPOSITE[direction]}
+        )
+    check_degree(g)
+    return g
+
+
+def check_degree(g: nx.Graph) -> None:
+    """Raise when a node has two neighbours in one direction (so more than 4)."""
+    for node in g.nodes:
+        seen = [g.edges[node, other]["moves"][node] for other in g.neighbors(node)]
+        if len(seen) != len(set(seen)):
+            msg = f"Region {node} has several neighbours in one direction: {sorted(seen)}"
+            raise EvaluationError(msg)
+
+
+@dataclass(frozen=True, eq=False)
+class ActionTable:
+    """The navigation graph as arrays for planning.
+
+    Attributes:
+        nodes: region id of each state index.
+        next_state: NxA state index reached by each action, -1 where none
+            (A = 4, columns in :data:`DIRECTIONS` order).
+        cost_m: NxA travelled distance of each action (m), inf where none.
+    """
+
+    nodes: tuple[int, ...]
+    next_state: np.ndarray
+    cost_m: np.ndarray
+
+    @classmethod
+    def from_graph(cls, g: nx.Graph) -> ActionTable:
+        """Arrays of ``g`` (nodes sorted by id)."""
+        nodes = tuple(sorted(int(n) for n in g.nodes))
+        index = {n: i for i, n in enumerate(nodes)}
+        nxt = np.full((len(nodes), len(DIRECTIONS)), -1, dtype=np.int64)
+        cost = np.full((len(nodes), len(DIRECTIONS)), np.inf)
+        for u, v, data in g.edges(data=True):
+            for a, b in ((u, v), (v, u)):
+                col = DIRECTIONS.index(data["moves"][a])
+                nxt[index[a], col] = index[b]
+                cost[index[a], col] = data["weight"]
+        return cls(nodes=nodes, next_state=nxt, cost_m=cost)
+
+    @property
+    def n_states(self) -> int:
+        """Number of states (regions)."""
+        return len(self.nodes)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """NxA boolean mask of the available actions."""
+        return self.next_state >= 0
+
+
+def footprint_cells(grid: OccupancyGrid, xy_m: np.ndarray, radius_m: float) -> np.ndarray:
+    """HxW mask of the free cells within ``radius_m`` of a map point reachable from it.
+
+    A given footprint stands in for the field of view where no depth is at
+    hand; cells behind walls are excluded by keeping the free component that
+    holds the point.
+    """
+    rc = grid.world_to_cell(np.asarray(xy_m, dtype=np.float64).reshape(1, 2))[0]
+    rr, cc = np.mgrid[0 : grid.height, 0 : grid.width]
+    near = (rr - rc[0]) ** 2 + (cc - rc[1]) ** 2 <= (radius_m / grid.resolution_m) ** 2
+    disc = near & free_cells(grid)
+    components, _ = ndimage.label(disc, structure=_CROSS)
+    if not grid.contains(rc[None, :])[0] or components[rc[0], rc[1]] == 0:
+        return disc
+    return components == components[rc[0], rc[1]]
+
+
+def visible_free_cells(
+    grid: OccupancyGrid,
+    depth_m: np.ndarray,
+    camera: Camera,
+    pose_map_camera: np.ndarray,
+    *,
+    max_range_m: float = 3.0,
+    stride_px: int = 4,
+) -> np.ndarray:
+    """HxW mask of the free cells seen by one depth image.
+
+    Every valid depth pixel (subsampled by ``stride_px``, closer than
+    ``max_range_m``) is cast as a ray from the camera to its point projected
+    on the grid; the free cells along the ray up to the first occupied one are
+    visible.
+
+    Args:
+        grid: occupancy grid (m, map frame).
+        depth_m: HxW depth (m) along the optical axis, 0 = no reading.
+        camera: intrinsics of the depth image (px).
+        pose_map_camera: 4x4 camera optical frame in the map frame (m).
+        max_range_m: readings beyond this are ignored (m).
+        stride_px: pixel subsampling of the depth image.
+    """
+    sub = np.zeros_like(depth_m, dtype=np.float64)
+    sub[::stride_px, ::stride_px] = depth_m[::stride_px, ::stride_px]
+    sub[(sub <= 0) | (sub > max_range_m) | ~np.isfinite(sub)] = 0.0
+    pts = camera.backproject(sub).reshape(-1, 3)
+    pts = pts[pts[:, 2] > 0]
+    mask = np.zeros(grid.data.shape, dtype=bool)
+    if pts.shape[0] == 0:
+        return mask
+    world = pts @ pose_map_camera[:3, :3].T + pose_map_camera[:3, 3]
+    start = grid.world_to_cell(pose_map_camera[:2, 3].reshape(1, 2))[0]
+    ends = np.unique(grid.world_to_cell(world[:, :2]), axis=0)
+    n = int(np.abs(ends - start).max()) + 1
+    t = np.linspace(0.0, 1.0, n + 1)
+    ray = np.rint(start[None, None, :] + t[None, :, None] * (ends - start)[:, None, :]).astype(int)
+    inside = (ray[..., 0] >= 0) & (ray[..., 0] < grid.height)
+    inside &= (ray[..., 1] >= 0) & (ray[..., 1] < grid.width)
+    r = np.clip(ray[..., 0], 0, grid.height - 1)
+    c = np.clip(ray[..., 1], 0, grid.width - 1)
+    free = free_cells(grid)[r, c] & inside
+    blocked = np.cumsum(~free, axis=1) > 0
+    seen = free & ~blocked
+    mask[r[seen], c[seen]] = True
+    return mask
+
+
+__all__ = [
+    "DIRECTIONS",
+    "OPPOSITE",
+    "ActionTable",
+    "RegionBuilder",
+    "check_degree",
+    "footprint_cells",
+    "free_cells",
+    "graph_from_edges",
+    "navigation_graph",
+    "visible_free_cells",
+]

@@ -1,0 +1,139 @@
+"""Pictures: regions and navigation graph over the grid, error curves, time allocation.
+
+All figures use matplotlib's Agg backend (no display needed) and are written
+as PNG files.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from rliac_data.grid import OccupancyGrid
+from rliac_eval.exploration.curves import Curve, time_allocation
+from rliac_eval.exploration.simulator import StepRecord
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def render_regions(
+    path: Path,
+    graph: nx.Graph,
+    *,
+    grid: OccupancyGrid | None = None,
+    labels: np.ndarray | None = None,
+    region_area: Sequence[str] | None = None,
+    title: str = "",
+) -> None:
+    """Draw regions (one colour each) and the navigation graph over the grid.
+
+    Args:
+        path: output PNG.
+        graph: navigation graph (node ``pos`` in m, map frame).
+        grid: occupancy grid drawn underneath (walls grey), or None.
+        labels: HxW region index per grid cell (-1 none), or None.
+        region_area: area name per region, written under its index.
+        title: figure title.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 6), dpi=100)
+    if grid is not None:
+        extent = (
+            grid.origin_x_m,
+            grid.origin_x_m + grid.width * grid.resolution_m,
+            grid.origin_y_m,
+            grid.origin_y_m + grid.height * grid.resolution_m,
+        )
+        base = np.full((*grid.data.shape, 3), 1.0)
+        base[grid.data < 0] = 0.85
+        base[grid.data >= 50] = 0.35
+        if labels is not None:
+            cmap = plt.get_cmap("tab20")
+            has = labels >= 0
+            base[has] = np.asarray(cmap(labels[has] % 20))[:, :3] * 0.6 + 0.4
+        ax.imshow(base, origin="lower", extent=extent, interpolation="nearest")
+    pos = {n: graph.nodes[n]["pos"] for n in graph.nodes}
+    for u, v in graph.edges:
+        (x0, y0), (x1, y1) = pos[u], pos[v]
+        ax.plot([x0, x1], [y0, y1], "-", color="0.2", lw=1.2, zorder=2)
+    for n, (x, y) in pos.items():
+        ax.plot(x, y, "o", ms=14, mfc="white", mec="0.1", zorder=3)
+        text = str(n)
+        ax.text(x, y, text, ha="center", va="center", fontsize=7, zorder=4)
+        if region_area is not None and n < len(region_area):
+            ax.text(x, y - 0.6, region_area[n], ha="center", va="top", fontsize=6, zorder=4)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.set_title(title or f"{graph.number_of_nodes()} regions, {graph.number_of_edges()} edges")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_error_curves(path: Path, curves: Mapping[str, Curve], *, title: str = "") -> None:
+    """Mean overall error over time per strategy, with a band of +-1 std over runs."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
+    colours = plt.get_cmap("tab10")
+    for k, (name, curve) in enumerate(curves.items()):
+        c = colours(k % 10)
+        label = f"{name} ({curve.runs.shape[0]} runs)"
+        if curve.constant:
+            ax.axhline(curve.mean[-1], color=c, ls="--", lw=1.5, label=label)
+            continue
+        m, s = curve.mean, curve.std
+        ax.fill_between(curve.time_s, m - s, m + s, color=c, alpha=0.2, lw=0)
+        ax.plot(curve.time_s, m, color=c, lw=2, label=label)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("overall error (mean 1 - F1)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "Error rate evolution")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_time_allocation(
+    path: Path,
+    runs: Mapping[str, Sequence[Sequence[StepRecord]]],
+    areas: Sequence[str],
+    *,
+    window_s: float = 500.0,
+    horizon_s: float | None = None,
+) -> None:
+    """Share of frames per area in sliding windows, one panel per strategy."""
+    plt = _pyplot()
+    names = [n for n, rs in runs.items() if rs and any(r.region >= 0 for run in rs for r in run)]
+    fig, axes = plt.subplots(
+        len(names) or 1, 1, figsize=(8, 2.2 * max(len(names), 1)), dpi=100, squeeze=False
+    )
+    colours = plt.get_cmap("tab10")
+    for ax, name in zip(axes[:, 0], names, strict=False):
+        ends, share = time_allocation(runs[name], areas, window_s=window_s, horizon_s=horizon_s)
+        for j, area in enumerate(areas):
+            ax.plot(ends, 100 * share[:, j], color=colours(j % 10), lw=1.8, label=area)
+        ax.set_ylabel("% frames")
+        ax.set_ylim(0, 100)
+        ax.set_title(f"{name}: sliding {window_s:g} s windows", fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7, ncol=max(1, len(areas)))
+    axes[-1, 0].set_xlabel("simulated time (s)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+__all__ = ["plot_error_curves", "plot_time_allocation", "render_regions"]

@@ -1,0 +1,356 @@
+"""Many runs of the loop, in parallel, resumable, summarised in curves and tables.
+
+The environment and its pixel cache are written once to the output folder
+(``environment.pkl``, ``pixels.npz``); each run reads them, simulates, and
+writes ``runs/<strategy>-run<k>.csv`` (plus ``.log`` in the reference format
+on request) and, last, ``runs/<strategy>-run<k>.json``, its summary. A run
+whose summary exists with the same parameters is finished and skipped, so an
+interrupted experiment resumes where it stopped.
+
+Runs go to a process pool (``concurrent.futures``, ``jobs`` workers) or to a
+Dask cluster (``scheduler``: an address such as ``tcp://host:8786``; the
+workers must see the output folder, e.g. on a shared file system).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import platform
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rliac_data.errors import EvaluationError
+from rliac_eval import __version__
+from rliac_eval.exploration.curves import Curve, error_curves, format_table, summary_table
+from rliac_eval.exploration.environment import Environment
+from rliac_eval.exploration.learners import LearnerSpec
+from rliac_eval.exploration.logs import read_csv, write_csv, write_reference_log
+from rliac_eval.exploration.pixels import PixelCache
+from rliac_eval.exploration.render import plot_error_curves, plot_time_allocation, render_regions
+from rliac_eval.exploration.simulator import CostModel, SimulationConfig, StepRecord, simulate
+from rliac_eval.exploration.strategies import STRATEGIES
+
+ENV_FILE = "environment.pkl"
+PIXELS_FILE = "pixels.npz"
+RUNS_DIR = "runs"
+RESULTS_FILE = "exploration_results.json"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: a simulation config, a learner, and how to log it."""
+
+    config: SimulationConfig
+    run: int
+    learner: LearnerSpec = field(default_factory=LearnerSpec)
+    costs: CostModel = field(default_factory=CostModel)
+    log_format: str = "csv"
+
+    @property
+    def key(self) -> str:
+        """File stem of the run's logs."""
+        return f"{self.config.strategy}-run{self.run:02d}"
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able parameters (what must match for a finished run to be reused)."""
+        return {
+            "config": asdict(self.config),
+            "run": self.run,
+            "learner": {"name": self.learner.name, "params": dict(self.learner.params)},
+            "costs": asdict(self.costs),
+        }
+
+
+def run_seed(base_seed: int, run: int) -> int:
+    """Seed of run ``run``: the same for every strategy (common random numbers)."""
+    return int(np.random.SeedSequence([base_seed, run]).generate_state(1)[0])
+
+
+def make_specs(
+    strategies: Sequence[str],
+    *,
+    runs: int,
+    seed: int = 0,
+    learner: LearnerSpec | None = None,
+    costs: CostModel | None = None,
+    log_format: str = "csv",
+    **config: Any,
+) -> list[RunSpec]:
+    """The runs of an experiment: ``runs`` seeds for each strategy."""
+    unknown = [s for s in strategies if s not in STRATEGIES]
+    if unknown:
+        msg = f"Unknown strategies {unknown}; expected some of {sorted(STRATEGIES)}"
+        raise EvaluationError(msg)
+    if log_format not in ("csv", "reference"):
+        msg = f"Expected log format 'csv' or 'reference', but got {log_format!r}"
+        raise EvaluationError(msg)
+    return [
+        RunSpec(
+            SimulationConfig(strategy=s, seed=run_seed(seed, k), **config),
+            k,
+            learner or LearnerSpec(),
+            costs or CostModel(),
+            log_format,
+        )
+        for s in strategies
+        for k in range(runs)
+    ]
+
+
+_LOADED: dict[tuple[str, float], Any] = {}
+
+
+def _load(path: Path, loader: Callable[[Path], Any]) -> Any:
+    """Load once per process (keyed by path and mtime)."""
+    key = (str(path), path.stat().st_mtime)
+    if key not in _LOADED:
+        _LOADED.clear()
+        _LOADED[key] = loader(path)
+    return _LOADED[key]
+
+
+def _load_env(path: Path) -> Environment:
+    with path.open("rb") as fh:
+        env = pickle.load(fh)
+    if not isinstance(env, Environment):
+        msg = f"{path}: not a pickled Environment"
+        raise EvaluationError(msg)
+    return env
+
+
+def _summary_path(out_dir: Path, spec: RunSpec) -> Path:
+    return out_dir / RUNS_DIR / f"{spec.key}.json"
+
+
+def is_finished(out_dir: Path, spec: RunSpec) -> bool:
+    """True when the run's summary and log exist with the same parameters."""
+    path = _summary_path(out_dir, spec)
+    if not path.exists() or not (out_dir / RUNS_DIR / f"{spec.key}.csv").exists():
+        return False
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return False
+    return bool(stored.get("spec") == json.loads(json.dumps(spec.as_dict())))
+
+
+def run_one(spec: RunSpec, out_dir: str) -> dict[str, Any]:
+    """Simulate one run from the files of ``out_dir`` and write its logs (worker entry point)."""
+    out = Path(out_dir)
+    if is_finished(out, spec):
+        return dict(json.loads(_summary_path(out, spec).read_text(encoding="utf-8")))
+    env = _load(out / ENV_FILE, _load_env)
+    pixels = _load(out / PIXELS_FILE, PixelCache.load)
+    learner = spec.learner.build(spec.config.seed)
+    result = simulate(env, pixels, learner, spec.config, costs=spec.costs)
+    runs = out / RUNS_DIR
+    runs.mkdir(parents=True, exist_ok=True)
+    write_csv(runs / f"{spec.key}.csv", result.records)
+    if spec.log_format == "reference":
+        write_reference_log(runs / f"{spec.key}.log", result.records, result.region_scores)
+    summary = {"key": spec.key, "spec": spec.as_dict(), **result.summary()}
+    tmp = _summary_path(out, spec).with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(summary, indent=1), encoding="utf-8")
+    tmp.replace(_summary_path(out, spec))
+    return summary
+
+
+def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache) -> None:
+    """Write the environment and the pixel cache the runs read (if changed)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    env_path = out_dir / ENV_FILE
+    fingerprint = env.fingerprint()
+    stamp = out_dir / "environment.sha256"
+    if not (env_path.exists() and stamp.exists() and stamp.read_text() == fingerprint):
+        tmp = env_path.with_suffix(".tmp")
+        with tmp.open("wb") as fh:
+            pickle.dump(env, fh)
+        tmp.replace(env_path)
+        stamp.write_text(fingerprint)
+    pix_path = out_dir / PIXELS_FILE
+    if not pix_path.exists() or PixelCache.load(pix_path).frame_names != pixels.frame_names:
+        pixels.save(pix_path)
+
+
+def execute(
+    specs: Sequence[RunSpec],
+    out_dir: Path,
+    *,
+    jobs: int = 1,
+    scheduler: str | Any | None = None,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run the unfinished ``specs`` (serially, on a process pool or on Dask); return all summaries.
+
+    Args:
+        specs: the runs.
+        out_dir: folder prepared by :func:`prepare_output`.
+        jobs: worker processes (1 = in this process).
+        scheduler: a Dask scheduler address or a ``distributed.Client``.
+        on_done: called with each finished run's summary.
+    """
+    out = str(out_dir)
+    pending = [s for s in specs if not is_finished(out_dir, s)]
+    done: dict[str, dict[str, Any]] = {}
+
+    def finished(summary: dict[str, Any]) -> None:
+        done[summary["key"]] = summary
+        if on_done is not None:
+            on_done(summary)
+
+    if scheduler is not None:
+        try:
+            from distributed import Client
+            from distributed import as_completed as dask_completed
+        except ImportError as err:
+            msg = f"--scheduler needs dask.distributed ({err})"
+            raise EvaluationError(msg) from err
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        try:
+            futures = [
+                client.submit(run_one, s, out, pure=False, key=f"rliac-{s.key}-{time.time_ns()}")
+                for s in pending
+            ]
+            for fut in dask_completed(futures):
+                finished(fut.result())
+        finally:
+            if client is not scheduler:
+                client.close()
+    elif jobs > 1 and len(pending) > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futs = [pool.submit(run_one, s, out) for s in pending]
+            for fut in as_completed(futs):
+                finished(fut.result())
+    else:
+        for s in pending:
+            finished(run_one(s, out))
+    summaries = []
+    for s in specs:
+        if s.key not in done:
+            done[s.key] = json.loads(_summary_path(out_dir, s).read_text(encoding="utf-8"))
+        summaries.append(done[s.key])
+    return summaries
+
+
+def load_runs(out_dir: Path, specs: Iterable[RunSpec]) -> dict[str, list[tuple[StepRecord, ...]]]:
+    """Records of every run, grouped by strategy (in spec order)."""
+    runs: dict[str, list[tuple[StepRecord, ...]]] = {}
+    for s in specs:
+        runs.setdefault(s.config.strategy, []).append(read_csv(out_dir / RUNS_DIR / f"{s.key}.csv"))
+    return runs
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentReport:
+    """What :func:`report` produced."""
+
+    curves: dict[str, Curve]
+    table: list[dict[str, float | str | int]]
+    results_path: Path
+
+
+def report(
+    out_dir: Path,
+    env: Environment,
+    specs: Sequence[RunSpec],
+    summaries: Sequence[dict[str, Any]],
+    *,
+    imported: dict[str, list[tuple[StepRecord, ...]]] | None = None,
+    target_error: float | None = None,
+    window_s: float = 500.0,
+    provenance: dict[str, Any] | None = None,
+) -> ExperimentReport:
+    """Curves, pictures, table and the results JSON of an experiment.
+
+    Args:
+        out_dir: the experiment folder.
+        env: its environment.
+        specs: its runs.
+        summaries: their summaries (from :func:`execute`).
+        imported: extra curves (e.g. reference logs) by name.
+        target_error: error of the "time to reach" column; default the
+            mean of the best final error and the initial error.
+        window_s: sliding window of the time allocation (s).
+        provenance: extra provenance fields (dataset path, command line).
+    """
+    runs: dict[str, list[tuple[StepRecord, ...]]] = {
+        **load_runs(out_dir, specs),
+        **(imported or {}),
+    }
+    constant = {name for name in runs if name in STRATEGIES and STRATEGIES[name].offline}
+    curves = error_curves(runs, constant=constant)
+    if target_error is None:
+        finals = [c.mean[-1] for c in curves.values()]
+        starts = [c.mean[0] for c in curves.values() if not c.constant]
+        target_error = float((min(finals) + (max(starts) if starts else max(finals))) / 2.0)
+    table = summary_table(curves, runs, target_error=target_error, areas=env.areas)
+    plot_error_curves(
+        out_dir / "error_curves.png", curves, title=f"{env.name}: error rate evolution"
+    )
+    explored = {k: v for k, v in runs.items() if k not in constant and k in STRATEGIES}
+    horizon = float(curves[next(iter(curves))].time_s[-1]) if curves else None
+    plot_time_allocation(
+        out_dir / "time_allocation.png", explored, env.areas, window_s=window_s, horizon_s=horizon
+    )
+    render_regions(
+        out_dir / "regions.png",
+        env.graph,
+        grid=env.grid,
+        labels=env.labels,
+        region_area=env.region_area,
+        title=f"{env.name}: regions and navigation graph",
+    )
+    (out_dir / "table.md").write_text(format_table(table, target_error), encoding="utf-8")
+    results = {
+        "task": "exploration",
+        "tool": "rliac-eval exploration",
+        "tool_version": __version__,
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "environment": env.summary(),
+        "environment_sha256": env.fingerprint(),
+        "dataset_content_hash": env.source_hash,
+        "python": platform.python_version(),
+        "host_cpus": os.cpu_count(),
+        "target_error": target_error,
+        "table": table,
+        "runs": list(summaries),
+        "imported": sorted(imported or {}),
+        **(provenance or {}),
+    }
+    path = out_dir / RESULTS_FILE
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(results, indent=1, default=str), encoding="utf-8")
+    tmp.replace(path)
+    return ExperimentReport(curves, table, path)
+
+
+def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:
+    """The same runs with another step count."""
+    return [replace(s, config=replace(s.config, steps=steps)) for s in specs]
+
+
+__all__ = [
+    "ENV_FILE",
+    "PIXELS_FILE",
+    "RESULTS_FILE",
+    "RUNS_DIR",
+    "ExperimentReport",
+    "RunSpec",
+    "execute",
+    "is_finished",
+    "load_runs",
+    "make_specs",
+    "prepare_output",
+    "report",
+    "run_one",
+    "run_seed",
+    "with_steps",
+]

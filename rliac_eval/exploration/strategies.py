@@ -1,0 +1,361 @@
+"""Exploration strategies in one registry (PAPER.md 8 and the baselines of V-B).
+
+A strategy picks the next region (a state index of an :class:`ActionTable`)
+from the current one and the learning progress of every region. Add one by
+subclassing :class:`Strategy` and decorating it with
+``@register_strategy("name")``; the CLI lists the registry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import ClassVar, TypeVar
+
+import networkx as nx
+import numpy as np
+
+from rliac_data.errors import EvaluationError
+from rliac_eval.exploration.regions import ActionTable
+
+#: Known variants: the paper's parameters, or the reference C++ code's.
+VARIANTS = ("paper", "reference")
+
+
+class Strategy:
+    """Base class: chooses where to go next.
+
+    Args:
+        table: the navigation graph as arrays.
+        rng: the run's random generator (the only source of randomness).
+        variant: ``"paper"`` or ``"reference"``.
+
+    Class attributes:
+        name: registry name.
+        plans: True when the strategy runs Q-learning planning before each
+            move (the cost model charges the planning time).
+        offline: True for the constant offline model (no exploration).
+    """
+
+    name: ClassVar[str] = ""
+    plans: ClassVar[bool] = False
+    offline: ClassVar[bool] = False
+
+    def __init__(
+        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    ) -> None:
+        if variant not in VARIANTS:
+            msg = f"Expected variant in {VARIANTS}, but got {variant!r}"
+            raise EvaluationError(msg)
+        self.table = table
+        self.rng = rng
+        self.variant = variant
+        valid = table.valid
+        self._n_valid = valid.sum(axis=1)
+        # Per state, the valid action columns first (stable order).
+        self._valid_first = np.argsort(~valid, axis=1, kind="stable")
+
+    def random_action(self, state: int) -> int:
+        """A uniformly random available action of ``state``, -1 when it has none."""
+        n = int(self._n_valid[state])
+        if n == 0:
+            return -1
+        return int(self._valid_first[state, self.rng.integers(n)])
+
+    def move(self, state: int, action: int) -> int:
+        """State reached by ``action`` (``state`` itself for -1)."""
+        return state if action < 0 else int(self.table.next_state[state, action])
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        """State index of the region to visit next.
+
+        Args:
+            current: state index of the robot's region.
+            progress: learning progress (reward) of every state.
+        """
+        raise NotImplementedError
+
+
+S = TypeVar("S", bound=type[Strategy])
+
+STRATEGIES: dict[str, type[Strategy]] = {}
+
+
+def register_strategy(name: str) -> Callable[[S], S]:
+    """Class decorator adding a :class:`Strategy` subclass to the registry."""
+
+    def add(cls: S) -> S:
+        if name in STRATEGIES:
+            msg = f"Strategy {name!r} is already registered ({STRATEGIES[name].__name__})"
+            raise EvaluationError(msg)
+        cls.name = name
+        STRATEGIES[name] = cls
+        return cls
+
+    return add
+
+
+def make_strategy(
+    name: str, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+) -> Strategy:
+    """Instantiate the registered strategy ``name``."""
+    try:
+        cls = STRATEGIES[name]
+    except KeyError:
+        msg = f"Unknown strategy {name!r}; expected one of {sorted(STRATEGIES)}"
+        raise EvaluationError(msg) from None
+    return cls(table, rng, variant)
+
+
+def plan_q_learning(
+    table: ActionTable,
+    rewards: np.ndarray,
+    start: int,
+    rng: np.random.Generator,
+    *,
+    episodes: int = 1000,
+    max_distance_m: float = 1000.0,
+    epsilon: float = 0.1,
+    gamma: float = 0.9,
+    running_average: bool = False,
+    q_init_high: float = 1e-6,
+) -> np.ndarray:
+    """Batch Q-learning on the navigation graph with rewards held constant.
+
+    Every episode starts in ``start`` and follows an epsilon-greedy policy
+    until its travelled distance (sum of edge weights) exceeds
+    ``max_distance_m``. The update is Q(s, a) = r(s') + gamma max Q(s', .)
+    (``running_average``: Q(s, a) is the mean of all such targets, as the
+    reference code). The episodes advance in lockstep, one numpy step for all
+    of them; since the graph is deterministic, every write to one (s, a) in a
+    step carries the same target, so lockstep equals some sequential order.
+
+    Args:
+        table: the navigation graph.
+        rewards: reward of arriving in each state (learning progress).
+        start: state index of the robot.
+        rng: random generator.
+        episodes: number of simulated episodes.
+        max_distance_m: an episode stops once it has travelled more (m).
+        epsilon: probability of a random action.
+        gamma: discount factor.
+        running_average: average the targets instead of overwriting.
+        q_init_high: Q starts uniform in [0, q_init_high) (breaks ties).
+
+    Returns:
+        NxA Q-matrix, -inf for unavailable actions.
+    """
+    nxt_table = table.next_state
+    cost = table.cost_m
+    n, n_act = nxt_table.shape
+    rewards = np.asarray(rewards, dtype=np.float64)
+    q = rng.uniform(0.0, q_init_high, size=(n, n_act))
+    q[~table.valid] = -np.inf
+    n_valid = table.valid.sum(axis=1)
+    valid_first = np.argsort(~table.valid, axis=1, kind="stable")
+    if n_valid[start] == 0:
+        return q
+    # Flat (state * n_act + action) indexing keeps each lockstep to a few 1-D gathers.
+    q_flat = q.reshape(-1)
+    nxt_flat = nxt_table.reshape(-1)
+    cost_flat = cost.reshape(-1)
+    first_flat = valid_first.reshape(-1)
+    sums = np.zeros(n * n_act)
+    counts = np.zeros(n * n_act)
+    state = np.full(episodes, start, dtype=np.int64)
+    dist = np.zeros(episodes)
+    while state.size:
+        m = state.size
+        value = rewards + gamma * q.max(axis=1)
+        u = rng.random((2, m))
+        base = state * n_act
+        explore = first_flat[base + (u[1] * n_valid[state]).astype(np.int64)]
+        action = np.where(u[0] < epsilon, explore, q.argmax(axis=1)[state])
+        flat = base + action
+        after = nxt_flat[flat]
+        target = value[after]
+        if running_average:
+            np.add.at(sums, flat, target)
+            np.add.at(counts, flat, 1.0)
+            q_flat[flat] = sums[flat] / counts[flat]
+        else:
+            q_flat[flat] = target
+        dist += cost_flat[flat]
+        keep = dist <= max_distance_m
+        state = after[keep]
+        dist = dist[keep]
+    return q
+
+
+@register_strategy("rliac")
+class RlIac(Strategy):
+    """RL-IAC: Q-learning planning before every move (PAPER.md 8).
+
+    Paper: 1000 episodes of 1 km, epsilon 0.1, gamma 0.9, 10% random real
+    actions. Reference: episodes of 100 weight units, epsilon 0.5, gamma 0.3,
+    running-average Q re-drawn from U(0, 0.001) at each decision, rewards
+    under half the maximum set to 0.
+    """
+
+    plans = True
+
+    def __init__(
+        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    ) -> None:
+        super().__init__(table, rng, variant)
+        self.episodes = 1000
+        self.random_moves = 0.1
+        if variant == "paper":
+            self.max_distance_m, self.epsilon, self.gamma = 1000.0, 0.1, 0.9
+        else:
+            self.max_distance_m, self.epsilon, self.gamma = 100.0, 0.5, 0.3
+        self.q_: np.ndarray | None = None
+
+    def plan(self, current: int, progress: np.ndarray) -> np.ndarray:
+        """Q-matrix for the current rewards (also kept in ``q_``)."""
+        rewards = np.asarray(progress, dtype=np.float64)
+        reference = self.variant == "reference"
+        if reference:
+            rewards = np.where(rewards < rewards.max() / 2.0, 0.0, rewards)
+        self.q_ = plan_q_learning(
+            self.table,
+            rewards,
+            current,
+            self.rng,
+            episodes=self.episodes,
+            max_distance_m=self.max_distance_m,
+            epsilon=self.epsilon,
+            gamma=self.gamma,
+            running_average=reference,
+            q_init_high=1e-3 if reference else 1e-6,
+        )
+        return self.q_
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        q = self.plan(current, progress)
+        if self._n_valid[current] == 0:
+            return current
+        if self.rng.random() < self.random_moves:
+            return self.move(current, self.random_action(current))
+        return self.move(current, int(q[current].argmax()))
+
+
+@register_strategy("iac")
+class Iac(Strategy):
+    """IAC: go to the region of highest progress, wherever it is (10% random)."""
+
+    def __init__(
+        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    ) -> None:
+        super().__init__(table, rng, variant)
+        self.random_moves = 0.1
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        if self.rng.random() < self.random_moves:
+            return int(self.rng.integers(self.table.n_states))
+        best = np.flatnonzero(progress == progress.max())
+        return int(self.rng.choice(best))
+
+
+@register_strategy("uniform")
+class Uniform(Strategy):
+    """Uniform coverage: a TSP tour over all regions, repeated (networkx Christofides)."""
+
+    def __init__(
+        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    ) -> None:
+        super().__init__(table, rng, variant)
+        self.tour_ = tsp_tour(table)
+        self._pos: int | None = None
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        tour = self.tour_
+        if len(tour) == 1:
+            return tour[0]
+        if self._pos is None or tour[self._pos] != current:
+            self._pos = tour.index(current) if current in tour else 0
+        self._pos = (self._pos + 1) % len(tour)
+        return tour[self._pos]
+
+
+def tsp_tour(table: ActionTable) -> list[int]:
+    """A closed walk visiting every state (state indices, start not repeated at the end).
+
+    Consecutive states are graph neighbours (networkx's TSP approximation
+    walks shortest paths between the cities of its tour).
+    """
+    g = nx.Graph()
+    g.add_nodes_from(range(table.n_states))
+    for s, a in zip(*np.nonzero(table.valid), strict=True):
+        g.add_edge(int(s), int(table.next_state[s, a]), weight=float(table.cost_m[s, a]))
+    if table.n_states == 1:
+        return [0]
+    if not nx.is_connected(g):
+        msg = "Expected a connected navigation graph for the uniform (TSP) strategy"
+        raise EvaluationError(msg)
+    tour = nx.approximation.traveling_salesman_problem(g, weight="weight", cycle=True)
+    return [int(s) for s in tour[:-1]]
+
+
+@register_strategy("schmidhuber")
+class Schmidhuber(Strategy):
+    """One Q-matrix kept across steps, one update per arrival, 50% random actions."""
+
+    def __init__(
+        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    ) -> None:
+        super().__init__(table, rng, variant)
+        self.epsilon = 0.5
+        self.gamma = 0.9
+        self.q_ = rng.uniform(0.0, 1e-6, size=table.next_state.shape)
+        self.q_[~table.valid] = -np.inf
+        self._last: tuple[int, int] | None = None
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        if self._last is not None:
+            s, a = self._last
+            if self.table.next_state[s, a] == current:
+                best = self.q_[current].max() if self._n_valid[current] else 0.0
+                self.q_[s, a] = progress[current] + self.gamma * best
+        if self._n_valid[current] == 0:
+            return current
+        if self.rng.random() < self.epsilon:
+            action = self.random_action(current)
+        else:
+            action = int(self.q_[current].argmax())
+        self._last = (current, action)
+        return self.move(current, action)
+
+
+@register_strategy("random")
+class RandomActions(Strategy):
+    """A random action along the graph, then a random position."""
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        return self.move(current, self.random_action(current))
+
+
+@register_strategy("offline")
+class Offline(Strategy):
+    """The model trained once on all training frames: a constant line, no exploration."""
+
+    offline = True
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        return current
+
+
+__all__ = [
+    "STRATEGIES",
+    "VARIANTS",
+    "Iac",
+    "Offline",
+    "RandomActions",
+    "RlIac",
+    "Schmidhuber",
+    "Strategy",
+    "Uniform",
+    "make_strategy",
+    "plan_q_learning",
+    "register_strategy",
+    "tsp_tour",
+]

@@ -1,0 +1,104 @@
+from __future__ import annotations
+
+import json
+
+import distributed
+
+from rliac_eval.exploration.learners import LearnerSpec
+from rliac_eval.exploration.logs import read_csv
+from rliac_eval.exploration.runner import (
+    RESULTS_FILE,
+    RUNS_DIR,
+    execute,
+    is_finished,
+    make_specs,
+    prepare_output,
+    report,
+)
+
+
+def specs(**kw):  # type: ignore[no-untyped-def]
+    return make_specs(
+        kw.pop("strategies", ["rliac", "random"]),
+        runs=kw.pop("runs", 2),
+        seed=7,
+        learner=LearnerSpec("sgd"),
+        steps=kw.pop("steps", 15),
+        samples_per_frame=10,
+        **kw,
+    )
+
+
+def same_log(a, b, key: str) -> bool:  # type: ignore[no-untyped-def]
+    """Identical CSV logs (text, so NaN fields compare equal) with more than the initial row."""
+    ta, tb = ((d / RUNS_DIR / f"{key}.csv").read_text() for d in (a, b))
+    return ta == tb and len(read_csv(a / RUNS_DIR / f"{key}.csv")) > 1
+
+
+def test_resumable_runner_skips_finished_runs(tmp_path, env, pixels) -> None:  # type: ignore[no-untyped-def]
+    prepare_output(tmp_path, env, pixels)
+    sp = specs()
+    first = execute(sp[:2], tmp_path)
+    assert all(is_finished(tmp_path, s) for s in sp[:2])
+    assert not is_finished(tmp_path, sp[2])
+    stamp = {s.key: (tmp_path / RUNS_DIR / f"{s.key}.csv").stat().st_mtime_ns for s in sp[:2]}
+    done_now = []
+    all_runs = execute(sp, tmp_path, on_done=lambda summary: done_now.append(summary["key"]))
+    assert sorted(done_now) == sorted(s.key for s in sp[2:])  # only the missing ones ran
+    for s in sp[:2]:
+        assert (tmp_path / RUNS_DIR / f"{s.key}.csv").stat().st_mtime_ns == stamp[s.key]
+    assert [r["key"] for r in all_runs] == [s.key for s in sp]
+    assert all_runs[:2] == first
+    # other parameters are another run: not reused
+    longer = specs(steps=16)
+    assert not is_finished(tmp_path, longer[0])
+
+
+def test_process_pool_gives_the_serial_result(tmp_path, env, pixels) -> None:  # type: ignore[no-untyped-def]
+    sp = specs(strategies=["uniform"], runs=2)
+    a, b = tmp_path / "serial", tmp_path / "pool"
+    for out in (a, b):
+        prepare_output(out, env, pixels)
+    execute(sp, a)
+    execute(sp, b, jobs=2)
+    for s in sp:
+        assert same_log(a, b, s.key)
+
+
+def test_dask_local_cluster_matches_the_process_pool(tmp_path, env, pixels) -> None:  # type: ignore[no-untyped-def]
+    sp = specs(strategies=["rliac"], runs=1)
+    a, b = tmp_path / "pool", tmp_path / "dask"
+    for out in (a, b):
+        prepare_output(out, env, pixels)
+    execute(sp, a, jobs=2)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, dashboard_address=None, processes=True
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        execute(sp, b, scheduler=client)
+    assert same_log(a, b, sp[0].key)
+
+
+def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None:  # type: ignore[no-untyped-def]
+    prepare_output(tmp_path, env, pixels)
+    sp = specs(strategies=["rliac", "random", "offline"], runs=2)
+    summaries = execute(sp, tmp_path)
+    rep = report(tmp_path, env, sp, summaries, provenance={"command": "test"})
+    for name in (
+        "error_curves.png",
+        "time_allocation.png",
+        "regions.png",
+        "table.md",
+        RESULTS_FILE,
+    ):
+        assert (tmp_path / name).stat().st_size > 0
+    results = json.loads((tmp_path / RESULTS_FILE).read_text())
+    assert results["task"] == "exploration" and results["command"] == "test"
+    assert results["environment_sha256"] == env.fingerprint()
+    assert {row["strategy"] for row in results["table"]} == {"rliac", "random", "offline"}
+    assert len(results["runs"]) == 6
+    assert rep.curves["offline"].constant
+    row = next(r for r in rep.table if r["strategy"] == "random")
+    assert 0.0 <= row["share_corridor"] <= 1.0

@@ -1,0 +1,89 @@
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from rliac_data.errors import EvaluationError
+from rliac_eval.exploration.learners import LearnerSpec
+from rliac_eval.exploration.simulator import CostModel, SimulationConfig, simulate
+
+
+def run(env, pixels, strategy: str, **kw):  # type: ignore[no-untyped-def]
+    config = SimulationConfig(
+        strategy, seed=kw.pop("seed", 1), steps=kw.pop("steps", 40), samples_per_frame=20, **kw
+    )
+    return simulate(env, pixels, LearnerSpec("sgd").build(0), config)
+
+
+def test_loop_logs_every_step_with_time_region_area(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    r = run(env, pixels, "random")
+    steps = r.column("step")
+    assert steps.tolist() == list(range(41))
+    t = r.column("time_s")
+    assert t[0] == 0 and (np.diff(t) > 0).all()
+    regions = r.column("region")[1:]
+    areas = r.column("area")[1:]
+    for reg, area, frame in zip(regions, areas, r.column("frame")[1:], strict=True):
+        assert area == env.region_area[reg]
+        assert env.frame_region[env.frame_names.index(frame)] == reg
+        assert env.frame_names.index(frame) not in env.eval_frames
+    # random moves follow edges
+    for a, b in itertools.pairwise(regions):
+        assert env.graph.has_edge(int(a), int(b))
+    # learning happens: the overall error falls from the untrained model's
+    assert r.records[-1].error < r.records[0].error
+    assert r.region_scores.shape == (41, env.n_regions)
+
+
+def test_fixed_cost_model_is_the_documented_sum(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    costs = CostModel()
+    r = run(env, pixels, "rliac", steps=10)
+    dt = np.diff(r.column("time_s"))
+    move = r.column("move_s")[1:]
+    learn = r.column("learn_s")[1:]
+    expected = costs.metalearner_s + costs.planning_s + np.maximum(move, learn)
+    assert np.allclose(dt, expected)
+    assert np.allclose(learn, [costs.learner_update_s(20 * (k + 1)) for k in range(10)])
+    # moves at 0.5 m/s between frame positions
+    frames = [env.frame_names.index(f) for f in r.column("frame")[1:]]
+    dist = np.hypot(*(env.positions_m[frames[1]] - env.positions_m[frames[0]]))
+    assert move[0] == pytest.approx(dist / 0.5)
+    # non-planning strategies are not charged the planning time
+    r2 = run(env, pixels, "random", steps=5)
+    dt2 = np.diff(r2.column("time_s"))
+    assert np.allclose(
+        dt2, costs.metalearner_s + np.maximum(r2.column("move_s")[1:], r2.column("learn_s")[1:])
+    )
+
+
+def test_same_seed_same_run_and_measured_differs(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    a, b = run(env, pixels, "rliac", steps=15), run(env, pixels, "rliac", steps=15)
+    assert a.records == b.records
+    c = run(env, pixels, "rliac", steps=15, seed=2)
+    assert a.column("frame").tolist() != c.column("frame").tolist()
+    m = run(env, pixels, "rliac", steps=15, cost_model="measured")
+    assert m.column("frame").tolist() == a.column("frame").tolist()  # same choices, other clock
+    assert not np.allclose(m.column("time_s"), a.column("time_s"))
+
+
+def test_offline_is_a_constant_line(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    r = run(env, pixels, "offline")
+    assert len(r.records) == 2
+    assert r.records[0].error == r.records[1].error < 0.5
+
+
+def test_backward_evaluation_runs(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    r = run(env, pixels, "rliac", steps=10, variant="reference", evaluation="backward")
+    assert np.isfinite(r.column("region_error")[1:]).all()
+
+
+def test_rejects_bad_config_and_mismatched_cache(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(EvaluationError):
+        SimulationConfig("nope")
+    with pytest.raises(EvaluationError):
+        SimulationConfig("rliac", cost_model="wall")
+    other = type(pixels)(pixels.frame_names[::-1], pixels.features, pixels.labels)
+    with pytest.raises(EvaluationError, match="other frames"):
+        simulate(env, other, LearnerSpec("sgd").build(0), SimulationConfig("random", steps=2))

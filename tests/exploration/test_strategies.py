@@ -1,0 +1,148 @@
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from rliac_data.errors import EvaluationError
+from rliac_eval.exploration.regions import ActionTable, graph_from_edges
+from rliac_eval.exploration.strategies import (
+    STRATEGIES,
+    Strategy,
+    make_strategy,
+    plan_q_learning,
+    register_strategy,
+    tsp_tour,
+)
+
+
+def line_table(n: int, spacing: float = 5.0) -> ActionTable:
+    cent = {i: (i * spacing, 0.0) for i in range(n)}
+    return ActionTable.from_graph(
+        graph_from_edges(cent, [(i, i + 1, "right") for i in range(n - 1)])
+    )
+
+
+def lattice_table(rows: int, cols: int) -> ActionTable:
+    cent, edges = {}, []
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            cent[i] = (5.0 * c, 5.0 * r)
+            if c + 1 < cols:
+                edges.append((i, i + 1, "right"))
+            if r + 1 < rows:
+                edges.append((i, i + cols, "up"))
+    return ActionTable.from_graph(graph_from_edges(cent, edges))
+
+
+def test_q_learning_converges_to_the_rewarding_region() -> None:
+    t = line_table(6)
+    rewards = np.zeros(6)
+    rewards[5] = 1.0
+    q = plan_q_learning(t, rewards, start=0, rng=np.random.default_rng(0))
+    # from every state on the way, the greedy action heads right (column 3)
+    for s in range(5):
+        assert q[s].argmax() == 3
+    # the fixed point of Q(s, right) = r(s+1) + 0.9 max Q(s+1, .) with the 5 <-> 4 loop
+    q45 = q[4, 3]
+    assert q45 == pytest.approx(1.0 + 0.9 * q[5, 2], rel=1e-6)
+    assert q[5, 2] == pytest.approx(0.0 + 0.9 * q45, rel=1e-6)
+
+
+def test_q_learning_matches_value_iteration_on_a_lattice() -> None:
+    t = lattice_table(3, 4)
+    rng = np.random.default_rng(3)
+    rewards = rng.random(t.n_states)
+    q = plan_q_learning(t, rewards, start=0, rng=rng, max_distance_m=5000.0)
+    # value iteration on the same Bellman equation (every pair reachable)
+    ref = np.where(t.valid, 0.0, -np.inf)
+    for _ in range(500):
+        nxt = np.maximum(t.next_state, 0)
+        ref = np.where(t.valid, rewards[nxt] + 0.9 * ref.max(axis=1)[nxt], -np.inf)
+    # the greedy values and actions agree (rarely explored pairs may lag behind)
+    assert np.allclose(q.max(axis=1), ref.max(axis=1), atol=1e-3)
+    assert (q.argmax(axis=1) == ref.argmax(axis=1)).all()
+
+
+def test_rliac_heads_towards_high_progress() -> None:
+    t = line_table(5)
+    s = make_strategy("rliac", t, np.random.default_rng(0))
+    progress = np.array([0.0, 0.0, 0.0, 0.0, 0.9])
+    moves = Counter(s.next_region(2, progress) for _ in range(200))
+    assert moves[3] > 150  # 10% random moves at most go left
+    assert set(moves) <= {1, 3}
+
+
+def test_reference_rliac_runs_with_its_parameters() -> None:
+    s = make_strategy("rliac", lattice_table(2, 3), np.random.default_rng(0), variant="reference")
+    assert (s.max_distance_m, s.epsilon, s.gamma) == (100.0, 0.5, 0.3)
+    target = s.next_region(0, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 50.0]))
+    assert target in (1, 3)
+    assert np.isfinite(s.q_[0, [0, 3]]).all()
+
+
+def test_tsp_tour_covers_all_regions_with_adjacent_steps() -> None:
+    t = lattice_table(3, 3)
+    tour = tsp_tour(t)
+    assert set(tour) == set(range(9))
+    for a, b in zip(tour, tour[1:] + tour[:1], strict=True):
+        assert b in t.next_state[a]
+
+
+def test_uniform_repeats_its_tour() -> None:
+    t = lattice_table(2, 3)
+    s = make_strategy("uniform", t, np.random.default_rng(0))
+    seq, cur = [], 0
+    for _ in range(2 * len(s.tour_)):
+        cur = s.next_region(cur, np.zeros(6))
+        seq.append(cur)
+    n = len(s.tour_)
+    assert seq[:n] == seq[n:]
+    assert set(seq) == set(range(6))
+
+
+def test_iac_picks_the_highest_progress_anywhere() -> None:
+    s = make_strategy("iac", line_table(6), np.random.default_rng(0))
+    picks = Counter(s.next_region(0, np.array([0, 0, 0, 0, 0, 1.0])) for _ in range(200))
+    assert picks[5] > 170
+
+
+def test_schmidhuber_updates_once_per_arrival() -> None:
+    t = line_table(3)
+    s = make_strategy("schmidhuber", t, np.random.default_rng(0))
+    before = s.q_.copy()
+    nxt = s.next_region(1, np.array([0.0, 0.0, 0.0]))
+    assert np.array_equal(s.q_, before)  # nothing to update before the first move
+    s.next_region(nxt, np.array([0.5, 0.0, 0.5]))
+    changed = np.argwhere(s.q_ != before)
+    assert len(changed) == 1 and next(iter(changed[0])) == 1
+
+
+def test_random_moves_along_edges() -> None:
+    t = lattice_table(2, 2)
+    s = make_strategy("random", t, np.random.default_rng(0))
+    for _ in range(50):
+        assert s.next_region(0, np.zeros(4)) in (1, 2)
+
+
+def test_registry_accepts_a_user_strategy() -> None:
+    @register_strategy("test-stay")
+    class Stay(Strategy):
+        def next_region(self, current: int, progress: np.ndarray) -> int:
+            return current
+
+    try:
+        assert (
+            make_strategy("test-stay", line_table(2), np.random.default_rng(0)).next_region(
+                1, np.zeros(2)
+            )
+            == 1
+        )
+        with pytest.raises(EvaluationError):
+            register_strategy("test-stay")(Stay)
+    finally:
+        del STRATEGIES["test-stay"]
+    with pytest.raises(EvaluationError, match="Unknown strategy"):
+        make_strategy("nope", line_table(2), np.random.default_rng(0))
