@@ -127,19 +127,24 @@ def voxelize(points: np.ndarray, leaf_m: float) -> VoxelGrid:
     """Group Nx3 points (m) into voxels of side ``leaf_m``, keeping the point -> voxel map.
 
     Open3D's ``voxel_down_sample_and_trace`` returns the map as Python lists;
-    a packed integer key per point with ``np.unique`` gives it as an array.
+    a packed integer key per point, hashed by ``pandas.factorize`` (about five
+    times faster than ``np.unique``), gives it as an array. Voxels are numbered
+    in order of first appearance.
     """
+    import pandas as pd
+
     if points.shape[0] == 0:
         return VoxelGrid(np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
     cells = np.floor(points / np.float32(leaf_m)).astype(np.int64)
     cells -= cells.min(axis=0)
     dims = cells.max(axis=0) + 1
     keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
-    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
+    codes, uniques = pd.factorize(keys)
+    inverse = np.asarray(codes, dtype=np.int64)
+    n = len(uniques)
+    counts = np.bincount(inverse, minlength=n)
     sums = np.stack(
-        [np.bincount(inverse, weights=points[:, i], minlength=counts.shape[0]) for i in range(3)],
-        axis=1,
+        [np.bincount(inverse, weights=points[:, i], minlength=n) for i in range(3)], axis=1
     )
     return VoxelGrid(sums / counts[:, None], counts, inverse)
 

@@ -100,7 +100,7 @@ def _first_rejection(
         return REJECT_TOO_SMALL
     if size_m > p.object_max_size_m:
         return REJECT_TOO_LARGE
-    if height_range[1] < p.object_min_plane_distance_m:
+    if height_range[1] < p.plane_threshold_m:
         return REJECT_TOO_CLOSE
     if height_range[0] > p.object_max_plane_distance_m:
         return REJECT_TOO_FAR
@@ -115,7 +115,7 @@ def candidates_from_clusters(
     pixels: np.ndarray,
     points: np.ndarray,
     heights: np.ndarray,
-    voxel_of_point: np.ndarray,
+    point_cluster: np.ndarray,
     voxel_centroids: np.ndarray,
     voxel_cluster: np.ndarray,
     walls: tuple[Wall, ...],
@@ -125,25 +125,27 @@ def candidates_from_clusters(
     """Candidates of the clusters, and for each point its candidate index (-1 = none).
 
     Args:
-        pixels: N flat pixel indices of the points above the plane.
+        pixels: N flat pixel indices of the points of the clusters.
         points: Nx3 points (m, camera frame).
         heights: N heights above the major plane (m).
-        voxel_of_point: N voxel index of each point.
+        point_cluster: N cluster label (>= 0) of each point.
         voxel_centroids: Vx3 voxel centroids (m).
-        voxel_cluster: V cluster label of each voxel.
+        voxel_cluster: V cluster label of each voxel, -1 for voxels of no cluster.
         walls: the walls of the frame.
         image_size: (width, height) in px.
         params: the segmentation parameters.
     """
     n_clusters = int(voxel_cluster.max()) + 1 if voxel_cluster.shape[0] else 0
     point_candidate = np.full(pixels.shape[0], -1, dtype=np.int64)
-    if n_clusters == 0:
+    if n_clusters == 0 or pixels.shape[0] == 0:
         return (), point_candidate
-    voxels_per_cluster = np.bincount(voxel_cluster, minlength=n_clusters)
+    in_cluster = voxel_cluster >= 0
+    labels = voxel_cluster[in_cluster]
+    voxels_per_cluster = np.bincount(labels, minlength=n_clusters)
     centroid_sums = np.stack(
-        [np.bincount(voxel_cluster, voxel_centroids[:, i], n_clusters) for i in range(3)], axis=1
+        [np.bincount(labels, voxel_centroids[in_cluster, i], n_clusters) for i in range(3)], axis=1
     )
-    cluster_of_point = voxel_cluster[voxel_of_point]
+    cluster_of_point = point_cluster
     order = np.argsort(cluster_of_point, kind="stable")
     sorted_cluster = cluster_of_point[order]
     starts = np.flatnonzero(np.r_[True, sorted_cluster[1:] != sorted_cluster[:-1]])

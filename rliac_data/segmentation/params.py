@@ -31,14 +31,16 @@ class SegmentationParams:
         max_range_m: points farther than this from the camera (along the optical
             axis) are unavailable.
         plane_threshold_m: RANSAC inlier distance of the major plane; pixels
-            within it are labelled not salient.
+            within it are labelled not salient unless a kept candidate holds them.
         voxel_leaf_m: voxel grid leaf size used for RANSAC and clustering.
         min_plane_points: inlier pixels a major plane needs, stated for a
             640x480 image and scaled by the image's pixel count.
         object_max_plane_distance_m: a candidate whose lowest point is higher
             above the plane is rejected (``too_far_from_plane``).
-        object_min_plane_distance_m: a candidate whose highest point is lower
-            above the plane is rejected (``too_close_to_plane``).
+        object_min_plane_distance_m: lower limit of the object prism: voxels
+            whose centroid is higher above the plane seed candidates. A
+            candidate that never rises above ``plane_threshold_m`` (it stays in
+            the plane's inlier band) is rejected (``too_close_to_plane``).
         plane_cos_threshold: minimum |cos| between a plane normal and the
             expected up direction (first frame) or the previous plane (tracking).
         wall_threshold_m: RANSAC inlier distance of walls.

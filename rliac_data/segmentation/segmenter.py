@@ -139,16 +139,24 @@ class Segmenter:
         for wall in walls:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
         on_wall &= ~on_plane
-        above = (heights >= np.float32(p.plane_threshold_m)) & ~on_wall
 
-        points = cloud.points[above]
-        voxels = voxelize(points, p.voxel_leaf_m)
-        voxel_cluster = euclidean_clusters(voxels.centroids, p.cluster_distance_m)
+        # Voxels of everything not below the plane nor on a wall; seeds are the
+        # voxels whose centroid rises above object_min_plane_distance_m, so that
+        # per-pixel noise of the plane never seeds a candidate while the base of
+        # an object (its voxels mixing plane and object pixels) still joins it.
+        zone = (heights > np.float32(-p.plane_threshold_m)) & ~on_wall
+        voxels = voxelize(cloud.points[zone], p.voxel_leaf_m)
+        seed = plane.heights(voxels.centroids) > p.object_min_plane_distance_m
+        voxel_cluster = np.full(len(voxels), -1, dtype=np.int64)
+        voxel_cluster[seed] = euclidean_clusters(voxels.centroids[seed], p.cluster_distance_m)
+        point_cluster = voxel_cluster[voxels.inverse]
+        member = point_cluster >= 0
+        zone_idx = np.flatnonzero(zone)[member]
         candidates, point_candidate = candidates_from_clusters(
-            pixels=cloud.pixels[above],
-            points=points,
-            heights=heights[above],
-            voxel_of_point=voxels.inverse,
+            pixels=cloud.pixels[zone_idx],
+            points=cloud.points[zone_idx],
+            heights=heights[zone_idx],
+            point_cluster=point_cluster[member],
             voxel_centroids=voxels.centroids,
             voxel_cluster=voxel_cluster,
             walls=walls,
@@ -157,7 +165,7 @@ class Segmenter:
         )
         # One False past the end: points of no candidate (index -1) are not salient.
         kept = np.array([c.kept for c in candidates] + [False], dtype=bool)
-        salient_px = cloud.pixels[above][kept[point_candidate]]
+        salient_px = cloud.pixels[zone_idx][kept[point_candidate]]
         mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
         return SegmentationResult(
             mask=mask,

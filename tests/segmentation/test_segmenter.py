@@ -79,18 +79,20 @@ def iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
 
 
 def test_boxes_are_exact_to_the_pixel() -> None:
-    """A box's SegBox covers exactly the pixels above the 5 cm plane band."""
+    """A SegBox bounds exactly the candidate's pixels, which fill the object to its base."""
     scene = Scene(boxes=((-0.2, 1.8, 0.0, 0.2, 2.2, 0.5),))
     depth, labels = scene.render(CAMERA)
     result = segment(depth, CAMERA, FLOOR_PARAMS)
     (candidate,) = result.candidates
-    pts = CAMERA.backproject(depth / 1000.0)
-    n = np.asarray(scene.floor_plane_camera())
-    above = ((pts @ n[:3] + n[3]) >= 0.05) & (labels == FIRST_BOX)
-    rows, cols = np.nonzero(above)
+    salient = result.mask == SALIENT
+    rows, cols = np.nonzero(salient)
     assert candidate.box.as_xyxy() == (cols.min(), rows.min(), cols.max() + 1, rows.max() + 1)
-    assert candidate.pixels == int(above.sum())
-    assert np.array_equal(result.mask == SALIENT, above)
+    assert candidate.pixels == int(salient.sum())
+    is_box = labels == FIRST_BOX
+    assert is_box[salient].mean() > 0.97  # at most a voxel's worth of floor at the base
+    assert salient[is_box].mean() > 0.9
+    gt = box_bbox(labels, FIRST_BOX)
+    assert iou(candidate.box.as_xyxy(), gt) > 0.9
 
 
 @pytest.mark.parametrize(
@@ -104,8 +106,8 @@ def test_boxes_are_exact_to_the_pixel() -> None:
             "too_far_from_plane",
         ),
         (
-            (-0.2, 1.9, 0.0, 0.2, 2.2, 0.3),
-            {"object_min_plane_distance_m": 0.35},
+            (-0.2, 1.9, 0.0, 0.2, 2.3, 0.035),  # a mat: inside the 5 cm plane band
+            {"object_min_plane_distance_m": 0.01},
             "too_close_to_plane",
         ),
         ((0.75, 1.6, 0.0, 1.2, 2.0, 0.4), {}, "border"),
@@ -126,7 +128,9 @@ def test_each_filter_rejects_and_labels_the_box(
     assert not (result.mask == SALIENT).any()
     inside = labels == FIRST_BOX
     assert (result.mask[inside] != SALIENT).all()
-    assert (result.mask[inside & ~result_band(params)] == UNDETERMINED).any()
+    # rejected candidates are undetermined, except where they lie in the plane band
+    label = NOT_SALIENT if expected == "too_close_to_plane" else UNDETERMINED
+    assert (result.mask[inside & ~result_band(params)] == label).any()
 
 
 def result_band(params: SegmentationParams) -> np.ndarray:
