@@ -15,6 +15,7 @@ from __future__ import annotations
 import itertools
 import json
 import os
+import sys
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -459,7 +460,7 @@ def evaluate_saliency(
     jobs: int = 1,
     scheduler: str | None = None,
     beta2: float = DEFAULT_BETA2,
-    on_progress: Callable[[int], None] | None = None,
+    quiet: bool = True,
 ) -> list[MethodEvaluation]:
     """Score every source against the ground truth of ``split``.
 
@@ -473,7 +474,7 @@ def evaluate_saliency(
         jobs: worker processes (1 = this process).
         scheduler: Dask scheduler address; overrides ``jobs``.
         beta2: beta^2 of the F-measure.
-        on_progress: called with the number of frames of each finished shard.
+        quiet: no progress bar (it is also off when stderr is not a TTY).
 
     Raises:
         EvaluationError: missing maps (unless ``allow_missing``), NaN maps,
@@ -527,26 +528,19 @@ def evaluate_saliency(
         for chunk in chunks
     ]
     total: ShardResult | None = None
-    if parallel:
-        parts: Iterable[ShardResult] = run_shards(
-            tasks, evaluate_shard, jobs=jobs, scheduler=scheduler
-        )
-    else:
-        try:
-            parts = [evaluate_shard(tasks[0], on_progress)]
-        finally:
-            _close_datasets()
-    for part in parts:
-        if total is None:
-            total = part
+    with progress_bar(len(names), desc="saliency", quiet=quiet) as bar:
+        if parallel:
+            parts: Iterable[ShardResult] = run_shards(
+                tasks, evaluate_shard, jobs=jobs, scheduler=scheduler
+            )
         else:
-            total.frames += part.frames
-            total.no_gt += part.no_gt
-            total.no_gt_names = (total.no_gt_names + part.no_gt_names)[:SHOW_MISSING]
-            for key, state in part.states.items():
-                total.states[key].merge(state)
-        if on_progress is not None:
-            on_progress(part.frames if parallel else min(part.frames, 1))
+            try:
+                parts = [evaluate_shard(tasks[0], bar.update)]
+            finally:
+                _close_datasets()
+        for part in parts:
+            total = _add_shard(total, part)
+            bar.update(part.frames if parallel else min(part.frames, 1))
     assert total is not None
     scored = total.frames - total.no_gt
     if scored == 0:
@@ -609,6 +603,25 @@ def evaluate_saliency(
             )
         )
     return out
+
+
+def _add_shard(total: ShardResult | None, part: ShardResult) -> ShardResult:
+    if total is None:
+        return part
+    total.frames += part.frames
+    total.no_gt += part.no_gt
+    total.no_gt_names = (total.no_gt_names + part.no_gt_names)[:SHOW_MISSING]
+    for key, state in part.states.items():
+        total.states[key].merge(state)
+    return total
+
+
+def progress_bar(total: int, *, desc: str, quiet: bool) -> Any:
+    """A tqdm bar on stderr updated by hand, off when quiet or not a TTY (as rliac_data.progress)."""
+    from tqdm import tqdm
+
+    disable = quiet or not sys.stderr.isatty()
+    return tqdm(total=total, desc=desc, unit="frame", disable=disable, file=sys.stderr)
 
 
 def _check_folders(sources: Sequence[MapSource], names: Sequence[str]) -> None:
@@ -846,7 +859,7 @@ def predict_maps(
     jobs: int = 1,
     bits: int = 8,
     params: Mapping[str, Any] | None = None,
-    on_progress: Callable[[int], None] | None = None,
+    quiet: bool = True,
 ) -> int:
     """Write a registered method's maps as ``out_dir/<frame name>.png``; returns the count."""
     from rliac_data.reader import open_dataset
@@ -868,10 +881,10 @@ def predict_maps(
     ]
     total = 0
     try:
-        for count in run_shards(tasks, predict_shard, jobs=jobs):
-            total += count
-            if on_progress is not None:
-                on_progress(count)
+        with progress_bar(len(names), desc=method, quiet=quiet) as bar:
+            for count in run_shards(tasks, predict_shard, jobs=jobs):
+                total += count
+                bar.update(count)
     finally:
         _close_datasets()
     return total

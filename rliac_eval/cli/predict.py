@@ -1,0 +1,101 @@
+"""``rliac-eval predict``: write a registered method's maps as PNG files."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import click
+
+from rliac_data.cli._base import quiet_option
+from rliac_data.errors import EvaluationError
+from rliac_eval.cli import main
+
+
+def _params(items: tuple[str, ...]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            msg = f"Expected --param KEY=VALUE, but got {item!r}"
+            raise EvaluationError(msg)
+        try:
+            out[key] = json.loads(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
+@main.command()
+@click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
+@click.option("--method", "-m", required=True, help="Registered method (bms, spectral, ...).")
+@click.option(
+    "--out",
+    "-o",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Folder for <frame name>.png (names with / make subfolders).",
+)
+@click.option(
+    "--split",
+    type=click.Choice(["eval", "all"]),
+    default="eval",
+    show_default=True,
+    help="Frames to predict.",
+)
+@click.option(
+    "--jobs",
+    "-j",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Worker processes.",
+)
+@click.option(
+    "--bits",
+    type=click.Choice(["8", "16"]),
+    default="8",
+    show_default=True,
+    help="PNG depth of the maps.",
+)
+@click.option(
+    "--param",
+    "-p",
+    "params",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Method parameter (JSON value), e.g. -p opening=5. Repeatable.",
+)
+@quiet_option
+def predict(
+    dataset: tuple[str, ...],
+    method: str,
+    out: str,
+    split: str,
+    jobs: int,
+    bits: str,
+    params: tuple[str, ...],
+    quiet: bool,
+) -> None:
+    """Run a registered saliency method on DATASET and write its maps as PNGs.
+
+    The maps are ready for `rliac-eval saliency DATASET -m NAME=OUT`.
+
+    \b
+    Example:
+      rliac-eval predict office.mcap --method bms --out maps/bms/
+      rliac-eval predict office.mcap -m bms -p variant=\\"reference\\" --split all -o maps/bms-ref/
+    """
+    from rliac_eval.saliency import predict_maps
+
+    count = predict_maps(
+        list(dataset),
+        method,
+        out,
+        split=split,
+        jobs=jobs,
+        bits=int(bits),
+        params=_params(params),
+        quiet=quiet,
+    )
+    click.echo(f"{out}: {count} maps of {method} written ({bits}-bit PNG)")
