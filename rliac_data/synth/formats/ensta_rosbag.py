@@ -436,6 +436,9 @@ def write(
     if out.exists() and not force:
         msg = f"{out} exists already; pass force=True (--force) to overwrite it"
         raise DatasetError(msg)
+    if not ros2 and manifest_path(out).exists() and not force:
+        msg = f"{manifest_path(out)} exists already; pass force=True (--force) to overwrite it"
+        raise DatasetError(msg)
     if not out.parent.is_dir():
         msg = f"{out}: the folder {out.parent} does not exist"
         raise DatasetError(msg)

@@ -1,0 +1,77 @@
+"""A generated building in the unified schema: one MCAP file (``synth --format mcap``).
+
+Written with :class:`~rliac_data.writer.DatasetWriter`: every frame (rgb,
+depth, pose, ground-truth mask and boxes, area), the occupancy grid, the
+static ``base_link -> camera`` transform, the eval split, the area names and,
+for the buildings that have one, the region layout as the metadata record
+``rliac.regions`` (``{"json": RegionLayout.to_json()}``). ``manifest.json``
+beside the file holds the same ground truth (see ``_manifest``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rliac_data import __version__, schema
+from rliac_data.errors import DatasetError
+from rliac_data.progress import progress
+from rliac_data.synth.formats._manifest import frame_record, manifest_path, write_manifest
+
+
+def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any) -> Path:
+    """Write ``building`` as a unified-schema MCAP file ``out`` plus its manifest.
+
+    Args:
+        building: a generated building (``rliac_data.synth.generate``).
+        out: the ``.mcap`` file.
+        force: replace an existing file (and its manifest).
+        quiet: no progress bar.
+
+    Returns:
+        The MCAP path.
+    """
+    from rliac_data.writer import DatasetWriter
+
+    out = Path(out)
+    if manifest_path(out).exists() and not force:
+        msg = f"{manifest_path(out)} exists already; pass force=True (--force) to overwrite it"
+        raise DatasetError(msg)
+    records: list[dict[str, Any]] = []
+    base_to_camera = np.asarray(building.base_to_camera, dtype=np.float64)
+    with DatasetWriter(
+        out,
+        dataset_name=building.name,
+        camera=building.camera,
+        source_format="synthetic",
+        converter="rliac synth",
+        converter_version=__version__,
+        poses="measured",
+        base_to_camera=base_to_camera,
+        segmentation_profile=str(building.profile) if building.profile else None,
+        force=force,
+    ) as writer:
+        writer.write_static_tf(schema.BASE_FRAME, building.camera.frame_id, base_to_camera)
+        writer.write_map(building.grid)
+        writer.set_areas(building.areas)
+        views = progress(building.views(), total=building.frame_count, desc="mcap", quiet=quiet)
+        for view in views:
+            writer.write_frame(view.frame)
+            records.append(
+                frame_record(
+                    view.frame,
+                    sequence=str(getattr(view.sequence, "name", view.sequence)),
+                    index=view.index,
+                    region=getattr(view, "region", None),
+                )
+            )
+        writer.set_eval_split(building.eval_split or ())
+        if building.regions is not None:
+            writer.add_metadata(schema.REGIONS_METADATA_NAME, {"json": building.regions.to_json()})
+    write_manifest(out, building, format_name="mcap", frames=records, force=True)
+    return out
+
+
+__all__ = ["write"]

@@ -1,0 +1,181 @@
+"""Every ENSTA bag variant converts to an MCAP whose frames equal the manifest."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from rliac_data.converters import converter_module
+from rliac_data.converters._options import ConvertOptions
+from rliac_data.converters.detect import recognise, run_conversion
+from rliac_data.converters.rosbag import BagProfile, load_profile
+from scipy.spatial.transform import Rotation
+
+from rliac_data.reader import open_dataset
+from rliac_data.synth import generate
+from rliac_data.synth.formats import ensta_rosbag
+from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
+from rliac_data.verify import verify
+
+FRAMES = 20
+
+
+class CachedBuilding:
+    """A real generated building whose views are rendered once for all tests."""
+
+    def __init__(self, building: Any) -> None:
+        self._b = building
+        self._views = list(building.views())
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._b, name)
+
+    def views(self) -> Any:
+        return iter(self._views)
+
+
+@cache
+def office() -> CachedBuilding:
+    return CachedBuilding(generate("office", frames=FRAMES, seed=5, size=(160, 120)))
+
+
+def rotation_error_rad(a: np.ndarray, b: np.ndarray) -> float:
+    return float(Rotation.from_matrix(a[:3, :3].T @ b[:3, :3]).magnitude())
+
+
+def check_against_manifest(out: Path, bag: Path, *, lossless_rgb: bool = True) -> None:
+    man = read_manifest(bag)
+    entries = {f["name"]: f for f in man["frames"]}
+    with open_dataset(out) as ds:
+        assert len(ds) == len(entries)
+        assert ds.info.source_format == "ensta-rosbag" and ds.info.poses == "measured"
+        assert list(ds.eval_split) == man["eval_split"]
+        for frame in ds:
+            entry = entries[frame.name]
+            assert frame.stamp_ns == entry["stamp_ns"]
+            if lossless_rgb:
+                assert array_digest(frame.rgb) == entry["rgb_sha256"]
+            assert array_digest(frame.depth_mm) == entry["depth_sha256"]
+            truth = np.array(entry["pose_map_camera"])
+            assert frame.pose_map_camera is not None
+            assert np.abs(frame.pose_map_camera[:3, 3] - truth[:3, 3]).max() < 1e-6
+            assert rotation_error_rad(frame.pose_map_camera, truth) < 1e-6
+            assert frame.gt_saliency is not None
+            assert array_digest(frame.gt_saliency) == entry["gt_sha256"]
+            assert frame.gt_boxes == tuple(box_from_json(b) for b in entry["boxes"])
+            assert frame.area == entry["area"]
+        grid = ds.occupancy_grid()
+        assert grid is not None
+        assert array_digest(grid.data) == man["building"]["grid"]["data_sha256"]
+        np.testing.assert_allclose(ds.camera.k, office().camera.k)
+    report = verify(out)
+    assert report.problems == [], report.problems
+
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "raw-bgr8": {},
+    "raw-rgb8-tfMessage": {"rgb_encoding": "rgb8", "tf_type": "tf/msg/tfMessage"},
+    "depth-32FC1": {"depth_encoding": "32FC1"},
+    "compressed-png": {"compressed": True},
+    "bz2": {"compression": "bz2"},
+    "lz4-compressed": {"compression": "lz4", "compressed": True},
+}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_ros1_variants_equal_manifest(tmp_path: Path, variant: str) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True, **VARIANTS[variant])
+    summary, found = run_conversion(bag, tmp_path / "out.mcap", options=ConvertOptions(quiet=True))
+    assert found.name == "ensta" and "ROS 1 bag" in found.description
+    assert summary.frames_written == FRAMES and summary.skipped == ()
+    check_against_manifest(tmp_path / "out.mcap", bag)
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_ros2_bag_equals_manifest(tmp_path: Path, storage: str) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office", quiet=True, ros2=True, storage=storage)
+    summary, found = run_conversion(bag, tmp_path / "out.mcap", options=ConvertOptions(quiet=True))
+    assert found.name == "ensta" and "ROS 2" in found.description
+    assert summary.frames_written == FRAMES
+    check_against_manifest(tmp_path / "out.mcap", bag)
+
+
+def test_jpeg_rgb_is_close_and_depth_exact(tmp_path: Path) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "j.bag", quiet=True, compressed=True, jpeg=True)
+    run_conversion(bag, tmp_path / "j.mcap", options=ConvertOptions(quiet=True))
+    check_against_manifest(tmp_path / "j.mcap", bag, lossless_rgb=False)
+    truth = {v.frame.stamp_ns: v.frame.rgb for v in office().views()}
+    with open_dataset(tmp_path / "j.mcap") as ds:
+        for frame in ds:
+            err = np.abs(frame.rgb.astype(int) - truth[frame.stamp_ns].astype(int))
+            assert err.mean() < 4.0
+
+
+def test_subsampling_keeps_names_and_counts(tmp_path: Path) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    summary, _ = run_conversion(
+        bag, tmp_path / "every.mcap", options=ConvertOptions(every=3, quiet=True)
+    )
+    assert summary.frames_written == 7 and summary.subsampled == 13
+    with open_dataset(tmp_path / "every.mcap") as ds:
+        assert ds.names[:3] == ("office/office_0", "office/office_3", "office/office_6")
+        # the manifest's eval split is cut to the frames written
+        assert set(ds.eval_split) <= set(ds.names)
+    summary, _ = run_conversion(
+        bag, tmp_path / "rate.mcap", options=ConvertOptions(rate_hz=1.0, quiet=True)
+    )
+    # 5 Hz source, 1 Hz kept: one frame in five
+    assert summary.frames_written == 4
+    split = ("office/office_2", "office/office_4", "office/nothing")
+    summary, _ = run_conversion(
+        bag, tmp_path / "split.mcap", options=ConvertOptions(eval_split=split, quiet=True)
+    )
+    with open_dataset(tmp_path / "split.mcap") as ds:
+        assert ds.eval_split == ("office/office_2", "office/office_4")
+    assert any("not written: 1" in n for n in summary.notes)
+
+
+def test_pairing_tolerance_skips_and_counts_unmatched(tmp_path: Path) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    man = read_manifest(bag)
+    offsets = [abs(f["depth_stamp_ns"] - f["stamp_ns"]) for f in man["frames"]]
+    profile = tmp_path / "tight.toml"
+    profile.write_text("[pairing]\ntolerance_ms = 4.5\n")
+    summary, _ = run_conversion(
+        bag, tmp_path / "t.mcap", options=ConvertOptions(profile=profile, quiet=True)
+    )
+    far = [f["name"] for f, o in zip(man["frames"], offsets, strict=True) if o > 4_500_000]
+    assert far, "the seed should give some offsets above 4.5 ms"
+    assert summary.frames_written == FRAMES - len(far)
+    assert sorted(s.name for s in summary.skipped) == sorted(far)
+    assert summary.skipped_by_reason() == {"no depth within 4.5 ms": len(far)}
+    assert any(f"without an rgb partner: {len(far)}" in n for n in summary.notes)
+
+
+def test_slam_pose_fallback_without_tf(tmp_path: Path) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    profile = tmp_path / "no_tf.toml"
+    profile.write_text('[topics]\ntf = ["/not_recorded"]\n')
+    summary, _ = run_conversion(
+        bag, tmp_path / "slam.mcap", options=ConvertOptions(profile=profile, quiet=True)
+    )
+    assert summary.frames_written == FRAMES
+    check_against_manifest(tmp_path / "slam.mcap", bag)
+
+
+def test_profile_defaults_and_recognition(tmp_path: Path) -> None:
+    default = load_profile()
+    assert default.rgb[0] == "/camera/rgb/image_color" and default.tolerance_ms == 20.0
+    assert isinstance(default, BagProfile) and default.slam_pose == ("/slam_out_pose",)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[topics]\ncolour = '/x'\n")
+    from rliac_data.errors import ConversionError
+
+    with pytest.raises(ConversionError, match="unknown key 'colour'"):
+        load_profile(bad)
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    assert recognise(bag).name == "ensta"
+    assert converter_module("ensta").detect(tmp_path / "bad.toml") is None
