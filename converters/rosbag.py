@@ -223,7 +223,8 @@ def detect(source: Path) -> str | None:
         with source.open("rb") as f:
             if f.read(13) == b"#ROSBAG V2.0\n":
                 return f"ROS 1 bag {source.name} ({source.stat().st_size / 2**20:.1f} MiB)"
-        return None
+        # Claimed by name, so that converting it says what is wrong with it.
+        return f"{source.name}, named as a ROS 1 bag but without the '#ROSBAG V2.0' header"
     if source.is_dir():
         if (source / "metadata.yaml").is_file():
             return f"ROS 2 bag folder {source.name}"
@@ -262,9 +263,10 @@ class _Topics:
 
 
 def _bag_topics(reader: Any) -> str:
-    return ", ".join(
-        f"{c.topic} ({c.msgtype})" for c in sorted(reader.connections, key=lambda c: c.topic)
-    )
+    counts: dict[tuple[str, str], int] = {}
+    for c in reader.connections:
+        counts[c.topic, c.msgtype] = counts.get((c.topic, c.msgtype), 0) + c.msgcount
+    return ", ".join(f"{t} ({m}, {n} messages)" for (t, m), n in sorted(counts.items()))
 
 
 def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
@@ -284,12 +286,12 @@ def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
     }
     for role, types in expected.items():
         for topic in getattr(profile, role):
-            conns = [c for c in by_topic.get(topic, []) if c.msgtype in types]
+            conns = [c for c in by_topic.get(topic, []) if c.msgtype in types and c.msgcount]
             if conns:
                 setattr(chosen, role, conns)
                 chosen.names[role] = topic
                 break
-            if topic in by_topic:
+            if topic in by_topic and by_topic[topic][0].msgtype not in types:
                 got = by_topic[topic][0].msgtype
                 msg = f"{source}: topic {topic} has type {got}; expected {' or '.join(types)}"
                 raise ConversionError(msg)

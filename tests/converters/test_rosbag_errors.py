@@ -1,0 +1,206 @@
+"""Bad bags get a clear error (or a counted skip) and never a damaged output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rliac_data.converters._options import ConvertOptions
+from rliac_data.converters.detect import recognise, run_conversion
+from rosbags.rosbag1 import Writer
+
+from rliac_data.errors import ConversionError
+from rliac_data.geometry import make_transform
+from rliac_data.reader import open_dataset
+from rliac_data.synth.formats.ensta_rosbag import _Messages
+
+T0 = 1_600_000_000 * 10**9
+PERIOD = 200_000_000
+W, H = 32, 24
+
+
+def craft_bag(
+    path: Path,
+    *,
+    frames: int = 5,
+    rgb_encoding: str = "rgb8",
+    depth_size: tuple[int, int] = (W, H),
+    truncated: tuple[int, ...] = (),
+    with_depth: bool = True,
+    with_camera_info: bool = False,
+) -> Path:
+    """A small ROS 1 bag with openni topic names, written with rosbags."""
+    from rliac_data.camera import Camera
+
+    m = _Messages(1, "tf2_msgs/msg/TFMessage")
+    image = m.t["sensor_msgs/msg/Image"]
+    rng = np.random.default_rng(0)
+    with Writer(path) as w:
+        c_rgb = w.add_connection(
+            "/camera/rgb/image_color", "sensor_msgs/msg/Image", typestore=m.store
+        )
+        c_depth = w.add_connection(
+            "/camera/depth_registered/image_raw", "sensor_msgs/msg/Image", typestore=m.store
+        )
+        c_tf = w.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=m.store)
+        c_info = w.add_connection(
+            "/camera/rgb/camera_info", "sensor_msgs/msg/CameraInfo", typestore=m.store
+        )
+        for i in range(frames):
+            t = T0 + i * PERIOD
+            pose = make_transform(np.eye(3), np.array([0.1 * i, 0.0, 0.0]))
+            tf = m.tf([("map", "camera_rgb_optical_frame", pose)], t)
+            w.write(c_tf, t, m.serialize(tf, "tf2_msgs/msg/TFMessage"))
+            channels = 1 if rgb_encoding == "mono8" else 3
+            pixels = rng.integers(0, 255, (H, W * channels), dtype=np.uint8).reshape(-1)
+            if i in truncated:
+                pixels = pixels[: pixels.size // 2]
+            rgb = image(
+                header=m.header(t, "camera_rgb_optical_frame", "rgb"),
+                height=H,
+                width=W,
+                encoding=rgb_encoding,
+                is_bigendian=0,
+                step=W * channels,
+                data=pixels,
+            )
+            w.write(c_rgb, t, m.serialize(rgb, "sensor_msgs/msg/Image"))
+            if with_camera_info:
+                info = m.camera_info(Camera.kinect(W, H), t)
+                w.write(c_info, t, m.serialize(info, "sensor_msgs/msg/CameraInfo"))
+            if with_depth:
+                dw, dh = depth_size
+                depth = rng.integers(0, 5000, (dh, dw), dtype=np.uint16)
+                msg = m.image(depth, "16UC1", t + 2_000_000, "camera_rgb_optical_frame", "depth")
+                w.write(c_depth, t + 2_000_000, m.serialize(msg, "sensor_msgs/msg/Image"))
+    return path
+
+
+def convert(bag: Path, out: Path, **options: object) -> object:
+    return run_conversion(bag, out, options=ConvertOptions(quiet=True, **options))  # type: ignore[arg-type]
+
+
+def test_small_crafted_bag_converts_without_camera_info(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "ok.bag", rgb_encoding="mono8")
+    summary, _ = convert(bag, tmp_path / "ok.mcap")  # type: ignore[misc]
+    assert summary.frames_written == 5
+    with open_dataset(tmp_path / "ok.mcap") as ds:
+        assert ds.camera.size == (W, H)  # Kinect intrinsics scaled from the profile
+        frame = ds[0]
+        assert (frame.rgb[:, :, 0] == frame.rgb[:, :, 2]).all()  # mono8 expanded to grey rgb
+        np.testing.assert_allclose(ds[3].pose_map_camera[:3, 3], [0.3, 0.0, 0.0], atol=1e-9)
+
+
+def test_missing_topic_lists_what_the_bag_has(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "nodepth.bag", with_depth=False)
+    with pytest.raises(ConversionError) as err:
+        convert(bag, tmp_path / "o.mcap")
+    text = str(err.value)
+    assert "no depth topic" in text and "/camera/depth_registered/image_raw" in text
+    assert "/camera/rgb/image_color (sensor_msgs/msg/Image, 5 messages)" in text
+    assert "/camera/depth_registered/image_raw (sensor_msgs/msg/Image, 0 messages)" in text
+    assert "/tf (tf2_msgs/msg/TFMessage, 5 messages)" in text and "--profile" in text
+    assert not (tmp_path / "o.mcap").exists()
+
+
+def test_unknown_encoding_fails_naming_topic_and_frame(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "yuv.bag", rgb_encoding="yuv422")
+    with pytest.raises(
+        ConversionError, match=r"unknown rgb encoding 'yuv422' on /camera/rgb/image_color"
+    ):
+        convert(bag, tmp_path / "o.mcap")
+    assert not (tmp_path / "o.mcap").exists()
+
+
+def test_truncated_image_is_skipped_and_named_or_fails_with_strict(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "trunc.bag", truncated=(2,))
+    summary, _ = convert(bag, tmp_path / "o.mcap")  # type: ignore[misc]
+    assert summary.frames_written == 4
+    assert [(s.name, s.reason) for s in summary.skipped] == [("trunc/trunc_2", "unreadable rgb")]
+    assert "bytes" in summary.skipped[0].detail
+    assert any("1 x unreadable rgb: trunc/trunc_2" in line for line in summary.lines())
+    with pytest.raises(ConversionError, match="trunc/trunc_2: unreadable rgb"):
+        convert(bag, tmp_path / "strict.mcap", strict=True)
+    assert not (tmp_path / "strict.mcap").exists()
+
+
+def test_rgb_depth_size_mismatch(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "size.bag", depth_size=(16, 12))
+    with pytest.raises(ConversionError, match=r"rgb is 32x24 .* depth is 16x12 .*registered"):
+        convert(bag, tmp_path / "o.mcap")
+
+
+def test_truncated_and_unindexed_bags_say_how_to_reindex(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "full.bag", frames=8)
+    data = bag.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    with pytest.raises(
+        ConversionError, match=r"cut.bag: cannot read the bag .*rosbag reindex cut.bag"
+    ):
+        convert(cut, tmp_path / "o.mcap")
+    # A recorder killed before closing leaves index_pos = 0 in the bag header.
+    pos = data.index(b"index_pos=") + len(b"index_pos=")
+    unindexed = tmp_path / "unindexed.bag"
+    unindexed.write_bytes(data[:pos] + bytes(8) + data[pos + 8 :])
+    with pytest.raises(ConversionError, match=r"not indexed.*rosbag reindex unindexed.bag"):
+        convert(unindexed, tmp_path / "o.mcap")
+    junk = tmp_path / "junk.bag"
+    junk.write_bytes(b"not a bag at all")
+    with pytest.raises(ConversionError, match="not a ROS 1 bag"):
+        convert(junk, tmp_path / "o.mcap")
+    assert not (tmp_path / "o.mcap").exists()
+
+
+def test_existing_output_needs_force(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "a.bag")
+    out = tmp_path / "a.mcap"
+    out.write_bytes(b"old content")
+    with pytest.raises(ConversionError, match="exists; pass --force"):
+        convert(bag, out)
+    assert out.read_bytes() == b"old content"
+    run_conversion(bag, out, options=ConvertOptions(quiet=True), force=True)
+    with open_dataset(out) as ds:
+        assert len(ds) == 5
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, RuntimeError])
+def test_interrupt_or_crash_mid_way_keeps_old_target_and_no_temp_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, exc: type[BaseException]
+) -> None:
+    from rliac_data.writer import DatasetWriter
+
+    bag = craft_bag(tmp_path / "a.bag", frames=6)
+    out = tmp_path / "a.mcap"
+    out.write_bytes(b"old content")
+    fresh = tmp_path / "fresh.mcap"
+    real = DatasetWriter.write_frame
+    calls = {"n": 0}
+
+    def flaky(self: DatasetWriter, frame: object) -> None:
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise exc("stop")
+        real(self, frame)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(DatasetWriter, "write_frame", flaky)
+    with pytest.raises(exc):
+        run_conversion(bag, out, options=ConvertOptions(quiet=True), force=True)
+    assert out.read_bytes() == b"old content"
+    calls["n"] = 0
+    with pytest.raises(exc):
+        run_conversion(bag, fresh, options=ConvertOptions(quiet=True))
+    assert not fresh.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bag", "a.mcap"]
+
+
+def test_empty_or_unknown_source(tmp_path: Path) -> None:
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ConversionError, match="empty"):
+        recognise(tmp_path / "empty")
+    with pytest.raises(ConversionError, match="no such file"):
+        recognise(tmp_path / "missing.bag")
+    (tmp_path / "notes.txt").write_text("hello")
+    with pytest.raises(ConversionError, match="--from"):
+        recognise(tmp_path / "notes.txt")
