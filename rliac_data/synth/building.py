@@ -406,7 +406,8 @@ class SyntheticBuilding:
         rect = plan.rooms[seq.spec.room].rect if seq.spec.room >= 0 else plan.bounds
         clip = Rect(rect.x0 - 0.15, rect.y0 - 0.15, rect.x1 + 0.15, rect.y1 + 0.15)
         rng = np.random.default_rng(self._seed_list(5, seq.number))
-        pts_all, nrm_all, idx_all = [], [], []
+        pts_all: list[np.ndarray] = []
+        tri_all: list[np.ndarray] = []
         for i, part in enumerate(self.geometry.parts):
             lo, hi = part.vertices.min(0), part.vertices.max(0)
             if lo[0] >= clip.x1 or hi[0] <= clip.x0 or lo[1] >= clip.y1 or hi[1] <= clip.y0:
@@ -418,16 +419,16 @@ class SyntheticBuilding:
                 lo2 = np.maximum(lo, [clip.x0, clip.y0, -np.inf])
                 hi2 = np.minimum(hi, [clip.x1, clip.y1, np.inf])
                 verts, tris = box_mesh(lo2, hi2)
-            p, nrm = _sample_triangles(rng, verts.astype(np.float64), tris, spacing_m)
+            p, which = _sample_triangles(rng, verts.astype(np.float64), tris, spacing_m)
+            # Clipped boxes keep the triangle order of box_mesh, so ids still map.
             pts_all.append(p)
-            nrm_all.append(nrm)
-            idx_all.append(np.full(len(p), i, dtype=np.intp))
+            tri_all.append(self.geometry.tri_offset[i] + which)
         points = np.concatenate(pts_all)
-        normals = np.concatenate(nrm_all)
-        index = np.concatenate(idx_all)
-        albedo = self.geometry.albedo(points.astype(np.float32), normals.astype(np.float32), index)
+        tri = np.concatenate(tri_all)
+        albedo = self.geometry.albedo(points.astype(np.float32), tri)
         colors = np.clip(albedo * 255.0, 0, 255).astype(np.uint8)
-        return points, colors, self.geometry.instance[index].astype(np.int32)
+        instance = self.geometry.instance[self.geometry.tri_part[tri]]
+        return points, colors, instance.astype(np.int32)
 
 
 def _touch(a: Rect, b: Rect) -> bool:
@@ -448,8 +449,7 @@ def _sample_triangles(
     flip = r1 + r2 > 1
     r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
     pts = a[pick] + r1[:, None] * (b - a)[pick] + r2[:, None] * (c - a)[pick]
-    normals = cross[pick] / np.maximum(np.linalg.norm(cross[pick], axis=1, keepdims=True), 1e-12)
-    return pts, normals
+    return pts, pick
 
 
 def _spread(n: int, m: int) -> list[int]:

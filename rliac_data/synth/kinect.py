@@ -52,7 +52,7 @@ class KinectModel:
         z_m: np.ndarray,
         cos_incidence: np.ndarray,
         no_depth: np.ndarray,
-        rng: np.random.Generator,
+        noise: np.ndarray,
     ) -> np.ndarray:
         """Measured depth (HxW uint16 mm, 0 = no reading).
 
@@ -60,7 +60,7 @@ class KinectModel:
             z_m: HxW float32 exact depth along the optical axis (m), 0 = no hit.
             cos_incidence: HxW |cos| of the angle between ray and surface normal.
             no_depth: HxW bool, surfaces that return nothing.
-            rng: generator for the noise of this frame.
+            noise: HxW float32 standard normal deviates for this frame.
         """
         fb = np.float32(self.focal_px * self.baseline_m)
         valid = (z_m >= MIN_DEPTH_M) & (z_m <= MAX_DEPTH_M)
@@ -75,9 +75,7 @@ class KinectModel:
         valid &= far - near <= self.edge_jump_m + 0.02 * far
         safe = np.where(valid, z_m, np.float32(1.0))
         disparity = fb / safe
-        disparity += rng.standard_normal(z_m.shape, dtype=np.float32) * np.float32(
-            self.disparity_sigma_px
-        )
+        disparity += noise * np.float32(self.disparity_sigma_px)
         disparity = np.maximum(np.round(disparity * self.subpixel), 1.0) / self.subpixel
         depth_mm = np.round(fb / disparity * 1000.0)
         depth_mm[~valid] = 0

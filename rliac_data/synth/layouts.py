@@ -106,10 +106,14 @@ def _dist_to_polyline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(2)).min(1)
 
 
-def _loop(rect: Rect, inset: float, start: tuple[float, float]) -> np.ndarray:
-    """Closed counter-clockwise loop (m) on ``rect`` inset, from the corner nearest ``start``."""
+def _loop(
+    rect: Rect, inset: float, start: tuple[float, float], clockwise: bool = False
+) -> np.ndarray:
+    """Closed loop (m) on ``rect`` inset, from the corner nearest ``start``."""
     r = rect.inset(inset)
     corners = np.array([[r.x0, r.y0], [r.x1, r.y0], [r.x1, r.y1], [r.x0, r.y1]])
+    if clockwise:
+        corners = corners[::-1]
     k = int(np.argmin(np.linalg.norm(corners - np.asarray(start), axis=1)))
     order = np.roll(corners, -k, axis=0)
     return np.vstack([order, order[:1]])
@@ -264,7 +268,7 @@ def _place_floor_objects(
         y = rng.uniform(rect.y0 + 0.5, rect.y1 - 0.5)
         pt = np.array([[x, y]])
         d_path = float(_dist_to_polyline(pt, path)[0])
-        if d_path < path_clear_m + 0.6 or d_path > max_path_m:
+        if d_path < path_clear_m + 0.1 or d_path > max_path_m:
             continue
         if any(np.linalg.norm(pt[0] - d) < 1.4 for d in doors):
             continue
@@ -284,7 +288,19 @@ def _place_floor_objects(
                 for t in taken
             )
         )
-        corners = np.array([[fp.x0, fp.y0], [fp.x1, fp.y0], [fp.x1, fp.y1], [fp.x0, fp.y1]])
+        cx, cy = fp.center
+        corners = np.array(
+            [
+                [fp.x0, fp.y0],
+                [fp.x1, fp.y0],
+                [fp.x1, fp.y1],
+                [fp.x0, fp.y1],
+                [cx, fp.y0],
+                [cx, fp.y1],
+                [fp.x0, cy],
+                [fp.x1, cy],
+            ]
+        )
         if ok and _dist_to_polyline(corners, path).min() < path_clear_m:
             ok = False
         if not ok:
@@ -335,7 +351,7 @@ def office(rng: np.random.Generator) -> Layout:
     mid = cw / 2
     doors = sorted(plan.doors, key=lambda d: d.rect.center[0])
 
-    def visit(door_list: list, insets: dict[str, list[float]]) -> list[np.ndarray]:
+    def visit(door_list: list, insets: dict[str, list[float]], cw: bool) -> list[np.ndarray]:
         pts: list[np.ndarray] = []
         for d in door_list:
             room = rooms[d.room]
@@ -349,14 +365,18 @@ def office(rng: np.random.Generator) -> Layout:
                         room.rect,
                         min(inset, room.rect.width / 2.6, room.rect.depth / 2.6),
                         d.inside_xy,
+                        cw,
                     )
                 )
                 pts.append(np.array([d.inside_xy]))
             pts.append(np.array([d.outside_xy, [d.outside_xy[0], mid]]))
         return pts
 
-    out = visit(doors, {"lab": [1.0, 2.6], "office": [0.9], "hall": [1.2, 3.6]})
-    back = visit(doors[::-1], {"lab": [1.7], "hall": [2.4, 4.8], "office": [1.1]})
+    # Objects stand between and inside these loops; the return leg drives the
+    # same loops the other way round, so the camera sees their other side.
+    loops = {"lab": [1.3], "office": [1.0], "hall": [1.3, 4.2]}
+    out = visit(doors, loops, False)
+    back = visit(doors[::-1], {"lab": [1.3], "hall": [4.2]}, True)
     tour = np.vstack(
         [
             np.array([[0.7, mid]]),

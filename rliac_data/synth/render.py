@@ -3,8 +3,10 @@
 One ray per pixel through its centre (pinhole, no distortion) is cast into
 open3d's CPU RaycastingScene (Embree). Ray directions are ``K^-1 (u, v, 1)``
 rotated into the map, so the hit distance is the depth along the optical
-axis. Colour = textured albedo x (ambient + room light + camera fill) x the
-room's tint, times a fixed vignette, plus sensor noise.
+axis. Colour = textured albedo x (ambient + room light) x the room's tint x
+a camera fill light x a fixed vignette, plus sensor noise. Noise (colour
+and depth) comes from fixed patterns of Gaussian deviates cut at a random
+offset every frame, which costs a slice instead of drawing 300k numbers.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 from rliac_data.camera import Camera
 from rliac_data.synth.kinect import KinectModel
 from rliac_data.synth.labels import GT_OF_SEMANTIC
-from rliac_data.synth.scene import PLAIN, SceneGeometry
+from rliac_data.synth.scene import SceneGeometry
 
 _NOISE_PAD = 32
 
@@ -50,6 +52,11 @@ class Rendered:
 class Renderer:
     """Renders views of one scene with one camera.
 
+    Lighting that does not depend on the view (ambient + the room's light
+    on each triangle, times the room's tint) is computed once per triangle;
+    per pixel only the camera fill light ``0.75 + 0.35 |cos|`` (ray vs
+    normal), the vignette and the textures remain.
+
     Args:
         geometry: the scene.
         camera: intrinsics (px).
@@ -59,9 +66,8 @@ class Renderer:
         seed: seed of the fixed sensor-noise pattern.
     """
 
-    AMBIENT = 0.32
-    DIFFUSE = 0.45
-    FILL = 0.3
+    AMBIENT = 0.4
+    DIFFUSE = 0.6
 
     def __init__(
         self,
@@ -82,21 +88,33 @@ class Renderer:
         u = (np.arange(w, dtype=np.float64) - camera.cx) / camera.fx
         v = (np.arange(h, dtype=np.float64) - camera.cy) / camera.fy
         uu, vv = np.meshgrid(u, v)
-        self._dirs_cam = np.stack([uu, vv, np.ones_like(uu)], axis=-1).reshape(-1, 3)
-        self._inv_norm = (1.0 / np.linalg.norm(self._dirs_cam, axis=1)).astype(np.float32)
+        dirs = np.stack([uu, vv, np.ones_like(uu)], axis=-1).reshape(-1, 3)
+        self._dirs_cam = dirs.astype(np.float32)
+        self._inv_norm = (1.0 / np.linalg.norm(dirs, axis=1)).astype(np.float32)
         r2 = (uu**2 + vv**2) / max(float((u**2).max() + (v**2).max()), 1e-9)
-        self._vignette = (1.0 - 0.25 * r2).astype(np.float32).reshape(-1, 1)
+        self._vignette = (255.0 * (1.0 - 0.25 * r2)).astype(np.float32).reshape(-1)
         rng = np.random.default_rng([*seed, 11])
         self._noise = rng.normal(0.0, 2.0, (h + _NOISE_PAD, w + _NOISE_PAD, 3)).astype(np.float32)
+        self._depth_noise = rng.standard_normal((h + _NOISE_PAD, w + _NOISE_PAD), np.float32)
         self._rays = np.empty((h * w, 6), dtype=np.float32)
+        self._dirs_world = np.empty((h * w, 3), dtype=np.float32)
+        part = geometry.tri_part
+        room = geometry.room[part]
+        facing = -np.einsum("ij,ij->i", geometry.tri_normal, lighting.direction[room])
+        shade = self.AMBIENT + self.DIFFUSE * np.maximum(facing, 0.0)
+        shade = np.where(geometry.emissive[part], 1.0, shade)
+        self._tri_light = (lighting.gain[room] * shade[:, None]).astype(np.float32)
+        self._tri_plain = (geometry.color[part] * self._tri_light).astype(np.float32)
+        self._tri_textured = geometry.textured(np.arange(len(part)))
 
     def cast(self, pose_map_camera: np.ndarray) -> dict[str, np.ndarray]:
         """Raw ray results (flat arrays) for the camera at ``pose_map_camera``."""
         import open3d as o3d
 
-        rot = pose_map_camera[:3, :3]
+        rot = pose_map_camera[:3, :3].astype(np.float32)
+        np.matmul(self._dirs_cam, rot.T, out=self._dirs_world)
         self._rays[:, :3] = pose_map_camera[:3, 3]
-        self._rays[:, 3:] = self._dirs_cam @ rot.T
+        self._rays[:, 3:] = self._dirs_world
         result = self.geometry.raycasting.cast_rays(
             o3d.core.Tensor.from_numpy(self._rays), nthreads=self.threads
         )
@@ -108,36 +126,34 @@ class Renderer:
         h, w = self.camera.height, self.camera.width
         hit = self.cast(pose_map_camera)
         t = hit["t_hit"]
-        index = np.minimum(hit["geometry_ids"], geo.miss_index).astype(np.intp)
-        finite = np.isfinite(t)
-        z = np.where(finite, t, np.float32(0.0)).astype(np.float32)
-        dirs = self._rays[:, 3:]
-        normals = hit["primitive_normals"]
-        ndot = np.einsum("ij,ij->i", normals, dirs)
-        cos_inc = np.abs(ndot) * self._inv_norm
-        # Face the normals towards the camera.
-        normals = normals * np.where(ndot > 0, np.float32(-1.0), np.float32(1.0))[:, None]
+        gid = hit["geometry_ids"]
+        miss = gid >= geo.miss_index
+        index = np.where(miss, geo.miss_index, gid).astype(np.intp)
+        prim = np.where(miss, 0, hit["primitive_ids"]).astype(np.intp)
+        tri = geo.tri_offset[index] + prim
+        z = np.where(miss, np.float32(0.0), t)
+        dirs = self._dirs_world
+        cos_inc = np.abs(np.einsum("ij,ij->i", hit["primitive_normals"], dirs)) * self._inv_norm
 
-        color = geo.color[index]
-        textured = np.flatnonzero(geo.texture[index] != PLAIN)
+        color = self._tri_plain[tri]
+        textured = np.flatnonzero(self._tri_textured[tri])
         if textured.size:
-            pts = self._rays[textured, :3] + z[textured, None] * dirs[textured]
-            color[textured] = geo.albedo(pts, normals[textured], index[textured])
-        room = geo.room[index]
-        light = self.lighting.direction[room]
-        diffuse = np.maximum(-np.einsum("ij,ij->i", normals, light), 0.0)
-        shade = self.AMBIENT + self.DIFFUSE * diffuse + self.FILL * cos_inc
-        shade = np.where(geo.emissive[index], np.float32(1.0), shade).astype(np.float32)
-        rgb = color * (shade[:, None] * self._vignette) * self.lighting.gain[room]
-        oy, ox = rng.integers(0, _NOISE_PAD, 2)
-        rgb = rgb.reshape(h, w, 3) * np.float32(255.0) + self._noise[oy : oy + h, ox : ox + w]
+            sub = tri[textured]
+            pts = z[textured, None] * dirs[textured]
+            pts += pose_map_camera[:3, 3].astype(np.float32)
+            color[textured] = geo.texel(pts, sub) * self._tri_light[sub]
+        fill = (np.float32(0.75) + np.float32(0.35) * cos_inc) * self._vignette
+        oy, ox, dy, dx = rng.integers(0, _NOISE_PAD, 4)
+        rgb = (color * fill[:, None]).reshape(h, w, 3)
+        rgb += self._noise[oy : oy + h, ox : ox + w]
         rgb8 = np.clip(rgb, 0.0, 255.0).astype(np.uint8)
 
         semantic = geo.semantic[index].reshape(h, w)
         instance = geo.instance[index].reshape(h, w)
         z2 = z.reshape(h, w)
+        depth_noise = self._depth_noise[dy : dy + h, dx : dx + w]
         depth_mm = self.kinect.apply(
-            z2, cos_inc.reshape(h, w), geo.no_depth[index].reshape(h, w), rng
+            z2, cos_inc.reshape(h, w), geo.no_depth[index].reshape(h, w), depth_noise
         )
         return Rendered(
             rgb=rgb8,

@@ -40,8 +40,6 @@ POSTER_PALETTE = np.array(
     dtype=np.float32,
 )
 
-_NOISE_SIZE = 256
-
 
 @dataclass(frozen=True)
 class Material:
@@ -191,11 +189,17 @@ class SceneBuilder:
 
 
 class SceneGeometry:
-    """Frozen parts plus per-geometry lookup tables and the raycasting scene.
+    """Frozen parts plus lookup tables and the raycasting scene.
 
-    Lookup arrays have one entry per part and a last entry for "no hit", so
-    ``table[np.minimum(geometry_ids, n)]`` works on raw ray results.
+    Per-part tables (``semantic``, ``instance``, ``room``, ...) have one entry
+    per part plus a last one for "no hit", so ``table[np.minimum(ids, n)]``
+    works on raw ray results. Per-triangle tables are indexed by the global
+    triangle number ``tri_offset[part] + primitive_id`` (last entry = no hit).
+    Textures are tiles of an atlas (:data:`TILE` texels a side, albedo in
+    linear RGB) repeated over the surface coordinates of each triangle.
     """
+
+    TILE = 32
 
     def __init__(
         self, parts: tuple[Part, ...], objects: tuple[SceneObject, ...], noise_seed: Sequence[int]
@@ -211,17 +215,59 @@ class SceneGeometry:
             [p.material.color for p in parts] + [(0.0, 0.0, 0.0)], dtype=np.float32
         )
         self.texture = np.array([p.material.texture for p in parts] + [PLAIN], dtype=np.uint8)
-        self.inv_scale = np.array(
-            [1.0 / p.material.scale_m for p in parts] + [1.0], dtype=np.float32
-        )
         self.no_depth = np.array([p.material.no_depth for p in parts] + [True], dtype=bool)
         self.emissive = np.array([p.material.emissive for p in parts] + [False], dtype=bool)
+        counts = np.array([len(p.triangles) for p in parts] + [1], dtype=np.int64)
+        self.tri_offset = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        self.tri_part = np.repeat(np.arange(n + 1), counts)
+        normals = [_face_normals(p.vertices, p.triangles) for p in parts]
+        self.tri_normal = np.concatenate([*normals, np.zeros((1, 3), np.float32)])
+        # Surface axes: 0 -> (y, z) on x-facing faces, 1 -> (x, z), 2 -> (x, y).
+        an = np.abs(self.tri_normal)
+        self.tri_axis = np.where(
+            an[:, 0] >= np.maximum(an[:, 1], an[:, 2]), 0, np.where(an[:, 2] >= an[:, 1], 2, 1)
+        ).astype(np.uint8)
         rng = np.random.default_rng([*noise_seed, 7])
+        self.atlas, self.tile_of_part, self.inv_span = self._atlas(rng)
+
+    def _atlas(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         from scipy.ndimage import gaussian_filter
 
-        noise = gaussian_filter(rng.random((_NOISE_SIZE, _NOISE_SIZE)), 3.0, mode="wrap")
-        noise = (noise - noise.min()) / max(float(np.ptp(noise)), 1e-9)
-        self.noise = noise.astype(np.float32)
+        t = self.TILE
+        tiles: list[np.ndarray] = []
+        tile_of_part = np.full(len(self.parts) + 1, -1, dtype=np.int64)
+        inv_span = np.ones(len(self.parts) + 1, dtype=np.float32)
+        half = (np.arange(t) >= t // 2).astype(np.float32)
+        for i, part in enumerate(self.parts):
+            mat = part.material
+            if mat.texture == PLAIN:
+                continue
+            base = np.array(mat.color, dtype=np.float32)
+            if mat.texture == STRIPES:  # two horizontal bands per tile
+                k = np.broadcast_to((0.72 + 0.28 * half)[:, None], (t, t))
+                tile, span = base * k[..., None], 2.0
+            elif mat.texture == CHECKER:
+                k = 0.7 + 0.3 * ((half[:, None] + half[None, :]) % 2)
+                tile, span = base * k[..., None], 2.0
+            elif mat.texture == GRAIN:
+                noise = gaussian_filter(rng.random((t, t)), (3.0, 0.7), mode="wrap")
+                noise = (noise - noise.min()) / max(float(np.ptp(noise)), 1e-9)
+                tile, span = base * (0.7 + 0.6 * noise)[..., None], 4.0
+            elif mat.texture == POSTER:  # 8 x 8 blocks of saturated colour
+                blocks = POSTER_PALETTE[rng.integers(len(POSTER_PALETTE), size=(8, 8))]
+                tile, span = np.repeat(np.repeat(blocks, t // 8, 0), t // 8, 1), 8.0
+            else:  # WINDOW: one pane with its frame, lighter at the top
+                pane = np.array([0.75, 0.87, 1.0], np.float32)
+                tile = np.broadcast_to(pane, (t, t, 3)) * (0.85 + 0.15 * half)[:, None, None]
+                bar = np.zeros((t, t), bool)
+                bar[:2, :] = bar[:, :2] = True
+                tile = np.where(bar[..., None], np.float32(0.15), tile)
+                span = 1.0
+            tile_of_part[i] = len(tiles)
+            inv_span[i] = 1.0 / (mat.scale_m * span)
+            tiles.append(np.ascontiguousarray(tile, dtype=np.float32))
+        atlas = np.concatenate(tiles).reshape(-1, 3) if tiles else np.zeros((0, 3), np.float32)
+        return atlas, tile_of_part, inv_span
 
     @functools.cached_property
     def raycasting(self) -> Any:
@@ -236,56 +282,35 @@ class SceneGeometry:
             )
         return scene
 
-    def albedo(self, points: np.ndarray, normals: np.ndarray, index: np.ndarray) -> np.ndarray:
-        """Textured albedo (Nx3 float32, linear 0..1) at surface points.
+    def textured(self, tri: np.ndarray) -> np.ndarray:
+        """Boolean mask of the global triangles ``tri`` whose part has a texture."""
+        return self.tile_of_part[self.tri_part[tri]] >= 0
 
-        Args:
-            points: Nx3 hit points (map frame, m).
-            normals: Nx3 surface normals (map frame).
-            index: N part indices (``miss_index`` for no hit).
-        """
-        color = self.color[index]
-        tex = self.texture[index]
-        textured = np.flatnonzero(tex != PLAIN)
-        if textured.size == 0:
-            return color
-        p = points[textured]
-        n = np.abs(normals[textured])
-        sub = index[textured]
-        k = self.inv_scale[sub]
-        # Surface coordinates (a, b): drop the axis the normal points along; b is
-        # height on walls so that stripes run horizontally.
-        on_x = n[:, 0] >= np.maximum(n[:, 1], n[:, 2])
-        on_z = ~on_x & (n[:, 2] >= n[:, 1])
-        a = np.where(on_x, p[:, 1], p[:, 0]) * k
-        b = np.where(on_z, p[:, 1], p[:, 2]) * k
-        t = tex[textured]
-        out = color[textured]
-        ia = np.floor(a).astype(np.int64)
-        ib = np.floor(b).astype(np.int64)
-        m = t == STRIPES
-        if m.any():
-            out[m] *= (0.72 + 0.28 * (ib[m] & 1))[:, None]
-        m = t == CHECKER
-        if m.any():
-            out[m] *= (0.7 + 0.3 * ((ia[m] + ib[m]) & 1))[:, None]
-        m = t == GRAIN
-        if m.any():
-            u = (a[m] * 24.0).astype(np.int64) % _NOISE_SIZE
-            v = (b[m] * 96.0).astype(np.int64) % _NOISE_SIZE
-            out[m] *= (0.7 + 0.6 * self.noise[v, u])[:, None]
-        m = t == POSTER
-        if m.any():
-            h = (ia[m] * 73856093) ^ (ib[m] * 19349663) ^ (sub[m].astype(np.int64) * 83492791)
-            out[m] = POSTER_PALETTE[h % len(POSTER_PALETTE)]
-        m = t == WINDOW
-        if m.any():
-            fa, fb = a[m] - ia[m], b[m] - ib[m]
-            bar = (fa < 0.06) | (fb < 0.06)
-            sky = np.array([0.75, 0.87, 1.0], np.float32) * (0.85 + 0.15 * (fb[:, None] > 0.5))
-            out[m] = np.where(bar[:, None], np.float32(0.15), sky)
-        color[textured] = out
+    def texel(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+        """Albedo (Nx3 float32) of textured triangles ``tri`` at ``points`` (Nx3, m)."""
+        part = self.tri_part[tri]
+        axis = self.tri_axis[tri]
+        k = self.inv_span[part] * np.float32(self.TILE)
+        a = np.where(axis == 0, points[:, 1], points[:, 0]) * k
+        b = np.where(axis == 2, points[:, 1], points[:, 2]) * k
+        t = self.TILE
+        u = np.floor(a).astype(np.int64) & (t - 1)
+        v = np.floor(b).astype(np.int64) & (t - 1)
+        return self.atlas[self.tile_of_part[part] * (t * t) + v * t + u]
+
+    def albedo(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+        """Albedo (Nx3 float32, linear 0..1) of global triangles ``tri`` at ``points`` (m)."""
+        color = self.color[self.tri_part[tri]]
+        sel = np.flatnonzero(self.textured(tri))
+        if sel.size:
+            color[sel] = self.texel(points[sel], tri[sel])
         return color
+
+
+def _face_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    a, b, c = (vertices[triangles[:, k]].astype(np.float64) for k in range(3))
+    n = np.cross(b - a, c - a)
+    return (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
 
 
 __all__ = [
