@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from rliac_data import __version__
+from rliac_data.camera import Camera
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_data.schema import NOT_SALIENT, SALIENT
@@ -80,8 +81,11 @@ class IncrementalSaliencyLearner:
         seed: seed of the sample draws (and of the default forest).
         segmenter: callable depth_mm -> HxW mask used when a frame has no
             ``segmentation``; default a ``rliac_data.segmentation.Segmenter``
-            with Kinect intrinsics at the frame size and ``profile``.
+            with ``camera`` (default Kinect intrinsics at the frame size) and
+            ``profile``, reset whenever the sequence (frame name up to the
+            last "/") changes.
         profile: segmentation profile of the default segmenter ("floor" or "tabletop").
+        camera: intrinsics of the default segmenter.
         sampling: "random" (paper: the forest keeps ``samples_per_frame`` random
             labelled cells) or "grid" (reference: a fixed 20x20 grid); None
             follows the forest's variant.
@@ -97,6 +101,7 @@ class IncrementalSaliencyLearner:
         segmenter: Segment | None = None,
         profile: str = "floor",
         sampling: str | None = None,
+        camera: Camera | None = None,
     ) -> None:
         self.features = get_features(features) if isinstance(features, str) else features
         self.forest = forest if forest is not None else OnlineForest(random_state=seed)
@@ -107,6 +112,7 @@ class IncrementalSaliencyLearner:
         self.seed = seed
         self.segmenter = segmenter
         self.profile = profile
+        self.camera = camera
         self.sampling = sampling if sampling is not None else ("grid" if reference else "random")
         if self.sampling not in ("random", "grid"):
             msg = f"Expected sampling 'random' or 'grid', but got {self.sampling!r}"
@@ -150,19 +156,26 @@ class IncrementalSaliencyLearner:
     def _segment(self, frame: Frame) -> np.ndarray:
         if self.segmenter is not None:
             return np.asarray(self.segmenter(frame.depth_mm))
-        from rliac_data.camera import Camera
         from rliac_data.segmentation import SegmentationParams, Segmenter
 
         h, w = frame.depth_mm.shape
         seg = self._default_segmenter
         if seg is None or seg.camera.size != (w, h):
-            seg = Segmenter(Camera.kinect(w, h), SegmentationParams.profile(self.profile))
+            camera = self.camera if self.camera is not None else Camera.kinect(w, h)
+            if camera.size != (w, h):
+                camera = camera.scaled(w, h)
+            seg = Segmenter(camera, SegmentationParams.profile(self.profile))
             self._default_segmenter = seg
         sequence = frame.name.rsplit("/", 1)[0] if "/" in frame.name else ""
         if sequence != self._sequence:  # plane tracking is per sequence
             seg.reset()
             self._sequence = sequence
-        return np.asarray(seg(frame.depth_mm).mask)
+        up = None
+        if frame.pose_map_camera is not None and np.shape(frame.pose_map_camera) == (4, 4):
+            from rliac_data.segmentation import up_from_pose
+
+            up = up_from_pose(frame.pose_map_camera)
+        return np.asarray(seg(frame.depth_mm, up_camera=up).mask)
 
     def samples(self, fmap: FeatureMap, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Labelled samples of one frame: (n x C features, n labels in {0, 1}).
@@ -277,13 +290,18 @@ class IncrementalSaliencyLearner:
             },
         }
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        payload: dict[str, Any] = {"meta": np.array(json.dumps(meta)), **arrays}
+        np.savez(tmp, **payload)
         tmp.replace(path)
         return path
 
     @classmethod
     def load(
-        cls, path: str | Path, *, segmenter: Segment | None = None, **feature_overrides: Any
+        cls,
+        path: str | Path,
+        *,
+        segmenter: Segment | None = None,
+        feature_overrides: dict[str, Any] | None = None,
     ) -> IncrementalSaliencyLearner:
         """Read a model written by :meth:`save`.
 
@@ -317,7 +335,7 @@ class IncrementalSaliencyLearner:
                 f"({__version__}) reads version {MODEL_VERSION}; retrain it"
             )
             raise ModelFileError(msg)
-        fparams = dict(meta["features"]["params"]) | feature_overrides
+        fparams = dict(meta["features"]["params"]) | dict(feature_overrides or {})
         if "mean_bgr" in fparams and isinstance(fparams["mean_bgr"], list):
             fparams["mean_bgr"] = tuple(fparams["mean_bgr"])
         features = get_features(meta["features"]["name"], **fparams)

@@ -223,17 +223,19 @@ class CNNFeatures(FeatureExtractor):
             raise EvaluationError(msg)
         return self._captured[-1], out
 
+    def extract_stride(self, rgb: np.ndarray, map_shape: tuple[int, ...]) -> int:
+        """Image px per map cell for maps of ``map_shape`` (H', W', ...) of ``rgb``."""
+        if self.stride is not None:
+            return int(self.stride)
+        if self.architecture == "googlenet-cam" and self.module is None:
+            return 16
+        return max(1, round(rgb.shape[0] / map_shape[0]))
+
     def extract(self, rgb: np.ndarray) -> FeatureMap:
         """The layer's maps as H' x W' x C float32 with their stride (px)."""
         maps, _ = self.forward(rgb)
         values = maps[0].permute(1, 2, 0).contiguous().numpy().astype(np.float32, copy=False)
-        stride = self.stride
-        if stride is None:
-            if self.architecture == "googlenet-cam" and self.module is None:
-                stride = 16
-            else:
-                stride = max(1, round(rgb.shape[0] / values.shape[0]))
-        return FeatureMap(values=values, stride=int(stride))
+        return FeatureMap(values=values, stride=self.extract_stride(rgb, values.shape))
 
 
 __all__ = [
