@@ -27,7 +27,7 @@ def main() -> None:
 
 
 #: Modules of this package that define subcommands, in help order.
-COMMAND_MODULES: tuple[str, ...] = ("saliency", "predict", "leaderboard")
+COMMAND_MODULES: tuple[str, ...] = ("saliency", "predict", "leaderboard", "isl", "exploration")
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"rliac_eval.cli.{_name}")
