@@ -1,0 +1,112 @@
+"""``rliac-data synth``: generate a synthetic RGB-D building in a native format."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from rliac_data.cli import main
+from rliac_data.cli._base import quiet_option
+
+_BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
+_FORMATS = ("mcap", "ensta-rosbag", "washington-v1", "washington-v2", "ciptadi", "rliac-folder")
+
+
+def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        msg = f"expected WIDTHxHEIGHT in pixels, e.g. 640x480, but got {value!r}"
+        raise click.BadParameter(msg) from None
+    if w < 16 or h < 12:
+        msg = f"expected at least 16x12 pixels, but got {value!r}"
+        raise click.BadParameter(msg)
+    return w, h
+
+
+@main.command()
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option(
+    "--building",
+    type=click.Choice(_BUILDINGS),
+    default="office",
+    show_default=True,
+    help="Which building: one tabletop room, the ENSTA-like office, or an artificial "
+    "building of table rooms on corridors.",
+)
+@click.option(
+    "--frames",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Total frame count, spread over the sequences [default: the building's own, "
+    "office 4000, room 300, short-corridor ~1050, long-corridor ~2780].",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Same seed, same bytes.")
+@click.option(
+    "--size",
+    default="640x480",
+    show_default=True,
+    callback=_parse_size,
+    help="Image size WIDTHxHEIGHT (px); intrinsics are the Kinect's, scaled.",
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(_FORMATS),
+    default="mcap",
+    show_default=True,
+    help="Output layout: the unified MCAP schema or a real dataset's native layout.",
+)
+@click.option(
+    "--compressed", is_flag=True, help="ensta-rosbag: colour as sensor_msgs/CompressedImage."
+)
+@click.option(
+    "--compression",
+    type=click.Choice(["none", "bz2", "lz4"]),
+    default="none",
+    show_default=True,
+    help="ensta-rosbag: chunk compression of the bag.",
+)
+@click.option("--force", is_flag=True, help="Overwrite OUT if it exists.")
+@quiet_option
+def synth(
+    out: Path,
+    building: str,
+    frames: int | None,
+    seed: int,
+    size: tuple[int, int],
+    fmt: str,
+    compressed: bool,
+    compression: str,
+    force: bool,
+    quiet: bool,
+) -> None:
+    """Generate a synthetic RGB-D building and write it to OUT.
+
+    Renders every frame (RGB, Kinect-like depth, exact pose) with its ground
+    truth (saliency mask, object boxes, area, occupancy grid, region layout,
+    eval split) and writes it in FORMAT, with a manifest.json of the ground
+    truth beside native layouts. Deterministic: the same seed and version
+    give identical output.
+
+    \b
+    Example:
+      rliac-data synth demo.mcap --building office --frames 200
+      rliac-data synth scenes/ --building short-corridor --format washington-v1
+      rliac-data synth robot.bag --format ensta-rosbag --compression lz4
+    """
+    from rliac_data.synth import generate
+    from rliac_data.synth.formats import format_module
+
+    start = time.perf_counter()
+    b = generate(building, frames=frames, seed=seed, size=size)
+    path = format_module(fmt).write(
+        b, out, force=force, compressed=compressed, compression=compression, quiet=quiet
+    )
+    seconds = time.perf_counter() - start
+    click.echo(
+        f"{path}: {b.frame_count} frames in {len(b.sequences)} sequences of {building} "
+        f"(seed {seed}, {size[0]}x{size[1]}, {fmt}) in {seconds:.1f} s"
+    )
