@@ -15,7 +15,6 @@ can build their own learner from a picklable description.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -73,16 +72,11 @@ def _nb(seed: int, **params: Any) -> PixelLearner:
 
 def _isl(seed: int, **params: Any) -> PixelLearner:
     try:
-        module = importlib.import_module("rliac_eval.methods.isl")
+        from rliac_eval.isl.forest import OnlineForest
     except ImportError as err:
         msg = f"The ISL learner is not available ({err}); choose another with --learner"
         raise EvaluationError(msg) from err
-    for name in ("OnlineRandomForest", "OnlineForest", "IncrementalForest"):
-        cls = getattr(module, name, None)
-        if cls is not None:
-            return cls(random_state=seed, **params)
-    msg = "rliac_eval.methods.isl offers no forest with partial_fit / predict_proba"
-    raise EvaluationError(msg)
+    return OnlineForest(random_state=seed, **params)
 
 
 LEARNERS: dict[str, Callable[..., PixelLearner]] = {"isl": _isl, "sgd": _sgd, "nb": _nb}

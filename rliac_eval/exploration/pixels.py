@@ -17,7 +17,7 @@ padding.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,7 +119,7 @@ def frame_pixels(
 
 
 def build_pixel_cache(
-    frames: Sequence[Frame] | Callable[[], Sequence[Frame]],
+    frames: Iterable[Frame] | Callable[[], Iterable[Frame]],
     eval_names: Sequence[str],
     *,
     feature_fn: FeatureFn,

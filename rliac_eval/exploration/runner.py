@@ -163,8 +163,8 @@ def run_one(spec: RunSpec, out_dir: str) -> dict[str, Any]:
     return summary
 
 
-def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache) -> None:
-    """Write the environment and the pixel cache the runs read (if changed)."""
+def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = None) -> None:
+    """Write the environment (if changed) and the pixel cache (if given) the runs read."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env_path = out_dir / ENV_FILE
     fingerprint = env.fingerprint()
@@ -175,9 +175,8 @@ def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache) -> None:
             pickle.dump(env, fh)
         tmp.replace(env_path)
         stamp.write_text(fingerprint)
-    pix_path = out_dir / PIXELS_FILE
-    if not pix_path.exists() or PixelCache.load(pix_path).frame_names != pixels.frame_names:
-        pixels.save(pix_path)
+    if pixels is not None:
+        pixels.save(out_dir / PIXELS_FILE)
 
 
 def execute(

@@ -97,6 +97,9 @@ class SimulationConfig:
             ``"backward"`` (reference option: the mean error of up to
             ``backward_frames`` stored frames of the region, re-predicted).
         backward_frames: frames kept per region for backward evaluation.
+        eval_pixels: labelled pixels per held-out frame used for the overall
+            error (0 = all of the cache; the cache's pixels are a random subset,
+            so the first ones are too).
     """
 
     strategy: str
@@ -108,6 +111,7 @@ class SimulationConfig:
     eval_every: int = 1
     evaluation: str = "forward"
     backward_frames: int = 11
+    eval_pixels: int = 0
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -193,11 +197,13 @@ class SimulationResult:
 class _Evaluator:
     """Overall error on the held-out frames with one prediction call."""
 
-    def __init__(self, env: Environment, pixels: PixelCache) -> None:
+    def __init__(self, env: Environment, pixels: PixelCache, limit: int = 0) -> None:
         xs, ys, frame_of = [], [], []
         self.frames = [f for f in env.eval_frames if (pixels.labels[f] >= 0).any()]
         for k, f in enumerate(self.frames):
             x, y = pixels.samples(f)
+            if limit > 0:
+                x, y = x[:limit], y[:limit]
             xs.append(x)
             ys.append(y)
             frame_of.append(np.full(y.size, k))
@@ -262,7 +268,7 @@ def simulate(
     wall0 = time.perf_counter()
     rng = np.random.default_rng(config.seed)
     strategy = make_strategy(config.strategy, env.table, rng, config.variant)
-    evaluator = _Evaluator(env, pixels)
+    evaluator = _Evaluator(env, pixels, config.eval_pixels)
     measured = config.cost_model == "measured"
     positions = env.positions_m.copy()
     centroids = env.centroids_m

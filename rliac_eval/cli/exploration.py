@@ -1,0 +1,192 @@
+"""``rliac-eval exploration``: RL-IAC and its baselines in the semi-simulated loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from rliac_data.cli._base import quiet_option
+from rliac_eval.cli import main
+
+
+def _size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in value.lower().split("x"))
+    except ValueError:
+        msg = f"expected WIDTHxHEIGHT in pixels, e.g. 160x120, but got {value!r}"
+        raise click.BadParameter(msg) from None
+    return w, h
+
+
+def _strategies(
+    _ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
+) -> tuple[str, ...]:
+    from rliac_eval.exploration.strategies import STRATEGIES
+
+    names = tuple(n.strip() for v in value for n in v.split(",") if n.strip())
+    unknown = [n for n in names if n not in STRATEGIES]
+    if unknown:
+        msg = f"unknown strategies {', '.join(unknown)}; known: {', '.join(sorted(STRATEGIES))}"
+        raise click.BadParameter(msg)
+    return names
+
+
+@main.command()
+@click.argument("env")
+@click.option(
+    "--strategy",
+    "-s",
+    "strategies",
+    multiple=True,
+    default=("rliac,uniform,schmidhuber,random",),
+    show_default=True,
+    callback=_strategies,
+    help="Strategies (repeat or comma-separate): rliac, iac, uniform, schmidhuber, random, "
+    "offline, or any registered one.",
+)
+@click.option("--runs", default=10, show_default=True, help="Runs (seeds) per strategy.")
+@click.option("--steps", default=3000, show_default=True, help="Iterations per run.")
+@click.option("--out", required=True, type=click.Path(path_type=Path), help="Output folder.")
+@click.option("--jobs", "-j", default=1, show_default=True, help="Worker processes.")
+@click.option("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786).")
+@click.option("--seed", default=0, show_default=True, help="Base seed (run k uses seed (S, k)).")
+@click.option(
+    "--variant",
+    type=click.Choice(["paper", "reference"]),
+    default="paper",
+    show_default=True,
+    help="Paper parameters or the reference C++ code's.",
+)
+@click.option(
+    "--cost-model",
+    type=click.Choice(["fixed", "measured"]),
+    default="fixed",
+    show_default=True,
+    help="Simulated clock: fixed compute times or measured ones.",
+)
+@click.option(
+    "--log-format",
+    type=click.Choice(["csv", "reference"]),
+    default="csv",
+    show_default=True,
+    help="Per-run logs: CSV, or CSV plus the reference program's text log.",
+)
+@click.option(
+    "--import-log",
+    "import_logs",
+    multiple=True,
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="A reference program's log to plot beside the runs (repeatable).",
+)
+@click.option("--frames", default=300, show_default=True, help="Frames of a generated building.")
+@click.option(
+    "--size",
+    default="160x120",
+    show_default=True,
+    callback=_size,
+    help="Image size of a generated building.",
+)
+@click.option("--learner", default="isl", show_default=True, help="Learner: isl, sgd, nb.")
+@click.option("--features", default="make3d", show_default=True, help="ISL feature extractor.")
+@click.option(
+    "--segmentation",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    help="Segmentation layer file of the dataset (else segmented here).",
+)
+@click.option(
+    "--samples-per-frame", default=500, show_default=True, help="Pixels learnt per frame."
+)
+@click.option("--eval-every", default=1, show_default=True, help="Overall error every N steps.")
+@click.option(
+    "--eval-pixels",
+    default=300,
+    show_default=True,
+    help="Pixels per held-out frame (0 = all cached).",
+)
+@click.option(
+    "--target-error", type=float, default=None, help="Error of the 'time to reach' column."
+)
+@click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
+@quiet_option
+def exploration(
+    env: str,
+    strategies: tuple[str, ...],
+    runs: int,
+    steps: int,
+    out: Path,
+    jobs: int,
+    scheduler: str | None,
+    seed: int,
+    variant: str,
+    cost_model: str,
+    log_format: str,
+    import_logs: tuple[Path, ...],
+    frames: int,
+    size: tuple[int, int],
+    learner: str,
+    features: str,
+    segmentation: Path | None,
+    samples_per_frame: int,
+    eval_every: int,
+    eval_pixels: int,
+    target_error: float | None,
+    proto_size: float,
+    quiet: bool,
+) -> None:
+    """Run exploration strategies in the semi-simulated loop; plot error curves.
+
+    ENV is a dataset (.mcap with poses and a grid, or with a region layout) or
+    an artificial building generated on the fly: short-corridor, long-corridor.
+    Finished runs in --out are kept and skipped, so a stopped experiment resumes.
+    Writes runs/*.csv, error_curves.png, time_allocation.png, regions.png,
+    table.md and exploration_results.json.
+
+    \b
+    Example:
+      rliac-eval exploration long-corridor --strategy rliac,uniform,random \\
+          --runs 5 --steps 500 --out results/explore --jobs 2
+    """
+    from rliac_data.progress import progress
+    from rliac_eval.exploration.experiment import ExperimentOptions, run_experiment
+
+    options = ExperimentOptions(
+        env=env,
+        out=out,
+        strategies=strategies,
+        runs=runs,
+        steps=steps,
+        seed=seed,
+        jobs=jobs,
+        scheduler=scheduler,
+        variant=variant,
+        cost_model=cost_model,
+        log_format=log_format,
+        import_logs=import_logs,
+        frames=frames,
+        size=size,
+        learner=learner,
+        features=features,
+        segmentation=segmentation,
+        samples_per_frame=samples_per_frame,
+        eval_every=eval_every,
+        eval_pixels=eval_pixels,
+        target_error=target_error,
+        proto_size_m=proto_size,
+        quiet=quiet,
+    )
+    total = len(strategies) * runs
+    ticks = iter(progress(range(total), total=total, desc="runs", unit="run", quiet=quiet))
+
+    def tick(_summary: dict[str, Any]) -> None:
+        next(ticks, None)
+
+    def stage(text: str) -> None:
+        if not quiet:
+            click.echo(f"[{text}]", err=True)
+
+    rep = run_experiment(options, on_stage=stage, on_run=tick)
+    click.echo(Path(rep.results_path.parent / "table.md").read_text(encoding="utf-8"), nl=False)
+    click.echo(f"results: {rep.results_path}")

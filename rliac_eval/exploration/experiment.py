@@ -1,0 +1,264 @@
+"""One exploration experiment end to end: environment, pixel cache, runs, report.
+
+This is what ``rliac-eval exploration`` calls. The environment is a dataset
+path or the name of an artificial building (``short-corridor``,
+``long-corridor``), generated once into the output folder. Features come
+from the ISL feature extractors (``make3d`` by default), the training signal
+from the dataset's segmentation layer or, when it has none, from the depth
+segmentation of :mod:`rliac_data.segmentation` run here (one plane tracker
+per sequence).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rliac_data.errors import EvaluationError
+from rliac_data.frame import Frame
+from rliac_eval.exploration.environment import Environment, environment_from_dataset
+from rliac_eval.exploration.learners import LearnerSpec
+from rliac_eval.exploration.logs import read_reference_log
+from rliac_eval.exploration.pixels import (
+    FeatureFn,
+    PixelCache,
+    SegmentFn,
+    build_pixel_cache,
+    cache_key,
+)
+from rliac_eval.exploration.runner import (
+    PIXELS_FILE,
+    ExperimentReport,
+    execute,
+    make_specs,
+    prepare_output,
+    report,
+)
+from rliac_eval.exploration.simulator import CostModel, StepRecord
+
+#: Artificial buildings generated on the fly.
+GENERATED = ("short-corridor", "long-corridor")
+
+
+@dataclass(frozen=True)
+class ExperimentOptions:
+    """Everything ``rliac-eval exploration`` can set (see its ``--help``)."""
+
+    env: str
+    out: Path
+    strategies: tuple[str, ...] = ("rliac", "uniform", "schmidhuber", "random")
+    runs: int = 10
+    steps: int = 3000
+    seed: int = 0
+    jobs: int = 1
+    scheduler: str | None = None
+    variant: str = "paper"
+    cost_model: str = "fixed"
+    log_format: str = "csv"
+    import_logs: tuple[Path, ...] = ()
+    frames: int = 300
+    size: tuple[int, int] = (160, 120)
+    learner: str = "isl"
+    learner_params: dict[str, Any] = field(default_factory=dict)
+    features: str = "make3d"
+    segmentation: Path | None = None
+    samples_per_frame: int = 500
+    max_pixels: int = 1000
+    eval_every: int = 1
+    eval_pixels: int = 300
+    evaluation: str = "forward"
+    target_error: float | None = None
+    proto_size_m: float = 5.0
+    quiet: bool = False
+
+
+def generated_dataset(
+    building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
+) -> Path:
+    """The MCAP of an artificial building, generated into ``out_dir`` unless already there."""
+    from rliac_data.synth import generate
+    from rliac_data.synth.formats import mcap
+
+    path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}.mcap"
+    if not path.exists():
+        out_dir.mkdir(parents=True, exist_ok=True)
+        mcap.write(
+            generate(building, frames=frames, seed=seed, size=size), path, force=True, quiet=quiet
+        )
+    return path
+
+
+def isl_features(name: str = "make3d", **params: Any) -> FeatureFn:
+    """Feature function of an ISL extractor: frame -> hxwxD float32."""
+    from rliac_eval.isl.features import get_features
+
+    extractor = get_features(name, **params)
+
+    def features(frame: Frame) -> np.ndarray:
+        return np.asarray(extractor.extract(frame.rgb).values, dtype=np.float32)
+
+    return features
+
+
+def depth_segmenter(camera: Any, profile: str = "") -> SegmentFn:
+    """Segmentation of frames lacking a layer: one plane tracker per sequence (name prefix)."""
+    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+
+    params = SegmentationParams.profile(profile) if profile else None
+    trackers: dict[str, Any] = {}
+
+    def segment(frame: Frame) -> np.ndarray:
+        sequence = frame.name.rsplit("/", 1)[0] if "/" in frame.name else ""
+        seg = trackers.setdefault(sequence, Segmenter(camera, params))
+        up = None if frame.pose_map_camera is None else up_from_pose(frame.pose_map_camera)
+        return np.asarray(seg(frame.depth_mm, up_camera=up).mask)
+
+    return segment
+
+
+def dataset_paths(options: ExperimentOptions) -> list[Path]:
+    """The dataset file(s) of the experiment (generating a building if asked)."""
+    if options.env in GENERATED:
+        base = generated_dataset(
+            options.env,
+            options.out,
+            frames=options.frames,
+            size=options.size,
+            seed=options.seed,
+            quiet=options.quiet,
+        )
+    else:
+        base = Path(options.env)
+        if not base.exists():
+            msg = f"{base}: no such dataset; expected a .mcap file or one of {', '.join(GENERATED)}"
+            raise EvaluationError(msg)
+    return [base] + ([options.segmentation] if options.segmentation else [])
+
+
+def pixel_cache(
+    paths: Sequence[Path],
+    env: Environment,
+    options: ExperimentOptions,
+    on_frame: Callable[[int], None] | None = None,
+) -> PixelCache:
+    """The experiment's pixel cache: read from ``out/pixels.npz`` when its key matches."""
+    from rliac_data.reader import open_dataset
+
+    key = cache_key(env.fingerprint(), options.features, str(options.max_pixels), str(options.seed))
+    path = options.out / PIXELS_FILE
+    stamp = options.out / "pixels.key"
+    if path.exists() and stamp.exists() and stamp.read_text() == key:
+        return PixelCache.load(path)
+    ds = open_dataset([str(p) for p in paths])
+    fields = ("rgb", "depth_mm", "pose_map_camera", "gt_saliency", "segmentation")
+
+    def frames() -> Iterator[Frame]:
+        yield from ds.iter_frames(fields=fields)
+
+    cache = build_pixel_cache(
+        frames,
+        ds.eval_split,
+        feature_fn=isl_features(options.features),
+        segment_fn=depth_segmenter(ds.camera, ds.info.segmentation_profile),
+        feature_name=options.features,
+        max_pixels=options.max_pixels,
+        seed=options.seed,
+        on_frame=on_frame,
+    )
+    options.out.mkdir(parents=True, exist_ok=True)
+    cache.save(path)
+    stamp.write_text(key)
+    return cache
+
+
+def imported_runs(paths: Sequence[Path]) -> dict[str, list[tuple[StepRecord, ...]]]:
+    """Reference logs as extra curves, one per file (named ``log:<stem>``)."""
+    return {f"log:{Path(p).stem}": [read_reference_log(Path(p))] for p in paths}
+
+
+def run_experiment(
+    options: ExperimentOptions,
+    *,
+    on_stage: Callable[[str], None] | None = None,
+    on_frame: Callable[[int], None] | None = None,
+    on_run: Callable[[dict[str, Any]], None] | None = None,
+) -> ExperimentReport:
+    """Prepare, run (resumably) and report one experiment.
+
+    Args:
+        options: the experiment.
+        on_stage: called with a short description of each stage.
+        on_frame: called per frame while the pixel cache is computed.
+        on_run: called with each finished run's summary.
+    """
+    stage = on_stage or (lambda _text: None)
+    if options.jobs > 1 and options.scheduler:
+        msg = "Give either --jobs or --scheduler, not both"
+        raise EvaluationError(msg)
+    options.out.mkdir(parents=True, exist_ok=True)
+    if not options.strategies:
+        msg = "Expected at least one --strategy"
+        raise EvaluationError(msg)
+    stage("dataset")
+    paths = dataset_paths(options)
+    stage("environment")
+    env = environment_from_dataset(paths[0], proto_size_m=options.proto_size_m)
+    stage("pixel cache")
+    pixels = pixel_cache(paths, env, options, on_frame)
+    prepare_output(options.out, env)  # pixel_cache() wrote out/pixels.npz
+    del pixels
+    learner_params = dict(options.learner_params)
+    if options.learner == "isl":
+        learner_params = {"variant": options.variant, **learner_params}
+    specs = make_specs(
+        options.strategies,
+        runs=options.runs,
+        seed=options.seed,
+        learner=LearnerSpec(options.learner, learner_params),
+        costs=CostModel(),
+        log_format=options.log_format,
+        steps=options.steps,
+        variant=options.variant,
+        cost_model=options.cost_model,
+        samples_per_frame=options.samples_per_frame,
+        eval_every=options.eval_every,
+        eval_pixels=options.eval_pixels,
+        evaluation=options.evaluation,
+    )
+    stage(f"{len(specs)} runs")
+    summaries = execute(
+        specs, options.out, jobs=options.jobs, scheduler=options.scheduler, on_done=on_run
+    )
+    stage("report")
+    provenance = {
+        "dataset": [str(p) for p in paths],
+        "parameters": json.loads(json.dumps(asdict(options), default=str)),
+        "seed": options.seed,
+    }
+    return report(
+        options.out,
+        env,
+        specs,
+        summaries,
+        imported=imported_runs(options.import_logs),
+        target_error=options.target_error,
+        provenance=provenance,
+    )
+
+
+__all__ = [
+    "GENERATED",
+    "ExperimentOptions",
+    "dataset_paths",
+    "depth_segmenter",
+    "generated_dataset",
+    "imported_runs",
+    "isl_features",
+    "pixel_cache",
+    "run_experiment",
+]
