@@ -113,11 +113,36 @@ def histogram(codes: np.ndarray, labels: np.ndarray, n_bins: int) -> np.ndarray:
     if codes.shape != labels.shape:
         msg = f"Expected a map of shape {labels.shape}, but got {codes.shape}"
         raise EvaluationError(msg)
+    if n_bins == BINS_8BIT:
+        return _histogram_8bit(codes.ravel(), labels.ravel())
     # One pass without boolean indexing: the label selects a block of bins.
-    index = labels.astype(np.intp).ravel() * n_bins
+    index = labels.astype(np.intp).ravel()
+    index *= n_bins
     index += codes.ravel()
     counts = np.bincount(index, minlength=3 * n_bins)
     return counts[: 2 * n_bins].reshape(2, n_bins).astype(np.int64, copy=False)
+
+
+#: Pixels per cv2.calcHist call: its float32 bins are exact below 2**24.
+_CALCHIST_CHUNK = 1 << 23
+
+
+def _histogram_8bit(codes: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """(2, 256) counts of 8-bit codes: label and code packed in 16 bits, cv2.calcHist.
+
+    calcHist is several times faster than np.bincount (no cast to intp); its
+    float32 bins are exact because each call sees fewer than 2**24 pixels.
+    """
+    import cv2
+
+    out = np.zeros(3 * BINS_8BIT, dtype=np.int64)
+    for start in range(0, codes.size, _CALCHIST_CHUNK):
+        index = labels[start : start + _CALCHIST_CHUNK].astype(np.uint16)
+        index <<= 8
+        index |= codes[start : start + _CALCHIST_CHUNK]
+        hist = cv2.calcHist([index.reshape(-1, 1)], [0], None, [3 * BINS_8BIT], [0, 3 * BINS_8BIT])
+        out += hist.ravel().astype(np.int64)
+    return out[: 2 * BINS_8BIT].reshape(2, BINS_8BIT)
 
 
 def rebin(counts: np.ndarray, n_bins: int) -> np.ndarray:

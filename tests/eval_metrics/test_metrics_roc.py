@@ -171,3 +171,17 @@ def test_property_ignored_pixels_do_not_count(pred: np.ndarray, seed: int) -> No
     scrambled = pred.copy()
     scrambled[~mask] = rng.integers(0, 256, int((~mask).sum()), dtype=np.uint8)
     assert roc_auc(scrambled, target, mask) == roc_auc(pred[mask], target[mask])
+
+
+def test_histogram_exact_beyond_float32_counts() -> None:
+    from rliac_eval.metrics._counts import histogram
+
+    n = (1 << 24) + 3  # one bin holding more than float32 counts exactly
+    codes = np.zeros(n, np.uint8)
+    codes[:2] = 7
+    labels = np.zeros(n, np.uint8)
+    labels[0] = 1
+    labels[-1] = 2
+    counts = histogram(codes, labels, 256)
+    assert counts[0, 0] == n - 3 and counts[0, 7] == 1 and counts[1, 7] == 1
+    assert counts.sum() == n - 1
