@@ -114,7 +114,9 @@ def gt_labels(gt: np.ndarray) -> np.ndarray:
     if gt.dtype != np.uint8 or gt.ndim != 2:
         msg = f"Expected ground truth as HxW uint8, but got {gt.shape} {gt.dtype}"
         raise EvaluationError(msg)
-    return _GT_LABELS[gt]
+    import cv2
+
+    return np.asarray(cv2.LUT(gt, _GT_LABELS))  # several times faster than _GT_LABELS[gt]
 
 
 def load_annotations(path: str | os.PathLike[str]) -> dict[str, Path]:

@@ -23,6 +23,7 @@ from rliac_eval.saliency import (
     builtin_sources,
     evaluate_saliency,
     fit_to,
+    gt_labels,
     map_path,
     parse_method_spec,
     predict_maps,
@@ -206,6 +207,8 @@ def test_predict_then_evaluate(dataset: tuple[Path, list[Frame]], tmp_path: Path
 
 
 def test_helpers() -> None:
+    gt = np.array([[0, 1, 127, 128, 129, 255]], np.uint8)
+    np.testing.assert_array_equal(gt_labels(gt), [[0, 0, 0, 2, 1, 1]])
     assert shard_names(list("abcde"), 2) == [("a", "b"), ("c", "d", "e")]
     assert shard_names(list("ab"), 8) == [("a",), ("b",)]
     with pytest.raises(EvaluationError, match="cannot be a file name"):
