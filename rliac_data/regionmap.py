@@ -21,6 +21,9 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from rliac_data.errors import DatasetError
 
@@ -177,6 +180,111 @@ def write_input_region_map(path: Path, regions: Mapping[str, int]) -> None:
     Path(path).write_text(format_input_region_map(regions), encoding="ascii")
 
 
+# -- region layouts (the ``rliac.regions`` metadata JSON) ------------------------------
+
+#: Robot speed turning move costs (s) into distances (m) and back (PAPER.md section 9).
+SPEED_M_S = 0.5
+
+
+def nodes_from_layout(
+    layout: Mapping[str, Any], *, speed_m_s: float = SPEED_M_S
+) -> list[RegionNode]:
+    """The ``region_map.dat`` graph of a region layout, regions renumbered 0..N-1.
+
+    Args:
+        layout: ``frame_region``, ``region_area``, ``edges`` ([a, b, direction of
+            b from a]) and ``centroids_m`` ({id: [x, y]}) as in
+            :meth:`rliac_data.synth.regions.RegionLayout.to_json` (ids may be strings).
+        speed_m_s: move cost (s) = centroid distance (m) / speed.
+
+    Returns:
+        Nodes in the order of the sorted region ids (node k = k-th id).
+    """
+    ids = region_ids(layout)
+    index = {r: k for k, r in enumerate(ids)}
+    centroids = {
+        int(k): np.asarray(v, dtype=float) for k, v in layout.get("centroids_m", {}).items()
+    }
+    neighbours = {k: [k] * 5 for k in range(len(ids))}
+    costs = {k: [0.0] * 5 for k in range(len(ids))}
+    for a, b, direction in layout.get("edges", ()):
+        a, b = int(a), int(b)
+        if a not in index or b not in index or direction not in DIRECTIONS[:4]:
+            msg = (
+                f"region layout: edge {a} -> {b} ({direction}) names an unknown region or direction"
+            )
+            raise DatasetError(msg)
+        slot = DIRECTIONS.index(str(direction))
+        neighbours[index[a]][slot] = index[b]
+        if a in centroids and b in centroids:
+            costs[index[a]][slot] = float(np.linalg.norm(centroids[a] - centroids[b])) / speed_m_s
+    return [
+        RegionNode(k, tuple(neighbours[k]), tuple(costs[k]), 0)  # type: ignore[arg-type]
+        for k in range(len(ids))
+    ]
+
+
+def region_ids(layout: Mapping[str, Any]) -> list[int]:
+    """Sorted region ids of a layout (from its areas, centroids, edges and frames)."""
+    ids: set[int] = {int(k) for k in layout.get("region_area", {})}
+    ids |= {int(k) for k in layout.get("centroids_m", {})}
+    ids |= {int(v) for v in layout.get("frame_region", {}).values()}
+    for a, b, _ in layout.get("edges", ()):
+        ids |= {int(a), int(b)}
+    return sorted(ids)
+
+
+def layout_from_nodes(
+    nodes: Iterable[RegionNode],
+    frame_region: Mapping[str, int],
+    *,
+    region_area: Mapping[int, str] | None = None,
+    speed_m_s: float = SPEED_M_S,
+) -> dict[str, Any]:
+    """A region layout (JSON-ready dict) of a ``region_map.dat`` graph.
+
+    The reference files hold no positions: centroids are laid out from the
+    graph, each neighbour placed ``cost x speed`` metres away in its direction
+    (up = +y, right = +x), breadth first from the lowest region of each
+    connected part, parts side by side along x; a zero cost counts as 1 m.
+    Edges whose neighbour does not name it back are kept one way.
+    """
+    by_index = {n.index: n for n in nodes}
+    steps = {"up": (0.0, 1.0), "down": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
+    centroids: dict[int, tuple[float, float]] = {}
+    edges: list[list[Any]] = []
+    offset_x = 0.0
+    for start in sorted(by_index):
+        if start in centroids:
+            continue
+        centroids[start] = (offset_x, 0.0)
+        queue = [start]
+        while queue:
+            node = by_index[queue.pop(0)]
+            x, y = centroids[node.index]
+            for direction, (dx, dy) in steps.items():
+                target = node.neighbour(direction)
+                if target is None or target not in by_index:
+                    continue
+                distance = (node.cost(direction) or 1.0 / speed_m_s) * speed_m_s
+                if target not in centroids:
+                    centroids[target] = (x + dx * distance, y + dy * distance)
+                    queue.append(target)
+        offset_x = max(c[0] for c in centroids.values()) + 5.0
+    for node in sorted(by_index.values(), key=lambda n: n.index):
+        for direction in steps:
+            target = node.neighbour(direction)
+            if target is not None and target in by_index:
+                edges.append([node.index, target, direction])
+    areas = dict(region_area or {})
+    return {
+        "frame_region": {str(k): int(v) for k, v in frame_region.items()},
+        "region_area": {str(k): areas.get(k, f"region_{k}") for k in sorted(by_index)},
+        "edges": edges,
+        "centroids_m": {str(k): list(v) for k, v in sorted(centroids.items())},
+    }
+
+
 def _read_text(path: Path) -> str:
     try:
         return Path(path).read_text(encoding="utf-8")
@@ -190,13 +298,17 @@ def _read_text(path: Path) -> str:
 
 __all__ = [
     "DIRECTIONS",
+    "SPEED_M_S",
     "RegionNode",
     "format_input_region_map",
     "format_region_map",
+    "layout_from_nodes",
+    "nodes_from_layout",
     "parse_input_region_map",
     "parse_region_map",
     "read_input_region_map",
     "read_region_map",
+    "region_ids",
     "write_input_region_map",
     "write_region_map",
 ]

@@ -27,7 +27,7 @@ def main() -> None:
 
 
 #: Modules of this package that define subcommands, in help order.
-COMMAND_MODULES = ("synth", "convert", "info", "verify", "segment")
+COMMAND_MODULES = ("synth", "convert", "info", "verify", "segment", "export")
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"rliac_data.cli.{_name}")

@@ -1,0 +1,230 @@
+"""The Ciptadi / GIT RGB-D saliency set into the unified schema (``convert --from ciptadi``).
+
+Layout: ``RGB/``, ``depth/`` and ``GT/`` folders (names matched without
+regard to case) whose files pair by stem; RGB and GT may be PNG, JPEG or BMP,
+depth is PNG. Frames are named by their stem, in natural order, 1 s apart
+(the set is 80 separate frames, not a sequence).
+
+- 16-bit depth is millimetres (metric).
+- 8-bit depth is normalised (not metric): it is stored as is (0..255) in the
+  16UC1 depth topic and the metadata says ``depth_metric = false``, so that
+  depth segmentation refuses it with a clear message.
+- GT is binarised at 128: values >= 128 -> 255 (salient), others 0.
+- A frame without GT keeps no mask; a frame without depth is skipped.
+
+All frames must share one depth kind (that of the first readable frame).
+The set carries no evaluation split (``--eval-split`` sets one). Intrinsics:
+the Kinect defaults scaled to the image size, or ``[camera]`` of ``--profile``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rliac_data.converters._options import ConversionSummary, ConvertOptions, SourceInfo
+from rliac_data.converters.washington import (
+    SkipLog,
+    finish_split,
+    load_frame_images,
+    load_profile,
+)
+
+from rliac_data.camera import Camera
+from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.export import read_png
+from rliac_data.frame import Frame
+from rliac_data.progress import progress
+from rliac_data.writer import DatasetWriter
+
+NAME = "ciptadi"
+#: Stamp step between frames (ns): the set is not a sequence.
+FRAME_STEP_NS = 1_000_000_000
+_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
+
+
+def _subfolder(root: Path, name: str) -> Path | None:
+    for child in sorted(root.iterdir()) if root.is_dir() else ():
+        if child.is_dir() and child.name.lower() == name.lower():
+            return child
+    return None
+
+
+def _natural_key(stem: str) -> tuple[Any, ...]:
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", stem))
+
+
+def _by_stem(folder: Path | None, suffixes: tuple[str, ...]) -> dict[str, Path]:
+    if folder is None:
+        return {}
+    files = [p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in suffixes]
+    return {p.stem: p for p in sorted(files)}
+
+
+def detect(source: Path) -> str | None:
+    """Describe a Ciptadi folder at ``source``, or None if it is not one."""
+    source = Path(source)
+    rgb, depth = _subfolder(source, "RGB"), _subfolder(source, "depth")
+    if rgb is None or depth is None:
+        return None
+    gt = _subfolder(source, "GT")
+    n_rgb = len(_by_stem(rgb, _IMAGE_SUFFIXES))
+    n_gt = len(_by_stem(gt, _IMAGE_SUFFIXES))
+    return f"Ciptadi / GIT folder: {n_rgb} RGB frames, {n_gt} GT masks"
+
+
+def binarise(gt: np.ndarray) -> np.ndarray:
+    """0/255 mask of a ground-truth image: >= 128 -> 255."""
+    return np.where(gt >= 128, 255, 0).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    rgb: dict[str, Path]
+    depth: dict[str, Path]
+    gt: dict[str, Path]
+    stems: list[str]
+    size: tuple[int, int]
+    depth_bits: int
+
+
+def _layout(source: Path) -> _Layout:
+    source = Path(source)
+    rgb_dir, depth_dir = _subfolder(source, "RGB"), _subfolder(source, "depth")
+    if rgb_dir is None or depth_dir is None:
+        msg = f"{source}: expected RGB/, depth/ and GT/ folders of images with matching stems"
+        raise ConversionError(msg)
+    rgb_files = _by_stem(rgb_dir, _IMAGE_SUFFIXES)
+    depth_files = _by_stem(depth_dir, (".png",))
+    gt_files = _by_stem(_subfolder(source, "GT"), _IMAGE_SUFFIXES)
+    stems = sorted(set(rgb_files) | set(depth_files), key=_natural_key)
+    if not stems:
+        msg = f"{source}: RGB/ and depth/ hold no images"
+        raise ConversionError(msg)
+    first = _first_frame(stems, rgb_files, depth_files)
+    if first is None:
+        msg = f"{source}: no frame has a readable RGB image and depth"
+        raise ConversionError(msg)
+    return _Layout(rgb_files, depth_files, gt_files, stems, first[0], first[1])
+
+
+def probe(source: Path, options: ConvertOptions) -> SourceInfo:
+    """Camera and depth kind of a Ciptadi folder (from its first readable frame)."""
+    layout = _layout(source)
+    width, height = layout.size
+    camera = (
+        Camera.kinect(width, height)
+        if options.profile is None
+        else load_profile(options.profile).camera_for(width, height)
+    )
+    metric = layout.depth_bits == 16
+    return SourceInfo(
+        dataset_name=Path(source).name,
+        camera=camera,
+        source_format="ciptadi",
+        converter="rliac ciptadi",
+        poses="none",
+        depth_metric=metric,
+        segmentation_profile="tabletop" if metric else None,
+        description=detect(source) or "",
+    )
+
+
+def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> ConversionSummary:
+    """Convert a Ciptadi / GIT folder (see the module docstring).
+
+    Args:
+        source: the folder holding ``RGB/``, ``depth/`` and ``GT/``.
+        writer: the open writer, made from :func:`probe`'s :class:`SourceInfo`.
+        options: the user's options.
+    """
+    source = Path(source)
+    layout = _layout(source)
+    rgb_files, depth_files, gt_files, stems = layout.rgb, layout.depth, layout.gt, layout.stems
+    depth_bits = layout.depth_bits
+    width, height = writer.camera.size
+    log = SkipLog(strict=options.strict)
+    out = writer
+    subsample = options.subsampler()
+    written, subsampled, without_gt = 0, 0, 0
+    names: list[str] = []
+    for index, stem in enumerate(progress(stems, desc="ciptadi", quiet=options.quiet)):
+        stamp = index * FRAME_STEP_NS
+        if not subsample.keep(stamp):
+            subsampled += 1
+            continue
+        if stem not in rgb_files:
+            log.skip(stem, "missing rgb", f"{depth_files[stem]} has no RGB image")
+            continue
+        images = load_frame_images(
+            stem,
+            rgb_files[stem],
+            depth_files.get(stem),
+            log,
+            size=(width, height),
+            depth_bits=(depth_bits,),
+        )
+        if images is None:
+            continue
+        rgb, depth = images
+        gt = None
+        if stem in gt_files:
+            try:
+                gt = binarise(read_png(gt_files[stem], kind="mask"))
+            except DatasetError as err:
+                log.skip(stem, "unreadable image", str(err))
+                continue
+            if gt.shape != depth.shape:
+                detail = f"{gt_files[stem].name} is {gt.shape[1]}x{gt.shape[0]}"
+                log.skip(stem, "GT size mismatch", detail)
+                continue
+        else:
+            without_gt += 1
+        out.write_frame(
+            Frame(
+                name=stem,
+                stamp_ns=stamp,
+                rgb=rgb,
+                depth_mm=depth.astype(np.uint16),
+                gt_saliency=gt,
+            )
+        )
+        names.append(stem)
+        written += 1
+    if not written:
+        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
+        raise ConversionError(msg)
+    notes = [] if depth_bits == 16 else ["depth is 8-bit normalised: stored as not metric"]
+    notes += finish_split(out, options, names)
+    if without_gt:
+        notes.append(f"{without_gt} frames have no GT mask")
+    return ConversionSummary(
+        source=source,
+        source_format=NAME,
+        frames_written=written,
+        skipped=tuple(log.skipped),
+        subsampled=subsampled,
+        notes=tuple(notes),
+    )
+
+
+def _first_frame(
+    stems: list[str], rgb_files: dict[str, Path], depth_files: dict[str, Path]
+) -> tuple[tuple[int, int], int] | None:
+    """((width, height), depth bits) of the first frame whose RGB and depth read."""
+    for stem in stems:
+        if stem not in rgb_files or stem not in depth_files:
+            continue
+        try:
+            rgb = read_png(rgb_files[stem], kind="rgb")
+            depth = read_png(depth_files[stem], kind="depth")
+        except DatasetError:
+            continue
+        return (rgb.shape[1], rgb.shape[0]), 16 if depth.dtype == np.uint16 else 8
+    return None
+
+
+__all__ = ["FRAME_STEP_NS", "NAME", "binarise", "convert", "detect", "probe"]

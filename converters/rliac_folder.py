@@ -1,0 +1,217 @@
+"""The reference program's folder format into the unified schema (``convert --from rliac-folder``).
+
+Reads ``image_data/imgNNN.png`` (RGB), ``imgNNN_depth.png`` (uint16 mm) and,
+where present, ``imgNNN_GT.png``: the reference program's pre-computed
+segmentation (0 / 75 / 125 / 255), stored as ``/segmentation/mask`` of the
+frame (with an empty SegBoxes list) in the output file itself, not in a
+layer, since it comes with the source. ``input_region_map.dat`` (frame ->
+region) and ``region_map.dat`` (navigation graph) go into the metadata record
+``rliac.regions``: the region layout as JSON (key ``json``: ``frame_region``
+by frame name, ``region_area``, ``edges`` [a, b, direction], ``centroids_m``
+laid out from the graph, see :func:`rliac_data.regionmap.layout_from_nodes`)
+and the original ``region_map.dat`` text (key ``region_map``).
+
+Frames are named ``image_data/imgNNN`` and stamped 0.2 s apart (5 Hz, the
+robot's rate), unless ``rliac_frames.txt`` (written by ``rliac-data export``)
+gives their names, stamps and eval split. The format has no poses. The
+intrinsics are the Kinect defaults scaled to the image size, or ``[camera]``
+of ``--profile``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+from rliac_data.converters._options import ConversionSummary, ConvertOptions, SourceInfo
+from rliac_data.converters.washington import (
+    SkipLog,
+    finish_split,
+    load_frame_images,
+    load_profile,
+)
+
+from rliac_data.camera import Camera
+from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.export import FRAMES_FILE, IMAGE_DIR, FolderFrame, read_frames_file, read_png
+from rliac_data.frame import Frame
+from rliac_data.progress import progress
+from rliac_data.regionmap import layout_from_nodes, read_input_region_map, read_region_map
+from rliac_data.schema import REGIONS_METADATA_NAME
+from rliac_data.writer import DatasetWriter
+
+NAME = "rliac-folder"
+#: Stamp step when the folder gives none (ns): 5 Hz.
+FRAME_STEP_NS = 200_000_000
+_RGB = re.compile(r"^img(\d+)\.png$")
+_SEGMENTATION_VALUES = frozenset((0, 75, 125, 255))
+
+
+def _images(source: Path) -> dict[int, Path]:
+    folder = Path(source) / IMAGE_DIR
+    if not folder.is_dir():
+        return {}
+    found = {}
+    for path in folder.iterdir():
+        match = _RGB.match(path.name)
+        if match is not None:
+            found[int(match.group(1))] = path
+    return dict(sorted(found.items()))
+
+
+def detect(source: Path) -> str | None:
+    """Describe a reference folder at ``source``, or None if it is not one."""
+    source = Path(source)
+    images = _images(source)
+    dat = [n for n in ("input_region_map.dat", "region_map.dat") if (source / n).is_file()]
+    if not images or not dat:
+        return None
+    masks = sum(1 for p in images.values() if p.with_name(f"{p.stem}_GT.png").is_file())
+    return f"rliac reference folder: {len(images)} frames, {masks} _GT masks, {', '.join(dat)}"
+
+
+def _first_size(source: Path, images: dict[int, Path]) -> tuple[int, int]:
+    for path in images.values():
+        try:
+            rgb = read_png(path, kind="rgb")
+        except DatasetError:
+            continue
+        return rgb.shape[1], rgb.shape[0]
+    msg = f"{source / IMAGE_DIR}: none of the {len(images)} imgNNN.png images can be read"
+    raise ConversionError(msg)
+
+
+def _check(source: Path) -> dict[int, Path]:
+    source = Path(source)
+    if not source.is_dir():
+        msg = f"{source}: expected a reference folder (image_data/, *.dat), but it is not a folder"
+        raise ConversionError(msg)
+    images = _images(source)
+    if not images:
+        msg = f"{source}: expected image_data/imgNNN.png images, but found none"
+        raise ConversionError(msg)
+    return images
+
+
+def probe(source: Path, options: ConvertOptions) -> SourceInfo:
+    """Camera (Kinect defaults or the profile's) of a reference folder."""
+    images = _check(source)
+    width, height = _first_size(Path(source), images)
+    camera = (
+        Camera.kinect(width, height)
+        if options.profile is None
+        else load_profile(options.profile).camera_for(width, height)
+    )
+    return SourceInfo(
+        dataset_name=Path(source).name,
+        camera=camera,
+        source_format="rliac-folder",
+        converter="rliac rliac-folder",
+        poses="none",
+        description=detect(source) or "",
+    )
+
+
+def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> ConversionSummary:
+    """Convert a reference folder (see the module docstring).
+
+    Args:
+        source: the folder holding ``image_data/`` and the ``.dat`` files.
+        writer: the open writer, made from :func:`probe`'s :class:`SourceInfo`.
+        options: the user's options.
+    """
+    source = Path(source)
+    images = _check(source)
+    side: dict[str, FolderFrame] = {}
+    if (source / FRAMES_FILE).is_file():
+        side = read_frames_file(source / FRAMES_FILE)
+    input_regions = {}
+    if (source / "input_region_map.dat").is_file():
+        input_regions = read_input_region_map(source / "input_region_map.dat")
+    nodes = None
+    if (source / "region_map.dat").is_file():
+        nodes = read_region_map(source / "region_map.dat")
+    log = SkipLog(strict=options.strict)
+    subsample = options.subsampler()
+    written, subsampled, masks = 0, 0, 0
+    names: list[str] = []
+    frame_region: dict[str, int] = {}
+    odd_masks: list[str] = []
+    last_stamp = -1
+    for number, rgb_path in progress(
+        list(images.items()), desc="rliac-folder", quiet=options.quiet
+    ):
+        stem = rgb_path.stem
+        line = side.get(stem)
+        name = line.name if line is not None else f"{IMAGE_DIR}/{stem}"
+        stamp = line.stamp_ns if line is not None else number * FRAME_STEP_NS
+        if stamp < last_stamp:
+            msg = f"{source / FRAMES_FILE}: stamps must not decrease, but {stem} is at {stamp} ns"
+            raise ConversionError(msg)
+        if not subsample.keep(stamp):
+            subsampled += 1
+            continue
+        loaded = load_frame_images(
+            name,
+            rgb_path,
+            rgb_path.with_name(f"{stem}_depth.png"),
+            log,
+            size=writer.camera.size,
+        )
+        if loaded is None:
+            continue
+        rgb, depth = loaded
+        seg = None
+        seg_path = rgb_path.with_name(f"{stem}_GT.png")
+        if seg_path.is_file():
+            try:
+                seg = read_png(seg_path, kind="mask")
+            except DatasetError as err:
+                log.skip(name, "unreadable image", str(err))
+                continue
+            if seg.shape != depth.shape:
+                log.skip(name, "segmentation size mismatch", f"{seg_path.name} is {seg.shape}")
+                continue
+            if not set(np.unique(seg).tolist()) <= _SEGMENTATION_VALUES:
+                odd_masks.append(name)
+            masks += 1
+        key = f"{IMAGE_DIR}/{rgb_path.name}"
+        if key in input_regions:
+            frame_region[name] = input_regions[key]
+        writer.write_frame(
+            Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, segmentation=seg)
+        )
+        last_stamp = stamp
+        names.append(name)
+        written += 1
+    if not written:
+        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
+        raise ConversionError(msg)
+    notes = [f"{masks} _GT segmentation masks -> /segmentation/mask"]
+    if odd_masks:
+        notes.append(f"{len(odd_masks)} _GT masks hold values other than 0/75/125/255")
+    if nodes is not None or frame_region:
+        layout = layout_from_nodes((nodes or {}).values(), frame_region)
+        record = {"json": json.dumps(layout, sort_keys=True), "source": NAME}
+        if nodes is not None:
+            record["region_map"] = (source / "region_map.dat").read_text(encoding="utf-8")
+        writer.add_metadata(REGIONS_METADATA_NAME, record)
+        notes.append(
+            f"regions: {len(set(frame_region.values()))} used by frames, "
+            f"{len(nodes or {})} graph nodes -> metadata {REGIONS_METADATA_NAME}"
+        )
+    source_split = [line.name for line in side.values() if line.eval]
+    notes += finish_split(writer, options, names, source_split)
+    return ConversionSummary(
+        source=source,
+        source_format=NAME,
+        frames_written=written,
+        skipped=tuple(log.skipped),
+        subsampled=subsampled,
+        notes=tuple(notes),
+    )
+
+
+__all__ = ["FRAME_STEP_NS", "NAME", "convert", "detect", "probe"]
