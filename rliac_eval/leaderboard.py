@@ -77,6 +77,7 @@ def load_all(paths: Iterable[str | os.PathLike[str]]) -> list[tuple[Path, Result
 
 
 def _columns(task: str, rows: Sequence[Results]) -> tuple[list[str], str, bool]:
+    """Columns, main metric and direction: registered spec, else the files' own."""
     spec = task_spec(task)
     if spec is not None and spec.columns:
         columns = list(spec.columns)
@@ -84,10 +85,15 @@ def _columns(task: str, rows: Sequence[Results]) -> tuple[list[str], str, bool]:
         columns = []
         for r in rows:
             columns += [k for k, v in r.metrics.items() if k not in columns and _is_number(v)]
-    main = spec.main_metric if spec is not None else (columns[0] if columns else "")
+    declared = next((r for r in rows if r.main_metric), None)
+    if spec is not None:
+        main, higher = spec.main_metric, spec.higher_is_better
+    elif declared is not None:
+        main, higher = declared.main_metric, declared.higher_is_better
+    else:
+        main, higher = (columns[0] if columns else ""), True
     if main and main not in columns:
         columns.insert(0, main)
-    higher = spec.higher_is_better if spec is not None else True
     return columns, main, higher
 
 

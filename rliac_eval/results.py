@@ -4,6 +4,7 @@ One file per task x dataset x method::
 
     {"format": "rliac-results", "version": 1,
      "task": "saliency", "dataset": "office", "method": "bms",
+     "main_metric": "auc", "higher_is_better": true,
      "metrics": {"auc": 0.81, ...},
      "curves": {"roc": {"fpr": [...], "tpr": [...], "thresholds": [...]}},
      "provenance": {"dataset_content_hash": "...", "tool": "rliac",
@@ -110,6 +111,9 @@ class Results:
         metrics: scalar metrics by name.
         curves: curve name -> column name -> values (same length per curve).
         provenance: where it comes from.
+        main_metric: key of ``metrics`` that ranks methods, for tasks no module
+            registered with :func:`register_task` ("" = the registered one).
+        higher_is_better: direction of ``main_metric``.
     """
 
     task: str
@@ -118,6 +122,8 @@ class Results:
     metrics: Mapping[str, Scalar]
     curves: Mapping[str, Mapping[str, list[float | None]]]
     provenance: Provenance
+    main_metric: str = ""
+    higher_is_better: bool = True
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN and infinities as None)."""
@@ -128,6 +134,8 @@ class Results:
             "task": self.task,
             "dataset": self.dataset,
             "method": self.method,
+            "main_metric": self.main_metric,
+            "higher_is_better": self.higher_is_better,
             "metrics": {k: _clean(v) for k, v in self.metrics.items()},
             "curves": {
                 name: {col: [_clean(x) for x in vals] for col, vals in cols.items()}
@@ -165,6 +173,8 @@ class Results:
             method=str(data["method"]),
             metrics=dict(data["metrics"]),
             curves={k: dict(v) for k, v in data.get("curves", {}).items()},
+            main_metric=str(data.get("main_metric", "")),
+            higher_is_better=bool(data.get("higher_is_better", True)),
             provenance=Provenance(
                 dataset_content_hash=str(prov.get("dataset_content_hash", "")),
                 tool=str(prov.get("tool", "rliac")),

@@ -672,6 +672,7 @@ def scores_to_results(
         task="saliency",
         dataset=dataset,
         method=method,
+        main_metric="auc",
         metrics={
             "auc": scores.auc,
             "mean_frame_auc": scores.mean_frame_auc,

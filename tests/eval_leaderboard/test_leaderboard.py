@@ -111,3 +111,23 @@ def test_duplicates_and_mixed_dataset_versions(tmp_path: Path) -> None:
         leaderboard([*a, other])
     with pytest.raises(EvaluationError, match="no such results file"):
         leaderboard([tmp_path / "missing.json"])
+
+
+def test_unregistered_task_ranks_by_the_files_main_metric(tmp_path: Path) -> None:
+    def run(method: str, err: float) -> Results:
+        return Results(
+            task="exploration-test",
+            dataset="corridor",
+            method=method,
+            metrics={"steps": 3000, "final_error": err},
+            curves={},
+            provenance=Provenance(dataset_content_hash="h"),
+            main_metric="final_error",
+            higher_is_better=False,
+        )
+
+    paths = _write(tmp_path, [run("random", 0.4), run("rliac", 0.2), run("iac", 0.3)])
+    [table] = build_tables(load_all(paths))
+    assert list(table.table.index) == ["rliac", "iac", "random"]
+    assert table.main_metric == "final_error"
+    assert "| rliac | 3000 | 0.200 |" in render([table], "md")
