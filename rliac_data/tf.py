@@ -55,10 +55,8 @@ class _Edge:
     static: bool
     stamps: list[int] = field(default_factory=list)
     matrices: list[np.ndarray] = field(default_factory=list)
-    _cache: tuple[np.ndarray, np.ndarray] | None = None
 
     def add(self, stamp_ns: int, matrix: np.ndarray) -> None:
-        self._cache = None
         if self.static:
             self.stamps, self.matrices = [stamp_ns], [matrix]
             return
@@ -72,11 +70,6 @@ class _Edge:
         else:
             self.stamps.insert(i, stamp_ns)
             self.matrices.insert(i, matrix)
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._cache is None:
-            self._cache = (np.asarray(self.stamps, dtype=np.int64), np.stack(self.matrices))
-        return self._cache
 
 
 class TfBuffer:
@@ -148,10 +141,10 @@ class TfBuffer:
 
     def _edge_at(self, child: str, stamp_ns: int) -> np.ndarray:
         edge = self._edges[child]
-        stamps, mats = edge.arrays()
         if edge.static:
-            return mats[0]
-        lo, hi = int(stamps[0]), int(stamps[-1])
+            return edge.matrices[0]
+        stamps = edge.stamps
+        lo, hi = stamps[0], stamps[-1]
         if stamp_ns < lo - self.max_extrapolation_ns or stamp_ns > hi + self.max_extrapolation_ns:
             msg = (
                 f"No tf {edge.parent} -> {child} at {stamp_ns} ns: samples cover "
@@ -159,11 +152,12 @@ class TfBuffer:
             )
             raise TfLookupError(msg)
         q = min(max(stamp_ns, lo), hi)
-        i = int(np.searchsorted(stamps, q, side="left"))
+        i = bisect.bisect_left(stamps, q)
         if stamps[i] == q:
-            return mats[i]
+            return edge.matrices[i]
         # Only the two bracketing samples matter: interpolate between them.
-        return interpolate(stamps[i - 1 : i + 1], mats[i - 1 : i + 1], np.array([q]))[0]
+        pair = np.stack(edge.matrices[i - 1 : i + 1])
+        return interpolate(np.array(stamps[i - 1 : i + 1]), pair, np.array([q]))[0]
 
     def can_transform(self, target: str, source: str) -> bool:
         """Whether ``target`` and ``source`` are connected in the frame tree."""
