@@ -41,6 +41,8 @@ from rliac_eval.exploration.runner import (
 )
 from rliac_eval.exploration.simulator import CostModel, StepRecord
 
+#: Bumped whenever the content of a pixel cache changes for the same inputs.
+CACHE_VERSION = 2
 #: Artificial buildings generated on the fly.
 GENERATED = ("short-corridor", "long-corridor")
 
@@ -149,7 +151,13 @@ def pixel_cache(
     """The experiment's pixel cache: read from ``out/pixels.npz`` when its key matches."""
     from rliac_data.reader import open_dataset
 
-    key = cache_key(env.fingerprint(), options.features, str(options.max_pixels), str(options.seed))
+    key = cache_key(
+        f"v{CACHE_VERSION}",
+        env.fingerprint(),
+        options.features,
+        str(options.max_pixels),
+        str(options.seed),
+    )
     path = options.out / PIXELS_FILE
     stamp = options.out / "pixels.key"
     if path.exists() and stamp.exists() and stamp.read_text() == key:

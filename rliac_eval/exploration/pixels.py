@@ -10,7 +10,7 @@ under the output folder), then shared by every run and strategy:
   ignored), for the overall error.
 
 At most ``max_pixels`` labelled pixels per frame are kept (a fixed random
-subset), stored as ``features`` FxKxD float32 and ``labels`` FxK int8 with -1
+subset, in random order so that every prefix is a random subset too), stored as ``features`` FxKxD float32 and ``labels`` FxK int8 with -1
 padding.
 """
 
@@ -109,8 +109,8 @@ def frame_pixels(
     _h, _w, d = features.shape
     flat_labels = labels.reshape(-1)
     keep = np.flatnonzero(flat_labels >= 0)
-    if keep.size > max_pixels:
-        keep = np.sort(rng.choice(keep, size=max_pixels, replace=False))
+    # Random order, so that any prefix of the kept pixels is a random subset too.
+    keep = rng.permutation(keep)[:max_pixels]
     x = np.zeros((max_pixels, d), dtype=np.float32)
     y = np.full(max_pixels, -1, dtype=np.int8)
     x[: keep.size] = features.reshape(-1, d)[keep]
