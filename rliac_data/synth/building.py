@@ -260,6 +260,7 @@ class SyntheticBuilding:
                         break
                 if done:
                     break
+        edges.connect_all()
         return RegionLayout(frame_region, region_area, edges.edges(), centroids)
 
     def _grid_layout(self) -> RegionLayout:
@@ -289,6 +290,12 @@ class SyntheticBuilding:
         edges = EdgeSet(centroids)
         for a, bb, d, _ in candidates:
             edges.add(a, bb, d)
+        # The robot drove from region to region: those are connected too.
+        for s in self.sequences:
+            ids = [frame_region[n] for n in s.frame_names]
+            for a, bb in zip(ids, ids[1:], strict=False):
+                edges.add(a, bb)
+        edges.connect_all()
         return RegionLayout(frame_region, region_area, edges.edges(), centroids)
 
     # -- rendering --------------------------------------------------------------

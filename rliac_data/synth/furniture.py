@@ -271,12 +271,13 @@ def _cyl_obj(label: str, r: tuple[float, float], h: tuple[float, float]) -> Tabl
     ) -> Rect:
         rad, hz = rng.uniform(*r), rng.uniform(*h)
         mat = _maybe_no_depth(rng, _vivid(rng, STRIPES if rng.random() < 0.4 else PLAIN, 0.03))
+        handle = 0.025 if label == "coffee_mug" else 0.0
         inst = b.new_instance(
             label,
             OBJECT,
             room,
             (x - rad, y - rad, z),
-            (x + rad, y + rad, z + hz),
+            (x + rad + handle, y + rad, z + hz),
             no_depth=mat.no_depth,
         )
         b.add_cylinder(
@@ -285,7 +286,7 @@ def _cyl_obj(label: str, r: tuple[float, float], h: tuple[float, float]) -> Tabl
         if label == "coffee_mug":
             b.add_box(
                 (x + rad, y - 0.006, z + 0.2 * hz),
-                (x + rad + 0.025, y + 0.006, z + 0.8 * hz),
+                (x + rad + handle, y + 0.006, z + 0.8 * hz),
                 semantic=OBJECT,
                 material=mat,
                 room=room,

@@ -533,7 +533,7 @@ def _corridor_walk(plan: FloorPlan, idx: int, default_frames: int) -> SequenceSp
         "walk",
         idx,
         default_frames,
-        2 * segments,
+        segments,
         waypoints=pts,
         subsequences=segments,
     )

@@ -108,6 +108,41 @@ class EdgeSet:
                 return True
         return False
 
+    def components(self) -> list[set[int]]:
+        """Connected components of the regions joined so far."""
+        seen: set[int] = set()
+        out: list[set[int]] = []
+        for start in sorted(self.used):
+            if start in seen:
+                continue
+            comp, todo = {start}, [start]
+            while todo:
+                for nb in self.used[todo.pop()].values():
+                    if nb not in comp:
+                        comp.add(nb)
+                        todo.append(nb)
+            seen |= comp
+            out.append(comp)
+        return out
+
+    def connect_all(self) -> None:
+        """Join the components, closest centroids first, any free direction as last resort."""
+        while True:
+            comps = self.components()
+            if len(comps) <= 1:
+                return
+            first = comps[0]
+            pairs = sorted(
+                (float(np.hypot(*np.subtract(self.centroids[a], self.centroids[b]))), a, b)
+                for a in first
+                for b in self.used
+                if b not in first
+            )
+            if any(self.add(a, b) for _, a, b in pairs):
+                continue
+            if not any(self.add(a, b, d) for _, a, b in pairs for d in DIRECTIONS):
+                return  # every region of the component is full: leave it
+
     def edges(self) -> tuple[tuple[int, int, str], ...]:
         """Both directions of every connection, sorted."""
         return tuple(sorted((a, b, d) for a, nb in self.used.items() for d, b in nb.items()))
