@@ -293,7 +293,7 @@ class SyntheticBuilding:
         # The robot drove from region to region: those are connected too.
         for s in self.sequences:
             ids = [frame_region[n] for n in s.frame_names]
-            for a, bb in zip(ids, ids[1:], strict=False):
+            for a, bb in itertools.pairwise(ids):
                 edges.add(a, bb)
         edges.connect_all()
         return RegionLayout(frame_region, region_area, edges.edges(), centroids)
