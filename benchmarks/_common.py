@@ -29,10 +29,12 @@ def best_of(repeats: int, func: Callable[[], Any]) -> float:
 
 def peak_rss_mib(code: str) -> float:
     """Peak resident memory (MiB) of a fresh Python process running ``code``."""
+    # VmHWM of the new address space: ru_maxrss would carry the parent's peak across exec
     script = (
         code
-        + "\nimport resource, json\n"
-        + "print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))\n"
+        + "\nimport json, re\n"
+        + "hwm = re.search(r'VmHWM:\\s+(\\d+) kB', open('/proc/self/status').read()).group(1)\n"
+        + "print(json.dumps(int(hwm) / 1024))\n"
     )
     out = subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, text=True)
     return float(json.loads(out.stdout.strip().splitlines()[-1]))

@@ -1,0 +1,165 @@
+"""Depth segmentation against synthetic ground truth: precision, recall, plane error, speed.
+
+Targets (issue 5), on the synthetic office (floor profile) and room (tabletop
+profile) buildings, about 50 frames each at 640x480, evenly spaced along
+each building's recording and segmented in order (plane tracking on):
+
+- precision of 'salient' pixels against the ground truth >= 0.95 (pixels the
+  ground truth ignores do not count);
+- recall over ground-truth salient pixels that have valid depth within the
+  profile's range and whose object does not touch the image border band >= 0.80;
+- major plane error < 2 cm: mean |distance| of the true plane's visible
+  points (exact depth) to the found plane, averaged over frames;
+- speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
+
+Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N]``.
+Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+PRECISION_TARGET = 0.95
+RECALL_TARGET = 0.80
+PLANE_TARGET_M = 0.02
+SPEED_TARGET_MS = 50.0
+BUDGET_MS = 200.0
+#: (building, profile, semantic code of the major plane).
+CASES = (("office", "floor", "FLOOR"), ("room", "tabletop", "TABLE"))
+
+
+@dataclass
+class Tally:
+    """Counts over the frames of one building."""
+
+    tp: int = 0
+    fp: int = 0
+    eligible: int = 0
+    found: int = 0
+    frames: int = 0
+    no_plane: int = 0
+    plane_errors_m: list[float] = field(default_factory=list)
+    times_ms: list[float] = field(default_factory=list)
+    warnings: dict[str, int] = field(default_factory=dict)
+    rejected: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def precision(self) -> float:
+        return self.tp / max(self.tp + self.fp, 1)
+
+    @property
+    def recall(self) -> float:
+        return self.found / max(self.eligible, 1)
+
+
+def evaluate(building: str, profile: str, support: str, frames: int, size: tuple[int, int]) -> Tally:
+    """Segment ``frames`` evenly spaced frames of ``building`` and count against ground truth."""
+    from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT, SALIENT
+    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+    from rliac_data.segmentation.mask import border_band
+    from rliac_data.synth import labels
+    from rliac_data.synth.building import generate
+
+    b = generate(building, seed=0, size=size)
+    params = SegmentationParams.profile(profile)
+    code = getattr(labels, support)
+    band = border_band(size[1], size[0], params.border_px)
+    tally = Tally()
+    total = sum(len(s) for s in b.sequences)
+    per_seq = [max(1, round(frames * len(s) / total)) for s in b.sequences]
+    for seq, n in zip(b.sequences, per_seq, strict=True):
+        seg = Segmenter(b.camera, params)
+        for index in np.linspace(0, len(seq) - 1, n).round().astype(int):
+            view = seq.view(int(index))
+            frame = view.frame
+            assert frame.pose_map_camera is not None and frame.gt_saliency is not None
+            up = up_from_pose(frame.pose_map_camera)
+            start = time.perf_counter()
+            result = seg(frame.depth_mm, up_camera=up)
+            tally.times_ms.append(1000.0 * (time.perf_counter() - start))
+            tally.frames += 1
+            gt, salient = frame.gt_saliency, result.mask == SALIENT
+            tally.tp += int(np.count_nonzero(salient & (gt == GT_SALIENT)))
+            tally.fp += int(np.count_nonzero(salient & (gt == GT_NOT_SALIENT)))
+            depth = frame.depth_mm
+            valid = (depth > 0) & (depth <= params.max_range_m * 1000.0)
+            objects = gt == GT_SALIENT
+            touching = np.unique(view.instance_id[band & objects])
+            eligible = objects & valid & ~np.isin(view.instance_id, touching)
+            tally.eligible += int(np.count_nonzero(eligible))
+            tally.found += int(np.count_nonzero(eligible & salient))
+            for w in result.warnings:
+                tally.warnings[w] = tally.warnings.get(w, 0) + 1
+            for c in result.candidates:
+                key = c.rejected_by or "kept"
+                tally.rejected[key] = tally.rejected.get(key, 0) + 1
+            if result.plane_camera is None:
+                tally.no_plane += 1
+                continue
+            true_depth = view.depth_true_m
+            on_plane = (view.semantic == code) & (true_depth > 0) & (true_depth <= params.max_range_m)
+            if not on_plane.any():
+                continue
+            points = b.camera.backproject(true_depth)[on_plane]
+            a = np.asarray(result.plane_camera)
+            tally.plane_errors_m.append(float(np.mean(np.abs(points @ a[:3] + a[3]))))
+    return tally
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="15 frames a building")
+    parser.add_argument("--frames", type=int, default=50, help="frames a building (default 50)")
+    parser.add_argument("--width", type=int, default=640)
+    parser.add_argument("--height", type=int, default=480)
+    args = parser.parse_args()
+    frames = 15 if args.quick else args.frames
+    size = (args.width, args.height)
+    print(f"depth segmentation, {frames} frames a building at {size[0]}x{size[1]}, one thread")
+    all_times: list[float] = []
+    for building, profile, support in CASES:
+        t = evaluate(building, profile, support, frames, size)
+        all_times += t.times_ms
+        plane = float(np.mean(t.plane_errors_m)) if t.plane_errors_m else float("nan")
+        worst = float(np.max(t.plane_errors_m)) if t.plane_errors_m else float("nan")
+        print(f"\n{building} ({profile} profile): {t.frames} frames")
+        print(
+            f"  precision of salient pixels   {t.precision:.3f}  target >= {PRECISION_TARGET}"
+            f"  ratio {t.precision / PRECISION_TARGET:.2f}  ({t.tp} tp, {t.fp} fp px)"
+        )
+        print(
+            f"  recall (valid, off border)    {t.recall:.3f}  target >= {RECALL_TARGET}"
+            f"  ratio {t.recall / RECALL_TARGET:.2f}  ({t.found} of {t.eligible} px)"
+        )
+        print(
+            f"  plane error mean              {100 * plane:.2f} cm  target < {100 * PLANE_TARGET_M:.0f}"
+            f" cm  ratio {plane / PLANE_TARGET_M:.2f}  (worst frame {100 * worst:.2f} cm,"
+            f" {t.no_plane} frames without plane)"
+        )
+        med = float(np.median(t.times_ms))
+        print(
+            f"  time per frame median         {med:.1f} ms  (p90 {np.percentile(t.times_ms, 90):.1f}"
+            f" ms)  ratio to 50 ms target {med / SPEED_TARGET_MS:.2f},"
+            f" to 200 ms budget {med / BUDGET_MS:.2f}"
+        )
+        print(f"  candidates: {dict(sorted(t.rejected.items()))}")
+        print(f"  warnings: {dict(sorted(t.warnings.items())) or 'none'}")
+    med = float(np.median(all_times))
+    print(
+        f"\nall frames: median {med:.1f} ms, mean {np.mean(all_times):.1f} ms a frame;"
+        f" ratio to 50 ms target {med / SPEED_TARGET_MS:.2f}, to 200 ms (5 Hz) budget"
+        f" {med / BUDGET_MS:.2f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
