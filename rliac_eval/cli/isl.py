@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import click
 
+import rliac_eval.isl  # noqa: F401  (registers the "isl" and "cam" methods)
 from rliac_data.cli._base import quiet_option
 from rliac_data.errors import EvaluationError
 from rliac_eval.cli import main
-from rliac_eval.isl import methods as _methods  # noqa: F401  (registers "isl" and "cam")
 
 
 def _checkpoints(text: str | None) -> tuple[int, ...]:

@@ -30,9 +30,10 @@ from sklearn.exceptions import NotFittedError
 from rliac_data.errors import EvaluationError
 
 Variant = Literal["paper", "reference"]
+Auto = Literal["auto"]
 TreeMethod = Literal["hist", "exact"]
 
-#: Hyperparameters of each variant; ``None`` in ``OnlineForest`` means "the variant's value".
+#: Hyperparameters of each variant; "auto" in ``OnlineForest`` means "the variant's value".
 VARIANT_DEFAULTS: dict[str, dict[str, Any]] = {
     "paper": {
         "n_trees": 50,
@@ -310,9 +311,13 @@ def _from_sklearn(tree: Any, classes: np.ndarray) -> TreeArrays:
     else:
         pos = (counts[:, 1] / counts.sum(axis=1)).astype(np.float32)
     inner = t.children_left >= 0
+    # float32 inputs: x <= t (float64) exactly when x <= t rounded down to float32
+    thr = t.threshold.astype(np.float32)
+    up = thr.astype(np.float64) > t.threshold
+    thr[up] = np.nextafter(thr[up], np.float32(-np.inf))
     return TreeArrays(
         feature=np.where(inner, t.feature, -1).astype(np.int32),
-        threshold=t.threshold.astype(np.float32),
+        threshold=thr,
         left=t.children_left.astype(np.int32),
         right=t.children_right.astype(np.int32),
         value=pos,
@@ -322,7 +327,7 @@ def _from_sklearn(tree: Any, classes: np.ndarray) -> TreeArrays:
 class OnlineForest(ClassifierMixin, BaseEstimator):
     """Random forest retrained a few trees at a time on a bounded dataset.
 
-    Every numeric hyperparameter left as None takes the value of ``variant``
+    Every hyperparameter left as "auto" takes the value of ``variant``
     (see :data:`VARIANT_DEFAULTS`): ``"paper"`` = 50 trees, 500 samples per
     frame, dataset capped at 100,000 (random removal), 4 trees retrained per
     update on a random 70% of the dataset, sqrt(d) features per node;
@@ -339,7 +344,7 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
         trees_per_update: trees retrained by each ``partial_fit``.
         subsample: fraction of the dataset each retrained tree sees (without
             replacement).
-        max_depth: tree depth limit.
+        max_depth: tree depth limit (None: none).
         min_samples_leaf: smallest leaf.
         min_samples_split: smallest node that is split.
         max_features: features tried per node: "sqrt", an int, or None (all).
@@ -353,14 +358,14 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
 
     def __init__(
         self,
-        n_trees: int | None = None,
-        samples_per_frame: int | None = None,
-        max_samples: int | None = None,
-        trees_per_update: int | None = None,
-        subsample: float | None = None,
-        max_depth: int | None = None,
-        min_samples_leaf: int | None = None,
-        min_samples_split: int | None = None,
+        n_trees: int | Auto = "auto",
+        samples_per_frame: int | Auto | None = "auto",
+        max_samples: int | Auto | None = "auto",
+        trees_per_update: int | Auto = "auto",
+        subsample: float | Auto = "auto",
+        max_depth: int | Auto | None = "auto",
+        min_samples_leaf: int | Auto = "auto",
+        min_samples_split: int | Auto = "auto",
         max_features: int | str | None = "auto",
         variant: Variant = "paper",
         tree_method: TreeMethod = "hist",
@@ -399,10 +404,7 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
         out = dict(VARIANT_DEFAULTS[self.variant])
         for key in out:
             val = getattr(self, key)
-            if key == "max_features":
-                if val != "auto":
-                    out[key] = val
-            elif val is not None:
+            if not (isinstance(val, str) and val == "auto"):
                 out[key] = val
         if not 0.0 < float(out["subsample"]) <= 1.0:
             msg = f"Expected subsample in (0, 1], but got {out['subsample']}"

@@ -1,0 +1,213 @@
+"""The online forest: sklearn conventions, cap, subsample, variants, tree builders."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.exceptions import NotFittedError
+from sklearn.tree import DecisionTreeClassifier
+
+from rliac_data.errors import EvaluationError
+from rliac_eval.isl.forest import (
+    VARIANT_DEFAULTS,
+    OnlineForest,
+    _from_sklearn,
+    bin_codes,
+    grow_hist_tree,
+    quantile_edges,
+)
+
+
+def blobs(n: int, d: int = 6, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Two classes separated along features 0 and 1 (others noise)."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, d)).astype(np.float32)
+    y = ((X[:, 0] + 0.5 * X[:, 1]) > 0.2).astype(np.uint8)
+    return X, y
+
+
+def test_sklearn_conventions() -> None:
+    X, y = blobs(600)
+    forest = OnlineForest(n_trees=5, random_state=0)
+    assert forest.get_params()["n_trees"] == 5  # __init__ only stores
+    with pytest.raises(NotFittedError):
+        forest.predict_proba(X)
+    assert forest.partial_fit(X, y) is forest
+    proba = forest.predict_proba(X)
+    assert proba.shape == (600, 2)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    assert ((proba >= 0) & (proba <= 1)).all()
+    np.testing.assert_array_equal(forest.classes_, [0, 1])
+    assert forest.n_features_in_ == 6
+    assert (forest.predict(X) == y).mean() > 0.9
+    with pytest.raises(EvaluationError, match="Expected 6 features"):
+        forest.partial_fit(X[:, :3], y)
+    with pytest.raises(EvaluationError, match=r"labels in \{0, 1\}"):
+        forest.partial_fit(X, y * 255)
+
+
+def test_paper_defaults_and_update_counts() -> None:
+    p = OnlineForest().resolved_params()
+    assert p["n_trees"] == 50 and p["samples_per_frame"] == 500
+    assert p["max_samples"] == 100_000 and p["trees_per_update"] == 4
+    assert p["subsample"] == 0.7 and p["max_features"] == "sqrt"
+    X, y = blobs(2000)
+    forest = OnlineForest(random_state=0).partial_fit(X, y)
+    assert forest.n_samples_ == 500  # 500 random samples of the frame kept
+    assert len(forest.fitted_trees_) == 4  # 4 trees retrained per update
+    forest.partial_fit(*blobs(2000, seed=1))
+    assert forest.n_samples_ == 1000
+    assert 4 < len(forest.fitted_trees_) <= 8
+
+
+def test_cap_replaces_random_old_samples() -> None:
+    forest = OnlineForest(n_trees=3, samples_per_frame=None, max_samples=250, random_state=0)
+    X1 = np.zeros((200, 2), np.float32)
+    forest.partial_fit(X1, np.zeros(200, np.uint8))
+    X2 = np.ones((100, 2), np.float32)
+    forest.partial_fit(X2, np.ones(100, np.uint8))
+    X, y = forest.dataset()
+    assert X.shape == (250, 2)
+    assert (X[:, 0] == 1).sum() == 100  # every new sample is kept
+    assert (y == 1).sum() == 100
+    assert forest.n_seen_ == 300
+
+
+def test_subsample_fraction_of_the_dataset() -> None:
+    X, y = blobs(1000)
+    forest = OnlineForest(n_trees=6, samples_per_frame=None, trees_per_update=3, random_state=0)
+    seen: list[np.ndarray] = []
+    fit_tree = forest._fit_tree
+
+    def spy(rows: np.ndarray, m: int, p: dict[str, object]) -> object:
+        seen.append(rows)
+        return fit_tree(rows, m, p)
+
+    forest._fit_tree = spy  # type: ignore[method-assign]
+    forest.partial_fit(X, y)
+    assert len(seen) == 3
+    for rows in seen:
+        assert rows.size == 700 and np.unique(rows).size == 700  # 70 %, no repeats
+    assert not np.array_equal(np.sort(seen[0]), np.sort(seen[1]))
+
+
+def test_reference_variant() -> None:
+    forest = OnlineForest(variant="reference", random_state=0)
+    p = forest.resolved_params()
+    assert p["trees_per_update"] == 1 and p["max_samples"] is None
+    assert p["max_depth"] == 10 and p["min_samples_split"] == 10
+    assert p["max_features"] is None and p["samples_per_frame"] is None
+    assert p == VARIANT_DEFAULTS["reference"]
+    X, y = blobs(3000)
+    forest.partial_fit(X, y)
+    assert forest.n_samples_ == 3000  # no per-frame draw, no cap
+    assert len(forest.fitted_trees_) == 1
+    assert forest.fitted_trees_[0].depth() <= 10
+    # an explicit value wins over the variant's
+    assert OnlineForest(variant="reference", max_depth=3).resolved_params()["max_depth"] == 3
+    with pytest.raises(EvaluationError, match="variant"):
+        OnlineForest(variant="other").resolved_params()  # type: ignore[arg-type]
+
+
+def test_hand_computed_split() -> None:
+    # feature 1 separates perfectly at 0.5; feature 0 is useless
+    X = np.array([[0, 0.1], [1, 0.2], [0, 0.3], [1, 0.7], [0, 0.8], [1, 0.9]], np.float32)
+    y = np.array([0, 0, 0, 1, 1, 1], np.uint8)
+    edges = quantile_edges(X, 4)
+    codes = bin_codes(X, edges)
+    tree = grow_hist_tree(
+        codes, y, np.arange(6), edges, np.random.default_rng(0), max_features=2,
+        max_depth=None, min_samples_leaf=1, min_samples_split=2, n_bins=4,
+    )  # fmt: skip
+    assert tree.node_count == 3
+    assert tree.feature[0] == 1 and 0.3 <= tree.threshold[0] < 0.7
+    np.testing.assert_array_equal(tree.predict(X), y)
+    np.testing.assert_allclose(tree.value, [0.5, 0.0, 1.0])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.integers(20, 300),
+    d=st.integers(1, 8),
+    n_bins=st.sampled_from([4, 16, 64]),
+    seed=st.integers(0, 10_000),
+    sampling=st.sampled_from(["level", "node"]),
+)
+def test_hist_tree_leaves_hold_their_training_fractions(
+    n: int, d: int, n_bins: int, seed: int, sampling: str
+) -> None:
+    """Thresholds in raw units route every training row to the leaf its codes built."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, d)).astype(np.float32).round(1)  # ties included
+    y = (rng.random(n) < 0.4).astype(np.uint8)
+    edges = quantile_edges(X, n_bins)
+    codes = bin_codes(X, edges)
+    rows = rng.choice(n, size=max(1, n // 2), replace=False)
+    tree = grow_hist_tree(
+        codes, y, rows, edges, rng, max_features=max(1, d // 2), max_depth=6,
+        min_samples_leaf=2, min_samples_split=4, n_bins=n_bins, feature_sampling=sampling,
+    )  # fmt: skip
+    leaves = tree.apply(X[rows])
+    assert (tree.feature[leaves] == -1).all()
+    for leaf in np.unique(leaves):
+        at = leaves == leaf
+        assert tree.value[leaf] == pytest.approx(y[rows][at].mean(), abs=1e-6)
+        assert at.sum() >= 2  # min_samples_leaf
+    assert tree.depth() <= 6
+
+
+def test_exact_trees_match_sklearn() -> None:
+    X, y = blobs(800)
+    X = np.round(X, 2)  # many ties: thresholds fall between close float32 values
+    ref = DecisionTreeClassifier(max_depth=8, min_samples_leaf=2, random_state=0).fit(X, y)
+    tree = _from_sklearn(ref, ref.classes_)
+    Xt = np.round(blobs(3000, seed=4)[0], 2)
+    np.testing.assert_allclose(tree.predict(Xt), ref.predict_proba(Xt)[:, 1], rtol=1e-6)
+    np.testing.assert_array_equal(tree.apply(Xt), ref.apply(Xt))
+    forest = OnlineForest(n_trees=3, trees_per_update=3, tree_method="exact", random_state=0)
+    forest.partial_fit(X, y)
+    assert len(forest.fitted_trees_) == 3
+    assert (forest.predict(X) == y).mean() > 0.9
+
+
+def test_hist_forest_close_to_exact_forest() -> None:
+    X, y = blobs(4000, d=10)
+    Xt, yt = blobs(2000, d=10, seed=9)
+    acc = {}
+    for method in ("hist", "exact"):
+        forest = OnlineForest(n_trees=10, trees_per_update=10, tree_method=method, random_state=0)
+        for k in range(8):
+            forest.partial_fit(X[k * 500 : (k + 1) * 500], y[k * 500 : (k + 1) * 500])
+        acc[method] = (forest.predict(Xt) == yt).mean()
+    assert acc["exact"] > 0.9
+    assert acc["hist"] > acc["exact"] - 0.03
+
+
+def test_one_class_only() -> None:
+    X, _ = blobs(100)
+    forest = OnlineForest(n_trees=2, random_state=0).partial_fit(X, np.zeros(100, np.uint8))
+    np.testing.assert_array_equal(forest.predict_proba(X)[:, 1], 0.0)
+    exact = OnlineForest(n_trees=2, tree_method="exact", random_state=0)
+    exact.partial_fit(X, np.ones(100, np.uint8))
+    np.testing.assert_array_equal(exact.predict_proba(X)[:, 1], 1.0)
+
+
+def test_same_seed_same_forest() -> None:
+    X, y = blobs(1500)
+    a = OnlineForest(random_state=3).partial_fit(X, y)
+    b = OnlineForest(random_state=3).partial_fit(X, y)
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+
+
+def test_state_round_trip() -> None:
+    X, y = blobs(1500)
+    a = OnlineForest(random_state=3).partial_fit(X, y)
+    meta, arrays = a.get_state()
+    b = OnlineForest(random_state=3).set_state(meta, arrays)
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+    X2, y2 = blobs(700, seed=5)
+    a.partial_fit(X2, y2)
+    b.partial_fit(X2, y2)  # the generator state came along: same draws
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
