@@ -303,7 +303,7 @@ def read_bboxes(path: Path) -> list[tuple[Box, ...]]:
 
     try:
         mat = scipy.io.loadmat(str(path), squeeze_me=False, struct_as_record=True)
-    except (OSError, ValueError, TypeError, NotImplementedError) as err:
+    except Exception as err:  # scipy raises many kinds on a corrupt file
         msg = f"{path}: cannot read it as a Matlab .mat file ({err})"
         raise ConversionError(msg) from err
     if "bboxes" not in mat:

@@ -1,0 +1,190 @@
+"""Washington RGB-D Scenes v1 converter: generated folders in, frames equal to the manifest out."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.io
+from rliac_data.converters._options import ConvertOptions
+from rliac_data.converters.detect import recognise, run_conversion
+from rliac_data.converters.pose_estimation import translation_drift
+from rliac_data.converters.washington import load_profile, read_bboxes
+
+from rliac_data.errors import ConversionError
+from rliac_data.reader import open_dataset
+from rliac_data.synth import generate
+from rliac_data.synth.formats import format_module
+from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
+
+
+def profile_for(camera: Any, path: Path) -> Path:
+    """A copy of the Washington profile with the generator's intrinsics."""
+    text = (Path(__file__).parents[2] / "converters/profiles/washington.toml").read_text()
+    _, _, rest = text.partition("[depth]")
+    camera_block = (
+        f"[camera]\nwidth = {camera.width}\nheight = {camera.height}\n"
+        f"fx = {camera.fx}\nfy = {camera.fy}\ncx = {camera.cx}\ncy = {camera.cy}\n\n"
+    )
+    path.write_text(camera_block + "[depth]" + rest)
+    return path
+
+
+@pytest.fixture(scope="module")
+def building() -> Any:
+    return generate("room", frames=40, seed=0, size=(160, 120))
+
+
+@pytest.fixture(scope="module")
+def source(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("v1src") / "rgbd-scenes"
+    return format_module("washington-v1").write(building, out, quiet=True)
+
+
+def copy_of(source: Path, tmp_path: Path) -> Path:
+    return Path(shutil.copytree(source, tmp_path / "src"))
+
+
+def test_auto_detects_v1(source: Path) -> None:
+    found = recognise(source)
+    assert found.name == "washington"
+    assert "v1: 8 scenes, 40 frames, 8 .mat files" in found.description
+
+
+def test_frames_equal_the_manifest(source: Path, tmp_path: Path) -> None:
+    out = tmp_path / "v1.mcap"
+    summary, _ = run_conversion(source, out, source_format="washington")
+    assert summary.frames_written == 40 and not summary.skipped
+    manifest = read_manifest(source)
+    with open_dataset(out) as ds:
+        assert ds.info.source_format == "washington-v1"
+        assert ds.info.poses == "none"
+        assert ds.camera.size == (160, 120)
+        assert ds.camera.fx == pytest.approx(570.3 / 4)  # profile intrinsics, scaled
+        assert set(ds.names) == {rec["name"] for rec in manifest["frames"]}
+        assert ds.names[:2] == ("desk_1/desk_1_1", "desk_1/desk_1_2")
+        for rec in manifest["frames"]:
+            frame = ds[rec["name"]]
+            assert array_digest(frame.rgb) == rec["rgb_sha256"]
+            assert array_digest(frame.depth_mm) == rec["depth_sha256"]
+            assert frame.pose_map_camera is None
+            assert frame.gt_boxes == tuple(box_from_json(b) for b in rec["boxes"])
+        assert ds.eval_split == ()
+
+
+def test_eval_split_option_and_estimated_poses_drift_under_two_percent(
+    tmp_path: Path,
+) -> None:
+    # A 24-frame room stays one scene: one odometry run along the whole path.
+    building = generate("room", frames=24, seed=2, size=(160, 120))
+    source = format_module("washington-v1").write(building, tmp_path / "scenes", quiet=True)
+    manifest = read_manifest(source)
+    split = tuple(manifest["eval_split"])
+    assert split
+    options = ConvertOptions(
+        profile=profile_for(building.camera, tmp_path / "p.toml"),
+        estimate_poses=True,
+        eval_split=split,
+    )
+    out = tmp_path / "est.mcap"
+    summary, _ = run_conversion(source, out, source_format="washington", options=options)
+    assert any("poses estimated" in n for n in summary.notes)
+    with open_dataset(out) as ds:
+        assert ds.info.poses == "estimated"
+        assert ds.eval_split == split
+        estimated = np.array([ds[rec["name"]].pose_map_camera for rec in manifest["frames"]])
+        grid = ds.occupancy_grid()
+    truth = np.array([rec["pose_map_camera"] for rec in manifest["frames"]])
+    median_error, path = translation_drift(estimated, truth)
+    assert path > 1.0
+    assert median_error < 0.02 * path
+    # The first pose stands on the largest horizontal plane: the floor (z = 0) or the table.
+    height = estimated[0][2, 3]
+    support = building.sequences[0].support_z_m
+    assert min(abs(height - truth[0][2, 3]), abs(height - truth[0][2, 3] + support)) < 0.03
+    assert grid is not None and (grid.data == 0).sum() > 50 and (grid.data == 100).sum() > 10
+
+
+def test_missing_depth_and_size_mismatch_and_unreadable_image_are_skipped(
+    source: Path, tmp_path: Path
+) -> None:
+    src = copy_of(source, tmp_path)
+    (src / "desk_1" / "desk_1_2_depth.png").unlink()
+    (src / "desk_2" / "desk_2_1.png").write_bytes(b"\x89PNG\r\n\x1a\n truncated")
+    import cv2
+
+    small = cv2.imread(str(src / "desk_3" / "desk_3_1_depth.png"), cv2.IMREAD_UNCHANGED)[:60]
+    cv2.imwrite(str(src / "desk_3" / "desk_3_1_depth.png"), small)
+    summary, _ = run_conversion(src, tmp_path / "o.mcap", source_format="washington")
+    assert summary.frames_written == 37
+    assert summary.skipped_by_reason() == {
+        "missing depth": 1,
+        "unreadable image": 1,
+        "rgb/depth size mismatch": 1,
+    }
+    names = {s.name for s in summary.skipped}
+    assert names == {"desk_1/desk_1_2", "desk_2/desk_2_1", "desk_3/desk_3_1"}
+    text = "\n".join(summary.lines())
+    assert "desk_2/desk_2_1" in text
+    with pytest.raises(ConversionError, match=r"frame desk_1/desk_1_2: missing depth"):
+        run_conversion(
+            src,
+            tmp_path / "s.mcap",
+            source_format="washington",
+            options=ConvertOptions(strict=True),
+        )
+    assert not (tmp_path / "s.mcap").exists()
+    assert not list(tmp_path.glob(".s.mcap*"))
+
+
+def test_empty_folder_is_an_error(tmp_path: Path) -> None:
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ConversionError, match="no Washington scene found"):
+        run_conversion(tmp_path / "empty", tmp_path / "o.mcap", source_format="washington")
+    with pytest.raises(ConversionError, match="empty"):
+        run_conversion(tmp_path / "empty", tmp_path / "o.mcap")
+
+
+def test_malformed_mat_files_name_the_file_and_frame(source: Path, tmp_path: Path) -> None:
+    src = copy_of(source, tmp_path)
+    mat = src / "desk_1" / "desk_1.mat"
+    mat.write_bytes(b"not a mat file at all")
+    with pytest.raises(ConversionError, match=rf"{mat}: cannot read it as a Matlab"):
+        run_conversion(src, tmp_path / "o.mcap", source_format="washington")
+    scipy.io.savemat(mat, {"boxes": np.zeros(3)})
+    with pytest.raises(ConversionError, match="expected a variable 'bboxes', but found: boxes"):
+        read_bboxes(mat)
+    cell = np.empty((1, 2), dtype=object)
+    cell[0, 0] = np.zeros((0, 0))
+    bad = np.zeros((1, 1), dtype=[("category", "O"), ("top", "O")])
+    bad[0, 0] = ("bowl", 1.0)
+    cell[0, 1] = bad
+    scipy.io.savemat(mat, {"bboxes": cell})
+    with pytest.raises(ConversionError, match=r"bboxes\{2\} \(frame 2\).*missing instance, bottom"):
+        read_bboxes(mat)
+
+
+def test_release_nesting_and_mat_beside_the_scene_are_found(source: Path, tmp_path: Path) -> None:
+    nested = tmp_path / "rgbd-scenes" / "desk"
+    nested.mkdir(parents=True)
+    shutil.copytree(source / "desk_1", nested / "desk_1")
+    (nested / "desk_1" / "desk_1.mat").rename(nested / "desk_1.mat")
+    summary, _ = run_conversion(tmp_path / "rgbd-scenes", tmp_path / "o.mcap")
+    manifest = read_manifest(source)
+    with open_dataset(tmp_path / "o.mcap") as ds:
+        assert len(ds) == summary.frames_written == 5
+        rec = next(r for r in manifest["frames"] if r["name"] == "desk_1/desk_1_3")
+        assert ds["desk_1/desk_1_3"].gt_boxes == tuple(box_from_json(b) for b in rec["boxes"])
+
+
+def test_profile_errors_name_the_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[camera]\nwidth = 640\n")
+    with pytest.raises(ConversionError, match=rf"Profile {bad}: expected \[camera\]"):
+        load_profile(bad)
+    bad.write_text("[camera\n")
+    with pytest.raises(ConversionError, match="Cannot read the profile"):
+        load_profile(bad)
