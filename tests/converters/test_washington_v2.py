@@ -10,13 +10,24 @@ import numpy as np
 import pytest
 from rliac_data.converters._options import ConvertOptions
 from rliac_data.converters.detect import recognise, run_conversion
-from test_washington_v1 import profile_for
 
 from rliac_data.errors import ConversionError
 from rliac_data.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
+
+
+def profile_for(camera: Any, path: Path) -> Path:
+    """A copy of the Washington profile with the generator's intrinsics."""
+    text = (Path(__file__).parents[2] / "converters/profiles/washington.toml").read_text()
+    _, _, rest = text.partition("[depth]")
+    camera_block = (
+        f"[camera]\nwidth = {camera.width}\nheight = {camera.height}\n"
+        f"fx = {camera.fx}\nfy = {camera.fy}\ncx = {camera.cx}\ncy = {camera.cy}\n\n"
+    )
+    path.write_text(camera_block + "[depth]" + rest)
+    return path
 
 
 def iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
