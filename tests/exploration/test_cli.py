@@ -1,0 +1,48 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from rliac_data.synth import generate
+from rliac_data.synth.formats import mcap
+from rliac_eval.cli import main
+
+
+def test_exploration_cli_end_to_end_resumes_and_imports_logs(tmp_path: Path) -> None:
+    data = tmp_path / "short.mcap"
+    mcap.write(generate("short-corridor", frames=50, seed=1, size=(64, 48)), data, quiet=True)
+    out = tmp_path / "out"
+    args = [
+        "exploration", str(data), "--strategy", "rliac,random", "-s", "offline",
+        "--runs", "2", "--steps", "12", "--out", str(out), "--learner", "sgd",
+        "--samples-per-frame", "50", "--log-format", "reference", "-q",
+    ]  # fmt: skip
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert "| rliac |" in res.output and "results:" in res.output
+    for name in ("error_curves.png", "time_allocation.png", "regions.png", "table.md"):
+        assert (out / name).exists()
+    logs = sorted((out / "runs").glob("*.log"))
+    assert len(logs) == 6
+    results = json.loads((out / "exploration_results.json").read_text())
+    assert results["parameters"]["steps"] == 12 and len(results["runs"]) == 6
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.csv")}
+    # a second call resumes (nothing re-run) and plots an imported reference log beside the runs
+    res2 = CliRunner().invoke(main, [*args, "--import-log", str(logs[0])])
+    assert res2.exit_code == 0, res2.output
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.csv")} == stamps
+    assert f"| log:{logs[0].stem} |" in res2.output
+
+
+def test_exploration_cli_errors_are_one_line(tmp_path: Path) -> None:
+    res = CliRunner().invoke(
+        main, ["exploration", str(tmp_path / "x.mcap"), "--out", str(tmp_path), "-q"]
+    )
+    assert res.exit_code == 1
+    assert res.output.startswith("error: ") and "no such dataset" in res.output
+    res = CliRunner().invoke(
+        main, ["exploration", "long-corridor", "-s", "nope", "--out", str(tmp_path)]
+    )
+    assert res.exit_code == 2 and "unknown strategies" in res.output

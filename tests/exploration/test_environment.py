@@ -1,0 +1,76 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rliac_data.reader import open_dataset
+from rliac_data.synth import generate
+from rliac_data.synth.formats import mcap
+from rliac_eval.exploration.environment import (
+    environment_from_dataset,
+    environment_from_region_files,
+    write_region_files,
+)
+from rliac_eval.exploration.render import render_regions
+
+
+@pytest.fixture(scope="module")
+def building_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("synth") / "short.mcap"
+    mcap.write(generate("short-corridor", frames=60, seed=3, size=(64, 48)), path, quiet=True)
+    return path
+
+
+def test_environment_from_the_generators_layout(building_file: Path) -> None:
+    layout = generate("short-corridor", frames=60, seed=3, size=(64, 48)).regions
+    assert layout is not None
+    env = environment_from_dataset(building_file)
+    ds = open_dataset(building_file)
+    assert env.n_regions == len(layout.region_area)
+    assert env.frame_names == tuple(ds.names)
+    assert {env.frame_names[i] for i in env.eval_frames} == set(ds.eval_split)
+    assert "corridor" in env.areas
+    assert max(d for _, d in env.graph.degree) <= 4
+    # frames keep the layout's regions (renumbered in id order) and their area
+    ids = sorted(layout.region_area)
+    for i, name in enumerate(env.frame_names):
+        assert env.region_area[env.frame_region[i]] == layout.region_area[ids[env.frame_region[i]]]
+        assert ids[env.frame_region[i]] == layout.frame_region[name]
+    for u, v, d in env.graph.edges(data=True):
+        assert d["weight"] == pytest.approx(
+            np.hypot(*np.subtract(env.graph.nodes[u]["pos"], env.graph.nodes[v]["pos"]))
+        )
+
+
+def test_environment_built_from_depth_views(building_file: Path, tmp_path: Path) -> None:
+    env = environment_from_dataset(building_file, use_layout=False, views="depth")
+    assert env.labels is not None and env.grid is not None
+    assert env.n_regions >= 2
+    assert (env.labels[env.grid.data >= 50] == -1).all()  # regions only on free cells
+    assert (env.frame_region >= 0).all()
+    assert max(d for _, d in env.graph.degree) <= 4
+    assert sorted(env.graph.nodes) == list(range(env.n_regions))
+    render_regions(tmp_path / "regions.png", env.graph, grid=env.grid, labels=env.labels)
+    assert (tmp_path / "regions.png").stat().st_size > 1000
+    foot = environment_from_dataset(building_file, use_layout=False, views="footprint")
+    assert foot.n_regions >= 2
+
+
+def test_reference_region_files_round_trip(building_file: Path, tmp_path: Path) -> None:
+    env = environment_from_dataset(building_file)
+    write_region_files(env, tmp_path / "region_map.dat", tmp_path / "input_region_map.dat")
+    text = (tmp_path / "region_map.dat").read_text().splitlines()
+    assert len(text) == env.n_regions and text[0].startswith("0 = [")
+    back = environment_from_region_files(
+        "back",
+        region_map=tmp_path / "region_map.dat",
+        input_region_map=tmp_path / "input_region_map.dat",
+    )
+    assert back.n_regions == env.n_regions
+    assert np.array_equal(back.table.next_state, env.table.next_state)
+    assert np.allclose(back.table.cost_m[env.table.valid], env.table.cost_m[env.table.valid])
+    assert [
+        back.frame_region[back.frame_names.index(n)] for n in env.frame_names
+    ] == env.frame_region.tolist()
