@@ -155,8 +155,13 @@ def main() -> None:
             f"data: {n} frames of {W}x{H} 8-bit PNG maps + GT, made in {time.perf_counter() - t0:.1f} s"
         )
 
-        decode = min(decode_only(maps, annotations) for _ in range(2))
-        ours, our_auc = min(our_eval(dataset, maps, annotations) for _ in range(2))
+        # Interleaved, best of 3: the machine is shared, so take each one's best run.
+        decodes, runs = [], []
+        for _ in range(3):
+            decodes.append(decode_only(maps, annotations))
+            runs.append(our_eval(dataset, maps, annotations))
+        decode = min(decodes)
+        ours, our_auc = min(runs)
         ours2, _ = our_eval(dataset, maps, annotations, jobs=2)
 
         scores, labels = load_pixels(maps, annotations, subset)

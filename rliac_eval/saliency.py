@@ -319,6 +319,15 @@ def _load_map(task: ShardTask, source: MapSource, frame: Frame) -> np.ndarray | 
     return task.methods[source.name].predict(frame)
 
 
+def _is_constant(smap: np.ndarray) -> bool:
+    import cv2
+
+    if smap.dtype in (np.uint8, np.uint16, np.float32):
+        lo, hi, _, _ = cv2.minMaxLoc(smap)  # one pass, unlike min() then max()
+        return bool(lo == hi)
+    return bool(smap.min() == smap.max())
+
+
 def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = None) -> ShardResult:
     """Score the frames of ``task`` for every source (runs in a worker process).
 
@@ -346,7 +355,7 @@ def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = Non
                 continue
             where = f"frame {frame.name}, method {source.name}"
             smap = fit_to(smap, labels.shape, where=where)
-            if smap.min() == smap.max():
+            if _is_constant(smap):
                 state.constant += 1
                 if len(state.constant_names) < SHOW_MISSING:
                     state.constant_names.append(frame.name)
