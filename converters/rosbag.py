@@ -491,8 +491,17 @@ class _BagStream:
         self.rgb_count = 0
         self.roles = {id(c): role for role in topics.names for c in getattr(topics, role)}
 
-    def _pose_horizon(self) -> int | None:
-        stamps = [s for s in (self.tf.latest_stamp_ns(), self.fallback.latest_stamp_ns()) if s]
+    def _pose_horizon(self, camera_frame: str) -> int | None:
+        """Stamp (ns) up to which a camera pose can be looked up now, None = not yet."""
+        map_frame = self.profile.map_frame
+        stamps = [
+            s
+            for s in (
+                self.tf.chain_latest_ns(map_frame, camera_frame),
+                self.fallback.chain_latest_ns(map_frame, camera_frame),
+            )
+            if s is not None
+        ]
         return max(stamps) if stamps else None
 
     def _keep_map(self, grid: OccupancyGrid) -> None:
@@ -504,8 +513,12 @@ class _BagStream:
         if not self.maps or grid.stamp_ns - self.maps[-1].stamp_ns >= period:
             self.maps.append(grid)
 
-    def candidates(self) -> Iterator[_Candidate]:
-        """Pairs in rgb order, each once tf covers its stamp (or the bag ended)."""
+    def candidates(self, camera_frame: str) -> Iterator[_Candidate]:
+        """Pairs in rgb order, each once tf covers its stamp (or the bag ended).
+
+        A frame waits while the tf chain map -> ``camera_frame`` has no sample
+        at or after its stamp; at most MAX_PENDING_FRAMES wait.
+        """
         reader, is2 = self.reader, bool(self.reader.is2)
         pending: deque[_Candidate] = deque()
         indices: deque[int] = deque()
@@ -534,7 +547,7 @@ class _BagStream:
                 self._keep_map(grid_from_msg(reader.deserialize(raw, conn.msgtype)))
             for pair in decided:
                 pending.append(_Candidate(indices.popleft(), pair))
-            horizon = self._pose_horizon()
+            horizon = self._pose_horizon(camera_frame)
             while pending and (
                 len(pending) > MAX_PENDING_FRAMES
                 or (horizon is not None and pending[0].pair.left_ns <= horizon)
@@ -642,7 +655,9 @@ class _Converter:
         last_stamp: int | None = None
         tol_ms = f"{profile.tolerance_ms:g} ms"
         total = sum(c.msgcount for c in topics.rgb)
-        for cand in progress(stream.candidates(), total=total, desc="convert", quiet=options.quiet):
+        for cand in progress(
+            stream.candidates(camera.frame_id), total=total, desc="convert", quiet=options.quiet
+        ):
             name = f"{self.stem}/{self.stem}_{cand.index}"
             pair = cand.pair
             stamp = pair.left_ns

@@ -129,6 +129,22 @@ class TfBuffer:
         stamps = [e.stamps[-1] for e in self._edges.values() if not e.static and e.stamps]
         return max(stamps) if stamps else None
 
+    def chain_latest_ns(self, target: str, source: str) -> int | None:
+        """Newest stamp (ns) up to which ``target <- source`` can be looked up.
+
+        The oldest "latest sample" over the dynamic edges of the chain; a
+        chain of static edges only never expires (returns ``2**63 - 1``).
+        None when the frames are not connected (yet).
+        """
+        target, source = normalize_frame(target), normalize_frame(source)
+        up_s, up_t = self._path_to_root(source), self._path_to_root(target)
+        common = next((f for f in up_s if f in set(up_t)), None)
+        if common is None:
+            return None
+        chain = up_s[: up_s.index(common)] + up_t[: up_t.index(common)]
+        latest = [self._edges[c].stamps[-1] for c in chain if not self._edges[c].static]
+        return min(latest) if latest else 2**63 - 1
+
     def _path_to_root(self, frame: str) -> list[str]:
         path = [frame]
         while path[-1] in self._edges:

@@ -9,6 +9,7 @@ import pytest
 from rliac_data.converters._options import ConvertOptions
 from rliac_data.converters.detect import recognise, run_conversion
 from rosbags.rosbag1 import Writer
+from scipy.spatial.transform import Rotation
 
 from rliac_data.errors import ConversionError
 from rliac_data.geometry import make_transform
@@ -16,6 +17,12 @@ from rliac_data.reader import open_dataset
 from rliac_data.synth.formats.ensta_rosbag import _Messages
 
 T0 = 1_600_000_000 * 10**9
+
+
+def rot_z(deg: float) -> np.ndarray:
+    return Rotation.from_euler("z", deg, degrees=True).as_matrix()
+
+
 PERIOD = 200_000_000
 W, H = 32, 24
 
@@ -29,6 +36,8 @@ def craft_bag(
     truncated: tuple[int, ...] = (),
     with_depth: bool = True,
     with_camera_info: bool = False,
+    tf_every: int = 1,
+    tf_delay_ns: int = 0,
 ) -> Path:
     """A small ROS 1 bag with openni topic names, written with rosbags."""
     from rliac_data.camera import Camera
@@ -49,9 +58,11 @@ def craft_bag(
         )
         for i in range(frames):
             t = T0 + i * PERIOD
-            pose = make_transform(np.eye(3), np.array([0.1 * i, 0.0, 0.0]))
-            tf = m.tf([("map", "camera_rgb_optical_frame", pose)], t)
-            w.write(c_tf, t, m.serialize(tf, "tf2_msgs/msg/TFMessage"))
+            pose = make_transform(rot_z(10.0 * i), np.array([0.1 * i, 0.0, 0.0]))
+            if i % tf_every == 0:
+                tf = m.tf([("map", "camera_rgb_optical_frame", pose)], t)
+                # the log time may lag the stamp: tf arrives after later images
+                w.write(c_tf, t + tf_delay_ns, m.serialize(tf, "tf2_msgs/msg/TFMessage"))
             channels = 1 if rgb_encoding == "mono8" else 3
             pixels = rng.integers(0, 255, (H, W * channels), dtype=np.uint8).reshape(-1)
             if i in truncated:
@@ -90,6 +101,25 @@ def test_small_crafted_bag_converts_without_camera_info(tmp_path: Path) -> None:
         frame = ds[0]
         assert (frame.rgb[:, :, 0] == frame.rgb[:, :, 2]).all()  # mono8 expanded to grey rgb
         np.testing.assert_allclose(ds[3].pose_map_camera[:3, 3], [0.3, 0.0, 0.0], atol=1e-9)
+
+
+def test_late_and_sparse_tf_is_waited_for_and_interpolated(tmp_path: Path) -> None:
+    # tf at every other frame, logged 500 ms after its stamp (behind 2 later images)
+    bag = craft_bag(tmp_path / "late.bag", frames=7, tf_every=2, tf_delay_ns=500_000_000)
+    summary, _ = convert(bag, tmp_path / "late.mcap")  # type: ignore[misc]
+    assert summary.frames_written == 7
+    with open_dataset(tmp_path / "late.mcap") as ds:
+        for i, frame in enumerate(ds):
+            # linear in x and in yaw: interpolation between tf samples is exact
+            np.testing.assert_allclose(frame.pose_map_camera[:3, 3], [0.1 * i, 0, 0], atol=1e-9)
+            np.testing.assert_allclose(frame.pose_map_camera[:3, :3], rot_z(10.0 * i), atol=1e-9)
+    # the last frame lies past the last tf sample: skipped, not extrapolated
+    bag = craft_bag(tmp_path / "short.bag", frames=6, tf_every=2)
+    summary, _ = convert(bag, tmp_path / "short.mcap")  # type: ignore[misc]
+    assert summary.frames_written == 5
+    assert [(s.name, s.reason) for s in summary.skipped] == [
+        ("short/short_5", "no pose at the rgb stamp")
+    ]
 
 
 def test_missing_topic_lists_what_the_bag_has(tmp_path: Path) -> None:

@@ -53,6 +53,19 @@ def test_out_of_order_samples_are_sorted_and_static_is_timeless() -> None:
     assert tf.latest_stamp_ns() == 2_000
 
 
+def test_chain_latest_is_the_oldest_newest_sample_on_the_chain() -> None:
+    tf = TfBuffer()
+    assert tf.chain_latest_ns("map", "camera") is None
+    tf.add_transform("base_link", "camera", 0, np.eye(4), static=True)
+    assert tf.chain_latest_ns("base_link", "camera") == 2**63 - 1
+    tf.add_transform("map", "odom", 900, np.eye(4))
+    tf.add_transform("odom", "base_link", 500, np.eye(4))
+    tf.add_transform("world", "gps", 10_000, np.eye(4))  # off the chain: ignored
+    assert tf.chain_latest_ns("map", "camera") == 500
+    tf.add_transform("odom", "base_link", 1_200, np.eye(4))
+    assert tf.chain_latest_ns("map", "camera") == 900
+
+
 def test_extrapolation_and_unconnected_frames_fail_with_a_clear_message() -> None:
     tf = TfBuffer()
     tf.add_transform("map", "base_link", 1_000, np.eye(4))
