@@ -209,6 +209,7 @@ def _distractors(
     rect = plan.rooms[room].rect
     doors = _doors_on(plan, room)
     kinds = ["poster"] * posters + ["socket"] * sockets + ["window"] * windows
+    placed: list[tuple[int, float, float, float, float]] = []
     for kind in kinds:
         for _ in range(30):
             side = int(rng.integers(4))
@@ -237,8 +238,18 @@ def _distractors(
                 )
                 if on_side and lo_a < d_hi and d_lo < hi_a:
                     clash = True
+            for p_side, p_lo, p_hi, p_z0, p_z1 in placed:
+                if (
+                    p_side == side
+                    and lo_a < p_hi
+                    and p_lo < hi_a
+                    and z0 < p_z1
+                    and p_z0 < z0 + height
+                ):
+                    clash = True
             if not clash:
                 fu.wall_item(b, room, rect, side, along, z0, width, height, kind, mat)
+                placed.append((side, lo_a, hi_a, z0, z0 + height))
                 break
 
 
@@ -252,7 +263,7 @@ def _place_floor_objects(
     taken: list[Rect],
     *,
     path_clear_m: float = 0.45,
-    max_path_m: float = 2.6,
+    max_path_m: float = 1.7,
 ) -> None:
     """Stand ``count`` floor objects in ``room``, off the path and the walls."""
     rect = plan.rooms[room].rect
@@ -389,7 +400,7 @@ def office(rng: np.random.Generator) -> Layout:
     b = SceneBuilder()
     _structure(b, plan, rng)
     taken: list[Rect] = []
-    counts = {"lab": 12, "office": 4, "hall": 26}
+    counts = {"lab": 14, "office": 4, "hall": 34}
     for i, room in enumerate(rooms):
         if room.area == "corridor":
             _distractors(b, plan, i, rng, posters=0, sockets=8, windows=1)
