@@ -113,19 +113,17 @@ def load_pixels(maps: Path, annotations: Path, n: int) -> tuple[np.ndarray, np.n
     return np.concatenate(scores), np.concatenate(labels)
 
 
-def child(n: int) -> None:
-    """Print the peak RSS (MiB) of one evaluation of ``n`` frames."""
-    with tempfile.TemporaryDirectory() as tmp:
-        dataset, maps, annotations = make_data(Path(tmp), n)
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-        our_eval(dataset, maps, annotations)
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"peak_mib": peak / 1024, "before_mib": before / 1024}))
+def child(folder: Path) -> None:
+    """Print the peak RSS (MiB) of one evaluation of the data made in ``folder``."""
+    our_eval(folder / "names.mcap", folder / "maps", folder / "annotations.json")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(json.dumps({"peak_mib": peak / 1024}))
 
 
-def peak_in_subprocess(n: int) -> float:
+def peak_in_subprocess(folder: Path) -> float:
+    """Peak RSS (MiB) of a fresh process evaluating the data in ``folder``."""
     out = subprocess.run(
-        [sys.executable, __file__, "--child", str(n)],
+        [sys.executable, __file__, "--child", str(folder)],
         check=True,
         capture_output=True,
         text=True,
@@ -137,7 +135,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="60 frames instead of 300")
     parser.add_argument("--frames", type=int, default=None)
-    parser.add_argument("--child", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--child", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child is not None:
         child(args.child)
@@ -198,8 +196,11 @@ def main() -> None:
         "(PNG decoding bounds both)"
     )
     small = max(3, n // 10)
-    peak_small = peak_in_subprocess(small)
-    peak_big = peak_in_subprocess(n)
+    with tempfile.TemporaryDirectory() as tmp_small, tempfile.TemporaryDirectory() as tmp_big:
+        make_data(Path(tmp_small), small)
+        make_data(Path(tmp_big), n)
+        peak_small = peak_in_subprocess(Path(tmp_small))
+        peak_big = peak_in_subprocess(Path(tmp_big))
     print(f"peak RSS, {small} frames: {peak_small:7.1f} MiB; {n} frames: {peak_big:7.1f} MiB")
     print(
         f"  ratio = {peak_big / peak_small:.3f}  (target <= 1.2: "

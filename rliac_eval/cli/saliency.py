@@ -62,6 +62,7 @@ from rliac_eval.cli import main
     type=click.Path(file_okay=False),
     help="Folder for the results JSON per method, roc.csv and roc.png.",
 )
+@click.option("--json", "as_json", is_flag=True, help="Print the table as JSON records.")
 @quiet_option
 def saliency(
     dataset: tuple[str, ...],
@@ -73,6 +74,7 @@ def saliency(
     jobs: int,
     scheduler: str | None,
     out: str,
+    as_json: bool,
     quiet: bool,
 ) -> None:
     """Score saliency maps on DATASET (one or more files: base + layers) as pooled ROC.
@@ -116,5 +118,8 @@ def saliency(
         click.echo(f"warning: {w.message}", err=True)
     write_outputs(evaluations, Path(out))
     table = summary_table(evaluations)
+    if as_json:
+        click.echo(table.to_json(orient="records", indent=1))
+        return
     click.echo(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     click.echo(f"results: {out}/ (one JSON per method, roc.csv, roc.png)")

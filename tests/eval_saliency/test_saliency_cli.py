@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from click.testing import CliRunner
@@ -29,6 +30,10 @@ def test_saliency_command(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> 
         "saliency_boxes_spectral.json",
     }
     assert load_results(out / "saliency_boxes_noisy.json").metrics["frames_used"] == 4
+    result = CliRunner().invoke(main, [*args, "--out", str(out), "-q", "--json"])
+    records = json.loads(result.stdout)
+    assert [r["method"] for r in records] == ["noisy", "spectral"]
+    assert records[0]["frames"] == 4 and 0.5 < records[0]["AUC"] <= 1.0
 
 
 def test_saliency_command_errors_are_one_line(
