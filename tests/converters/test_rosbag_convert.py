@@ -179,3 +179,29 @@ def test_profile_defaults_and_recognition(tmp_path: Path) -> None:
     bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
     assert recognise(bag).name == "ensta"
     assert converter_module("ensta").detect(tmp_path / "bad.toml") is None
+
+
+def test_foxglove_typescript_libraries_decode_the_converted_file(tmp_path: Path) -> None:
+    import json
+    import shutil
+    import subprocess
+
+    interop = Path(__file__).resolve().parents[1] / "interop"
+    node = shutil.which("node")
+    assert node is not None, "node is needed: make test installs the interop packages"
+    assert (interop / "node_modules" / "@mcap" / "core").is_dir(), "run scripts/setup.sh"
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True, compressed=True)
+    out = tmp_path / "office.mcap"
+    run_conversion(bag, out, options=ConvertOptions(quiet=True))
+    result = subprocess.run(
+        [node, str(interop / "decode_mcap.mjs"), str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    report = json.loads(result.stdout)
+    assert report["problems"] == []
+    assert report["counts"]["/camera/rgb/image_raw"] == FRAMES
+    assert report["counts"]["/map"] >= 1
+    assert report["samples"]["/frame"]["text"] == "office/office_0"
