@@ -47,26 +47,33 @@ def main() -> None:
     indices = list(range(0, len(seq), step))[:frames]
     seq.view(indices[0])  # builds the BVH and the renderer once
     setup_s = time.perf_counter() - t0
-    times = []
+    times, cpu = [], []
     for i in indices:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         seq.view(i)
         times.append(time.perf_counter() - t)
-    total = sum(times)
-    fps = len(times) / total
+        cpu.append(time.process_time() - c)
+    fps = len(times) / sum(times)
+    cpu_fps = len(cpu) / sum(cpu)
     times.sort()
     median_ms = 1e3 * times[len(times) // 2]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"building {args.building}, {w}x{h}, {len(times)} frames spread over {len(seq)}")
+    print(f"machine load average {load:.1f} on {os.cpu_count()} CPUs")
     print(
         f"build (scene, trajectories, regions): {build_s:.2f} s; first frame + BVH: {setup_s:.2f} s"
     )
-    print(f"median frame: {median_ms:.1f} ms; fastest {1e3 * times[0]:.1f} ms")
+    print(f"median frame: {median_ms:.1f} ms wall; fastest {1e3 * times[0]:.1f} ms")
     print(
-        f"generation: {fps:.1f} frames/s on one core "
+        f"generation: {fps:.1f} frames/s wall clock on one core "
         f"(target >= {TARGET_FPS:.0f} frames/s: ratio {fps / TARGET_FPS:.2f})"
     )
+    print(
+        f"generation: {cpu_fps:.1f} frames per CPU second "
+        f"(target >= {TARGET_FPS:.0f}: ratio {cpu_fps / TARGET_FPS:.2f}; what an idle core gives)"
+    )
     per_4000 = 4000 / fps + build_s
-    print(f"4000-frame office: {per_4000 / 60:.1f} min (target < 4 min)")
+    print(f"4000-frame office at the wall-clock rate: {per_4000 / 60:.1f} min (target < 4 min)")
 
 
 if __name__ == "__main__":

@@ -144,9 +144,11 @@ class Renderer:
             color[textured] = geo.texel(pts, sub) * self._tri_light[sub]
         fill = (np.float32(0.75) + np.float32(0.35) * cos_inc) * self._vignette
         oy, ox, dy, dx = rng.integers(0, _NOISE_PAD, 4)
-        rgb = (color * fill[:, None]).reshape(h, w, 3)
+        color *= fill[:, None]
+        rgb = color.reshape(h, w, 3)
         rgb += self._noise[oy : oy + h, ox : ox + w]
-        rgb8 = np.clip(rgb, 0.0, 255.0).astype(np.uint8)
+        np.clip(rgb, 0.0, 255.0, out=rgb)
+        rgb8 = rgb.astype(np.uint8)
 
         semantic = geo.semantic[index].reshape(h, w)
         instance = geo.instance[index].reshape(h, w)
