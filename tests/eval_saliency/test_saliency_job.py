@@ -82,7 +82,7 @@ def test_dask_local_cluster(dataset: tuple[Path, list[Frame]], tmp_path: Path) -
     source = MapSource("noisy", "folder", tmp_path / "maps")
     [local] = evaluate_saliency([path], [source])
     with LocalCluster(
-        n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
+        n_workers=1, processes=True, threads_per_worker=1, dashboard_address=":0"
     ) as cluster:
         [remote] = evaluate_saliency([path], [source], scheduler=cluster.scheduler_address)
     assert remote.scores.auc == local.scores.auc
