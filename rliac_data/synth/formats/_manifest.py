@@ -1,5 +1,8 @@
 """``manifest.json``: the exact ground truth a native-format writer used.
 
+A folder output holds ``manifest.json``; a file output has
+``<file name>.manifest.json`` beside it (see :func:`manifest_path`).
+
 Every writer in :mod:`rliac_data.synth.formats` puts a manifest beside its
 output so converter tests compare what they read with what was written. The
 manifest holds JSON only: images are identified by :func:`array_digest` (a
@@ -63,10 +66,13 @@ def manifest_path(out: Path) -> Path:
     """Where the manifest of output ``out`` lives.
 
     A folder output holds it (``out/manifest.json``); a file output (``.bag``,
-    ``.mcap``) has it beside, in the same folder (``out.parent/manifest.json``).
+    ``.mcap``) has it beside, named after it (``office.bag.manifest.json``), so
+    that several file outputs can share a folder.
     """
     out = Path(out)
-    return out / MANIFEST_NAME if out.is_dir() else out.parent / MANIFEST_NAME
+    if out.is_dir():
+        return out / MANIFEST_NAME
+    return out.with_name(f"{out.name}.{MANIFEST_NAME}")
 
 
 def array_digest(array: np.ndarray) -> str:
@@ -254,7 +260,7 @@ def write_manifest(
 def read_manifest(path: Path) -> dict[str, Any]:
     """Load a manifest (a ``manifest.json`` or the output it sits beside)."""
     path = Path(path)
-    if path.name != MANIFEST_NAME:
+    if not path.name.endswith(MANIFEST_NAME):
         path = manifest_path(path)
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))

@@ -25,7 +25,7 @@ floor plan. ``map -> odom`` is a fixed small offset (hector's drift
 correction), so ``map -> camera`` at every rgb stamp is exactly the
 generator's pose.
 
-Beside the bag: ``manifest.json`` (frame names as the converter gives them,
+Beside the bag: ``<bag name>.manifest.json`` (frame names as the converter gives them,
 ``<bag stem>/<bag stem>_<n>`` for the n-th rgb message, stamps, poses,
 digests, boxes, areas, eval split) and ``ground_truth/<bag stem>/<bag
 stem>_<n>_gt.png``: the saliency mask of each frame (mono8 255/0/128), as the
@@ -406,7 +406,7 @@ def write(
         compressed: rgb as CompressedImage (png, or jpeg with ``jpeg``) and
             depth as compressedDepth, on the ``.../compressed`` topics.
         jpeg: with ``compressed``, encode rgb as jpeg (lossy) instead of png.
-        compression: ROS 1 chunk compression, ``bz2`` or ``lz4`` (None = none).
+        compression: ROS 1 chunk compression, ``bz2`` or ``lz4`` (None or ``none``: none).
         ros2: write a rosbag2 folder (rosbags.rosbag2.Writer) instead.
         storage: rosbag2 storage plugin, ``sqlite3`` or ``mcap``.
         rgb_encoding: raw rgb wire encoding, ``bgr8`` (openni), ``rgb8`` or ``mono8``.
@@ -418,6 +418,7 @@ def write(
         The bag path.
     """
     out = Path(out)
+    compression = None if compression in (None, "", "none") else compression
     if compression not in (None, "bz2", "lz4"):
         msg = f"Expected compression bz2, lz4 or none, but got {compression!r}"
         raise DatasetError(msg)
