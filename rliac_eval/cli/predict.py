@@ -66,6 +66,16 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     metavar="KEY=VALUE",
     help="Method parameter (JSON value), e.g. -p opening=5. Repeatable.",
 )
+@click.option(
+    "--weights",
+    type=click.Path(exists=True, dir_okay=False),
+    help="Weights file for methods that need one (e.g. cam); passed as parameter `weights`.",
+)
+@click.option(
+    "--classes",
+    type=click.Path(exists=True, dir_okay=False),
+    help="Class list for methods that take one (e.g. cam); passed as parameter `classes`.",
+)
 @quiet_option
 def predict(
     dataset: tuple[str, ...],
@@ -75,6 +85,8 @@ def predict(
     jobs: int,
     bits: str,
     params: tuple[str, ...],
+    weights: str | None,
+    classes: str | None,
     quiet: bool,
 ) -> None:
     """Run a registered saliency method on DATASET and write its maps as PNGs.
@@ -84,10 +96,15 @@ def predict(
     \b
     Example:
       rliac-eval predict office.mcap --method bms --out maps/bms/
-      rliac-eval predict office.mcap -m bms -p variant=\\"reference\\" --split all -o maps/bms-ref/
+      rliac-eval predict office.mcap -m bms -p variant=reference --split all -o maps/bms-ref/
     """
     from rliac_eval.saliency import predict_maps
 
+    values = _params(params)
+    if weights is not None:
+        values["weights"] = weights
+    if classes is not None:
+        values["classes"] = classes
     count = predict_maps(
         list(dataset),
         method,
@@ -95,7 +112,7 @@ def predict(
         split=split,
         jobs=jobs,
         bits=int(bits),
-        params=_params(params),
+        params=values,
         quiet=quiet,
     )
     click.echo(f"{out}: {count} maps of {method} written ({bits}-bit PNG)")

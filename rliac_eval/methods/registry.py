@@ -45,6 +45,20 @@ class SaliencyMethod(ABC):
     def for_dataset(cls, dataset: Any, **params: Any) -> SaliencyMethod:
         """An instance for ``dataset`` (a reader Dataset); override to read e.g. its camera."""
         del dataset
+        return cls.create(**params)
+
+    @classmethod
+    def create(cls, **params: Any) -> SaliencyMethod:
+        """``cls(**params)``, with unknown parameter names reported as an EvaluationError."""
+        try:
+            inspect.signature(cls).bind(**params)
+        except TypeError as err:
+            accepted = [p for p in inspect.signature(cls).parameters if not p.startswith("_")]
+            msg = (
+                f"method {cls.name or cls.__name__}: {err}; "
+                f"its parameters are: {', '.join(accepted) or 'none'}"
+            )
+            raise EvaluationError(msg) from None
         return cls(**params)
 
     def get_params(self) -> dict[str, Any]:
@@ -92,7 +106,7 @@ def method_class(name: str) -> type[SaliencyMethod]:
 
 def get_method(name: str, **params: Any) -> SaliencyMethod:
     """A new instance of the method registered as ``name``, with ``params``."""
-    return method_class(name)(**params)
+    return method_class(name).create(**params)
 
 
 def available_methods() -> tuple[str, ...]:

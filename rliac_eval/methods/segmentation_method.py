@@ -54,7 +54,7 @@ class DepthSegmentation(SaliencyMethod):
         params.setdefault("camera", dataset.camera)
         if params.get("profile") is None:
             params["profile"] = dataset.info.segmentation_profile or "floor"
-        return cls(**params)
+        return cls.create(**params)
 
     def get_params(self) -> dict[str, Any]:
         """Parameters for provenance (the camera as its size)."""

@@ -70,3 +70,9 @@ def test_predict_command(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> N
     assert smap.dtype.name == "uint16" and smap.shape == (120, 160)
     result = CliRunner().invoke(main, ["predict", str(path), "-m", "bms", "-p", "x", "-o", "o"])
     assert result.exit_code == 1 and "KEY=VALUE" in result.output
+    result = CliRunner().invoke(
+        main, ["predict", str(path), "-m", "bms", "-p", "sigma=2", "-o", "o"]
+    )
+    assert result.exit_code == 1
+    assert "method bms: got an unexpected keyword argument 'sigma'" in result.output
+    assert "its parameters are: step, opening, dilation, max_side, variant" in result.output
