@@ -485,7 +485,8 @@ class _BagStream:
         self.pairer: StreamPairer[tuple[Any, bytes], tuple[Any, bytes]] = StreamPairer(
             profile.tolerance_ns
         )
-        self.maps: list[OccupancyGrid] = []
+        self.maps: deque[OccupancyGrid] = deque()  # kept, not yet written
+        self.last_kept_ns: int | None = None
         self.maps_seen = 0
         self.last_map: OccupancyGrid | None = None
         self.rgb_count = 0
@@ -510,8 +511,9 @@ class _BagStream:
         period = round(self.profile.map_keep_every_s * 1e9)
         if period <= 0:
             return
-        if not self.maps or grid.stamp_ns - self.maps[-1].stamp_ns >= period:
+        if self.last_kept_ns is None or grid.stamp_ns - self.last_kept_ns >= period:
             self.maps.append(grid)
+            self.last_kept_ns = grid.stamp_ns
 
     def candidates(self, camera_frame: str) -> Iterator[_Candidate]:
         """Pairs in rgb order, each once tf covers its stamp (or the bag ended).
@@ -618,7 +620,8 @@ class _Converter:
         self.skipped: list[Skipped] = []
         self.subsampled = 0
         self.written: list[str] = []
-        self.maps_written: set[int] = set()
+        self.maps_written = 0
+        self.last_written_map: OccupancyGrid | None = None
         self.end_stamp = 0  # newest stamp given to the writer (ns)
 
     def skip(self, name: str, reason: str, detail: str = "") -> None:
@@ -628,12 +631,17 @@ class _Converter:
             raise ConversionError(msg)
         self.skipped.append(Skipped(name, reason, detail))
 
-    def _write_maps_until(self, maps: list[OccupancyGrid], stamp_ns: int) -> None:
-        for i, grid in enumerate(maps):
-            if i not in self.maps_written and grid.stamp_ns <= stamp_ns:
-                self.writer.write_map(grid)
-                self.maps_written.add(i)
-                self.end_stamp = max(self.end_stamp, grid.stamp_ns)
+    def _write_map(self, grid: OccupancyGrid) -> None:
+        # The writer needs stamps in order: a grid older than the last frame moves up.
+        stamp = max(grid.stamp_ns, self.end_stamp)
+        self.writer.write_map(replace(grid, stamp_ns=stamp) if stamp != grid.stamp_ns else grid)
+        self.end_stamp = stamp
+        self.maps_written += 1
+        self.last_written_map = grid
+
+    def _write_maps_until(self, maps: deque[OccupancyGrid], stamp_ns: int) -> None:
+        while maps and maps[0].stamp_ns <= stamp_ns:
+            self._write_map(maps.popleft())
 
     def run(self) -> ConversionSummary:
         reader = open_bag(self.source)
@@ -733,19 +741,14 @@ class _Converter:
 
     def _finish(self, stream: _BagStream, labels: _Labels | None) -> ConversionSummary:
         writer = self.writer
-        to_write = [g for i, g in enumerate(stream.maps) if i not in self.maps_written]
+        while stream.maps:
+            self._write_map(stream.maps.popleft())
         last = stream.last_map
-        if last is not None and not (stream.maps and last is stream.maps[-1]):
-            to_write.append(last)  # the last grid is always kept
-        end = self.end_stamp
-        for grid in to_write:
-            # The writer needs stamps in order: a grid older than the last frame moves up.
-            stamp = max(grid.stamp_ns, end)
-            writer.write_map(replace(grid, stamp_ns=stamp) if stamp != grid.stamp_ns else grid)
-            end = stamp
-        kept = len(self.maps_written) + len(to_write)
+        if last is not None and last is not self.last_written_map:
+            self._write_map(last)  # the last grid is always kept
+        kept = self.maps_written
         notes: list[str] = []
-        unmatched_depth = len(stream.pairer.dropped_right)
+        unmatched_depth = stream.pairer.unmatched_right
         if unmatched_depth:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
         notes.append(f"/map grids: {stream.maps_seen} in the bag, {kept} kept")

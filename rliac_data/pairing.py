@@ -49,7 +49,7 @@ def pair_nearest(
     Returns:
         The pairs and the unmatched indices of both sides.
     """
-    pairer: StreamPairer[int, int] = StreamPairer(tolerance_ns)
+    pairer: StreamPairer[int, int] = StreamPairer(tolerance_ns, keep_dropped=True)
     left = [int(s) for s in left_ns]
     right = [int(s) for s in right_ns]
     out: list[Pair[int, int]] = []
@@ -101,12 +101,18 @@ class StreamPairer(Generic[L, R]):
 
     Attributes:
         unmatched_left: number of lefts that got no partner.
-        dropped_right: payloads of rights no left took, in stamp order.
+        unmatched_right: number of rights no left took.
+        dropped_right: their payloads, in stamp order, only with ``keep_dropped``
+            (a converter only counts them: payloads are images).
     """
 
-    def __init__(self, tolerance_ns: int, *, slack_ns: int = 1_000_000_000) -> None:
+    def __init__(
+        self, tolerance_ns: int, *, slack_ns: int = 1_000_000_000, keep_dropped: bool = False
+    ) -> None:
         self.tolerance_ns = int(tolerance_ns)
         self.slack_ns = int(slack_ns)
+        self.keep_dropped = keep_dropped
+        self.unmatched_right = 0
         self._left: deque[tuple[int, L]] = deque()
         self._right: deque[tuple[int, R]] = deque()
         self._latest_right_ns: int | None = None
@@ -128,15 +134,21 @@ class StreamPairer(Generic[L, R]):
             # No left waits: keep only the rights a late-arriving left could still take.
             horizon = self._latest_right_ns - self.tolerance_ns - self.slack_ns
             while self._right and self._right[0][0] < horizon:
-                self.dropped_right.append(self._right.popleft()[1])
+                self._drop(self._right.popleft()[1])
         return self._decide(final=False)
 
     def finish(self) -> list[Pair[L, R]]:
         """Decide every queued left; the untaken rights go to :attr:`dropped_right`."""
         out = self._decide(final=True)
-        self.dropped_right.extend(item for _, item in self._right)
+        for _, item in self._right:
+            self._drop(item)
         self._right.clear()
         return out
+
+    def _drop(self, item: R) -> None:
+        self.unmatched_right += 1
+        if self.keep_dropped:
+            self.dropped_right.append(item)
 
     def _decide(self, *, final: bool) -> list[Pair[L, R]]:
         out: list[Pair[L, R]] = []
@@ -147,7 +159,7 @@ class StreamPairer(Generic[L, R]):
                 break
             # Rights too old for this left are too old for every later left.
             while self._right and self._right[0][0] < t - tol:
-                self.dropped_right.append(self._right.popleft()[1])
+                self._drop(self._right.popleft()[1])
             best = None
             for k, (rt, _) in enumerate(self._right):
                 if rt > t + tol:

@@ -155,6 +155,26 @@ def test_pairing_tolerance_skips_and_counts_unmatched(tmp_path: Path) -> None:
     assert any(f"without an rgb partner: {len(far)}" in n for n in summary.notes)
 
 
+@pytest.mark.parametrize(("keep_every_s", "expected"), [(0.0, 1), (10.0, 2), (1.0, None)])
+def test_map_grids_kept_periodically_and_the_last(
+    tmp_path: Path, keep_every_s: float, expected: int | None
+) -> None:
+    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    profile = tmp_path / "maps.toml"
+    profile.write_text(f"[map]\nkeep_every_s = {keep_every_s}\n")
+    summary, _ = run_conversion(
+        bag, tmp_path / "m.mcap", options=ConvertOptions(profile=profile, quiet=True)
+    )
+    in_bag = int(next(n for n in summary.notes if n.startswith("/map")).split()[2])
+    with open_dataset(tmp_path / "m.mcap") as ds:
+        grids = list(ds.occupancy_grids())
+    assert len(grids) == (in_bag if expected is None else expected)
+    stamps = [g.stamp_ns for g in grids]
+    assert stamps == sorted(stamps)
+    man = read_manifest(bag)
+    assert array_digest(grids[-1].data) == man["building"]["grid"]["data_sha256"]
+
+
 def test_slam_pose_fallback_without_tf(tmp_path: Path) -> None:
     bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
     profile = tmp_path / "no_tf.toml"

@@ -61,3 +61,4 @@ def test_streaming_decides_once_a_later_right_arrived_and_bounds_memory() -> Non
         p.add_right(200 + 10 * k, f"x{k}")
     assert p.pending < 15
     assert p.finish() == []
+    assert p.unmatched_right == 51 and p.dropped_right == []  # counted, payloads not kept
