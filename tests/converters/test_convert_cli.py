@@ -95,3 +95,39 @@ def test_help_has_an_example_and_is_fast() -> None:
     assert "click" in imported  # the parse works
     for heavy in ("rosbags", "cv2", "open3d", "torch"):
         assert heavy not in imported, heavy
+
+
+def test_subsampler_and_options_validation(tmp_path: Path) -> None:
+    import pytest
+    from rliac_data.converters._options import (
+        ConversionSummary,
+        ConvertOptions,
+        Skipped,
+        read_eval_split,
+    )
+
+    from rliac_data.errors import ConversionError
+
+    every = ConvertOptions(every=3).subsampler()
+    assert [every.keep(i * 10) for i in range(7)] == [True, False, False, True, False, False, True]
+    ms = 1_000_000
+    rate = ConvertOptions(rate_hz=2.0).subsampler()  # one frame per 500 ms of source time
+    stamps = [0, 200, 400, 500, 700, 1100, 1200]
+    assert [rate.keep(t * ms) for t in stamps] == [True, False, False, True, False, True, False]
+    for bad in ({"every": 0}, {"rate_hz": -1.0}, {"every": 2, "rate_hz": 1.0}):
+        with pytest.raises(ConversionError):
+            ConvertOptions(**bad)  # type: ignore[arg-type]
+    split = tmp_path / "s.txt"
+    split.write_text("a/a_1  # first\n\n# comment\nb/b_2\n")
+    assert read_eval_split(split) == ("a/a_1", "b/b_2")
+    with pytest.raises(ConversionError, match="Cannot read the eval split"):
+        read_eval_split(tmp_path / "missing.txt")
+    summary = ConversionSummary(
+        source=tmp_path,
+        source_format="ensta",
+        frames_written=3,
+        skipped=(Skipped("x/x_1", "unreadable rgb"), Skipped("x/x_4", "unreadable rgb")),
+    ).timed(2.0, 3 * 2**20)
+    lines = summary.lines()
+    assert "frames skipped: 2" in lines and "  2 x unreadable rgb: x/x_1, x/x_4" in lines
+    assert "duration: 2.0 s (1.5 frames/s)" in lines and "output size: 3.0 MiB" in lines
