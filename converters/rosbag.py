@@ -526,15 +526,17 @@ class _BagStream:
         indices: deque[int] = deque()
         base = normalize_frame(self.profile.base_frame)
         map_frame = normalize_frame(self.profile.map_frame)
-        for conn, _, raw in reader.messages(connections=self.topics.all()):
+        for conn, log_ns, raw in reader.messages(connections=self.topics.all()):
             role = self.roles[id(conn)]
             decided: list[Pair[tuple[Any, bytes], tuple[Any, bytes]]] = []
             if role == "rgb":
                 indices.append(self.rgb_count)
                 self.rgb_count += 1
-                decided = self.pairer.add_left(_header_stamp_ns(raw, is2), (conn, raw))
+                stamp = _header_stamp_ns(raw, is2) or log_ns  # unstamped: time of recording
+                decided = self.pairer.add_left(stamp, (conn, raw))
             elif role == "depth":
-                decided = self.pairer.add_right(_header_stamp_ns(raw, is2), (conn, raw))
+                stamp = _header_stamp_ns(raw, is2) or log_ns
+                decided = self.pairer.add_right(stamp, (conn, raw))
             elif role in ("tf", "tf_static"):
                 msg = reader.deserialize(raw, conn.msgtype)
                 self.tf.add_message(msg, static=role == "tf_static")
@@ -542,7 +544,7 @@ class _BagStream:
                     self.fallback.add_message(msg, static=True)
             elif role == "slam_pose":
                 msg = reader.deserialize(raw, conn.msgtype)
-                stamp = _header_stamp_ns(raw, is2)
+                stamp = _header_stamp_ns(raw, is2) or log_ns
                 parent = normalize_frame(msg.header.frame_id) or map_frame
                 self.fallback.add_transform(parent, base, stamp, pose_matrix(msg.pose))
             elif role == "map":
