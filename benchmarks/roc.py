@@ -74,27 +74,29 @@ def make_data(folder: Path, n: int, seed: int = 0) -> tuple[Path, Path, Path]:
     return dataset, maps, annotations
 
 
-def our_eval(dataset: Path, maps: Path, annotations: Path, jobs: int = 1) -> tuple[float, float]:
-    """(seconds, AUC) of the full evaluation job."""
+def our_eval(
+    dataset: Path, maps: Path, annotations: Path, jobs: int = 1
+) -> tuple[float, float, float]:
+    """(wall s, CPU s of this process, AUC) of the full evaluation job."""
     from rliac_eval.saliency import MapSource, evaluate_saliency
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     [ev] = evaluate_saliency(
         [dataset], [MapSource("m", "folder", maps)], split="all", annotations=annotations, jobs=jobs
     )
-    return time.perf_counter() - t0, ev.scores.auc
+    return time.perf_counter() - t0, time.process_time() - c0, ev.scores.auc
 
 
-def decode_only(maps: Path, annotations: Path) -> float:
-    """Seconds to decode every map and ground-truth PNG (cv2.imread, one process)."""
+def decode_only(maps: Path, annotations: Path) -> tuple[float, float]:
+    """(wall s, CPU s) to decode every map and ground-truth PNG (cv2.imread, one process)."""
     import cv2
 
     files = sorted((maps / "seq").glob("*.png"))
     gts = sorted((annotations.parent / "gt").glob("*.png"))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for f in [*files, *gts]:
         cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def load_pixels(maps: Path, annotations: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -158,9 +160,10 @@ def main() -> None:
         for _ in range(3):
             decodes.append(decode_only(maps, annotations))
             runs.append(our_eval(dataset, maps, annotations))
-        decode = min(decodes)
-        ours, our_auc = min(runs)
-        ours2, _ = our_eval(dataset, maps, annotations, jobs=2)
+        decode, decode_cpu = min(d[0] for d in decodes), min(d[1] for d in decodes)
+        ours, ours_cpu = min(r[0] for r in runs), min(r[1] for r in runs)
+        our_auc = runs[0][2]
+        ours2 = our_eval(dataset, maps, annotations, jobs=2)[0]
 
         scores, labels = load_pixels(maps, annotations, subset)
         t0 = time.perf_counter()
@@ -176,8 +179,12 @@ def main() -> None:
     print(f"our evaluation, {n} frames, --jobs 2:     {ours2:7.2f} s")
     print(f"decode the PNGs only (maps + GT):         {decode:7.2f} s")
     print(
-        f"  ratio ours / decode = {ours / decode:.2f}  (target <= 1.5: "
+        f"  ratio ours / decode, wall = {ours / decode:.2f}  (target <= 1.5: "
         f"{'met' if ours / decode <= 1.5 else 'NOT met'})"
+    )
+    print(
+        f"  ratio ours / decode, CPU  = {ours_cpu / decode_cpu:.2f}  "
+        f"({ours_cpu:.2f} s vs {decode_cpu:.2f} s; steadier on a shared machine)"
     )
     print(
         f"sklearn roc_curve + auc on {subset} frames:  {sk_subset:7.2f} s "
