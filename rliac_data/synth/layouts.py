@@ -462,9 +462,10 @@ def _table_room(
             rng.bit_generator.state = state
             makers[k](b, rng, room, x, y, z)
             feet.append(fp)
-    # A chair or two pulled up to the main table.
+    # Sometimes a chair pulled up to the main table (salient, but below the
+    # tabletop plane: kept rare so that chairs do not dominate the masks).
     t0 = tables[0]
-    for side in rng.permutation(4)[: int(rng.integers(1, 3))]:
+    for side in rng.permutation(4)[: int(rng.random() < 0.4)]:
         x, y = t0.center
         if side == 0:
             x = t0.x0 - 0.45
