@@ -84,7 +84,7 @@ class WashingtonProfile:
         categories: v2 category names; label k is ``categories[k - 1]``.
         support_categories: v2 categories boxed but not salient in masks.
         label_radius_m: nearest labelled point accepted for a pixel (m).
-        instance_distance_m: clustering distance of instances (m).
+        instance_distance_m: voxel edge of the instance clustering (m).
         masks: whether v2 conversion writes pixelwise ground-truth masks.
     """
 
@@ -96,7 +96,7 @@ class WashingtonProfile:
     categories: tuple[str, ...] = ()
     support_categories: tuple[str, ...] = ()
     label_radius_m: float = 0.03
-    instance_distance_m: float = 0.06
+    instance_distance_m: float = 0.04
     masks: bool = True
 
     def stamp_ns(self, frame_index: int, scene_start_ns: int) -> int:
@@ -143,7 +143,7 @@ def load_profile(path: Path | None) -> WashingtonProfile:
             categories=tuple(str(c) for c in v2.get("categories", ())),
             support_categories=tuple(str(c) for c in v2.get("support_categories", ())),
             label_radius_m=float(v2.get("label_radius_m", 0.03)),
-            instance_distance_m=float(v2.get("instance_distance_m", 0.06)),
+            instance_distance_m=float(v2.get("instance_distance_m", 0.04)),
             masks=bool(v2.get("masks", True)),
         )
     except (KeyError, TypeError, ValueError, DatasetError) as err:
@@ -540,19 +540,26 @@ class LabelProjector:
 
 
 def _euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
-    """Connected components of the points closer than ``distance_m`` (labels 0..K-1)."""
+    """Instance labels 0..K-1 of points: connected groups of touching voxels.
+
+    Points are binned into voxels of edge ``distance_m``; voxels that touch
+    (26-neighbourhood) are connected, so points closer than ``distance_m``
+    always share a label. Working on voxels keeps a cloud of millions of
+    points cheap.
+    """
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64)
-    pairs = cKDTree(points).query_pairs(distance_m, output_type="ndarray")
-    from scipy.sparse import coo_matrix
-
-    n = len(points)
+    keys = np.floor(points / distance_m).astype(np.int64)
+    voxels, inverse = np.unique(keys, axis=0, return_inverse=True)
+    pairs = cKDTree(voxels).query_pairs(np.sqrt(3.0) + 1e-6, output_type="ndarray")
+    n = len(voxels)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
-    return labels.astype(np.int64)
+    return labels[np.ravel(inverse)].astype(np.int64)
 
 
 def read_point_cloud(path: Path) -> np.ndarray:
