@@ -13,7 +13,8 @@ each building's recording and segmented in order (plane tracking on):
 - speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
 
 Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N]``.
-Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports).
+Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports);
+times are the process CPU time of each call, i.e. one core's work.
 """
 
 from __future__ import annotations
@@ -61,8 +62,12 @@ class Tally:
         return self.found / max(self.eligible, 1)
 
 
-def evaluate(building: str, profile: str, support: str, frames: int, size: tuple[int, int]) -> Tally:
+def evaluate(
+    building: str, profile: str, support: str, frames: int, size: tuple[int, int]
+) -> Tally:
     """Segment ``frames`` evenly spaced frames of ``building`` and count against ground truth."""
+    import open3d  # noqa: F401  (imported before the first timed call)
+
     from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT, SALIENT
     from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
     from rliac_data.segmentation.mask import border_band
@@ -83,9 +88,11 @@ def evaluate(building: str, profile: str, support: str, frames: int, size: tuple
             frame = view.frame
             assert frame.pose_map_camera is not None and frame.gt_saliency is not None
             up = up_from_pose(frame.pose_map_camera)
-            start = time.perf_counter()
+            # CPU time of this process: with one thread it is the one-core cost,
+            # and unlike wall time it does not grow when other jobs share the cores.
+            start = time.process_time()
             result = seg(frame.depth_mm, up_camera=up)
-            tally.times_ms.append(1000.0 * (time.perf_counter() - start))
+            tally.times_ms.append(1000.0 * (time.process_time() - start))
             tally.frames += 1
             gt, salient = frame.gt_saliency, result.mask == SALIENT
             tally.tp += int(np.count_nonzero(salient & (gt == GT_SALIENT)))
@@ -106,7 +113,9 @@ def evaluate(building: str, profile: str, support: str, frames: int, size: tuple
                 tally.no_plane += 1
                 continue
             true_depth = view.depth_true_m
-            on_plane = (view.semantic == code) & (true_depth > 0) & (true_depth <= params.max_range_m)
+            on_plane = (
+                (view.semantic == code) & (true_depth > 0) & (true_depth <= params.max_range_m)
+            )
             if not on_plane.any():
                 continue
             points = b.camera.backproject(true_depth)[on_plane]

@@ -17,6 +17,7 @@ from rliac_data.errors import SegmentationError
 #: Warnings about the depth values themselves (fixed text, so they can be counted).
 WARN_NONFINITE = "non-finite depth values ignored"
 WARN_NEGATIVE = "negative depth values ignored"
+_CELL_OFFSET = 1 << 20
 
 
 def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, list[str]]:
@@ -91,6 +92,12 @@ class Backprojector:
     def cloud(self, depth_m: np.ndarray, valid: np.ndarray, stride: int = 1) -> PixelCloud:
         """Points of the ``valid`` pixels of ``depth_m`` (m), every ``stride``-th row/col."""
         w = self.camera.width
+        if stride == 1:
+            points = np.empty((*depth_m.shape, 3), dtype=np.float32)
+            points[..., 0] = depth_m * self._ray_x[None, :]
+            points[..., 1] = depth_m * self._ray_y[:, None]
+            points[..., 2] = depth_m
+            return PixelCloud(np.flatnonzero(valid), points[valid])
         if stride > 1:
             sub = np.zeros_like(valid)
             sub[::stride, ::stride] = valid[::stride, ::stride]
@@ -103,6 +110,59 @@ class Backprojector:
         points[:, 1] = z * self._ray_y[rows]
         points[:, 2] = z
         return PixelCloud(pixels, points)
+
+    def surface_normals(
+        self, depth_m: np.ndarray, valid: np.ndarray, stride: int, baseline_px: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Points and unit surface normals on a grid of every ``stride``-th pixel.
+
+        Normals are cross products of the vectors to the neighbours
+        ``baseline_px`` away, on depth smoothed by a normalised 5x5 box filter
+        (Kinect noise would otherwise tilt them); sign arbitrary. Grid pixels
+        with an invalid neighbour or a depth jump are left out.
+
+        Returns:
+            (Mx3 points, Mx3 unit normals), float32, camera frame (m).
+        """
+        import cv2
+
+        weight = cv2.blur(valid.astype(np.float32), (5, 5))
+        smooth = cv2.blur(np.where(valid, depth_m, 0).astype(np.float32), (5, 5))
+        smooth = np.where(valid & (weight > 0.5), smooth / np.maximum(weight, 1e-6), 0.0)
+        h, w = depth_m.shape
+        b = max(1, int(baseline_px))
+        step = max(1, stride)
+        if h <= 2 * b or w <= 2 * b:
+            empty = np.zeros((0, 3), dtype=np.float32)
+            return empty, empty
+        ray_x = self._ray_x[None, :]
+        ray_y = self._ray_y[:, None]
+
+        def at(dr: int, dc: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            rs = slice(b + dr, h - b + dr, step)
+            cs = slice(b + dc, w - b + dc, step)
+            z = smooth[rs, cs]
+            return z * ray_x[:, cs], z * ray_y[rs, :], z
+
+        cx, cy, cz = at(0, 0)
+        right, left, down, up = at(0, b), at(0, -b), at(b, 0), at(-b, 0)
+        dx = [r - le for r, le in zip(right, left, strict=True)]
+        dy = [d - u for d, u in zip(down, up, strict=True)]
+        nx = dx[1] * dy[2] - dx[2] * dy[1]
+        ny = dx[2] * dy[0] - dx[0] * dy[2]
+        nz = dx[0] * dy[1] - dx[1] * dy[0]
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        # no jump: neighbour vectors at most ~4x the spacing of a frontal surface
+        limit = (8 * b / np.float32(self.camera.fx) * cz) ** 2
+        ok = (cz > 0) & (length > 0)
+        ok &= dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2 < limit
+        ok &= dy[0] ** 2 + dy[1] ** 2 + dy[2] ** 2 < limit
+        for _, _, z in (right, left, down, up):
+            ok &= z > 0
+        inv = 1.0 / length[ok]
+        points = np.stack([cx[ok], cy[ok], cz[ok]], axis=1)
+        normals = np.stack([nx[ok] * inv, ny[ok] * inv, nz[ok] * inv], axis=1)
+        return points.astype(np.float32), normals.astype(np.float32)
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,10 +195,12 @@ def voxelize(points: np.ndarray, leaf_m: float) -> VoxelGrid:
 
     if points.shape[0] == 0:
         return VoxelGrid(np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
-    cells = np.floor(points / np.float32(leaf_m)).astype(np.int64)
-    cells -= cells.min(axis=0)
-    dims = cells.max(axis=0) + 1
-    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    scale = np.float32(1.0 / leaf_m)
+    keys = np.zeros(points.shape[0], dtype=np.int64)
+    for axis in range(3):
+        # 21 bits a cell index (offset to be non-negative): +-1e6 cells, km at any leaf.
+        cell = np.floor(points[:, axis] * scale).astype(np.int64) + _CELL_OFFSET
+        keys |= cell << (21 * (2 - axis))
     codes, uniques = pd.factorize(keys)
     inverse = np.asarray(codes, dtype=np.int64)
     n = len(uniques)

@@ -156,11 +156,13 @@ def candidates_from_clusters(
     hs = heights[order]
 
     def reduce(values: np.ndarray, ufunc: np.ufunc) -> np.ndarray:
-        return ufunc.reduceat(values, starts, axis=0)
+        return ufunc.reduceat(values, starts)
 
     row_min, row_max = reduce(rows, np.minimum), reduce(rows, np.maximum)
     col_min, col_max = reduce(cols, np.minimum), reduce(cols, np.maximum)
-    p_min, p_max = reduce(pts, np.minimum), reduce(pts, np.maximum)
+    # column by column: reduceat over axis 0 of an Nx3 array is several times slower
+    p_min = np.stack([reduce(np.ascontiguousarray(pts[:, i]), np.minimum) for i in range(3)], 1)
+    p_max = np.stack([reduce(np.ascontiguousarray(pts[:, i]), np.maximum) for i in range(3)], 1)
     h_min, h_max = reduce(hs, np.minimum), reduce(hs, np.maximum)
     n_pixels = np.diff(np.r_[starts, sorted_cluster.shape[0]])
 

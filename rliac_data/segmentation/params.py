@@ -21,6 +21,8 @@ from rliac_data.errors import SegmentationError
 
 #: Pixel count for which ``min_plane_points`` is stated (a 640x480 image).
 REFERENCE_PIXELS = 640 * 480
+#: Ways to pick the major plane among the acceptable ones.
+MAJOR_PLANE_CHOICES = ("largest", "highest")
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,14 @@ class SegmentationParams:
         up_camera: expected up direction in the camera optical frame (x right,
             y down, z forward) used to find the major plane when no previous
             plane is tracked; a per-frame value (from the camera pose) overrides it.
+        major_plane: which acceptable plane is the major plane when detecting:
+            ``largest`` (the most RANSAC inliers, the paper) or ``highest`` (the
+            one nearest the camera: a table top rather than the floor around it).
+        parallel_tolerance_rad: with ``highest``, a surface above the largest
+            plane must refit parallel to it within this angle.
         ransac_iterations: RANSAC iterations per plane search.
+        ransac_max_points: voxel centroids given to RANSAC (plane and walls) at
+            most, a seeded uniform subset; RANSAC time grows with their number.
         max_plane_attempts: planes tried (largest first) before the major plane
             is declared not found.
         max_walls: most walls kept per frame.
@@ -90,7 +99,10 @@ class SegmentationParams:
     border_px: int = 10
     border_range_m: float = 0.02
     up_camera: tuple[float, float, float] = (0.0, -1.0, 0.0)
+    major_plane: str = "largest"
+    parallel_tolerance_rad: float = 0.05
     ransac_iterations: int = 200
+    ransac_max_points: int = 4000
     max_plane_attempts: int = 3
     max_walls: int = 4
     max_wall_attempts: int = 6
@@ -108,6 +120,7 @@ class SegmentationParams:
             "object_max_size_m",
             "object_max_plane_distance_m",
             "ransac_iterations",
+            "ransac_max_points",
             "max_plane_attempts",
         )
         for name in positive:
@@ -120,6 +133,7 @@ class SegmentationParams:
             "object_min_plane_distance_m",
             "wall_min_diagonal_m",
             "wall_angle_tolerance_rad",
+            "parallel_tolerance_rad",
             "wall_distance_m",
             "object_min_size_m",
             "border_px",
@@ -142,6 +156,9 @@ class SegmentationParams:
                 "Expected object_min_size_m < object_max_size_m, but got "
                 f"{self.object_min_size_m} >= {self.object_max_size_m}"
             )
+            raise SegmentationError(msg)
+        if self.major_plane not in MAJOR_PLANE_CHOICES:
+            msg = f"Expected major_plane in {MAJOR_PLANE_CHOICES}, but got {self.major_plane!r}"
             raise SegmentationError(msg)
         up = tuple(float(v) for v in self.up_camera)
         if len(up) != 3 or not all(math.isfinite(v) for v in up) or math.hypot(*up) == 0.0:

@@ -7,6 +7,7 @@ side, i.e. heights are positive above the plane when the camera is above it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,7 +112,8 @@ class PlaneTracker:
     first frame) the largest RANSAC planes are tried in turn, and the first
     whose normal is within the threshold of the reference direction (the
     previous normal if there is one, else the expected up direction) and that
-    has enough inliers becomes the major plane. Walls are perpendicular to
+    has enough inliers becomes the major plane (``major_plane = "largest"``);
+    with ``"highest"`` the accepted plane nearest the camera is taken. Walls are perpendicular to
     both references, so the tracker never jumps to a wall.
     """
 
@@ -129,6 +131,7 @@ class PlaneTracker:
         points: np.ndarray,
         min_points: int,
         up_camera: np.ndarray,
+        surface: tuple[np.ndarray, np.ndarray, int] | None = None,
     ) -> tuple[Plane | None, list[str]]:
         """The major plane of one frame.
 
@@ -137,28 +140,104 @@ class PlaneTracker:
             points: Nx3 points of every valid pixel (m, camera frame) to count inliers.
             min_points: inlier pixels the plane needs.
             up_camera: expected up direction in the camera frame (first detection).
+            surface: (points, unit normals, pixels each stands for) on a pixel
+                grid, used by ``major_plane = "highest"`` to find horizontal
+                surfaces above the largest plane.
 
         Returns:
             The plane (or None) and the warnings of this frame.
         """
-        p = self.params
         warnings: list[str] = []
         previous = self.plane_
         if previous is not None:
-            tracked = refine_plane(previous, sample, p.plane_threshold_m)
-            if self._accept(tracked, previous.normal_array, points, min_points):
+            tracked = self._track(previous, sample, points, min_points, surface)
+            if tracked is not None:
+                if self.params.major_plane == "highest" and surface is not None:
+                    # the camera may have moved so that a higher surface (the
+                    # table above a chair seat) is in view again
+                    tracked = self._highest_parallel(
+                        tracked, surface, min_points, previous.normal_array
+                    )
                 self.plane_ = tracked
                 return tracked, warnings
             warnings.append(WARN_PLANE_LOST)
             reference = previous.normal_array
+            found = None if surface is None else self._redetect(reference, min_points, surface)
+            if found is not None:
+                self.plane_ = found
+                return found, warnings
         else:
             reference = np.asarray(up_camera, dtype=np.float64)
-        found = self._detect(sample, points, min_points, reference)
+        found = self._detect(sample, points, min_points, reference, surface)
         if found is None:
             warnings.append(WARN_NO_PLANE)
             return None, warnings
         self.plane_ = found
         return found, warnings
+
+    def _track(
+        self,
+        previous: Plane,
+        sample: np.ndarray,
+        points: np.ndarray,
+        min_points: int,
+        surface: tuple[np.ndarray, np.ndarray, int] | None,
+    ) -> Plane | None:
+        """``previous`` refined on this frame, or None when it no longer fits.
+
+        With surface normals, only points whose surface is parallel to the
+        plane support and refine it, so that objects and walls crossing its
+        inlier band cannot tilt it. A plane that lost its support is not
+        refitted (a least-squares fit on what is left of it would drift).
+        """
+        p = self.params
+        if surface is None:
+            tracked = refine_plane(previous, sample, p.plane_threshold_m)
+            return (
+                tracked
+                if self._accept(tracked, previous.normal_array, points, min_points)
+                else None
+            )
+        grid_points, normals, weight = surface
+        pts = self._flat(grid_points, normals, previous.normal_array)
+        if self._support(previous, pts, weight) < max(min_points, 3):
+            return None
+        tracked = refine_plane(previous, pts, p.plane_threshold_m)
+        if tracked.cos_to(previous.normal_array) < p.plane_cos_threshold:
+            return None
+        return tracked
+
+    def _flat(self, grid_points: np.ndarray, normals: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """Grid points whose surface normal is within the cos threshold of ``normal``."""
+        cos = np.abs(normals @ normal.astype(np.float32))
+        return grid_points[cos >= self.params.plane_cos_threshold]
+
+    def _support(self, plane: Plane, pts: np.ndarray, weight: int) -> int:
+        """Pixels (grid points x ``weight``) within the inlier band of ``plane``."""
+        near = np.abs(plane.heights(pts)) < self.params.plane_threshold_m
+        return int(np.count_nonzero(near)) * weight
+
+    def _redetect(
+        self,
+        reference: np.ndarray,
+        min_points: int,
+        surface: tuple[np.ndarray, np.ndarray, int],
+    ) -> Plane | None:
+        """RANSAC on the surfaces parallel to the lost plane (never a wall)."""
+        p = self.params
+        grid_points, normals, weight = surface
+        pts = self._flat(grid_points, normals, reference)
+        found = ransac_plane(pts, p.plane_threshold_m, p.ransac_iterations, p.seed)
+        if found is None:
+            return None
+        plane = refine_plane(found[0], pts, p.plane_threshold_m)
+        if plane.cos_to(reference) < p.plane_cos_threshold:
+            return None
+        if self._support(plane, pts, weight) < max(min_points, 3):
+            return None
+        if p.major_plane == "highest":
+            plane = self._highest_parallel(plane, surface, min_points, reference)
+        return plane
 
     def _accept(
         self, plane: Plane, reference: np.ndarray, points: np.ndarray, min_points: int
@@ -171,7 +250,12 @@ class PlaneTracker:
         return inliers >= max(min_points, 3)
 
     def _detect(
-        self, sample: np.ndarray, points: np.ndarray, min_points: int, reference: np.ndarray
+        self,
+        sample: np.ndarray,
+        points: np.ndarray,
+        min_points: int,
+        reference: np.ndarray,
+        surface: tuple[np.ndarray, np.ndarray, int] | None,
     ) -> Plane | None:
         p = self.params
         remaining = sample
@@ -184,9 +268,53 @@ class PlaneTracker:
             plane, inliers = found
             refined = refine_plane(plane, remaining, p.plane_threshold_m)
             if self._accept(refined, reference, points, min_points):
+                if p.major_plane == "highest" and surface is not None:
+                    return self._highest_parallel(refined, surface, min_points, reference)
                 return refined
             remaining = np.delete(remaining, inliers, axis=0)
         return None
+
+    def _highest_parallel(
+        self,
+        base: Plane,
+        surface: tuple[np.ndarray, np.ndarray, int],
+        min_points: int,
+        reference: np.ndarray,
+    ) -> Plane:
+        """The horizontal surface above ``base`` nearest the camera (``base`` if none).
+
+        Only grid points whose surface normal is within ``plane_cos_threshold``
+        of ``base``'s count, so slices of walls never make a plane; surfaces
+        parallel to ``base`` are peaks of the histogram of their heights.
+        """
+        p = self.params
+        grid_points, normals, weight = surface
+        flat = np.abs(normals @ base.normal_array.astype(np.float32)) >= p.plane_cos_threshold
+        pts = grid_points[flat]
+        heights = base.heights(pts)
+        keep = (heights > 2 * p.plane_threshold_m) & (heights < base.offset_m)
+        pts, heights = pts[keep], heights[keep]
+        best = base
+        if pts.shape[0] * weight < min_points:
+            return best
+        width = 2 * p.plane_threshold_m
+        # a real surface refits parallel; a mix of object tops at one height tilts
+        parallel = math.cos(p.parallel_tolerance_rad)
+        counts, edges = np.histogram(heights, bins=max(1, int(np.ceil(np.ptp(heights) / width))))
+        for k in np.flatnonzero(counts * weight >= min_points / 2):
+            level = 0.5 * (edges[k] + edges[k + 1])
+            plane = refine_plane(
+                Plane(base.normal, base.offset_m - float(level)), pts, p.plane_threshold_m
+            )
+            support = np.count_nonzero(np.abs(plane.heights(pts)) < p.plane_threshold_m) * weight
+            if (
+                plane.offset_m < best.offset_m
+                and support >= min_points
+                and plane.cos_to(base.normal_array) >= parallel
+                and plane.cos_to(reference) >= p.plane_cos_threshold
+            ):
+                best = plane
+        return best
 
 
 __all__ = [

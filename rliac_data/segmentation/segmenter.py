@@ -92,6 +92,10 @@ class Segmenter:
             focal = min(camera.fx, camera.fy)
             stride = math.floor(self.params.voxel_leaf_m * focal / self.params.max_range_m)
         self._stride = max(1, stride)
+        # about 1/80 of the width (8 px at 640): normals over ~3 cm at 2 m
+        self._baseline_px = max(1, round(camera.width / 80))
+        # surface normals on a grid of at least every 4th pixel at 640 px
+        self._grid_stride = max(self._stride, round(camera.width / 160))
 
     @property
     def plane_(self) -> Plane | None:
@@ -121,9 +125,14 @@ class Segmenter:
             return self._empty(valid, warnings)
         cloud = self._rays.cloud(depth_m, valid)
         sample = voxelize(self._rays.cloud(depth_m, valid, self._stride).points, p.voxel_leaf_m)
+        ransac_points = self._ransac_subset(sample.centroids)
         up = np.asarray(p.up_camera if up_camera is None else up_camera, dtype=np.float64)
+        surface = (
+            *self._rays.surface_normals(depth_m, valid, self._grid_stride, self._baseline_px),
+            self._grid_stride**2,
+        )
         plane, plane_warnings = self._tracker.update(
-            sample.centroids, cloud.points, self._min_plane_points, up
+            ransac_points, cloud.points, self._min_plane_points, up, surface
         )
         warnings += plane_warnings
         if plane is None:
@@ -131,10 +140,8 @@ class Segmenter:
 
         heights = plane.heights(cloud.points)
         on_plane = np.abs(heights) < np.float32(p.plane_threshold_m)
-        sample_heights = plane.heights(sample.centroids)
-        walls = find_walls(
-            sample.centroids[np.abs(sample_heights) >= p.plane_threshold_m], plane, p
-        )
+        off_plane = np.abs(plane.heights(ransac_points)) >= p.plane_threshold_m
+        walls = find_walls(ransac_points[off_plane], plane, p)
         on_wall = np.zeros(len(cloud), dtype=bool)
         for wall in walls:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
@@ -174,6 +181,14 @@ class Segmenter:
             walls=walls,
             warnings=tuple(warnings),
         )
+
+    def _ransac_subset(self, centroids: np.ndarray) -> np.ndarray:
+        """At most ``ransac_max_points`` voxel centroids, a seeded uniform subset."""
+        n, cap = centroids.shape[0], self.params.ransac_max_points
+        if n <= cap:
+            return centroids
+        rng = np.random.default_rng(self.params.seed)
+        return centroids[np.sort(rng.choice(n, size=cap, replace=False))]
 
     def _empty(self, valid: np.ndarray, warnings: list[str]) -> SegmentationResult:
         empty = np.zeros(0, dtype=np.int64)

@@ -36,12 +36,15 @@ class Wall:
 
     def contains(self, points: np.ndarray, distance_m: float) -> np.ndarray:
         """Which Nx3 points lie within ``distance_m`` of the wall, inside its extent."""
-        near = np.abs(self.plane.heights(points)) < distance_m
-        a = points @ np.asarray(self.along, dtype=points.dtype)
-        u = points @ np.asarray(self.up, dtype=points.dtype)
+        inside = np.abs(self.plane.heights(points)) < distance_m
+        idx = np.flatnonzero(inside)
+        near = points[idx]
+        a = near @ np.asarray(self.along, dtype=points.dtype)
+        u = near @ np.asarray(self.up, dtype=points.dtype)
         a0, a1, u0, u1 = self.extent_m
         m = distance_m
-        return near & (a >= a0 - m) & (a <= a1 + m) & (u >= u0 - m) & (u <= u1 + m)
+        inside[idx] = (a >= a0 - m) & (a <= a1 + m) & (u >= u0 - m) & (u <= u1 + m)
+        return inside
 
 
 def _as_wall(inliers: np.ndarray, up: np.ndarray, tolerance_rad: float) -> Wall | None:

@@ -16,7 +16,7 @@ from rliac_data.errors import SegmentationError
 from rliac_data.frame import Frame
 from rliac_data.reader import open_dataset
 from rliac_data.schema import SALIENT
-from rliac_data.segmentation import SegmentationParams, segment
+from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
 from rliac_data.segmentation.dataset import (
     METADATA_NAME,
     choose_profile,
@@ -75,10 +75,14 @@ def test_cli_writes_a_layer_that_merges_with_the_source(dataset: Path, tmp_path:
     assert summary["kept"] >= 3 * 2 + 2 * 1  # every box; a grazing side face may split off
     with open_dataset([dataset, out]) as ds:
         assert ds.metadata(METADATA_NAME)["profile"] == "floor"  # type: ignore[index]
+        segmenters = {seq: Segmenter(CAMERA, SegmentationParams.profile("floor")) for seq in SCENES}
         for frame in ds:
-            assert frame.segmentation is not None
-            scene = SCENES[frame.name.split("/")[0]]
-            expected = segment(frame.depth_mm, CAMERA, SegmentationParams.profile("floor"))
+            assert frame.segmentation is not None and frame.pose_map_camera is not None
+            seq = frame.name.split("/")[0]
+            scene = SCENES[seq]
+            # the same sequence segmented in order, the up direction from the pose
+            up = up_from_pose(frame.pose_map_camera)
+            expected = segmenters[seq](frame.depth_mm, up_camera=up)
             assert np.array_equal(frame.segmentation, expected.mask)
             assert [b.as_xyxy() for b in frame.seg_boxes] == [b.as_xyxy() for b in expected.boxes]
             assert [b.label for b in frame.seg_boxes] == [b.label for b in expected.boxes]
