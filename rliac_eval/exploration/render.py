@@ -67,12 +67,18 @@ def render_regions(
     for u, v in graph.edges:
         (x0, y0), (x1, y1) = pos[u], pos[v]
         ax.plot([x0, x1], [y0, y1], "-", color="0.2", lw=1.2, zorder=2)
+    areas = sorted(set(region_area)) if region_area is not None else []
+    colours = plt.get_cmap("tab10")
     for n, (x, y) in pos.items():
-        ax.plot(x, y, "o", ms=14, mfc="white", mec="0.1", zorder=3)
-        text = str(n)
-        ax.text(x, y, text, ha="center", va="center", fontsize=7, zorder=4)
+        face = "white"
         if region_area is not None and n < len(region_area):
-            ax.text(x, y - 0.6, region_area[n], ha="center", va="top", fontsize=6, zorder=4)
+            face = colours(areas.index(region_area[n]) % 10)
+        ax.plot(x, y, "o", ms=11, mfc=face, mec="0.1", zorder=3)
+        ax.text(x, y, str(n), ha="center", va="center", fontsize=6, zorder=4)
+    for k, area in enumerate(areas):
+        ax.plot([], [], "o", mfc=colours(k % 10), mec="0.1", label=area)
+    if areas:
+        ax.legend(fontsize=7, loc="best")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")

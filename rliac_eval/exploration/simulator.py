@@ -97,6 +97,8 @@ class SimulationConfig:
             ``"backward"`` (reference option: the mean error of up to
             ``backward_frames`` stored frames of the region, re-predicted).
         backward_frames: frames kept per region for backward evaluation.
+        meta_pixels: labelled pixels of the grabbed frame predicted for its
+            error (0 = all of the cache).
         eval_pixels: labelled pixels per held-out frame used for the overall
             error (0 = all of the cache; the cache's pixels are a random subset,
             so the first ones are too).
@@ -112,6 +114,7 @@ class SimulationConfig:
     evaluation: str = "forward"
     backward_frames: int = 11
     eval_pixels: int = 0
+    meta_pixels: int = 500
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -330,10 +333,14 @@ def simulate(
                 errs = []
                 for f in stored[region]:
                     x, y = pixels.samples(f)
+                    if config.meta_pixels > 0:
+                        x, y = x[: config.meta_pixels], y[: config.meta_pixels]
                     errs.append(f1_error(y, _salient_proba(learner, x, trained) >= 0.5))
                 region_error = float(np.mean(errs))
             else:
                 x, y = pixels.samples(frame)
+                if config.meta_pixels > 0:
+                    x, y = x[: config.meta_pixels], y[: config.meta_pixels]
                 region_error = f1_error(y, _salient_proba(learner, x, trained) >= 0.5)
             meta.update(region, region_error)
         # 2-3. next region and position

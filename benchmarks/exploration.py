@@ -1,0 +1,303 @@
+"""Exploration benchmark targets (issue 8): planning, meta-learner, run time, Dask, findings.
+
+Prints each figure with its ratio to the target (ratio = measured / target:
+<= 1 meets a time target, >= 1 meets the speed-up target) and, where the
+paper gives one, how many times faster than the paper's timing it is.
+
+    .venv/bin/python benchmarks/exploration.py            # planning, meta, run, dask (~2 min)
+    .venv/bin/python benchmarks/exploration.py --quick    # smaller run and Dask parts
+    .venv/bin/python benchmarks/exploration.py --findings --seeds 5 --steps 1000 --jobs 2
+
+The synthetic long-corridor building (default 300 frames, 160x120) and its
+pixel cache are made once under ``--cache`` (default /tmp/rliac-bench-exploration).
+Everything runs on one core per process (BLAS/OpenMP threads = 1).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from rliac_eval.exploration.environment import Environment, environment_from_dataset  # noqa: E402
+from rliac_eval.exploration.experiment import ExperimentOptions, dataset_paths, pixel_cache  # noqa: E402
+from rliac_eval.exploration.learners import LearnerSpec  # noqa: E402
+from rliac_eval.exploration.metalearner import MetaLearner, f1_error  # noqa: E402
+from rliac_eval.exploration.regions import ActionTable, graph_from_edges  # noqa: E402
+from rliac_eval.exploration.runner import (  # noqa: E402
+    execute,
+    make_specs,
+    prepare_output,
+    report,
+)
+from rliac_eval.exploration.simulator import SimulationConfig, simulate  # noqa: E402
+from rliac_eval.exploration.strategies import plan_q_learning  # noqa: E402
+
+PLANNING_TARGET_S = 0.025
+PLANNING_PAPER_S = (0.250, 0.300)
+META_TARGET_S = 0.010
+META_PAPER_S = (0.100, 0.150)
+RUN_TARGET_S = 20 * 60.0
+SPEEDUP_TARGET = 1.7
+
+#: The lighter ISL forest of the findings runs (see docs/exploration.md).
+LIGHT_FOREST = {"n_trees": 20, "trees_per_update": 2, "max_samples": 20000}
+
+
+def show(
+    name: str, value: float, unit: str, target: float, paper: tuple[float, float] | None = None
+) -> None:
+    """Print one figure with its ratio to the target (and to the paper's range)."""
+    line = (
+        f"{name:<48} {value:10.4g} {unit:<4} target {target:g} {unit}  ratio {value / target:6.3f}"
+    )
+    if paper is not None:
+        line += f"  (paper {paper[0]:g}-{paper[1]:g} {unit}: x{paper[0] / value:.1f}-{paper[1] / value:.1f} faster)"
+    print(line, flush=True)
+
+
+def lattice(rows: int, cols: int, spacing_m: float = 5.0) -> ActionTable:
+    """A rows x cols lattice of regions, edges ``spacing_m`` long."""
+    cent, edges = {}, []
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            cent[i] = (c * spacing_m, r * spacing_m)
+            if c + 1 < cols:
+                edges.append((i, i + 1, "right"))
+            if r + 1 < rows:
+                edges.append((i, i + cols, "up"))
+    return ActionTable.from_graph(graph_from_edges(cent, edges))
+
+
+def bench_planning(repeats: int) -> dict[str, float]:
+    """1000 episodes of 1 km on a 30-region graph (6x5 lattice, 5 m edges)."""
+    table = lattice(5, 6)
+    rng = np.random.default_rng(0)
+    rewards = rng.random(table.n_states)
+    plan_q_learning(table, rewards, 0, rng)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plan_q_learning(table, rewards, int(rng.integers(30)), rng)
+        times.append(time.perf_counter() - t0)
+    med = statistics.median(times)
+    show("Q-learning planning, 1000 episodes, 30 regions", med * 1e3, "ms", PLANNING_TARGET_S * 1e3,
+         (PLANNING_PAPER_S[0] * 1e3, PLANNING_PAPER_S[1] * 1e3))  # fmt: skip
+    ref = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plan_q_learning(table, rewards, 0, rng, max_distance_m=100.0, epsilon=0.5, gamma=0.3,
+                        running_average=True, q_init_high=1e-3)  # fmt: skip
+        ref.append(time.perf_counter() - t0)
+    print(
+        f"{'  (reference variant: 100 m episodes, running mean)':<48} {statistics.median(ref) * 1e3:10.4g} ms"
+    )
+    return {"planning_ms": med * 1e3, "planning_reference_ms": statistics.median(ref) * 1e3}
+
+
+def setup(
+    cache: Path, frames: int, size: tuple[int, int]
+) -> tuple[Environment, Any, ExperimentOptions]:
+    """The long-corridor environment and its pixel cache (made once under ``cache``)."""
+    options = ExperimentOptions(
+        env="long-corridor", out=cache, frames=frames, size=size, quiet=True
+    )
+    t0 = time.perf_counter()
+    paths = dataset_paths(options)
+    env = environment_from_dataset(paths[0])
+    pixels = pixel_cache(paths, env, options)
+    prepare_output(cache, env)
+    print(f"setup: {env.summary()} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    return env, pixels, options
+
+
+def bench_meta(env: Environment, pixels: Any, repeats: int) -> dict[str, float]:
+    """Step 1 of an iteration: predict a frame with the ISL forest, 1 - F1, learning progress."""
+    learner = LearnerSpec("isl").build(0)
+    rng = np.random.default_rng(0)
+    train = [f for r in env.region_frames for f in r]
+    for f in rng.choice(train, size=200, replace=False):  # a dataset at the paper's cap
+        x, y = pixels.samples(int(f))
+        learner.partial_fit(x, y)
+    meta = MetaLearner(env.n_regions)
+    times, lp_times = [], []
+    for k in range(repeats):
+        f = int(train[k % len(train)])
+        x, y = pixels.samples(f)
+        x, y = x[:500], y[:500]  # SimulationConfig.meta_pixels
+        t0 = time.perf_counter()
+        err = f1_error(y, learner.predict_proba(x)[:, 1] >= 0.5)
+        t1 = time.perf_counter()
+        meta.update(int(env.frame_region[f]), err)
+        t2 = time.perf_counter()
+        times.append(t2 - t0)
+        lp_times.append(t2 - t1)
+    med = statistics.median(times)
+    show("meta-learner update (predict frame + F1 + LP)", med * 1e3, "ms", META_TARGET_S * 1e3,
+         (META_PAPER_S[0] * 1e3, META_PAPER_S[1] * 1e3))  # fmt: skip
+    print(f"{'  (LP regression alone)':<48} {statistics.median(lp_times) * 1e6:10.4g} us")
+    return {"meta_ms": med * 1e3, "meta_lp_us": statistics.median(lp_times) * 1e6}
+
+
+def bench_run(env: Environment, pixels: Any, steps: int) -> dict[str, float]:
+    """An RL-IAC run with the paper's ISL forest, extrapolated to 3000 steps.
+
+    The learner's dataset is full (100,000 samples) after 200 frames, after
+    which an iteration costs about the same; the last fifth of the measured
+    steps gives that cost (runs shorter than ~250 steps underestimate it).
+    """
+    config = SimulationConfig("rliac", seed=0, steps=steps, eval_pixels=300)
+    stamps: list[float] = []
+    t0 = time.perf_counter()
+    simulate(
+        env,
+        pixels,
+        LearnerSpec("isl").build(0),
+        config,
+        on_step=lambda _s: stamps.append(time.perf_counter()),
+    )
+    total = time.perf_counter() - t0
+    tail = max(1, steps // 5)
+    per_step = (stamps[-1] - stamps[-1 - tail]) / tail
+    estimate = total + (3000 - steps) * per_step
+    print(
+        f"{'  measured run':<48} {steps} steps in {total:.1f} s; {per_step * 1e3:.0f} ms/step at the end"
+    )
+    show(
+        "3000-step RL-IAC run, long-corridor (extrapolated)",
+        estimate / 60,
+        "min",
+        RUN_TARGET_S / 60,
+    )
+    return {
+        "run_steps": steps,
+        "run_measured_s": total,
+        "run_per_step_s": per_step,
+        "run_3000_est_s": estimate,
+    }
+
+
+def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
+    """The same runs on a LocalCluster of 1 then 2 single-threaded workers."""
+    from distributed import Client, LocalCluster
+
+    out: dict[str, float] = {}
+    for workers in (1, 2):
+        folder = cache / f"dask{workers}"
+        if folder.exists():
+            for p in (folder / "runs").glob("*"):
+                p.unlink()
+        folder.mkdir(exist_ok=True)
+        for name in ("environment.pkl", "environment.sha256", "pixels.npz"):
+            (folder / name).write_bytes((cache / name).read_bytes())
+        specs = make_specs(["random"], runs=runs, seed=1, learner=LearnerSpec("isl", LIGHT_FOREST),
+                           steps=steps, eval_pixels=300)  # fmt: skip
+        with (
+            LocalCluster(
+                n_workers=workers, threads_per_worker=1, dashboard_address=None
+            ) as cluster,
+            Client(cluster) as client,
+        ):
+            client.run(lambda: None)
+            t0 = time.perf_counter()
+            execute(specs, folder, scheduler=client)
+            out[f"dask_{workers}_s"] = time.perf_counter() - t0
+        print(f"{'  Dask LocalCluster, ' + str(workers) + ' worker(s)':<48} {out[f'dask_{workers}_s']:10.4g} s "
+              f"({runs} runs x {steps} steps)", flush=True)  # fmt: skip
+    speedup = out["dask_1_s"] / out["dask_2_s"]
+    show("speed-up of 2 Dask workers over 1", speedup, "x", SPEEDUP_TARGET)
+    print(f"  (host: {os.cpu_count()} CPUs, shared; load average {os.getloadavg()[0]:.1f})")
+    out["dask_speedup"] = speedup
+    return out
+
+
+def bench_findings(cache: Path, seeds: int, steps: int, jobs: int) -> dict[str, Any]:
+    """RL-IAC vs uniform, schmidhuber, random over ``seeds`` seeds: AUC and corridor share."""
+    folder = cache / f"findings-{seeds}x{steps}"
+    folder.mkdir(exist_ok=True)
+    for name in ("environment.pkl", "environment.sha256", "pixels.npz"):
+        (folder / name).write_bytes((cache / name).read_bytes())
+    with (cache / "environment.pkl").open("rb") as fh:
+        import pickle
+
+        env = pickle.load(fh)
+    strategies = ["rliac", "uniform", "schmidhuber", "random"]
+    specs = make_specs(strategies, runs=seeds, seed=0, learner=LearnerSpec("isl", LIGHT_FOREST),
+                       steps=steps, eval_every=5, eval_pixels=300)  # fmt: skip
+    t0 = time.perf_counter()
+    summaries = execute(specs, folder, jobs=jobs)
+    wall = time.perf_counter() - t0
+    rep = report(folder, env, specs, summaries, target_error=None)
+    rows = {r["strategy"]: r for r in rep.table}
+    print(
+        f"findings: {seeds} seeds x {steps} steps x {len(strategies)} strategies in {wall:.0f} s -> {folder}"
+    )
+    print(f"{'strategy':<12} {'AUC mean':>9} {'AUC std':>8} {'final':>7} {'corridor share':>15}")
+    for name in strategies:
+        r = rows[name]
+        print(
+            f"{name:<12} {r['auc_mean']:9.4f} {r['auc_std']:8.4f} {r['final_error']:7.4f} {r['share_corridor']:15.3f}"
+        )
+    rl = rows["rliac"]
+    for other in ("uniform", "schmidhuber", "random"):
+        ok = rl["auc_mean"] < rows[other]["auc_mean"]
+        print(
+            f"  RL-IAC AUC < {other:<11}: {ok} ({rl['auc_mean']:.4f} vs {rows[other]['auc_mean']:.4f})"
+        )
+    ok = rl["share_corridor"] < rows["random"]["share_corridor"]
+    print(
+        f"  RL-IAC corridor share < random: {ok} ({rl['share_corridor']:.3f} vs {rows['random']['share_corridor']:.3f})"
+    )
+    return {"findings": rows, "findings_wall_s": wall, "findings_dir": str(folder)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="smaller run and Dask parts")
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/rliac-bench-exploration"))
+    parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--size", default="160x120")
+    parser.add_argument(
+        "--run-steps",
+        type=int,
+        default=None,
+        help="steps of the timed run (default 280, quick 120)",
+    )
+    parser.add_argument(
+        "--findings", action="store_true", help="only the reproduction of the paper's findings"
+    )
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=1000, help="steps of the findings runs")
+    parser.add_argument("--jobs", type=int, default=2, help="processes of the findings runs")
+    parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    args = parser.parse_args()
+    w, h = (int(v) for v in args.size.split("x"))
+    args.cache.mkdir(parents=True, exist_ok=True)
+    figures: dict[str, Any] = {}
+    env, pixels, _ = setup(args.cache, args.frames, (w, h))
+    if args.findings:
+        figures.update(bench_findings(args.cache, args.seeds, args.steps, args.jobs))
+    else:
+        figures.update(bench_planning(repeats=10 if args.quick else 30))
+        figures.update(bench_meta(env, pixels, repeats=30 if args.quick else 100))
+        figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 280)))
+        figures.update(bench_dask(args.cache, runs=4, steps=30 if args.quick else 60))
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()
