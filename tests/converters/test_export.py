@@ -111,3 +111,26 @@ def test_cli_export(write_dataset: Callable[..., Path], tmp_path: Path) -> None:
     )
     assert result.exit_code == 0 and "2 _GT masks, 1 regions" in result.output
     assert "Example" in runner.invoke(main, ["export", "--help"]).output
+
+
+def test_rliac_folder_export_takes_segmentation_from_a_layer(
+    write_dataset: Callable[..., Path], tmp_path: Path
+) -> None:
+    from rliac_data.writer import DatasetWriter
+
+    src = write_dataset(3)
+    layer = tmp_path / "seg.mcap"
+    with open_dataset(src) as ds, DatasetWriter.layer(layer, source=ds, layer_name="seg") as w:
+        masks = {}
+        for k, frame in enumerate(ds):
+            mask = np.full((48, 64), 75, np.uint8)
+            mask[k : k + 10, 5:20] = 255
+            masks[frame.name] = mask
+            w.write_layer(frame.name, frame.stamp_ns, segmentation=mask)
+    export([src, layer], tmp_path / "ref", format="rliac-folder", quiet=True)
+    lines = read_frames_file(tmp_path / "ref" / "rliac_frames.txt")
+    for stem, line in lines.items():
+        seg = cv2.imread(
+            str(tmp_path / "ref" / "image_data" / f"{stem}_GT.png"), cv2.IMREAD_UNCHANGED
+        )
+        np.testing.assert_array_equal(seg, masks[line.name])

@@ -46,7 +46,7 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def source(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("v2src") / "rgbd-scenes-v2"
-    return format_module("washington-v2").write(building, out, quiet=True, point_spacing_m=0.015)
+    return format_module("washington-v2").write(building, out, quiet=True, point_spacing_m=0.02)
 
 
 @pytest.fixture(scope="module")
