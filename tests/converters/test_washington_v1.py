@@ -3,22 +3,27 @@
 from __future__ import annotations
 
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import scipy.io
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from rliac_data.converters._options import ConvertOptions
 from rliac_data.converters.detect import recognise, run_conversion
 from rliac_data.converters.pose_estimation import translation_drift
 from rliac_data.converters.washington import load_profile, read_bboxes
 
 from rliac_data.errors import ConversionError
+from rliac_data.frame import Box
 from rliac_data.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.formats.washington_v1 import bboxes_cell
 
 
 def profile_for(camera: Any, path: Path) -> Path:
@@ -188,3 +193,27 @@ def test_profile_errors_name_the_file(tmp_path: Path) -> None:
     bad.write_text("[camera\n")
     with pytest.raises(ConversionError, match="Cannot read the profile"):
         load_profile(bad)
+
+
+@st.composite
+def frame_boxes(draw: st.DrawFn) -> list[tuple[Box, ...]]:
+    frames = []
+    for _ in range(draw(st.integers(1, 4))):
+        boxes = []
+        for _ in range(draw(st.integers(0, 3))):
+            x0, y0 = draw(st.integers(0, 600)), draw(st.integers(0, 440))
+            w, h = draw(st.integers(1, 40)), draw(st.integers(1, 40))
+            label = draw(st.sampled_from(["bowl", "cap", "soda_can", "coffee_mug"]))
+            instance = str(draw(st.integers(1, 9)))
+            boxes.append(Box(x0, y0, x0 + w, y0 + h, label=label, instance=instance))
+        frames.append(tuple(boxes))
+    return frames
+
+
+@settings(max_examples=25, deadline=None)
+@given(frame_boxes())
+def test_bboxes_round_trip_through_a_mat_file(boxes: list[tuple[Box, ...]]) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        mat = Path(tmp) / "scene.mat"
+        scipy.io.savemat(mat, {"bboxes": bboxes_cell(boxes)})
+        assert read_bboxes(mat) == boxes

@@ -3,19 +3,25 @@
 from __future__ import annotations
 
 import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from rliac_data.converters._options import ConvertOptions
 from rliac_data.converters.detect import recognise, run_conversion
+from rliac_data.converters.washington import read_pose_file
+from scipy.spatial.transform import Rotation
 
 from rliac_data.errors import ConversionError
 from rliac_data.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.synth.formats.washington_v2 import pose_line
 
 
 def profile_for(camera: Any, path: Path) -> Path:
@@ -149,3 +155,29 @@ def test_missing_depth_is_skipped_and_named(source: Path, tmp_path: Path) -> Non
     assert [(s.name, s.reason) for s in summary.skipped] == [
         ("scene_01/scene_01_4", "missing depth")
     ]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4).filter(
+                lambda q: np.linalg.norm(q) > 0.1
+            ),
+            st.lists(st.floats(-50, 50, allow_nan=False), min_size=3, max_size=3),
+        ),
+        min_size=1,
+        max_size=5,
+    )
+)
+def test_pose_file_round_trips(poses: list[tuple[list[float], list[float]]]) -> None:
+    matrices = []
+    for quat, translation in poses:
+        m = np.eye(4)
+        m[:3, :3] = Rotation.from_quat(np.array(quat) / np.linalg.norm(quat)).as_matrix()
+        m[:3, 3] = translation
+        matrices.append(m)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "01.pose"
+        path.write_text("".join(pose_line(m) + "\n" for m in matrices))
+        np.testing.assert_allclose(read_pose_file(path), np.array(matrices), atol=1e-12)
