@@ -11,6 +11,7 @@ import functools
 import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -163,6 +164,12 @@ class SyntheticBuilding:
         )
         self.regions: RegionLayout | None = self._region_layout()
         self.min_box_pixels = max(1, round(MIN_BOX_PIXELS_640 * size[0] * size[1] / 307200))
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Picklable (for process pools): the renderer is rebuilt on first use.
+        state = self.__dict__.copy()
+        state.pop("renderer", None)
+        return state
 
     # -- construction helpers -------------------------------------------------
 

@@ -269,6 +269,12 @@ class SceneGeometry:
         atlas = np.concatenate(tiles).reshape(-1, 3) if tiles else np.zeros((0, 3), np.float32)
         return atlas, tile_of_part, inv_span
 
+    def __getstate__(self) -> dict[str, Any]:
+        # The Embree scene cannot be pickled; it is rebuilt on first use.
+        state = self.__dict__.copy()
+        state.pop("raycasting", None)
+        return state
+
     @functools.cached_property
     def raycasting(self) -> Any:
         """The open3d RaycastingScene holding every part (geometry id = part index)."""

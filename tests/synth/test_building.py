@@ -116,3 +116,13 @@ def test_default_frame_counts() -> None:
     assert generate("room").frame_count == 300
     assert 1000 <= generate("short-corridor").frame_count <= 1100
     assert 2500 <= generate("long-corridor").frame_count <= 3000
+
+
+def test_a_building_pickles_for_process_pools(room: SyntheticBuilding) -> None:
+    import pickle
+
+    room.sequences[0].view(0)  # renderer and Embree scene exist now
+    clone = pickle.loads(pickle.dumps(room))
+    a, b = room.sequences[0].view(2), clone.sequences[0].view(2)
+    assert np.array_equal(a.frame.rgb, b.frame.rgb)
+    assert np.array_equal(a.frame.depth_mm, b.frame.depth_mm)

@@ -19,11 +19,13 @@ def test_ransac_recovers_the_known_floor_plane(building: str, index: int) -> Non
     b = generate(building, frames=80 if building == "office" else 12, seed=1, size=(320, 240))
     seq = b.sequences[0]
     v = seq.view(index)
-    pts = b.camera.backproject(v.frame.depth_m).reshape(-1, 3)
+    pts = b.camera.backproject(v.frame.depth_m)
+    if building == "room":  # the major plane is the table top: RANSAC on the table's pixels
+        from rliac_data.synth import TABLE
+
+        pts = pts[v.semantic == TABLE]
+    pts = pts.reshape(-1, 3)
     pts = pts[pts[:, 2] > 0]
-    if building == "room":  # the table top: keep the points near the known plane's height
-        a, bb, c, d = b.floor_plane_camera(v)
-        pts = pts[np.abs(pts @ np.array([a, bb, c]) + d) < 0.15]
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     o3d.utility.random.seed(0)
     model, inliers = cloud.segment_plane(0.02, 3, 300)
