@@ -285,9 +285,17 @@ def _fields(task: ShardTask) -> tuple[str, ...]:
     return tuple(sorted(wanted))
 
 
+_NO_PIXELS = np.zeros((0,), dtype=np.uint8)
+
+
 def _frames(task: ShardTask) -> Iterator[Frame]:
-    ds = _dataset(task.dataset_paths)
     fields = _fields(task)
+    if not fields:
+        # Maps from folders, ground truth from annotations: only the names are needed.
+        for name in task.names:
+            yield Frame(name=name, stamp_ns=0, rgb=_NO_PIXELS, depth_mm=_NO_PIXELS)
+        return
+    ds = _dataset(task.dataset_paths)
     if task.sequential:
         yield from ds.iter_frames(fields, names=task.names)
     else:
