@@ -37,11 +37,30 @@ from rliac_eval.exploration.pixels import PixelCache
 from rliac_eval.exploration.render import plot_error_curves, plot_time_allocation, render_regions
 from rliac_eval.exploration.simulator import CostModel, SimulationConfig, StepRecord, simulate
 from rliac_eval.exploration.strategies import STRATEGIES
+from rliac_eval.results import Provenance, Results, TaskSpec, register_task
 
 ENV_FILE = "environment.pkl"
 PIXELS_FILE = "pixels.npz"
 RUNS_DIR = "runs"
 RESULTS_FILE = "exploration_results.json"
+#: Folder of the shared-schema results files (one per strategy).
+RESULTS_DIR = "results"
+
+register_task(
+    "exploration",
+    TaskSpec(
+        main_metric="auc_mean",
+        higher_is_better=False,
+        columns=(
+            "auc_mean",
+            "auc_std",
+            "final_error",
+            "time_to_target_s",
+            "share_corridor",
+            "runs",
+        ),
+    ),
+)
 
 
 @dataclass(frozen=True)
@@ -324,6 +343,36 @@ def report(
         "imported": sorted(imported or {}),
         **(provenance or {}),
     }
+    shared = out_dir / RESULTS_DIR
+    shared.mkdir(exist_ok=True)
+    for row in table:
+        name = str(row["strategy"])
+        curve = curves[name]
+        Results(
+            task="exploration",
+            dataset=env.name,
+            method=name,
+            metrics={k: v for k, v in row.items() if k != "strategy"},
+            curves={
+                "error": {
+                    "time_s": curve.time_s.tolist(),
+                    "mean": curve.mean.tolist(),
+                    "std": curve.std.tolist(),
+                }
+            },
+            provenance=Provenance(
+                dataset_content_hash=env.source_hash,
+                parameters={
+                    "target_error": target_error,
+                    "environment_sha256": env.fingerprint(),
+                    "runs": [s.as_dict() for s in specs if s.config.strategy == name],
+                },
+                seed=(provenance or {}).get("seed"),
+                tool="rliac-eval exploration",
+            ),
+            main_metric="auc_mean",
+            higher_is_better=False,
+        ).save(shared / f"exploration-{name.replace(':', '_')}.json")
     path = out_dir / RESULTS_FILE
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(results, indent=1, default=str), encoding="utf-8")
@@ -339,6 +388,7 @@ def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:
 __all__ = [
     "ENV_FILE",
     "PIXELS_FILE",
+    "RESULTS_DIR",
     "RESULTS_FILE",
     "RUNS_DIR",
     "ExperimentReport",

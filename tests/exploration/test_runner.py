@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 
 import distributed
+import pytest
 
 from rliac_eval.exploration.learners import LearnerSpec
 from rliac_eval.exploration.logs import read_csv
@@ -15,6 +16,7 @@ from rliac_eval.exploration.runner import (
     prepare_output,
     report,
 )
+from rliac_eval.results import load_results
 
 
 def specs(**kw):  # type: ignore[no-untyped-def]
@@ -100,5 +102,10 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
     assert {row["strategy"] for row in results["table"]} == {"rliac", "random", "offline"}
     assert len(results["runs"]) == 6
     assert rep.curves["offline"].constant
+    # one shared-schema results file per strategy, readable by the leaderboard
+    shared = load_results(tmp_path / "results" / "exploration-rliac.json")
+    assert shared.task == "exploration" and shared.method == "rliac" and not shared.higher_is_better
+    assert shared.metrics["auc_mean"] == pytest.approx(rep.curves["rliac"].areas().mean())
+    assert len(shared.curves["error"]["time_s"]) == len(shared.curves["error"]["mean"])
     row = next(r for r in rep.table if r["strategy"] == "random")
     assert 0.0 <= row["share_corridor"] <= 1.0
