@@ -145,7 +145,6 @@ class Segmenter:
         on_wall = np.zeros(len(cloud), dtype=bool)
         for wall in walls:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
-        on_wall &= ~on_plane
 
         # Voxels of everything not below the plane nor on a wall; seeds are the
         # voxels whose centroid rises above object_min_plane_distance_m, so that
