@@ -98,7 +98,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=2000, help="frames of the big bag")
     parser.add_argument("--size", default="320x240", help="image size WxH")
-    parser.add_argument("--render", type=int, default=100, help="distinct rendered frames")
+    parser.add_argument("--render", type=int, default=50, help="distinct rendered frames")
     parser.add_argument("--quick", action="store_true", help="400 vs 40 frames at 160x120")
     parser.add_argument("--keep", type=Path, help="work in this folder and keep it")
     args = parser.parse_args()
