@@ -117,8 +117,9 @@ class Backprojector:
         """Points and unit surface normals on a grid of every ``stride``-th pixel.
 
         Normals are cross products of the vectors to the neighbours
-        ``baseline_px`` away, on depth smoothed by a normalised 5x5 box filter
-        (Kinect noise would otherwise tilt them); sign arbitrary. Grid pixels
+        ``baseline_px`` away, on depth smoothed by a normalised box filter (5x5
+        at 640 px; Kinect noise would otherwise tilt them); sign arbitrary.
+        Positions are those of the measured depth. Grid pixels
         with an invalid neighbour or a depth jump are left out.
 
         Returns:
@@ -126,8 +127,9 @@ class Backprojector:
         """
         import cv2
 
-        weight = cv2.blur(valid.astype(np.float32), (5, 5))
-        smooth = cv2.blur(np.where(valid, depth_m, 0).astype(np.float32), (5, 5))
+        k = max(3, 2 * round(5 * depth_m.shape[1] / 1280) + 1)  # 5x5 at 640 px
+        weight = cv2.blur(valid.astype(np.float32), (k, k))
+        smooth = cv2.blur(np.where(valid, depth_m, 0).astype(np.float32), (k, k))
         smooth = np.where(valid & (weight > 0.5), smooth / np.maximum(weight, 1e-6), 0.0)
         h, w = depth_m.shape
         b = max(1, int(baseline_px))
@@ -144,7 +146,7 @@ class Backprojector:
             z = smooth[rs, cs]
             return z * ray_x[:, cs], z * ray_y[rs, :], z
 
-        cx, cy, cz = at(0, 0)
+        cz = at(0, 0)[2]
         right, left, down, up = at(0, b), at(0, -b), at(b, 0), at(-b, 0)
         dx = [r - le for r, le in zip(right, left, strict=True)]
         dy = [d - u for d, u in zip(down, up, strict=True)]
@@ -154,13 +156,19 @@ class Backprojector:
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         # no jump: neighbour vectors at most ~4x the spacing of a frontal surface
         limit = (8 * b / np.float32(self.camera.fx) * cz) ** 2
-        ok = (cz > 0) & (length > 0)
+        centre_valid = valid[b : h - b : step, b : w - b : step]
+        ok = centre_valid & (cz > 0) & (length > 0)
         ok &= dx[0] ** 2 + dx[1] ** 2 + dx[2] ** 2 < limit
         ok &= dy[0] ** 2 + dy[1] ** 2 + dy[2] ** 2 < limit
         for _, _, z in (right, left, down, up):
             ok &= z > 0
         inv = 1.0 / length[ok]
-        points = np.stack([cx[ok], cy[ok], cz[ok]], axis=1)
+        # positions from the measured depth: smoothing bends them at edges
+        raw = depth_m[b : h - b : step, b : w - b : step][ok]
+        rs, cs = np.nonzero(ok)
+        px = self._ray_x[b + cs * step] * raw
+        py = self._ray_y[b + rs * step] * raw
+        points = np.stack([px, py, raw], axis=1)
         normals = np.stack([nx[ok] * inv, ny[ok] * inv, nz[ok] * inv], axis=1)
         return points.astype(np.float32), normals.astype(np.float32)
 
