@@ -363,6 +363,35 @@ def _image_size(msg: Any) -> tuple[int, int]:
     return images.compressed_rgb_array(msg).shape[1::-1]
 
 
+#: /tf messages read to find the mounting when /tf_static lacks it (pre-tf2 bags).
+MOUNT_SEARCH_MESSAGES = 200
+
+
+def _base_to_camera(
+    reader: Any, topics: _Topics, profile: BagProfile, camera_frame: str
+) -> np.ndarray | None:
+    """``T_base_camera`` (m): from /tf_static, else from the first /tf messages.
+
+    Bags recorded before tf2 publish the fixed mounting on /tf
+    (static_transform_publisher at 10 Hz); the first sample of it is used.
+    """
+    base = normalize_frame(profile.base_frame)
+    buffer = _static_buffer(reader, topics)
+    if base in buffer.frames and buffer.can_transform(base, camera_frame):
+        return buffer.lookup(base, camera_frame, 0)
+    if topics.tf:
+        messages = reader.messages(connections=topics.tf)
+        for _, (conn, _, raw) in zip(range(MOUNT_SEARCH_MESSAGES), messages, strict=False):
+            buffer.add_message(reader.deserialize(raw, conn.msgtype))
+            latest = buffer.chain_latest_ns(base, camera_frame)
+            if base in buffer.frames and latest is not None:
+                try:
+                    return buffer.lookup(base, camera_frame, latest)
+                except TfLookupError:  # an edge of the chain starts later: read on
+                    continue
+    return None
+
+
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     """Camera, mounting and names of bag ``source`` (reads camera_info and /tf_static)."""
     source = Path(source)
@@ -371,11 +400,7 @@ def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     try:
         topics = _select(reader, profile, source)
         camera = _camera(reader, topics, profile, source)
-        static = _static_buffer(reader, topics)
-        base = normalize_frame(profile.base_frame)
-        base_to_camera = None
-        if static.can_transform(base, camera.frame_id) and base in static.frames:
-            base_to_camera = static.lookup(base, camera.frame_id, 0)
+        base_to_camera = _base_to_camera(reader, topics, profile, camera.frame_id)
         has_poses = bool(topics.tf or topics.slam_pose)
         count = sum(c.msgcount for c in topics.rgb)
         kind = "ROS 2 bag" if reader.is2 else "ROS 1 bag"

@@ -12,7 +12,7 @@ from rosbags.rosbag1 import Writer
 from scipy.spatial.transform import Rotation
 
 from rliac_data.errors import ConversionError
-from rliac_data.geometry import make_transform
+from rliac_data.geometry import invert, make_transform
 from rliac_data.reader import open_dataset
 from rliac_data.synth.formats.ensta_rosbag import _Messages
 
@@ -38,6 +38,7 @@ def craft_bag(
     with_camera_info: bool = False,
     tf_every: int = 1,
     tf_delay_ns: int = 0,
+    mount: np.ndarray | None = None,
 ) -> Path:
     """A small ROS 1 bag with openni topic names, written with rosbags."""
     from rliac_data.camera import Camera
@@ -60,7 +61,13 @@ def craft_bag(
             t = T0 + i * PERIOD
             pose = make_transform(rot_z(10.0 * i), np.array([0.1 * i, 0.0, 0.0]))
             if i % tf_every == 0:
-                tf = m.tf([("map", "camera_rgb_optical_frame", pose)], t)
+                edges = [("map", "camera_rgb_optical_frame", pose)]
+                if mount is not None:  # pre-tf2 style: the mounting repeated on /tf
+                    edges = [
+                        ("map", "base_link", pose @ invert(mount)),
+                        ("base_link", "camera_rgb_optical_frame", mount),
+                    ]
+                tf = m.tf(edges, t)
                 # the log time may lag the stamp: tf arrives after later images
                 w.write(c_tf, t + tf_delay_ns, m.serialize(tf, "tf2_msgs/msg/TFMessage"))
             channels = 1 if rgb_encoding == "mono8" else 3
@@ -120,6 +127,28 @@ def test_late_and_sparse_tf_is_waited_for_and_interpolated(tmp_path: Path) -> No
     assert [(s.name, s.reason) for s in summary.skipped] == [
         ("short/short_5", "no pose at the rgb stamp")
     ]
+
+
+def test_mounting_published_on_tf_only_is_found(tmp_path: Path) -> None:
+    from rosbags.highlevel import AnyReader
+
+    from rliac_data.tf import TfBuffer
+
+    mount = make_transform(rot_z(-90.0), np.array([0.2, 0.0, 1.0]))
+    bag = craft_bag(tmp_path / "old.bag", frames=4, mount=mount)
+    out = tmp_path / "old.mcap"
+    summary, _ = convert(bag, out)  # type: ignore[misc]
+    assert summary.frames_written == 4
+    with open_dataset(out) as ds:
+        np.testing.assert_allclose(ds[2].pose_map_camera[:3, 3], [0.2, 0, 0], atol=1e-9)
+    with AnyReader([out]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/tf_static"]
+        buffer = TfBuffer()
+        for c, _, raw in reader.messages(conns):
+            buffer.add_message(reader.deserialize(raw, c.msgtype), static=True)
+    np.testing.assert_allclose(
+        buffer.lookup("base_link", "camera_rgb_optical_frame", 0), mount, atol=1e-9
+    )
 
 
 def test_missing_topic_lists_what_the_bag_has(tmp_path: Path) -> None:
