@@ -155,7 +155,11 @@ class Renderer:
         z2 = z.reshape(h, w)
         depth_noise = self._depth_noise[dy : dy + h, dx : dx + w]
         depth_mm = self.kinect.apply(
-            z2, cos_inc.reshape(h, w), geo.no_depth[index].reshape(h, w), depth_noise
+            z2,
+            cos_inc.reshape(h, w),
+            geo.no_depth[index].reshape(h, w),
+            depth_noise,
+            self.camera.fx,
         )
         return Rendered(
             rgb=rgb8,

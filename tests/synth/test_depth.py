@@ -81,15 +81,22 @@ def test_depth_error_grows_with_z_squared() -> None:
     assert errors[3.0] == pytest.approx(float(model.sigma_m(np.float32(3.0))), rel=0.35)
 
 
-def test_holes_at_grazing_angles_and_depth_jumps() -> None:
+def test_holes_at_grazing_angles_and_in_the_projector_shadow() -> None:
     model = KinectModel()
-    depth = np.full((60, 640), 2.0, np.float32)
-    depth[:, 40:] = 3.0  # a step: the far side is shadowed (2 px at 640 px wide)
+    depth = np.full((60, 640), 3.0, np.float32)
+    depth[:, 300:400] = 1.0  # a near object in front of a wall
     cos = np.ones_like(depth)
     cos[:10] = 0.05  # a surface seen edge-on
-    mm = model.apply(depth, cos, np.zeros(depth.shape, bool), np.zeros_like(depth))
+    mm = model.apply(depth, cos, np.zeros(depth.shape, bool), np.zeros_like(depth), 525.0)
     assert (mm[:10] == 0).all()
-    assert (mm[20:, 40:42] == 0).all()  # shadow band beside the step
-    assert (mm[20:, 30:39] > 0).all() and (mm[20:, 45:] > 0).all()
-    quantised = np.unique(mm[20:, 45:])
-    assert len(quantised) == 1  # no noise given: one quantised value
+    # The projector, 7.5 cm to the right, leaves a band of f B (1/1 - 1/3) = 26 px
+    # unlit left of the object; right of it only the edge pixel is lost.
+    width = 525.0 * 0.075 * (1.0 - 1.0 / 3.0)
+    row = mm[30]
+    assert (row[300 - int(width) + 1 : 300] == 0).all()
+    assert (row[: 300 - int(width) - 2] > 0).all()
+    assert (row[300:400] > 0).all()
+    assert (row[402:] > 0).all() and row[400] == 0
+    assert len(np.unique(row[402:])) == 1  # no noise given: one quantised value
+    shadow = model.projector_shadow(depth, 525.0)
+    assert shadow[:, :300].sum(axis=1)[0] == pytest.approx(width, abs=1.5)
