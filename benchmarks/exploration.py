@@ -50,8 +50,12 @@ META_PAPER_S = (0.100, 0.150)
 RUN_TARGET_S = 20 * 60.0
 SPEEDUP_TARGET = 1.7
 
-#: The lighter ISL forest of the findings runs (see docs/exploration.md).
-LIGHT_FOREST = {"n_trees": 20, "trees_per_update": 2, "max_samples": 20000}
+#: The lighter ISL forest of the Dask and findings runs (see docs/exploration.md): on this
+#: shared 2-core machine 20 runs of the paper's forest (50 trees, 4 retrained per frame on
+#: up to 100,000 samples) do not fit in an hour.
+LIGHT_FOREST = {"n_trees": 10, "trees_per_update": 1, "max_samples": 5000}
+#: Pixels learnt per frame in the findings runs (paper 500).
+LIGHT_SAMPLES_PER_FRAME = 100
 
 
 def show(
@@ -234,7 +238,8 @@ def bench_findings(cache: Path, seeds: int, steps: int, jobs: int) -> dict[str, 
         env = pickle.load(fh)
     strategies = ["rliac", "uniform", "schmidhuber", "random"]
     specs = make_specs(strategies, runs=seeds, seed=0, learner=LearnerSpec("isl", LIGHT_FOREST),
-                       steps=steps, eval_every=5, eval_pixels=300)  # fmt: skip
+                       steps=steps, eval_every=5, eval_pixels=300,
+                       samples_per_frame=LIGHT_SAMPLES_PER_FRAME)  # fmt: skip
     t0 = time.perf_counter()
     summaries = execute(specs, folder, jobs=jobs)
     wall = time.perf_counter() - t0

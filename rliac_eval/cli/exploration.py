@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,20 @@ def _strategies(
         msg = f"unknown strategies {', '.join(unknown)}; known: {', '.join(sorted(STRATEGIES))}"
         raise click.BadParameter(msg)
     return names
+
+
+def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in value:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            msg = f"expected KEY=VALUE, but got {item!r}"
+            raise click.BadParameter(msg)
+        try:
+            out[key.strip()] = json.loads(text)
+        except json.JSONDecodeError:
+            out[key.strip()] = text
+    return out
 
 
 @main.command()
@@ -89,6 +104,20 @@ def _strategies(
     help="Image size of a generated building.",
 )
 @click.option("--learner", default="isl", show_default=True, help="Learner: isl, sgd, nb.")
+@click.option(
+    "--learner-param",
+    "learner_params",
+    multiple=True,
+    callback=_params,
+    help="Learner hyperparameter KEY=VALUE (repeatable), e.g. n_trees=10 for the ISL forest.",
+)
+@click.option(
+    "--evaluation",
+    type=click.Choice(["forward", "backward"]),
+    default="forward",
+    show_default=True,
+    help="Region error: predict the frame before training on it, or re-predict stored frames.",
+)
 @click.option("--features", default="make3d", show_default=True, help="ISL feature extractor.")
 @click.option(
     "--segmentation",
@@ -127,6 +156,8 @@ def exploration(
     frames: int,
     size: tuple[int, int],
     learner: str,
+    learner_params: dict[str, Any],
+    evaluation: str,
     features: str,
     segmentation: Path | None,
     samples_per_frame: int,
@@ -168,6 +199,8 @@ def exploration(
         frames=frames,
         size=size,
         learner=learner,
+        learner_params=learner_params,
+        evaluation=evaluation,
         features=features,
         segmentation=segmentation,
         samples_per_frame=samples_per_frame,

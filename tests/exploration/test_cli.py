@@ -18,6 +18,7 @@ def test_exploration_cli_end_to_end_resumes_and_imports_logs(tmp_path: Path) -> 
         "exploration", str(data), "--strategy", "rliac,random", "-s", "offline",
         "--runs", "2", "--steps", "12", "--out", str(out), "--learner", "sgd",
         "--samples-per-frame", "50", "--log-format", "reference", "-q",
+        "--learner-param", "alpha=0.001",
     ]  # fmt: skip
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
@@ -28,6 +29,7 @@ def test_exploration_cli_end_to_end_resumes_and_imports_logs(tmp_path: Path) -> 
     assert len(logs) == 6
     results = json.loads((out / "exploration_results.json").read_text())
     assert results["parameters"]["steps"] == 12 and len(results["runs"]) == 6
+    assert results["runs"][0]["spec"]["learner"] == {"name": "sgd", "params": {"alpha": 0.001}}
     stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.csv")}
     # a second call resumes (nothing re-run) and plots an imported reference log beside the runs
     res2 = CliRunner().invoke(main, [*args, "--import-log", str(logs[0])])
