@@ -45,7 +45,10 @@ class OdometryParams:
         floor_tolerance_m: points this close to the floor plane are floor (m).
         obstacle_min_m, obstacle_max_m: height band of obstacle points (m).
         grid_resolution_m: occupancy cell edge (m).
-        grid_stride_px: one pixel in ``stride`` x ``stride`` feeds the grid.
+        grid_stride_px: one pixel in ``stride`` x ``stride`` of the odometry
+            image feeds the grid.
+        odometry_width_px: wider images are scaled down to this width (px)
+            for odometry and the grid (area for colour, nearest for depth).
         min_obstacle_hits: points needed to mark a cell occupied.
         max_step_m, max_step_deg: largest motion a registration may find (m, deg).
         min_inlier_ratio: share of points a registration must bring onto the
@@ -60,7 +63,8 @@ class OdometryParams:
     obstacle_min_m: float = 0.1
     obstacle_max_m: float = 2.0
     grid_resolution_m: float = 0.05
-    grid_stride_px: int = 4
+    grid_stride_px: int = 2
+    odometry_width_px: int = 320
     min_obstacle_hits: int = 2
     max_step_m: float = 0.5
     max_step_deg: float = 30.0
@@ -108,7 +112,10 @@ class PoseEstimator:
     def __post_init__(self) -> None:
         import open3d as o3d
 
-        c = self.camera
+        width = min(self.camera.width, self.params.odometry_width_px)
+        height = max(1, round(self.camera.height * width / self.camera.width))
+        self._cam = self.camera if width == self.camera.width else self.camera.scaled(width, height)
+        c = self._cam
         self._o3d = o3d
         self._intrinsic = o3d.camera.PinholeCameraIntrinsic(
             c.width, c.height, c.fx, c.fy, c.cx, c.cy
@@ -133,6 +140,12 @@ class PoseEstimator:
         """
         index = self._count
         self._count += 1
+        if self._cam is not self.camera:
+            import cv2
+
+            size = self._cam.size
+            rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+            depth_mm = cv2.resize(depth_mm, size, interpolation=cv2.INTER_NEAREST)
         current = _Keyframe(self._rgbd(rgb, depth_mm), np.eye(4), depth_mm)
         if self._keyframe is None or self._previous is None:
             current.pose_map_camera = self._initial_pose(depth_mm)
@@ -233,9 +246,9 @@ class PoseEstimator:
         moved = points @ t[:3, :3].T + t[:3, 3]
         z = moved[:, 2]
         front = z > 0.1
-        uv = self.camera.project(moved[front])
+        uv = self._cam.project(moved[front])
         u, v = np.rint(uv[:, 0]).astype(np.int64), np.rint(uv[:, 1]).astype(np.int64)
-        inside = (u >= 0) & (u < self.camera.width) & (v >= 0) & (v < self.camera.height)
+        inside = (u >= 0) & (u < self._cam.width) & (v >= 0) & (v < self._cam.height)
         if not inside.any():
             return 0.0
         target = target_mm[v[inside], u[inside]].astype(np.float64) * 1e-3
@@ -274,7 +287,7 @@ class PoseEstimator:
     def _points(self, depth_mm: np.ndarray, *, stride: int) -> np.ndarray:
         """Nx3 valid points (m, optical frame) of every ``stride``-th pixel."""
         sub = depth_mm[::stride, ::stride].astype(np.float64) * 1e-3
-        cam = self.camera
+        cam = self._cam
         u = np.arange(0, cam.width, stride, dtype=np.float64)
         v = np.arange(0, cam.height, stride, dtype=np.float64)
         valid = (sub > 0) & (sub <= self.params.depth_max_m)
