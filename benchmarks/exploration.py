@@ -206,7 +206,8 @@ def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
         for name in ("environment.pkl", "environment.sha256", "pixels.npz"):
             (folder / name).write_bytes((cache / name).read_bytes())
         specs = make_specs(["random"], runs=runs, seed=1, learner=LearnerSpec("isl", LIGHT_FOREST),
-                           steps=steps, eval_pixels=300)  # fmt: skip
+                           steps=steps, eval_pixels=300,
+                           samples_per_frame=LIGHT_SAMPLES_PER_FRAME)  # fmt: skip
         with (
             LocalCluster(
                 n_workers=workers, threads_per_worker=1, dashboard_address=None
