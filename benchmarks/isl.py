@@ -14,6 +14,9 @@ Figures (issue 7):
   exact ``DecisionTreeClassifier`` fits on the same rows; prediction of a
   640x480 frame (make3d features + forest + superpixels, target <= 150 ms).
 
+Times are CPU times of this (single-threaded) process, i.e. of one core, so
+that a shared machine does not inflate them; wall times are printed beside.
+
 Run: ``.venv/bin/python benchmarks/isl.py [--quick]``.
 """
 
@@ -35,6 +38,16 @@ import numpy as np  # noqa: E402
 PAPER_UPDATE_S = 13.5
 UPDATE_TARGET_S = 1.35
 PREDICT_TARGET_S = 0.150
+
+
+def best_cpu(repeats: int, func: object) -> float:
+    """Smallest CPU time (s) of this process over ``repeats`` calls (one thread: one core)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.process_time()
+        func()  # type: ignore[operator]
+        best = min(best, time.process_time() - t0)
+    return best
 
 
 def quality(frames: int, size: tuple[int, int], seed: int) -> object:
@@ -136,9 +149,11 @@ def update_speed(quick: bool, seed: int) -> None:
         forest.add_samples(X[k * 500 : (k + 1) * 500], y[k * 500 : (k + 1) * 500])
     assert forest.n_samples_ == n
     repeats = 1 if quick else 3
-    update_s = best_of(repeats, forest.retrain)
-    report("update: 4 binned trees, 100k x 1024, one core", update_s, "s",
+    wall_s = best_of(repeats, forest.retrain)
+    update_s = best_cpu(repeats, forest.retrain)
+    report("update: 4 binned trees, 100k x 1024, CPU", update_s, "s",
            UPDATE_TARGET_S, higher_is_better=False)  # fmt: skip
+    print(f"  wall time {wall_s:.2f} s (one thread: wall exceeds CPU only on a shared machine)")
     print(
         f"  vs the paper's worst case {PAPER_UPDATE_S} s: {PAPER_UPDATE_S / update_s:.1f}x faster"
     )
@@ -147,7 +162,7 @@ def update_speed(quick: bool, seed: int) -> None:
     m = int(np.sqrt(d))
     n_exact = 1 if quick else 4
     Xd, yd = forest.dataset()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     exact_trees = []
     for _ in range(n_exact):
         rows = np.sort(rng.choice(n, size=round(0.7 * n), replace=False))
@@ -156,10 +171,10 @@ def update_speed(quick: bool, seed: int) -> None:
             min_samples_split=p["min_samples_split"], random_state=int(rng.integers(1 << 30)),
         )  # fmt: skip
         exact_trees.append(clf.fit(Xd[rows], yd[rows]))
-    exact_s = (time.perf_counter() - t0) * 4 / n_exact
+    exact_s = (time.process_time() - t0) * 4 / n_exact
     note = " (1 tree timed x 4)" if n_exact < 4 else ""
     print(
-        f"  exact sklearn DecisionTreeClassifier, 4 trees on the same data: {exact_s:.2f} s{note}; "
+        f"  exact sklearn DecisionTreeClassifier, 4 trees on the same data: {exact_s:.2f} s CPU{note}; "
         f"binned is {exact_s / update_s:.1f}x faster"
     )
 
@@ -191,7 +206,8 @@ def predict_speed(learner: object, seed: int) -> None:
         learner._cache.clear()  # type: ignore[attr-defined]  # time the features too
         learner.predict(frame)  # type: ignore[attr-defined]
 
-    report("predict one 640x480 frame (make3d)", best_of(5, run) * 1000, "ms",
+    print(f"  predict wall time {best_of(5, run) * 1000:.0f} ms")
+    report("predict one 640x480 frame (make3d), CPU", best_cpu(5, run) * 1000, "ms",
            PREDICT_TARGET_S * 1000, higher_is_better=False)  # fmt: skip
 
 
