@@ -124,7 +124,7 @@ def plot_time_allocation(
     plt = _pyplot()
     names = [n for n, rs in runs.items() if rs and any(r.region >= 0 for run in rs for r in run)]
     fig, axes = plt.subplots(
-        len(names) or 1, 1, figsize=(8, 2.2 * max(len(names), 1)), dpi=100, squeeze=False
+        len(names) or 1, 1, figsize=(9, 2.2 * max(len(names), 1)), dpi=100, squeeze=False
     )
     colours = plt.get_cmap("tab10")
     for ax, name in zip(axes[:, 0], names, strict=False):
@@ -135,9 +135,11 @@ def plot_time_allocation(
         ax.set_ylim(0, 100)
         ax.set_title(f"{name}: sliding {window_s:g} s windows", fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=7, ncol=max(1, len(areas)))
     axes[-1, 0].set_xlabel("simulated time (s)")
-    fig.tight_layout()
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.tight_layout(rect=(0.0, 0.0, 0.8, 1.0))
+    if handles:
+        fig.legend(handles, labels, loc="center right", fontsize=7)
     fig.savefig(path)
     plt.close(fig)
 
