@@ -109,3 +109,11 @@ def test_refuses_a_non_empty_folder_unless_forced(building: Any, written: Path) 
     with pytest.raises(DatasetError, match="not empty"):
         format_module("washington-v1").write(building, written, quiet=True)
     assert (written / "manifest.json").is_file()  # untouched
+
+
+def test_same_seed_gives_byte_identical_files(building: Any, written: Path, tmp_path: Path) -> None:
+    again = format_module("washington-v1").write(building, tmp_path / written.name, quiet=True)
+    files = sorted(p.relative_to(written) for p in written.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+    for rel in files:
+        assert (written / rel).read_bytes() == (again / rel).read_bytes(), rel

@@ -25,6 +25,7 @@ stamps nor pixelwise masks: the manifest keeps them for reference only.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -117,14 +118,28 @@ def bboxes_cell(per_frame: Sequence[Sequence[Box]]) -> np.ndarray:
     return cell
 
 
+#: Text of the 116-byte MAT-file header; scipy would put the current time there,
+#: which would make two runs of the same seed differ.
+MAT_HEADER = b"MATLAB 5.0 MAT-file, Platform: posix, Created by: rliac synth washington-v1"
+
+
+def mat_bytes(per_frame: Sequence[Sequence[Box]]) -> bytes:
+    """The ``<scene>.mat`` file of per-frame boxes, byte-identical from run to run."""
+    import scipy.io
+
+    buffer = io.BytesIO()
+    scipy.io.savemat(buffer, {"bboxes": bboxes_cell(per_frame)}, do_compression=True)
+    data = bytearray(buffer.getvalue())
+    data[:116] = MAT_HEADER.ljust(116, b" ")
+    return bytes(data)
+
+
 def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any) -> Path:
     """Write ``building`` as Washington RGB-D Scenes v1 into folder ``out``.
 
     Returns:
         ``out``.
     """
-    import scipy.io
-
     out = Path(out)
     plan = ScenePlan([(s.name, len(s)) for s in building.sequences])
     boxes: dict[str, list[tuple[Box, ...]]] = {scene: [] for scene in plan.scenes}
@@ -152,7 +167,7 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
         for scene, per_frame in boxes.items():
             mat = tmp / scene / f"{scene}.mat"
             mat.parent.mkdir(parents=True, exist_ok=True)
-            scipy.io.savemat(mat, {"bboxes": bboxes_cell(per_frame)}, do_compression=True)
+            mat.write_bytes(mat_bytes(per_frame))
     split = [names[n] for n in building.eval_split if n in names]
     write_manifest(
         out,
@@ -168,4 +183,13 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
     return out
 
 
-__all__ = ["FORMAT", "SCENES", "ScenePlan", "bboxes_cell", "matlab_box", "write"]
+__all__ = [
+    "FORMAT",
+    "MAT_HEADER",
+    "SCENES",
+    "ScenePlan",
+    "bboxes_cell",
+    "mat_bytes",
+    "matlab_box",
+    "write",
+]
