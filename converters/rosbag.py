@@ -780,9 +780,11 @@ class _Converter:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
         notes.append(f"/map grids: {stream.maps_seen} in the bag, {kept} kept")
         split = self.options.eval_split
+        if labels is not None:
+            notes.append("areas and ground truth from the manifest beside the bag")
         if split is None and labels is not None:
             split = labels.eval_split
-            notes.append("eval split, areas and ground truth from the manifest beside the bag")
+            notes.append("eval split from the manifest beside the bag")
         if split:
             written = set(self.written)
             missing = [n for n in split if n not in written]

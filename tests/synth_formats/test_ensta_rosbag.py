@@ -124,6 +124,18 @@ def test_raw_bag_topics_stamps_images_and_tf_match_the_manifest(tmp_path: Path) 
     np.testing.assert_allclose(info.K, b.camera.k.reshape(-1))
 
 
+def test_folder_output_holds_the_sequence_bag_and_its_eval_split(tmp_path: Path) -> None:
+    b = office()
+    bag = ensta_rosbag.write(b, tmp_path / "release", quiet=True)
+    assert bag == tmp_path / "release" / "ensta.bag"  # the office's one sequence is "ensta"
+    split = (tmp_path / "release" / "eval_split.txt").read_text().split()
+    assert split == read_manifest(bag)["eval_split"] == list(b.eval_split)
+    # one sequence: the bag's frame names are the generator's own
+    assert [f["name"] for f in read_manifest(bag)["frames"]] == [v.frame.name for v in b.views()]
+    with pytest.raises(DatasetError, match="exists"):
+        ensta_rosbag.write(b, tmp_path / "release", quiet=True)
+
+
 def test_stamps_in_time_order_and_latched_topics(tmp_path: Path) -> None:
     from rosbags.rosbag1 import Reader
 

@@ -71,6 +71,8 @@ MAP_PERIOD_NS = 2_000_000_000
 MAP_REVEAL_M = 6.0
 #: Largest |depth stamp - rgb stamp| (ns); the offset is at least 1 ms.
 MAX_DEPTH_OFFSET_NS = 8_000_000
+#: The eval split beside the bag: one frame name a line (``--eval-split`` reads it).
+EVAL_SPLIT_NAME = "eval_split.txt"
 #: hector's map -> odom correction: (x, y) in m and yaw in rad.
 MAP_TO_ODOM = (0.12, -0.05, 0.02)
 
@@ -400,7 +402,9 @@ def write(
 
     Args:
         building: a generated building (``rliac_data.synth.generate``).
-        out: the ``.bag`` file (ROS 1), or the bag folder (``ros2=True``).
+        out: the ``.bag`` file (ROS 1); a folder (any other name), which then
+            holds ``<sequence>.bag`` (``ensta.bag`` for the office) and
+            ``eval_split.txt``; or the bag folder with ``ros2=True``.
         force: replace an existing bag, manifest and ground-truth folder.
         quiet: no progress bar.
         compressed: rgb as CompressedImage (png, or jpeg with ``jpeg``) and
@@ -431,9 +435,18 @@ def write(
     if tf_type not in TF_TYPES:
         msg = f"Expected tf_type to be one of {TF_TYPES}, but got {tf_type!r}"
         raise DatasetError(msg)
+    split_file = out / EVAL_SPLIT_NAME if ros2 else out.with_name(f"{out.stem}_{EVAL_SPLIT_NAME}")
     if not ros2 and out.suffix != ".bag":
-        msg = f"{out}: a ROS 1 bag must end in .bag"
-        raise DatasetError(msg)
+        # A folder, as the release is laid out: <folder>/<sequence>.bag beside its labels.
+        if out.exists() and not out.is_dir():
+            msg = f"{out}: expected a .bag file name or a folder, but it is a file"
+            raise DatasetError(msg)
+        if not out.parent.is_dir():
+            msg = f"{out}: the folder {out.parent} does not exist"
+            raise DatasetError(msg)
+        out.mkdir(exist_ok=True)
+        split_file = out / EVAL_SPLIT_NAME
+        out = out / f"{bag_stem(building)}.bag"
     if out.exists() and not force:
         msg = f"{out} exists already; pass force=True (--force) to overwrite it"
         raise DatasetError(msg)
@@ -501,6 +514,9 @@ def write(
             shutil.rmtree(gt_tmp, ignore_errors=True)
         raise
     eval_names = _eval_names(building, records)
+    split_tmp = split_file.with_name(f".{split_file.name}.part")
+    split_tmp.write_text("".join(f"{name}\n" for name in eval_names), encoding="utf-8")
+    split_tmp.replace(split_file)
     write_manifest(
         out,
         building,
@@ -524,6 +540,18 @@ def write(
     return out
 
 
+def bag_stem(building: Any) -> str:
+    """File stem of a building's bag: its one sequence's name (``ensta``), else its name.
+
+    With one sequence the bag's frame names (``ensta/ensta_<n>``) equal the
+    generator's.
+    """
+    sequences: tuple[Any, ...] = tuple(getattr(building, "sequences", ()))
+    if len(sequences) == 1:
+        return str(getattr(sequences[0], "name", building.name))
+    return str(building.name)
+
+
 def _eval_names(building: Any, records: list[dict[str, Any]]) -> list[str]:
     """The building's eval split under the bag's frame names."""
     by_source = {r["source_name"]: r["name"] for r in records}
@@ -541,12 +569,14 @@ __all__ = [
     "CAMERA_INFO_TOPIC",
     "DEPTH_COMPRESSED_TOPIC",
     "DEPTH_TOPIC",
+    "EVAL_SPLIT_NAME",
     "MAP_TOPIC",
     "RGB_COMPRESSED_TOPIC",
     "RGB_TOPIC",
     "SLAM_POSE_TOPIC",
     "TF_STATIC_TOPIC",
     "TF_TOPIC",
+    "bag_stem",
     "depth_offsets_ns",
     "map_to_odom",
     "write",
