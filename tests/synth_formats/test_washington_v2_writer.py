@@ -79,3 +79,13 @@ def test_point_cloud_and_labels_agree(written: Path, building: Any) -> None:
         ]
     )
     np.testing.assert_array_equal(labels, expected)
+
+
+def test_same_seed_gives_byte_identical_files(building: Any, written: Path, tmp_path: Path) -> None:
+    again = format_module("washington-v2").write(
+        building, tmp_path / written.name, quiet=True, point_spacing_m=0.03
+    )
+    files = sorted(p.relative_to(written) for p in written.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+    for rel in files:
+        assert (written / rel).read_bytes() == (again / rel).read_bytes(), rel
