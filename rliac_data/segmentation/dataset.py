@@ -142,12 +142,22 @@ def _segment_frames(frames: Iterator[Frame], seg: Segmenter, source: str) -> Ite
 def _segment_chunk(
     paths: Sequence[str], names: Sequence[str], params: SegmentationParams
 ) -> list[_Segmented]:
-    """Worker: segment the frames ``names`` (one contiguous chunk), read by random access."""
+    """Worker: segment the frames ``names`` (one contiguous chunk)."""
     from rliac_data.reader import open_dataset
 
     with open_dataset(list(paths)) as ds:
-        frames = (ds.read(name, _FIELDS) for name in names)
-        return list(_segment_frames(frames, Segmenter(ds.camera, params), paths[0]))
+        return list(_segment_frames(_frames_of(ds, names), Segmenter(ds.camera, params), paths[0]))
+
+
+def _frames_of(ds: Dataset, names: Sequence[str]) -> Iterator[Frame]:
+    """The frames ``names`` (contiguous in stamp order), streamed; stops after the last."""
+    wanted = set(names)
+    left = len(wanted)
+    for frame in ds.iter_frames(fields=_FIELDS, names=wanted):
+        yield frame
+        left -= 1
+        if left == 0:
+            return
 
 
 def segment_dataset(
