@@ -15,7 +15,7 @@ from rliac_data.converters.rosbag import BagProfile, load_profile
 from scipy.spatial.transform import Rotation
 
 from rliac_data.reader import open_dataset
-from rliac_data.synth import generate
+from rliac_data.synth import RegionLayout, generate
 from rliac_data.synth.formats import ensta_rosbag
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
 from rliac_data.verify import verify
@@ -71,6 +71,11 @@ def check_against_manifest(out: Path, bag: Path, *, lossless_rgb: bool = True) -
         assert grid is not None
         assert array_digest(grid.data) == man["building"]["grid"]["data_sha256"]
         np.testing.assert_allclose(ds.camera.k, office().camera.k)
+        assert set(ds.info.areas) == set(office().areas)
+        regions = office().regions
+        assert regions is not None
+        layout = RegionLayout.from_json(ds.metadata("rliac.regions")["json"])
+        assert layout.to_json() == regions.to_json()
     report = verify(out)
     assert report.problems == [], report.problems
 

@@ -7,14 +7,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from rosbags.highlevel import AnyReader
 
+from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
+from rliac_data.frame import Box
 from rliac_data.reader import open_dataset
 from rliac_data.synth import RegionLayout, generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats import mcap as mcap_format
-from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.formats._manifest import (
+    array_digest,
+    box_from_json,
+    box_to_json,
+    camera_from_json,
+    camera_to_json,
+    read_manifest,
+)
 from rliac_data.verify import verify
 
 
@@ -61,3 +72,21 @@ def test_refuses_to_overwrite(tmp_path: Path) -> None:
         mcap_format.write(b, out, quiet=True)
     (tmp_path / "other").mkdir()
     mcap_format.write(b, tmp_path / "other" / "room.mcap", quiet=True, force=True)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.floats(-1e4, 1e4),
+    st.floats(-1e4, 1e4),
+    st.floats(0.001, 1e3),
+    st.floats(0.001, 1e3),
+    st.text(max_size=12),
+    st.text(max_size=12),
+)
+def test_manifest_box_and_camera_json_roundtrip(
+    x: float, y: float, w: float, h: float, label: str, instance: str
+) -> None:
+    box = Box(x, y, x + w, y + h, label=label, instance=instance, score=0.5)
+    assert box_from_json(json.loads(json.dumps(box_to_json(box)))) == box
+    cam = Camera(width=int(w) + 1, height=int(h) + 1, fx=w, fy=h, cx=x, cy=y)
+    assert camera_from_json(json.loads(json.dumps(camera_to_json(cam)))) == cam
