@@ -18,6 +18,7 @@ from rliac_data.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.verify import verify
 
 
 @pytest.fixture(scope="module")
@@ -41,6 +42,7 @@ def test_frames_equal_the_manifest(building: Any, tmp_path: Path, normalised: bo
     assert found.name == "ciptadi" and "8 RGB frames, 8 GT masks" in found.description
     summary, _ = run_conversion(src, tmp_path / "c.mcap")
     assert summary.frames_written == 8
+    assert verify(tmp_path / "c.mcap").problems == []
     assert ("depth is 8-bit normalised: stored as not metric" in summary.notes) is normalised
     manifest = read_manifest(src)
     with open_dataset(tmp_path / "c.mcap") as ds:

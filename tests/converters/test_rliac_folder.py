@@ -31,6 +31,7 @@ from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.verify import verify
 
 # -- region_map.dat / input_region_map.dat ------------------------------------------
 
@@ -164,6 +165,7 @@ def test_frames_segmentation_and_regions_equal_the_manifest(
     assert found.name == "rliac-folder" and "40 frames, 40 _GT masks" in found.description
     summary, _ = run_conversion(source, tmp_path / "r.mcap")
     assert summary.frames_written == 40 and not summary.skipped
+    assert verify(tmp_path / "r.mcap").problems == []
     manifest = read_manifest(source)
     with open_dataset(tmp_path / "r.mcap") as ds:
         assert ds.info.source_format == "rliac-folder" and ds.info.poses == "none"

@@ -24,6 +24,7 @@ from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
 from rliac_data.synth.formats.washington_v1 import bboxes_cell
+from rliac_data.verify import verify
 
 
 def profile_for(camera: Any, path: Path) -> Path:
@@ -63,6 +64,7 @@ def test_frames_equal_the_manifest(source: Path, tmp_path: Path) -> None:
     out = tmp_path / "v1.mcap"
     summary, _ = run_conversion(source, out, source_format="washington")
     assert summary.frames_written == 40 and not summary.skipped
+    assert verify(out).problems == []
     manifest = read_manifest(source)
     with open_dataset(out) as ds:
         assert ds.info.source_format == "washington-v1"

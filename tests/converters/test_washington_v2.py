@@ -22,6 +22,7 @@ from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
 from rliac_data.synth.formats.washington_v2 import pose_line
+from rliac_data.verify import verify
 
 
 def profile_for(camera: Any, path: Path) -> Path:
@@ -73,6 +74,7 @@ def test_auto_detects_v2(source: Path) -> None:
 def test_images_and_poses_equal_the_manifest(source: Path, converted: tuple[Path, Any]) -> None:
     out, summary = converted
     assert summary.frames_written == 24 and not summary.skipped
+    assert verify(out).problems == []
     manifest = read_manifest(source)
     with open_dataset(out) as ds:
         assert ds.info.source_format == "washington-v2" and ds.info.poses == "measured"
