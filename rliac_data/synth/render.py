@@ -105,7 +105,7 @@ class Renderer:
         shade = np.where(geometry.emissive[part], 1.0, shade)
         self._tri_light = (lighting.gain[room] * shade[:, None]).astype(np.float32)
         self._tri_plain = (geometry.color[part] * self._tri_light).astype(np.float32)
-        self._tri_textured = geometry.textured(np.arange(len(part)))
+        self._tri_textured = geometry.tri_textured
 
     def cast(self, pose_map_camera: np.ndarray) -> dict[str, np.ndarray]:
         """Raw ray results (flat arrays) for the camera at ``pose_map_camera``."""
@@ -126,22 +126,22 @@ class Renderer:
         h, w = self.camera.height, self.camera.width
         hit = self.cast(pose_map_camera)
         t = hit["t_hit"]
+        # Ray misses carry INVALID_ID: mode="clip" maps them to the tables' last ("miss") entry.
         gid = hit["geometry_ids"]
-        miss = gid >= geo.miss_index
-        index = np.where(miss, geo.miss_index, gid).astype(np.intp)
-        prim = np.where(miss, 0, hit["primitive_ids"]).astype(np.intp)
-        tri = geo.tri_offset[index] + prim
-        z = np.where(miss, np.float32(0.0), t)
+        tri = np.take(geo.tri_offset, gid, mode="clip") + hit["primitive_ids"]
+        z = np.where(np.isfinite(t), t, np.float32(0.0))
         dirs = self._dirs_world
         cos_inc = np.abs(np.einsum("ij,ij->i", hit["primitive_normals"], dirs)) * self._inv_norm
 
-        color = self._tri_plain[tri]
-        textured = np.flatnonzero(self._tri_textured[tri])
+        color = np.take(self._tri_plain, tri, axis=0, mode="clip")
+        textured = np.flatnonzero(np.take(self._tri_textured, tri, mode="clip"))
         if textured.size:
-            sub = tri[textured]
-            pts = z[textured, None] * dirs[textured]
+            sub = np.take(tri, textured)
+            pts = np.take(dirs, textured, axis=0)
+            pts *= np.take(z, textured)[:, None]
             pts += pose_map_camera[:3, 3].astype(np.float32)
-            color[textured] = geo.texel(pts, sub) * self._tri_light[sub]
+            light = np.take(self._tri_light, sub, axis=0, mode="clip")
+            color[textured] = geo.texel(pts, sub) * light
         fill = (np.float32(0.75) + np.float32(0.35) * cos_inc) * self._vignette
         oy, ox, dy, dx = rng.integers(0, _NOISE_PAD, 4)
         color *= fill[:, None]
@@ -150,14 +150,14 @@ class Renderer:
         np.clip(rgb, 0.0, 255.0, out=rgb)
         rgb8 = rgb.astype(np.uint8)
 
-        semantic = geo.semantic[index].reshape(h, w)
-        instance = geo.instance[index].reshape(h, w)
+        semantic = np.take(geo.semantic, gid, mode="clip").reshape(h, w)
+        instance = np.take(geo.instance, gid, mode="clip").reshape(h, w)
         z2 = z.reshape(h, w)
         depth_noise = self._depth_noise[dy : dy + h, dx : dx + w]
         depth_mm = self.kinect.apply(
             z2,
             cos_inc.reshape(h, w),
-            geo.no_depth[index].reshape(h, w),
+            np.take(geo.no_depth, gid, mode="clip").reshape(h, w),
             depth_noise,
             self.camera.fx,
         )

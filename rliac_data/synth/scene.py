@@ -229,6 +229,11 @@ class SceneGeometry:
         ).astype(np.uint8)
         rng = np.random.default_rng([*noise_seed, 7])
         self.atlas, self.tile_of_part, self.inv_span = self._atlas(rng)
+        # Per-triangle copies for one-gather lookups when rendering.
+        t = self.TILE
+        self.tri_textured = self.tile_of_part[self.tri_part] >= 0
+        self.tri_texel_scale = (self.inv_span[self.tri_part] * np.float32(t)).astype(np.float32)
+        self.tri_tile_base = np.maximum(self.tile_of_part[self.tri_part], 0) * (t * t)
 
     def _atlas(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         from scipy.ndimage import gaussian_filter
@@ -290,23 +295,23 @@ class SceneGeometry:
 
     def textured(self, tri: np.ndarray) -> np.ndarray:
         """Boolean mask of the global triangles ``tri`` whose part has a texture."""
-        return self.tile_of_part[self.tri_part[tri]] >= 0
+        return np.take(self.tri_textured, tri, mode="clip")
 
     def texel(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
         """Albedo (Nx3 float32) of textured triangles ``tri`` at ``points`` (Nx3, m)."""
-        part = self.tri_part[tri]
-        axis = self.tri_axis[tri]
-        k = self.inv_span[part] * np.float32(self.TILE)
+        axis = np.take(self.tri_axis, tri, mode="clip")
+        k = np.take(self.tri_texel_scale, tri, mode="clip")
         a = np.where(axis == 0, points[:, 1], points[:, 0]) * k
         b = np.where(axis == 2, points[:, 1], points[:, 2]) * k
         t = self.TILE
         u = np.floor(a).astype(np.int64) & (t - 1)
         v = np.floor(b).astype(np.int64) & (t - 1)
-        return self.atlas[self.tile_of_part[part] * (t * t) + v * t + u]
+        flat = np.take(self.tri_tile_base, tri, mode="clip") + v * t + u
+        return np.take(self.atlas, flat, axis=0, mode="clip")
 
     def albedo(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
         """Albedo (Nx3 float32, linear 0..1) of global triangles ``tri`` at ``points`` (m)."""
-        color = self.color[self.tri_part[tri]]
+        color = np.take(self.color, np.take(self.tri_part, tri, mode="clip"), axis=0)
         sel = np.flatnonzero(self.textured(tri))
         if sel.size:
             color[sel] = self.texel(points[sel], tri[sel])
