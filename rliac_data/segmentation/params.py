@@ -43,8 +43,11 @@ class SegmentationParams:
             whose centroid is higher above the plane seed candidates. A
             candidate that never rises above ``plane_threshold_m`` (it stays in
             the plane's inlier band) is rejected (``too_close_to_plane``).
-        plane_cos_threshold: minimum |cos| between a plane normal and the
-            expected up direction (first frame) or the previous plane (tracking).
+        plane_cos_threshold: minimum cos between a plane normal and the
+            previous plane's (tracking, re-detection).
+        up_cos_threshold: minimum cos between the first plane's normal and the
+            expected up direction; looser for hand-held cameras that look down
+            at a table by up to 45 degrees without a pose.
         wall_threshold_m: RANSAC inlier distance of walls.
         wall_min_diagonal_m: minimum diagonal of a wall's inlier extent, in the
             wall plane.
@@ -89,6 +92,7 @@ class SegmentationParams:
     object_max_plane_distance_m: float = 2.0
     object_min_plane_distance_m: float = 0.05
     plane_cos_threshold: float = 0.9
+    up_cos_threshold: float = 0.9
     wall_threshold_m: float = 0.1
     wall_min_diagonal_m: float = 1.5
     wall_angle_tolerance_rad: float = 0.05
@@ -148,9 +152,11 @@ class SegmentationParams:
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 msg = f"Expected segmentation parameter `{name}` >= 0, but got {value!r}"
                 raise SegmentationError(msg)
-        if not 0.0 < self.plane_cos_threshold <= 1.0:
-            msg = f"Expected plane_cos_threshold in (0, 1], but got {self.plane_cos_threshold!r}"
-            raise SegmentationError(msg)
+        for name in ("plane_cos_threshold", "up_cos_threshold"):
+            value = getattr(self, name)
+            if not 0.0 < value <= 1.0:
+                msg = f"Expected {name} in (0, 1], but got {value!r}"
+                raise SegmentationError(msg)
         if self.object_min_size_m >= self.object_max_size_m:
             msg = (
                 "Expected object_min_size_m < object_max_size_m, but got "

@@ -106,15 +106,17 @@ def refine_plane(plane: Plane, points: np.ndarray, threshold_m: float, rounds: i
 class PlaneTracker:
     """Finds the major plane of each frame, keeping the plane of the sequence.
 
-    A frame first tries the previous plane: it is refined on the frame's
-    points and kept when it still has enough inliers and its normal stayed
-    within ``plane_cos_threshold`` of the previous one. Otherwise (or on the
-    first frame) the largest RANSAC planes are tried in turn, and the first
-    whose normal is within the threshold of the reference direction (the
-    previous normal if there is one, else the expected up direction) and that
-    has enough inliers becomes the major plane (``major_plane = "largest"``);
-    with ``"highest"`` the accepted plane nearest the camera is taken. Walls are perpendicular to
-    both references, so the tracker never jumps to a wall.
+    A frame first tries the previous plane: it is kept when the surfaces
+    parallel to it still give enough inliers, refined on them, and its normal
+    stayed within ``plane_cos_threshold`` of the previous one. Otherwise it is
+    re-detected on those parallel surfaces, then, as on the first frame, the
+    largest RANSAC planes are tried in turn: the first whose normal is within
+    the threshold of the reference direction (the previous normal, or the
+    expected up direction with ``up_cos_threshold`` on the first frame) and
+    that has enough inliers becomes the major plane (``major_plane =
+    "largest"``); with ``"highest"`` the parallel surface nearest the camera
+    is taken. Walls are perpendicular to both references, so the tracker never
+    jumps to a wall.
     """
 
     def __init__(self, params: SegmentationParams) -> None:
@@ -149,6 +151,7 @@ class PlaneTracker:
         """
         warnings: list[str] = []
         previous = self.plane_
+        cos_track = self.params.plane_cos_threshold
         if previous is not None:
             tracked = self._track(previous, sample, points, min_points, surface)
             if tracked is not None:
@@ -156,19 +159,20 @@ class PlaneTracker:
                     # the camera may have moved so that a higher surface (the
                     # table above a chair seat) is in view again
                     tracked = self._highest_parallel(
-                        tracked, surface, min_points, previous.normal_array
+                        tracked, surface, min_points, previous.normal_array, cos_track
                     )
                 self.plane_ = tracked
                 return tracked, warnings
             warnings.append(WARN_PLANE_LOST)
-            reference = previous.normal_array
+            reference, cos_min = previous.normal_array, cos_track
             found = None if surface is None else self._redetect(reference, min_points, surface)
             if found is not None:
                 self.plane_ = found
                 return found, warnings
         else:
             reference = np.asarray(up_camera, dtype=np.float64)
-        found = self._detect(sample, points, min_points, reference, surface)
+            cos_min = self.params.up_cos_threshold
+        found = self._detect(sample, points, min_points, reference, surface, cos_min)
         if found is None:
             warnings.append(WARN_NO_PLANE)
             return None, warnings
@@ -195,7 +199,9 @@ class PlaneTracker:
             tracked = refine_plane(previous, sample, p.plane_threshold_m)
             return (
                 tracked
-                if self._accept(tracked, previous.normal_array, points, min_points)
+                if self._accept(
+                    tracked, previous.normal_array, points, min_points, p.plane_cos_threshold
+                )
                 else None
             )
         grid_points, normals, weight = surface
@@ -236,13 +242,20 @@ class PlaneTracker:
         if self._support(plane, pts, weight) < max(min_points, 3):
             return None
         if p.major_plane == "highest":
-            plane = self._highest_parallel(plane, surface, min_points, reference)
+            plane = self._highest_parallel(
+                plane, surface, min_points, reference, p.plane_cos_threshold
+            )
         return plane
 
     def _accept(
-        self, plane: Plane, reference: np.ndarray, points: np.ndarray, min_points: int
+        self,
+        plane: Plane,
+        reference: np.ndarray,
+        points: np.ndarray,
+        min_points: int,
+        cos_min: float,
     ) -> bool:
-        if plane.cos_to(reference) < self.params.plane_cos_threshold:
+        if plane.cos_to(reference) < cos_min:
             return False
         inliers = int(
             np.count_nonzero(np.abs(plane.heights(points)) < self.params.plane_threshold_m)
@@ -256,6 +269,7 @@ class PlaneTracker:
         min_points: int,
         reference: np.ndarray,
         surface: tuple[np.ndarray, np.ndarray, int] | None,
+        cos_min: float,
     ) -> Plane | None:
         p = self.params
         remaining = sample
@@ -267,9 +281,9 @@ class PlaneTracker:
                 return None
             plane, inliers = found
             refined = refine_plane(plane, remaining, p.plane_threshold_m)
-            if self._accept(refined, reference, points, min_points):
+            if self._accept(refined, reference, points, min_points, cos_min):
                 if p.major_plane == "highest" and surface is not None:
-                    return self._highest_parallel(refined, surface, min_points, reference)
+                    return self._highest_parallel(refined, surface, min_points, reference, cos_min)
                 return refined
             remaining = np.delete(remaining, inliers, axis=0)
         return None
@@ -280,6 +294,7 @@ class PlaneTracker:
         surface: tuple[np.ndarray, np.ndarray, int],
         min_points: int,
         reference: np.ndarray,
+        cos_min: float,
     ) -> Plane:
         """The horizontal surface above ``base`` nearest the camera (``base`` if none).
 
@@ -311,7 +326,7 @@ class PlaneTracker:
                 plane.offset_m < best.offset_m
                 and support >= min_points
                 and plane.cos_to(base.normal_array) >= parallel
-                and plane.cos_to(reference) >= p.plane_cos_threshold
+                and plane.cos_to(reference) >= cos_min
             ):
                 best = plane
         return best

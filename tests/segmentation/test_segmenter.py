@@ -298,3 +298,14 @@ def test_never_crashes_and_the_mask_is_always_valid(
     for c in result.candidates:
         assert c.kept == (c.rejected_by is None)
         assert c.box.label == (LABEL_OBJECT if c.kept else c.rejected_by)
+
+
+def test_tabletop_first_plane_without_a_pose_within_45_degrees() -> None:
+    table = Scene(height_m=0.6, tilt_deg=38.0, boxes=((-0.1, 0.7, 0.0, 0.05, 0.8, 0.15),))
+    depth, _ = table.render(CAMERA)
+    tabletop = SegmentationParams.profile("tabletop")
+    result = segment(depth, CAMERA, tabletop)  # no up direction given: the level default
+    assert result.plane_camera is not None
+    assert np.allclose(result.plane_camera[:3], table.floor_plane_camera()[:3], atol=0.01)
+    strict = dataclasses.replace(tabletop, up_cos_threshold=0.9)
+    assert segment(depth, CAMERA, strict).plane_camera is None
