@@ -45,6 +45,8 @@ START_NS = 1_500_000_000 * 10**9
 FRAME_PERIOD_NS = 200_000_000
 #: Pause between two sequences (ns).
 SEQUENCE_GAP_NS = 10 * 10**9
+#: Largest point cloud :meth:`SyntheticBuilding.scene_points` builds.
+MAX_SCENE_POINTS = 20_000_000
 #: Fewest object pixels for a ground-truth box, at 640x480 (scaled with the image area).
 MIN_BOX_PIXELS_640 = 50
 
@@ -419,9 +421,11 @@ class SyntheticBuilding:
         plan = self.layout.plan
         rect = plan.rooms[seq.spec.room].rect if seq.spec.room >= 0 else plan.bounds
         clip = Rect(rect.x0 - 0.15, rect.y0 - 0.15, rect.x1 + 0.15, rect.y1 + 0.15)
+        if spacing_m <= 0:
+            msg = f"Expected a positive point spacing, but got {spacing_m} m"
+            raise DatasetError(msg)
         rng = np.random.default_rng(self._seed_list(5, seq.number))
-        pts_all: list[np.ndarray] = []
-        tri_all: list[np.ndarray] = []
+        meshes: list[tuple[int, np.ndarray, np.ndarray]] = []
         for i, part in enumerate(self.geometry.parts):
             lo, hi = part.vertices.min(0), part.vertices.max(0)
             if lo[0] >= clip.x1 or hi[0] <= clip.x0 or lo[1] >= clip.y1 or hi[1] <= clip.y0:
@@ -433,7 +437,19 @@ class SyntheticBuilding:
                 lo2 = np.maximum(lo, [clip.x0, clip.y0, -np.inf])
                 hi2 = np.minimum(hi, [clip.x1, clip.y1, np.inf])
                 verts, tris = box_mesh(lo2, hi2)
-            p, which = _sample_triangles(rng, verts.astype(np.float64), tris, spacing_m)
+            meshes.append((i, verts.astype(np.float64), tris))
+        area = sum(float(_areas(v, t).sum()) for _, v, t in meshes)
+        if area / spacing_m**2 > MAX_SCENE_POINTS:
+            msg = (
+                f"Sequence {seq.name} of {self.building} would give {area / spacing_m**2:.3g} "
+                f"points at {spacing_m} m spacing (at most {MAX_SCENE_POINTS:.0e}); "
+                f"expected a spacing of at least {np.sqrt(area / MAX_SCENE_POINTS):.3f} m"
+            )
+            raise DatasetError(msg)
+        pts_all: list[np.ndarray] = []
+        tri_all: list[np.ndarray] = []
+        for i, verts, tris in meshes:
+            p, which = _sample_triangles(rng, verts, tris, spacing_m)
             # Clipped boxes keep the triangle order of box_mesh, so ids still map.
             pts_all.append(p)
             tri_all.append(self.geometry.tri_offset[i] + which)
@@ -450,12 +466,16 @@ def _touch(a: Rect, b: Rect) -> bool:
     return a.x0 <= b.x1 + eps and b.x0 <= a.x1 + eps and a.y0 <= b.y1 + eps and b.y0 <= a.y1 + eps
 
 
+def _areas(verts: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
+    return np.asarray(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1))
+
+
 def _sample_triangles(
     rng: np.random.Generator, verts: np.ndarray, tris: np.ndarray, spacing_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
     a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
-    cross = np.cross(b - a, c - a)
-    area = 0.5 * np.linalg.norm(cross, axis=1)
+    area = _areas(verts, tris)
     total = float(area.sum())
     n = max(1, round(total / spacing_m**2))
     pick = rng.choice(len(tris), size=n, p=area / total)

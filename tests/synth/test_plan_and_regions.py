@@ -137,3 +137,12 @@ def test_scene_points_of_a_room(room: SyntheticBuilding) -> None:
             hi = np.array(o.center_m) + np.array(o.size_m) / 2 + 1e-4
             assert ((p >= lo) & (p <= hi)).all()
     assert len(pts) == len(room.scene_points("desk_1", spacing_m=0.03)[0])
+
+
+def test_scene_points_refuse_a_cloud_too_large(office: SyntheticBuilding) -> None:
+    from rliac_data.errors import DatasetError
+
+    with pytest.raises(DatasetError, match="expected a spacing of at least"):
+        office.scene_points("ensta", spacing_m=0.005)
+    pts, _, labels = office.scene_points("ensta", spacing_m=0.2)
+    assert len(pts) > 10_000 and (labels > 0).any()
