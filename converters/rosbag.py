@@ -190,11 +190,22 @@ def _bag_error(source: Path, err: BaseException) -> ConversionError:
 
 
 def _reader_errors() -> tuple[type[BaseException], ...]:
+    """What a damaged bag raises: rosbags' errors, and decompressors' / sqlite's on garbage."""
+    import sqlite3
+
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
 
-    return (AnyReaderError, Reader1Error, Reader2Error, OSError, EOFError, struct.error)
+    return (
+        AnyReaderError,
+        Reader1Error,
+        Reader2Error,
+        OSError,  # bz2 on corrupt data
+        EOFError,
+        struct.error,
+        sqlite3.DatabaseError,
+    )
 
 
 def open_bag(source: Path) -> Any:
@@ -674,6 +685,12 @@ class _Converter:
         reader = open_bag(self.source)
         try:
             return self._run(reader)
+        except OSError as err:
+            if err.errno is not None:  # the system's (disk full, permissions), not the bag's
+                where = err.filename or self.source
+                msg = f"{where}: {err.strerror or err} while converting {self.source}"
+                raise ConversionError(msg) from err
+            raise _bag_error(self.source, err) from err
         except _reader_errors() as err:
             raise _bag_error(self.source, err) from err
         finally:

@@ -263,3 +263,16 @@ def test_empty_or_unknown_source(tmp_path: Path) -> None:
     (tmp_path / "notes.txt").write_text("hello")
     with pytest.raises(ConversionError, match="--from"):
         recognise(tmp_path / "notes.txt")
+
+
+def test_corrupt_ros2_bag_says_how_to_reindex(tmp_path: Path) -> None:
+    from rliac_data.synth import generate
+    from rliac_data.synth.formats import ensta_rosbag
+
+    building = generate("office", frames=20, seed=0, size=(32, 24))
+    bag = ensta_rosbag.write(building, tmp_path / "r2", ros2=True, quiet=True)
+    db = bag / "r2.db3"
+    db.write_bytes(db.read_bytes()[: db.stat().st_size // 3])
+    with pytest.raises(ConversionError, match=r"cannot read the bag .*ros2 bag reindex r2"):
+        convert(bag, tmp_path / "o.mcap")
+    assert not (tmp_path / "o.mcap").exists()

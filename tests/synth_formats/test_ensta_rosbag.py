@@ -174,6 +174,8 @@ def test_compressed_png_and_compressed_depth_are_lossless(tmp_path: Path) -> Non
 def test_ros2_bag_folder(tmp_path: Path) -> None:
     out = ensta_rosbag.write(office(), tmp_path / "office2", quiet=True, ros2=True)
     assert (out / "metadata.yaml").is_file() and (out / "manifest.json").is_file()
+    assert (out / "office2.db3").is_file()  # named as ros2 bag record names it
+    assert "- office2.db3\n" in (out / "metadata.yaml").read_text()
     msgs = read_bag(out)
     man = read_manifest(out)
     info = msgs["/camera/rgb/camera_info"][0][2]

@@ -496,6 +496,7 @@ def write(
         finally:
             sink.close()
         if ros2:
+            _name_storage_after_folder(tmp, out.name)
             if out.exists():
                 shutil.rmtree(out)
             os.replace(tmp, out)
@@ -538,6 +539,21 @@ def write(
     )
     assert manifest_path(out).exists()
     return out
+
+
+def _name_storage_after_folder(folder: Path, name: str) -> None:
+    """Rename a rosbag2 folder's storage file to ``<name>.<ext>`` (as ``ros2 bag record``).
+
+    rosbags names it after the (temporary) folder; metadata.yaml lists it by
+    its relative name, so both change together.
+    """
+    meta = folder / "metadata.yaml"
+    text = meta.read_text(encoding="utf-8")
+    for storage in sorted(folder.glob(f"{folder.name}.*")):
+        target = folder / f"{name}{storage.suffix}"
+        storage.rename(target)
+        text = text.replace(f"- {storage.name}\n", f"- {target.name}\n")
+    meta.write_text(text, encoding="utf-8")
 
 
 def bag_stem(building: Any) -> str:
