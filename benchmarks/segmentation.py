@@ -63,7 +63,12 @@ class Tally:
 
 
 def evaluate(
-    building: str, profile: str, support: str, frames: int, size: tuple[int, int]
+    building: str,
+    profile: str,
+    support: str,
+    frames: int,
+    size: tuple[int, int],
+    use_pose: bool = True,
 ) -> Tally:
     """Segment ``frames`` evenly spaced frames of ``building`` and count against ground truth."""
     import open3d  # noqa: F401  (imported before the first timed call)
@@ -87,7 +92,7 @@ def evaluate(
             view = seq.view(int(index))
             frame = view.frame
             assert frame.pose_map_camera is not None and frame.gt_saliency is not None
-            up = up_from_pose(frame.pose_map_camera)
+            up = up_from_pose(frame.pose_map_camera) if use_pose else None
             # CPU time of this process: with one thread it is the one-core cost,
             # and unlike wall time it does not grow when other jobs share the cores.
             start = time.process_time()
@@ -130,13 +135,22 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=50, help="frames a building (default 50)")
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
+    parser.add_argument(
+        "--no-pose",
+        action="store_true",
+        help="do not give the up direction from the pose (as for Washington scenes)",
+    )
     args = parser.parse_args()
     frames = 15 if args.quick else args.frames
     size = (args.width, args.height)
-    print(f"depth segmentation, {frames} frames a building at {size[0]}x{size[1]}, one thread")
+    pose = "without" if args.no_pose else "with"
+    print(
+        f"depth segmentation, {frames} frames a building at {size[0]}x{size[1]}, one thread,"
+        f" {pose} the up direction from the pose"
+    )
     all_times: list[float] = []
     for building, profile, support in CASES:
-        t = evaluate(building, profile, support, frames, size)
+        t = evaluate(building, profile, support, frames, size, use_pose=not args.no_pose)
         all_times += t.times_ms
         plane = float(np.mean(t.plane_errors_m)) if t.plane_errors_m else float("nan")
         worst = float(np.max(t.plane_errors_m)) if t.plane_errors_m else float("nan")
