@@ -31,6 +31,7 @@ def test_images_masks_and_manifest(written: tuple[Any, Path]) -> None:
     assert names[:3] == ["img000.png", "img000_GT.png", "img000_depth.png"]
     assert len(names) == 120
     truth = {v.frame.name: v.frame for v in building.views()}
+    hits, salient = [], []
     for k, rec in enumerate(manifest["frames"]):
         assert rec["files"]["rgb"] == f"image_data/img{k:03d}.png"
         rgb = cv2.imread(str(out / rec["files"]["rgb"]))[:, :, ::-1]
@@ -41,8 +42,25 @@ def test_images_masks_and_manifest(written: tuple[Any, Path]) -> None:
         assert array_digest(seg) == rec["segmentation_sha256"]
         gt = truth[rec["name"]].gt_saliency
         assert set(np.unique(seg).tolist()) <= {0, 75, 125, 255}
+        hits.append(int(((seg == 255) & (gt == 255)).sum()))
+        salient.append(int((seg == 255).sum()))
+    # Depth segmentation, not a copy of the ground truth: mostly on true objects.
+    assert manifest["segmentation"] == "depth"
+    assert sum(salient) > 0 and sum(hits) / sum(salient) > 0.6
+
+
+def test_gt_mode_re_encodes_the_ground_truth(tmp_path: Path) -> None:
+    building = generate("room", frames=6, seed=0, size=(160, 120))
+    out = format_module("rliac-folder").write(
+        building, tmp_path / "d", quiet=True, segmentation="gt"
+    )
+    truth = {v.frame.name: v.frame for v in building.views()}
+    for rec in read_manifest(out)["frames"]:
+        seg = cv2.imread(str(out / rec["files"]["segmentation"]), cv2.IMREAD_UNCHANGED)
+        gt = truth[rec["name"]].gt_saliency
         np.testing.assert_array_equal(seg == 255, gt == 255)
         np.testing.assert_array_equal(seg == 125, gt == 128)
+        np.testing.assert_array_equal(seg == 0, (gt != 255) & (gt != 128))
 
 
 def test_region_files_follow_the_building_layout(written: tuple[Any, Path]) -> None:

@@ -10,10 +10,14 @@ Layout, as the reference C++ program reads it (PAPER.md section 6)::
     OUT/rliac_frames.txt               frame names, stamps, eval flags (ours)
     OUT/manifest.json
 
-The ``_GT`` masks are the generator's ground truth in the reference encoding
-(salient 255 -> 255, not salient 0 -> 0, ignore 128 -> 125 undetermined),
-not the output of depth segmentation: they are what a perfect segmentation
-would give, and cost nothing to compute. Regions are the building's region
+The ``_GT`` masks are what the reference program pre-computes: the depth
+segmentation of :mod:`rliac_data.segmentation` (the building's profile,
+``floor`` or ``tabletop``; the plane tracked along each sequence, the
+camera's up direction from its pose), in the reference encoding 0 / 75 /
+125 / 255. With ``segmentation="gt"`` they are instead the generator's
+ground truth in that encoding (salient 255 -> 255, not salient 0 -> 0,
+ignore 128 -> 125 undetermined): what a perfect segmentation would give, at
+no cost. Regions are the building's region
 layout (renumbered 0..N-1 in sorted id order), move costs the centroid
 distance over 0.5 m/s; a building without a layout gets one region per
 sequence, in a row. ``rliac_frames.txt`` is ignored by the reference program
@@ -27,6 +31,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from rliac_data.errors import DatasetError
 from rliac_data.export import (
     IMAGE_DIR,
     atomic_folder,
@@ -41,13 +46,34 @@ from rliac_data.synth.formats._manifest import array_digest, frame_record, write
 FORMAT = "rliac-folder"
 
 
-def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any) -> Path:
+def write(
+    building: Any,
+    out: Path,
+    *,
+    force: bool = False,
+    quiet: bool = False,
+    segmentation: str = "depth",
+    **_: Any,
+) -> Path:
     """Write ``building`` in the reference folder layout into folder ``out``.
+
+    Args:
+        building: the generated building.
+        out: output folder.
+        force: replace an existing non-empty folder.
+        quiet: no progress bar.
+        segmentation: ``depth`` (depth segmentation, as the reference
+            program computes it) or ``gt`` (the ground truth re-encoded) for
+            the ``imgNNN_GT.png`` masks.
 
     Returns:
         ``out``.
     """
+    if segmentation not in ("depth", "gt"):
+        msg = f"Expected segmentation to be 'depth' or 'gt', but got {segmentation!r}"
+        raise DatasetError(msg)
     out = Path(out)
+    segment = _depth_segmenter(building) if segmentation == "depth" else None
     layout = None if building.regions is None else json.loads(building.regions.to_json())
     index = {r: k for k, r in enumerate(region_ids(layout))} if layout is not None else {}
     records = []
@@ -57,7 +83,12 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
         views = progress(building.views(), total=building.frame_count, desc=FORMAT, quiet=quiet)
         for number, view in enumerate(views):
             frame = view.frame
-            seg = None if frame.gt_saliency is None else segmentation_from_gt(frame.gt_saliency)
+            if segment is not None:
+                seg = segment(view)
+            elif frame.gt_saliency is not None:
+                seg = segmentation_from_gt(frame.gt_saliency)
+            else:
+                seg = None
             stem = image_stem(number)
             if layout is not None:
                 region = index[int(layout["frame_region"][frame.name])]
@@ -88,8 +119,26 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
         frames=records,
         force=True,
         region_index={str(k): v for k, v in index.items()},
+        segmentation=segmentation,
     )
     return out
+
+
+def _depth_segmenter(building: Any) -> Any:
+    """A function view -> segmentation mask, tracking the plane along each sequence."""
+    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+
+    segmenter = Segmenter(building.camera, SegmentationParams.profile(building.profile))
+    current: list[str] = []
+
+    def segment(view: Any) -> Any:
+        if current != [view.sequence]:
+            segmenter.reset()
+            current[:] = [view.sequence]
+        up = up_from_pose(view.frame.pose_map_camera)
+        return segmenter(view.frame.depth_mm, up_camera=up).mask
+
+    return segment
 
 
 __all__ = ["FORMAT", "write"]
