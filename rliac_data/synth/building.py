@@ -324,7 +324,10 @@ class SyntheticBuilding:
     def _render(self, seq: SyntheticSequence, index: int) -> SyntheticView:
         rng = np.random.default_rng(self._seed_list(2, seq.number, index))
         pose = seq.poses[index]
-        out = self.renderer.render(pose, rng)
+        # Auto-exposure drifts slowly (+-6 %, period 30 s) with a phase per sequence.
+        phase = 2 * np.pi * ((self.seed * 0.618 + seq.number * 0.371) % 1.0)
+        exposure = 1.0 + 0.06 * np.sin(2 * np.pi * index / 150.0 + phase)
+        out = self.renderer.render(pose, rng, float(exposure))
         name = seq.frame_names[index]
         frame = Frame(
             name=name,

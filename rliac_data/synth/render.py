@@ -120,8 +120,13 @@ class Renderer:
         )
         return {k: v.numpy() for k, v in result.items()}
 
-    def render(self, pose_map_camera: np.ndarray, rng: np.random.Generator) -> Rendered:
-        """Render the view of the camera at ``pose_map_camera`` (4x4, optical frame in map)."""
+    def render(
+        self, pose_map_camera: np.ndarray, rng: np.random.Generator, exposure: float = 1.0
+    ) -> Rendered:
+        """Render the view of the camera at ``pose_map_camera`` (4x4, optical frame in map).
+
+        ``exposure`` scales the colour image (auto-exposure drift); depth is unaffected.
+        """
         geo = self.geometry
         h, w = self.camera.height, self.camera.width
         hit = self.cast(pose_map_camera)
@@ -142,7 +147,9 @@ class Renderer:
             pts += pose_map_camera[:3, 3].astype(np.float32)
             light = np.take(self._tri_light, sub, axis=0, mode="clip")
             color[textured] = geo.texel(pts, sub) * light
-        fill = (np.float32(0.75) + np.float32(0.35) * cos_inc) * self._vignette
+        fill = (np.float32(0.75) + np.float32(0.35) * cos_inc) * (
+            self._vignette * np.float32(exposure)
+        )
         oy, ox, dy, dx = rng.integers(0, _NOISE_PAD, 4)
         color *= fill[:, None]
         rgb = color.reshape(h, w, 3)
