@@ -15,7 +15,7 @@ import numpy as np
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Box
-from rliac_data.segmentation.cloud import Backprojector, depth_to_metres, voxelize
+from rliac_data.segmentation.cloud import Backprojector, PixelCloud, depth_to_metres, voxelize
 from rliac_data.segmentation.clusters import (
     Candidate,
     candidates_from_clusters,
@@ -146,6 +146,26 @@ class Segmenter:
         for wall in walls:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
 
+        candidates, salient_px = self._candidates(cloud, heights, on_wall, plane, walls)
+        mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
+        return SegmentationResult(
+            mask=mask,
+            candidates=candidates,
+            plane_camera=plane.coefficients,
+            walls=walls,
+            warnings=tuple(warnings),
+        )
+
+    def _candidates(
+        self,
+        cloud: PixelCloud,
+        heights: np.ndarray,
+        on_wall: np.ndarray,
+        plane: Plane,
+        walls: tuple[Wall, ...],
+    ) -> tuple[tuple[Candidate, ...], np.ndarray]:
+        """The candidates of a frame and the flat pixel indices of the kept ones."""
+        p = self.params
         # Voxels of everything not below the plane nor on a wall; seeds are the
         # voxels whose centroid rises above object_min_plane_distance_m, so that
         # per-pixel noise of the plane never seeds a candidate while the base of
@@ -171,15 +191,7 @@ class Segmenter:
         )
         # One False past the end: points of no candidate (index -1) are not salient.
         kept = np.array([c.kept for c in candidates] + [False], dtype=bool)
-        salient_px = cloud.pixels[zone_idx][kept[point_candidate]]
-        mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
-        return SegmentationResult(
-            mask=mask,
-            candidates=candidates,
-            plane_camera=plane.coefficients,
-            walls=walls,
-            warnings=tuple(warnings),
-        )
+        return candidates, cloud.pixels[zone_idx][kept[point_candidate]]
 
     def _ransac_subset(self, centroids: np.ndarray) -> np.ndarray:
         """At most ``ransac_max_points`` voxel centroids, a seeded uniform subset."""
