@@ -24,7 +24,6 @@ coords = st.floats(-3.0, 3.0, allow_nan=False, width=32)
 def test_voxelize_matches_numpy_unique(points: np.ndarray) -> None:
     leaf = 0.25
     grid = voxelize(points, leaf)
-    cells = np.floor(points / np.float32(1.0 / leaf) ** -1).astype(np.int64)
     cells = np.floor(points * np.float32(1.0 / leaf)).astype(np.int64)
     uniq, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
@@ -138,7 +137,6 @@ def test_tracker_keeps_the_table_over_the_floor_and_never_takes_a_wall() -> None
     wall = np.column_stack(
         [rng.uniform(-1, 1, 4000), rng.uniform(-1, 1.4, 4000), np.full(4000, 3.0)]
     )
-    normals = np.tile(up, (7500 + 1500 * 0, 1)).astype(np.float32)
     grid = np.vstack([floor, table, wall]).astype(np.float32)
     normals = np.vstack([np.tile(up, (4500, 1)), np.tile([0.0, 0.0, -1.0], (4000, 1))]).astype(
         np.float32
