@@ -28,6 +28,7 @@ import numpy as np
 if TYPE_CHECKING:
     from rliac_data.reader import Dataset
 
+from rliac_data import schema
 from rliac_data.errors import SegmentationError
 from rliac_data.frame import Box, Frame
 from rliac_data.progress import progress
@@ -122,6 +123,9 @@ def _segment_frames(frames: Iterator[Frame], seg: Segmenter, source: str) -> Ite
         if sequence_of(frame.name) != sequence:
             sequence = sequence_of(frame.name)
             seg.reset()
+        if frame.depth_mm.ndim != 2:
+            msg = f"{source}: frame {frame.name} has no depth image ({schema.DEPTH.name})"
+            raise SegmentationError(msg)
         up = None if frame.pose_map_camera is None else up_from_pose(frame.pose_map_camera)
         try:
             result = seg(frame.depth_mm, up_camera=up)
