@@ -180,8 +180,8 @@ def grow_hist_tree(
     """
     levels: list[tuple[np.ndarray, ...]] = []
     n_nodes = 0  # nodes of the levels before this one
-    rows = np.sort(rows)
-    pos = np.zeros(rows.size, dtype=np.int64)  # node of each row within the level, sorted
+    rows = np.sort(rows).astype(np.int64)
+    pos = np.zeros(rows.size, dtype=np.int32)  # node of each row within the level
     yr = y[rows].astype(np.int32)
     depth = 0
     smallest = max(min_samples_split, 2 * min_samples_leaf, 2)
@@ -195,13 +195,15 @@ def grow_hist_tree(
         best_f = np.full(k, -1, dtype=np.int64)
         best_b = np.zeros(k, dtype=np.int64)
         cand = np.flatnonzero(can)
+        go_right = np.zeros(0, dtype=bool)
         if cand.size:
-            in_cand = can[pos]
-            compact = np.cumsum(can) - 1
-            f_c, b_c = _best_splits(
-                codes_t, rows[in_cand], compact[pos[in_cand]], yr[in_cand],
-                cnt[cand], npos[cand], rng, max_features, min_samples_leaf, n_bins,
-                feature_sampling,
+            if cand.size < k:  # rows of nodes that cannot split are done
+                in_cand = can[pos]
+                rows, yr = rows[in_cand], yr[in_cand]
+                pos = (np.cumsum(can, dtype=np.int32) - 1)[pos[in_cand]]
+            f_c, b_c, go_right = _best_splits(
+                codes_t, rows, pos, yr, cnt[cand], npos[cand], rng,
+                max_features, min_samples_leaf, n_bins, feature_sampling,
             )  # fmt: skip
             best_f[cand], best_b[cand] = f_c, b_c
         split = best_f >= 0
@@ -213,12 +215,12 @@ def grow_hist_tree(
         levels.append((best_f, thr, lch, npos / np.maximum(cnt, 1)))
         if not n_split:
             break
-        keep = split[pos]
-        rows, pos, yr = rows[keep], pos[keep], yr[keep]
-        go_right = codes_t[best_f[pos], rows] > best_b[pos]
-        pos = 2 * (np.cumsum(split) - 1)[pos] + go_right
-        order = np.argsort(pos, kind="stable")
-        rows, pos, yr = rows[order], pos[order], yr[order]
+        # rows are now indexed by candidate; children of split candidates form the next level
+        split_c = best_f[cand] >= 0
+        keep = split_c[pos]
+        if not keep.all():
+            rows, pos, yr, go_right = rows[keep], pos[keep], yr[keep], go_right[keep]
+        pos = 2 * (np.cumsum(split_c, dtype=np.int32) - 1)[pos] + go_right.astype(np.int32)
         n_nodes += k
         k = 2 * n_split
         depth += 1
@@ -243,63 +245,84 @@ def _best_splits(
     min_samples_leaf: int,
     n_bins: int,
     feature_sampling: str,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Best Gini split (feature, bin) of each node; feature -1 where none helps.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Best Gini split of each node and the side each row goes to.
 
-    ``rows`` are sorted by node (``pos`` = node index 0..k-1, non-decreasing);
-    ``cnt``/``npos`` are the nodes' sample and positive counts.
+    Args:
+        codes_t: d x n uint8 codes.
+        rows, pos, yr: dataset row, node (0..k-1, int32) and label (int32) of each row.
+        cnt, npos: the k nodes' sample and positive counts.
+        rng, max_features, min_samples_leaf, n_bins, feature_sampling: as in
+            :func:`grow_hist_tree`.
+
+    Returns:
+        (feature per node, -1 where no split helps; bin b of ``code <= b``;
+        per row, whether it goes right under its node's split).
     """
     n_features = codes_t.shape[0]
     m = max_features
     k = cnt.size
     best_f = np.full(k, -1, dtype=np.int64)
     best_b = np.zeros(k, dtype=np.int64)
+    go_right = np.zeros(rows.size, dtype=bool)
     # merge adjacent bins where nodes are small: about one bin per sample
     shift = max(0, int(np.log2(n_bins)) - int(np.ceil(np.log2(max(rows.size / k, 2.0)))))
     nb = n_bins >> shift
-    starts = np.concatenate([[0], np.cumsum(cnt)])
     nodes_per_chunk = max(1, _HIST_CHUNK // (2 * m * nb))
     per_level = feature_sampling == "level" or m >= n_features
     level_feats = np.sort(rng.choice(n_features, size=m, replace=False)) if per_level else None
+    level_codes = codes_t[level_feats] if level_feats is not None else None
+    slot = np.arange(m, dtype=np.intp) * (nb * 2)
     for a in range(0, k, nodes_per_chunk):
         b_end = min(k, a + nodes_per_chunk)
         kc = b_end - a
-        sl = slice(starts[a], starts[b_end])
-        local = (pos[sl] - a).astype(np.int32)
-        r = rows[sl]
-        if level_feats is not None:
+        if a == 0 and b_end == k:
+            sel: slice | np.ndarray = slice(None)
+            local = pos
+        else:
+            sel = np.flatnonzero((pos >= a) & (pos < b_end))
+            local = pos[sel] - np.int32(a)
+        r = rows[sel]
+        if level_feats is not None and level_codes is not None:
             feats = np.broadcast_to(level_feats, (kc, m))
-            vals = np.take(codes_t[level_feats], r, axis=1)
+            vals = np.take(level_codes, r, axis=1)
         else:
             feats = np.argpartition(rng.random((kc, n_features)), m - 1, axis=1)[:, :m]
             vals = codes_t[feats[local].T, r[None, :]]
-        key = vals.astype(np.int32, order="C")
+        key = vals.astype(np.intp)  # bincount's own type: no conversion pass
         if shift:
             key >>= shift
         key <<= 1
-        key += local * np.int32(m * nb * 2) + yr[sl]
-        key += (np.arange(m, dtype=np.int32) * np.int32(nb * 2))[:, None]
+        key += local * (m * nb * 2) + yr[sel]
+        key += slot[:, None]
         hist = np.bincount(key.ravel(), minlength=kc * m * nb * 2).reshape(kc, m, nb, 2)
-        cum = np.cumsum(hist[:, :, :-1, :], axis=2).astype(np.float32)
+        cum = np.cumsum(hist[:, :, :-1, :], axis=2, dtype=np.float32)  # exact below 2**24
         p_l = cum[..., 1]
-        n_l = cum[..., 0] + p_l
+        n_l = cum[..., 0]
+        n_l += p_l
         n_t = cnt[a:b_end].astype(np.float32)[:, None, None]
         p_t = npos[a:b_end].astype(np.float32)[:, None, None]
         n_r = n_t - n_l
         p_r = p_t - p_l
         # minimising the children's weighted Gini = maximising p_l^2/n_l + p_r^2/n_r
         with np.errstate(divide="ignore", invalid="ignore"):
-            score = p_l * p_l / n_l + p_r * p_r / n_r
-        score[(n_l < min_samples_leaf) | (n_r < min_samples_leaf)] = -np.inf
+            score = p_l * p_l
+            score /= n_l
+            p_r *= p_r
+            p_r /= n_r
+            score += p_r
+        score[np.minimum(n_l, n_r) < min_samples_leaf] = -np.inf
         flat_score = score.reshape(kc, -1)
         arg = np.argmax(flat_score, axis=1)
         best = flat_score[np.arange(kc), arg]
         parent = (p_t * p_t / n_t).ravel()
         ok = np.isfinite(best) & (best > parent * (1 + 1e-6) + 1e-9)
         j, b = np.divmod(arg, nb - 1)
+        b_orig = ((b + 1) << shift) - 1
         best_f[a:b_end] = np.where(ok, feats[np.arange(kc), j], -1)
-        best_b[a:b_end] = ((b + 1) << shift) - 1
-    return best_f, best_b
+        best_b[a:b_end] = b_orig
+        go_right[sel] = vals[j[local], np.arange(local.size)] > b_orig[local]
+    return best_f, best_b, go_right
 
 
 def _from_sklearn(tree: Any, classes: np.ndarray) -> TreeArrays:
