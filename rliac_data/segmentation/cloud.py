@@ -49,16 +49,15 @@ def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, l
     if depth.dtype.kind != "f":
         msg = f"Expected depth as unsigned integer or float mm, but got dtype {depth.dtype}"
         raise SegmentationError(msg)
-    metres = depth.astype(np.float32) * np.float32(1e-3)
-    finite = np.isfinite(metres)
+    finite = np.isfinite(depth)
     if not bool(finite.all()):
         warnings.append(WARN_NONFINITE)
-        metres[~finite] = 0.0
-    negative = metres < 0
+    negative = finite & (depth < 0)
     if bool(negative.any()):
         warnings.append(WARN_NEGATIVE)
-        metres[negative] = 0.0
-    return metres, warnings
+    # clip before the float32 cast: values past its range are far beyond any range anyway
+    clean = np.where(finite & ~negative, np.minimum(depth, 1e9), 0.0)
+    return (clean * 1e-3).astype(np.float32), warnings
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from seg_scenes import FIRST_BOX, FLOOR, WALL, Scene, box_bbox
 
 from rliac_data.camera import Camera
@@ -309,3 +310,27 @@ def test_tabletop_first_plane_without_a_pose_within_45_degrees() -> None:
     assert np.allclose(result.plane_camera[:3], table.floor_plane_camera()[:3], atol=0.01)
     strict = dataclasses.replace(tabletop, up_cos_threshold=0.9)
     assert segment(depth, CAMERA, strict).plane_camera is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    depth=arrays(
+        np.float64,
+        (24, 32),
+        elements=st.one_of(
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.floats(0.0, 5000.0),
+        ),
+    ),
+    profile=st.sampled_from(["floor", "tabletop"]),
+)
+def test_arbitrary_float_depth_never_crashes(depth: np.ndarray, profile: str) -> None:
+    camera = Camera.kinect(32, 24)
+    params = dataclasses.replace(SegmentationParams.profile(profile), border_px=2)
+    seg = Segmenter(camera, params)
+    for frame in (depth, depth[::-1]):
+        result = seg(frame)
+        assert result.mask.shape == (24, 32)
+        assert set(np.unique(result.mask)) <= LABELS
+        bad = ~np.isfinite(frame) | (frame <= 0)
+        assert (result.mask[bad] == UNAVAILABLE).all()
