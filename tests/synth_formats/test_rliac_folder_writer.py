@@ -20,7 +20,9 @@ from rliac_data.synth.formats._manifest import array_digest, read_manifest
 def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path]:
     building = generate("short-corridor", frames=40, seed=0, size=(160, 120))
     out = tmp_path_factory.mktemp("ref") / "dataset"
-    return building, format_module("rliac-folder").write(building, out, quiet=True)
+    return building, format_module("rliac-folder").write(
+        building, out, quiet=True, segmentation="depth"
+    )
 
 
 def test_images_masks_and_manifest(written: tuple[Any, Path]) -> None:
@@ -85,3 +87,15 @@ def test_region_files_follow_the_building_layout(written: tuple[Any, Path]) -> N
         for d in ("up", "down", "left", "right"):
             if (node.index, d) not in wired:
                 assert node.neighbour(d) is None
+
+
+def test_default_is_the_ground_truth_and_byte_identical(tmp_path: Path) -> None:
+    building = generate("room", frames=6, seed=0, size=(160, 120))
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = format_module("rliac-folder").write(building, tmp_path / "a" / "d", quiet=True)
+    again = format_module("rliac-folder").write(building, tmp_path / "b" / "d", quiet=True)
+    assert read_manifest(first)["segmentation"] == "gt"
+    files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
+    for rel in files:
+        assert (first / rel).read_bytes() == (again / rel).read_bytes(), rel

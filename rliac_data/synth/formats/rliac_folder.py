@@ -10,14 +10,15 @@ Layout, as the reference C++ program reads it (PAPER.md section 6)::
     OUT/rliac_frames.txt               frame names, stamps, eval flags (ours)
     OUT/manifest.json
 
-The ``_GT`` masks are what the reference program pre-computes: the depth
-segmentation of :mod:`rliac_data.segmentation` (the building's profile,
-``floor`` or ``tabletop``; the plane tracked along each sequence, the
-camera's up direction from its pose), in the reference encoding 0 / 75 /
-125 / 255. With ``segmentation="gt"`` they are instead the generator's
-ground truth in that encoding (salient 255 -> 255, not salient 0 -> 0,
-ignore 128 -> 125 undetermined): what a perfect segmentation would give, at
-no cost. Regions are the building's region
+The ``_GT`` masks are the generator's ground truth in the reference
+encoding (salient 255 -> 255, not salient 0 -> 0, ignore 128 -> 125
+undetermined): what a perfect segmentation would give, byte-identical from
+run to run. With ``segmentation="depth"`` they are what the reference
+program pre-computes, the depth segmentation of :mod:`rliac_data.segmentation`
+(the building's profile, ``floor`` or ``tabletop``; the plane tracked along
+each sequence, the camera's up direction from its pose), in the same 0 / 75
+/ 125 / 255 encoding; open3d's RANSAC makes that output vary slightly from
+run to run, so it is not the default. Regions are the building's region
 layout (renumbered 0..N-1 in sorted id order), move costs the centroid
 distance over 0.5 m/s; a building without a layout gets one region per
 sequence, in a row. ``rliac_frames.txt`` is ignored by the reference program
@@ -52,7 +53,7 @@ def write(
     *,
     force: bool = False,
     quiet: bool = False,
-    segmentation: str = "depth",
+    segmentation: str = "gt",
     **_: Any,
 ) -> Path:
     """Write ``building`` in the reference folder layout into folder ``out``.
@@ -62,9 +63,9 @@ def write(
         out: output folder.
         force: replace an existing non-empty folder.
         quiet: no progress bar.
-        segmentation: ``depth`` (depth segmentation, as the reference
-            program computes it) or ``gt`` (the ground truth re-encoded) for
-            the ``imgNNN_GT.png`` masks.
+        segmentation: ``gt`` (the ground truth re-encoded, deterministic) or
+            ``depth`` (depth segmentation, as the reference program computes
+            it) for the ``imgNNN_GT.png`` masks.
 
     Returns:
         ``out``.
