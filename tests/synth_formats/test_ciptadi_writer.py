@@ -55,3 +55,14 @@ def test_normalise_depth_and_binary_gt_by_hand() -> None:
     np.testing.assert_array_equal(normalise_depth(np.zeros((2, 2), np.uint16)), np.zeros((2, 2)))
     gt = np.array([[0, 128, 255, 7]], dtype=np.uint8)
     np.testing.assert_array_equal(binary_gt(gt), [[0, 0, 255, 0]])
+
+
+def test_same_seed_gives_byte_identical_files(building: Any, tmp_path: Path) -> None:
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = format_module("ciptadi").write(building, tmp_path / "a" / "git", quiet=True)
+    again = format_module("ciptadi").write(building, tmp_path / "b" / "git", quiet=True)
+    files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
+    assert len(files) == 19
+    for rel in files:
+        assert (first / rel).read_bytes() == (again / rel).read_bytes(), rel
