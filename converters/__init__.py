@@ -3,7 +3,11 @@
 Each module named in :data:`CONVERTER_MODULES` exposes
 ``detect(source: Path) -> str | None`` (a one-line description of what it
 recognised, or None) and ``convert(source: Path, writer: DatasetWriter,
-options: ConvertOptions) -> ConversionSummary``.
+options: ConvertOptions) -> ConversionSummary``, and optionally
+``probe(source: Path, options: ConvertOptions) -> SourceInfo`` (what the
+writer needs before the first frame: camera, dataset name, pose source).
+``detect.run_conversion`` opens the :class:`DatasetWriter` from the probe and
+hands it to ``convert``.
 """
 
 from __future__ import annotations

@@ -11,6 +11,14 @@ from tqdm import tqdm
 T = TypeVar("T")
 
 
+def progress_bar(
+    total: int | None, *, desc: str = "", unit: str = "frame", quiet: bool = False
+) -> tqdm:
+    """A bar updated by hand (``bar.update(n)``), on stderr, off when quiet or not a TTY."""
+    disable = quiet or not sys.stderr.isatty()
+    return tqdm(total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr)
+
+
 def progress(
     iterable: Iterable[T],
     *,
@@ -20,8 +28,10 @@ def progress(
     quiet: bool = False,
 ) -> Iterator[T]:
     """Wrap ``iterable`` in a progress bar shown on stderr when it is a TTY."""
-    disable = quiet or not sys.stderr.isatty()
-    yield from tqdm(iterable, total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr)
+    with progress_bar(total, desc=desc, unit=unit, quiet=quiet) as bar:
+        for item in iterable:
+            yield item
+            bar.update(1)
 
 
-__all__ = ["progress"]
+__all__ = ["progress", "progress_bar"]

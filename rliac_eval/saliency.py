@@ -15,7 +15,6 @@ from __future__ import annotations
 import itertools
 import json
 import os
-import sys
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -28,6 +27,7 @@ import numpy as np
 from rliac_data import __version__, schema
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.progress import progress_bar
 from rliac_eval.methods import SaliencyMethod, method_class
 from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
 from rliac_eval.metrics._counts import histogram, to_codes
@@ -633,14 +633,6 @@ def _add_shard(total: ShardResult | None, part: ShardResult) -> ShardResult:
     for key, state in part.states.items():
         total.states[key].merge(state)
     return total
-
-
-def progress_bar(total: int, *, desc: str, quiet: bool) -> Any:
-    """A tqdm bar on stderr updated by hand, off when quiet or not a TTY (as rliac_data.progress)."""
-    from tqdm import tqdm
-
-    disable = quiet or not sys.stderr.isatty()
-    return tqdm(total=total, desc=desc, unit="frame", disable=disable, file=sys.stderr)
 
 
 def _check_folders(sources: Sequence[MapSource], names: Sequence[str]) -> None:
