@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from seg_scenes import Scene
+from segmentation.seg_scenes import Scene
 
 from rliac_data.camera import Camera
 from rliac_data.cli import main
@@ -141,3 +141,28 @@ def test_chunks_are_contiguous_and_split_at_sequences() -> None:
     assert [n for c in chunks for n in c] == names
     assert all(len({n.split("/")[0] for n in c}) == 1 for c in chunks)
     assert max(len(c) for c in chunks) == 2
+
+
+def test_a_long_sequence_is_cut_into_contiguous_chunks(tmp_path: Path) -> None:
+    src = tmp_path / "one.mcap"
+    scene = SCENES["hall"]
+    depth, _ = scene.render(CAMERA)
+    with DatasetWriter(src, dataset_name="one", camera=CAMERA) as w:
+        for i in range(6):
+            rgb = np.zeros((CAMERA.height, CAMERA.width, 3), np.uint8)
+            pose = scene.pose_map_camera()
+            w.write_frame(Frame(f"walk/walk_{i}", (i + 1) * 200_000_000, rgb, depth, pose))
+    three = segment_dataset(src, tmp_path / "three.mcap", jobs=3, quiet=True)
+    one = segment_dataset(src, tmp_path / "one_job.mcap", quiet=True)
+    assert (three.chunks, one.chunks) == (3, 1)
+    assert three.frames == one.frames == 6
+    with (
+        open_dataset([src, tmp_path / "three.mcap"]) as a,
+        open_dataset([src, tmp_path / "one_job.mcap"]) as b,
+    ):
+        assert a.names == b.names
+        for fa, fb in zip(
+            a.iter_frames(("segmentation",)), b.iter_frames(("segmentation",)), strict=True
+        ):
+            # a chunk starts with a fresh detection: the same plane up to noise
+            assert np.mean(fa.segmentation == fb.segmentation) > 0.99

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from seg_scenes import FIRST_BOX, FLOOR, WALL, Scene, box_bbox
+from segmentation.seg_scenes import FIRST_BOX, FLOOR, WALL, Scene, box_bbox
 
 from rliac_data.camera import Camera
 from rliac_data.errors import SegmentationError
