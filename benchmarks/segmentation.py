@@ -50,6 +50,7 @@ class Tally:
     no_plane: int = 0
     plane_errors_m: list[float] = field(default_factory=list)
     times_ms: list[float] = field(default_factory=list)
+    wall_ms: list[float] = field(default_factory=list)
     warnings: dict[str, int] = field(default_factory=dict)
     rejected: dict[str, int] = field(default_factory=dict)
 
@@ -95,9 +96,10 @@ def evaluate(
             up = up_from_pose(frame.pose_map_camera) if use_pose else None
             # CPU time of this process: with one thread it is the one-core cost,
             # and unlike wall time it does not grow when other jobs share the cores.
-            start = time.process_time()
+            start, wall = time.process_time(), time.perf_counter()
             result = seg(frame.depth_mm, up_camera=up)
             tally.times_ms.append(1000.0 * (time.process_time() - start))
+            tally.wall_ms.append(1000.0 * (time.perf_counter() - wall))
             tally.frames += 1
             gt, salient = frame.gt_saliency, result.mask == SALIENT
             tally.tp += int(np.count_nonzero(salient & (gt == GT_SALIENT)))
@@ -174,6 +176,7 @@ def main() -> None:
             f" ms)  ratio to 50 ms target {med / SPEED_TARGET_MS:.2f},"
             f" to 200 ms budget {med / BUDGET_MS:.2f}"
         )
+        print(f"  wall time per frame median    {np.median(t.wall_ms):.1f} ms (shared machine)")
         print(f"  candidates: {dict(sorted(t.rejected.items()))}")
         print(f"  warnings: {dict(sorted(t.warnings.items())) or 'none'}")
     med = float(np.median(all_times))
