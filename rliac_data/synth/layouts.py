@@ -335,11 +335,11 @@ def office(rng: np.random.Generator) -> Layout:
     north += [("lab_2", "lab", (8.5, 10.0), (6.5, 7.5))]
     south = [(f"office_{k}", "office", (3.8, 4.5), (4.0, 4.6)) for k in (4, 5)]
     south += [("hall", "hall", (19.0, 22.0), (12.0, 14.0))]
-    placed: list[tuple[str, str, Rect, bool]] = []
+    placed: list[tuple[str, str, Rect]] = []
     x = 0.0
     for name, area, wr, dr in north:
         w, d = snap(rng.uniform(*wr)), snap(rng.uniform(*dr))
-        placed.append((name, area, Rect(x, cw + 0.1, snap(x + w), snap(cw + 0.1 + d)), True))
+        placed.append((name, area, Rect(x, cw + 0.1, snap(x + w), snap(cw + 0.1 + d))))
         x = snap(x + w + 0.1)
     x_north = x - 0.1
     x = 0.0
@@ -347,11 +347,11 @@ def office(rng: np.random.Generator) -> Layout:
         w, d = snap(rng.uniform(*wr)), snap(rng.uniform(*dr))
         if name == "hall":
             x = snap(max(x, x_north - w))
-        placed.append((name, area, Rect(x, snap(-0.1 - d), snap(x + w), -0.1), False))
+        placed.append((name, area, Rect(x, snap(-0.1 - d), snap(x + w), -0.1)))
         x = snap(x + w + 0.1)
     length = snap(max(x - 0.1, x_north))
     rooms.append(Room("corridor", "corridor", Rect(0.0, 0.0, length, cw), "corridor"))
-    rooms += [Room(n, a, r, "robot") for n, a, r, _ in placed]
+    rooms += [Room(n, a, r, "robot") for n, a, r in placed]
     plan = FloorPlan(rooms, height_m=2.6)
     for i in range(1, len(rooms)):
         r = rooms[i].rect
@@ -362,7 +362,7 @@ def office(rng: np.random.Generator) -> Layout:
     mid = cw / 2
     doors = sorted(plan.doors, key=lambda d: d.rect.center[0])
 
-    def visit(door_list: list, insets: dict[str, list[float]], cw: bool) -> list[np.ndarray]:
+    def visit(door_list: list, insets: dict[str, list[float]], clockwise: bool) -> list[np.ndarray]:
         pts: list[np.ndarray] = []
         for d in door_list:
             room = rooms[d.room]
@@ -376,7 +376,7 @@ def office(rng: np.random.Generator) -> Layout:
                         room.rect,
                         min(inset, room.rect.width / 2.6, room.rect.depth / 2.6),
                         d.inside_xy,
-                        cw,
+                        clockwise,
                     )
                 )
                 pts.append(np.array([d.inside_xy]))

@@ -126,3 +126,28 @@ def test_a_building_pickles_for_process_pools(room: SyntheticBuilding) -> None:
     a, b = room.sequences[0].view(2), clone.sequences[0].view(2)
     assert np.array_equal(a.frame.rgb, b.frame.rgb)
     assert np.array_equal(a.frame.depth_mm, b.frame.depth_mm)
+
+
+def test_office_robot_drives_half_a_metre_per_second_with_the_kinect_1m_up() -> None:
+    b = generate("office")
+    seq = b.sequences[0]
+    step = np.linalg.norm(np.diff(seq.positions_xy, axis=0), axis=1)
+    speed = step.mean() / (FRAME_PERIOD_NS * 1e-9)
+    assert 0.45 <= speed <= 0.6
+    assert np.allclose(seq.poses[:, 2, 3], 1.0)
+    forward = seq.poses[:, :3, 2]  # optical axis in the map
+    tilt = np.degrees(np.arcsin(-forward[:, 2]))
+    assert np.allclose(tilt, 20.0, atol=1e-6)
+    assert np.allclose(b.base_to_camera[2, 3], 1.0)
+
+
+def test_rooms_are_filmed_around_their_table(room: SyntheticBuilding) -> None:
+    seq = room.sequences[0]
+    table = next(o for o in room.objects if o.label == "table")
+    d = np.linalg.norm(seq.positions_xy - np.array(table.center_m[:2]), axis=1)
+    assert (d > 0.8).all() and (d < 2.6).all()
+    heights = seq.poses[:, 2, 3]
+    assert (heights > 1.0).all() and (heights < 2.0).all()
+    to_table = np.array(table.center_m) - seq.poses[:, :3, 3]
+    to_table /= np.linalg.norm(to_table, axis=1, keepdims=True)
+    assert (np.einsum("ij,ij->i", to_table, seq.poses[:, :3, 2]) > 0.9).all()
