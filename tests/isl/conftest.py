@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
 from rliac_data.frame import Frame
 from rliac_data.schema import NOT_SALIENT, SALIENT, UNAVAILABLE, UNDETERMINED
+
+Scene = Callable[..., Frame]
 
 
 def scene(i: int, *, width: int = 160, height: int = 120, seq: str = "room") -> Frame:
@@ -41,6 +45,12 @@ def scene(i: int, *, width: int = 160, height: int = 120, seq: str = "room") -> 
         depth_mm=np.full((h, w), 1500, np.uint16),
         segmentation=labels,
     )
+
+
+@pytest.fixture
+def make_scene() -> Scene:
+    """The :func:`scene` maker (frame i of a sequence, any size)."""
+    return scene
 
 
 @pytest.fixture

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 import pytest
 import torch
 from click.testing import CliRunner
-from conftest import scene
 
 from rliac_data.camera import Camera
 from rliac_data.writer import DatasetWriter
@@ -20,10 +20,10 @@ from rliac_eval.methods import available_methods, get_method
 
 
 @pytest.fixture
-def dataset(tmp_path: Path) -> Path:
+def dataset(make_scene: Any, tmp_path: Path) -> Path:
     """14 frames of 160x120 with a segmentation layer, the last 3 held out."""
     path = tmp_path / "rooms.mcap"
-    frames = [scene(i) for i in range(14)]
+    frames = [make_scene(i) for i in range(14)]
     with DatasetWriter(path, dataset_name="rooms", camera=Camera.kinect(160, 120)) as w:
         for frame in frames:
             w.write_frame(frame)
@@ -87,7 +87,7 @@ def test_help_has_an_example() -> None:
     assert result.exit_code == 0 and "Example:" in result.output
 
 
-def test_cam_method_zeroes_absent_classes(tmp_path: Path) -> None:
+def test_cam_method_zeroes_absent_classes(make_scene: Any, tmp_path: Path) -> None:
     from rliac_eval.isl.cam import ClassActivationSaliency, read_classes
     from rliac_eval.isl.features.cnn import build_googlenet_cam
 
@@ -99,7 +99,7 @@ def test_cam_method_zeroes_absent_classes(tmp_path: Path) -> None:
     classes = tmp_path / "classes.txt"
     classes.write_text("# present in the dataset\n7 cock\n\n")
     np.testing.assert_array_equal(read_classes(classes), [7])
-    frame = scene(2, width=128, height=96)
+    frame = make_scene(2, width=128, height=96)
     cam = ClassActivationSaliency(weights=weights, classes=classes)
     low, stride = cam.lowres(frame.rgb)
     assert stride == 16 and low.shape == (6, 8)

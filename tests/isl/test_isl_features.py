@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import torch
-from conftest import scene
 
 from rliac_data.errors import EvaluationError
 from rliac_eval.isl.features import FeatureMap, available_features, get_features
@@ -22,9 +22,9 @@ def test_registry_lists_both_and_rejects_unknown() -> None:
 
 
 @pytest.mark.parametrize(("stride", "size"), [(4, (160, 120)), (2, (64, 48)), (4, (90, 70))])
-def test_make3d_shape_stride_dtype(stride: int, size: tuple[int, int]) -> None:
+def test_make3d_shape_stride_dtype(make_scene: Any, stride: int, size: tuple[int, int]) -> None:
     w, h = size
-    rgb = scene(3, width=w, height=h).rgb
+    rgb = make_scene(3, width=w, height=h).rgb
     fmap = Make3DFeatures(stride=stride).extract(rgb)
     assert isinstance(fmap, FeatureMap)
     assert fmap.stride == stride
@@ -34,8 +34,8 @@ def test_make3d_shape_stride_dtype(stride: int, size: tuple[int, int]) -> None:
     assert np.isfinite(fmap.values).all()
 
 
-def test_make3d_deterministic_and_meaningful() -> None:
-    rgb = scene(5).rgb
+def test_make3d_deterministic_and_meaningful(make_scene: Any) -> None:
+    rgb = make_scene(5).rgb
     a = Make3DFeatures().extract(rgb).values
     b = Make3DFeatures().extract(rgb.copy()).values
     np.testing.assert_array_equal(a, b)
@@ -70,8 +70,8 @@ def cam_weights(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def test_googlenet_cam_stride_16_1024_maps(cam_weights: Path) -> None:
-    rgb = scene(1, width=128, height=96).rgb
+def test_googlenet_cam_stride_16_1024_maps(make_scene: Any, cam_weights: Path) -> None:
+    rgb = make_scene(1, width=128, height=96).rgb
     fmap = CNNFeatures(weights=cam_weights).extract(rgb)
     assert fmap.stride == 16
     assert fmap.shape == (96 // 16, 128 // 16)
@@ -80,8 +80,8 @@ def test_googlenet_cam_stride_16_1024_maps(cam_weights: Path) -> None:
     assert (fmap.values >= 0).all()  # after CAM_conv's ReLU
 
 
-def test_cnn_weights_round_trip_and_determinism(cam_weights: Path) -> None:
-    rgb = scene(2, width=96, height=64).rgb
+def test_cnn_weights_round_trip_and_determinism(make_scene: Any, cam_weights: Path) -> None:
+    rgb = make_scene(2, width=96, height=64).rgb
     a = CNNFeatures(weights=cam_weights).extract(rgb).values
     b = CNNFeatures(weights=cam_weights).extract(rgb).values
     np.testing.assert_array_equal(a, b)
@@ -103,12 +103,12 @@ class Tiny(torch.nn.Module):
         return self.head(self.body(x).mean(dim=(2, 3)))
 
 
-def test_any_module_and_named_layer(tmp_path: Path) -> None:
+def test_any_module_and_named_layer(make_scene: Any, tmp_path: Path) -> None:
     torch.manual_seed(1)
     net = Tiny()
     path = tmp_path / "tiny.pt"
     torch.save(net.state_dict(), path)
-    rgb = scene(4, width=64, height=48).rgb
+    rgb = make_scene(4, width=64, height=48).rgb
     ext = CNNFeatures(weights=path, module=Tiny(), layer="body.2")
     fmap = ext.extract(rgb)
     assert fmap.shape == (12, 16)
@@ -122,8 +122,8 @@ def test_any_module_and_named_layer(tmp_path: Path) -> None:
     assert hidden.n_features == 8 and (hidden.values >= 0).all()
 
 
-def test_cnn_errors(tmp_path: Path) -> None:
-    rgb = scene(4, width=64, height=48).rgb
+def test_cnn_errors(make_scene: Any, tmp_path: Path) -> None:
+    rgb = make_scene(4, width=64, height=48).rgb
     with pytest.raises(EvaluationError, match="does not exist"):
         CNNFeatures(weights=tmp_path / "none.pt").extract(rgb)
     bad = tmp_path / "bad.pt"

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import scene
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
@@ -144,9 +144,35 @@ def test_load_errors(tmp_path: Path) -> None:
     assert isinstance(ModelFileError("x"), EvaluationError)
 
 
-def test_other_frame_sizes() -> None:
+def test_other_frame_sizes(make_scene: Any) -> None:
     learner = IncrementalSaliencyLearner("make3d")
-    small = scene(1, width=96, height=72)
+    small = make_scene(1, width=96, height=72)
     learner.observe(small)
     learner.update()
     assert learner.predict(small).shape == (72, 96)
+
+
+def test_cnn_learner_round_trip(make_scene: Any, tmp_path: Path) -> None:
+    import torch
+
+    from rliac_eval.isl.features.cnn import CNNFeatures, build_googlenet_cam
+
+    torch.manual_seed(0)
+    weights = tmp_path / "cam.pt"
+    torch.save(build_googlenet_cam().state_dict(), weights)
+    learner = IncrementalSaliencyLearner(CNNFeatures(weights=weights), seed=1)
+    train = [make_scene(i, width=128, height=96) for i in range(3)]
+    for frame in train:
+        assert learner.observe(frame) > 0
+        learner.update()
+    assert learner.forest.n_features_in_ == 1024
+    test = make_scene(50, width=128, height=96)
+    smap = learner.predict(test)
+    assert smap.shape == (96, 128)
+    path = learner.save(tmp_path / "cnn.npz")
+    moved = tmp_path / "moved.pt"
+    weights.rename(moved)
+    again = IncrementalSaliencyLearner.load(path, feature_overrides={"weights": str(moved)})
+    np.testing.assert_array_equal(again.predict(test), smap)
+    with pytest.raises(EvaluationError, match="does not exist"):
+        IncrementalSaliencyLearner.load(path).predict(test)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
-from conftest import scene
 
 from rliac_data.errors import EvaluationError
 from rliac_eval.isl.superpixels import (
@@ -76,8 +77,8 @@ def test_superpixel_count_scales_with_area() -> None:
     assert superpixel_count(4, 4) == 1
 
 
-def test_seeds_labels_deterministic() -> None:
-    rgb = scene(7, width=320, height=240).rgb
+def test_seeds_labels_deterministic(make_scene: Any) -> None:
+    rgb = make_scene(7, width=320, height=240).rgb
     a = Superpixels().segment(rgb)
     b = Superpixels().segment(rgb)
     np.testing.assert_array_equal(a, b)
