@@ -37,6 +37,9 @@ def main() -> None:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
     from rliac_data.synth import generate
+    from rliac_data.synth.render import keep_freed_memory
+
+    tuned = keep_freed_memory()
 
     t0 = time.perf_counter()
     # The frames sit along the whole default trajectory: every area is in the sample.
@@ -59,7 +62,7 @@ def main() -> None:
     median_ms = 1e3 * times[len(times) // 2]
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"building {args.building}, {w}x{h}, {len(times)} frames spread over {len(seq)}")
-    print(f"machine load average {load:.1f} on {os.cpu_count()} CPUs")
+    print(f"machine load average {load:.1f} on {os.cpu_count()} CPUs; glibc malloc tuned: {tuned}")
     print(
         f"build (scene, trajectories, regions): {build_s:.2f} s; first frame + BVH: {setup_s:.2f} s"
     )

@@ -99,7 +99,9 @@ def synth(
     """
     from rliac_data.synth import generate
     from rliac_data.synth.formats import format_module
+    from rliac_data.synth.render import keep_freed_memory
 
+    keep_freed_memory()
     start = time.perf_counter()
     b = generate(building, frames=frames, seed=seed, size=size)
     path = format_module(fmt).write(

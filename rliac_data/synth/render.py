@@ -178,4 +178,31 @@ class Renderer:
         )
 
 
-__all__ = ["Lighting", "Rendered", "Renderer"]
+def keep_freed_memory() -> bool:
+    """Ask glibc to keep freed large blocks for reuse instead of unmapping them.
+
+    A frame allocates tens of MB of short-lived arrays; with glibc's
+    defaults each of them is a fresh mmap whose pages fault in on first
+    touch, which costs about 15 % of the rendering time. This raises the
+    mmap threshold to 32 MiB and the trim threshold to 1 GiB for the whole
+    process (the memory stays with the process). The ``synth`` command and
+    the benchmark call it; library users may. Returns False where it does
+    not apply (not glibc).
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    if name is None:
+        return False
+    try:
+        libc = ctypes.CDLL(name)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    ok = mallopt(m_mmap_threshold, 32 * 1024 * 1024) == 1
+    return bool(ok and mallopt(m_trim_threshold, 1024 * 1024 * 1024) == 1)
+
+
+__all__ = ["Lighting", "Rendered", "Renderer", "keep_freed_memory"]

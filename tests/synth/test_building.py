@@ -151,3 +151,13 @@ def test_rooms_are_filmed_around_their_table(room: SyntheticBuilding) -> None:
     to_table = np.array(table.center_m) - seq.poses[:, :3, 3]
     to_table /= np.linalg.norm(to_table, axis=1, keepdims=True)
     assert (np.einsum("ij,ij->i", to_table, seq.poses[:, :3, 2]) > 0.9).all()
+
+
+def test_keep_freed_memory_applies_on_glibc() -> None:
+    import platform
+
+    from rliac_data.synth.render import keep_freed_memory
+
+    expected = platform.libc_ver()[0] == "glibc"
+    assert keep_freed_memory() is expected
+    assert keep_freed_memory() is expected  # idempotent
