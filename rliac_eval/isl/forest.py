@@ -60,6 +60,7 @@ VARIANT_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 
 _HIST_CHUNK = 1 << 22  # elements of one histogram block: bounds the memory of a level
+_KEY_CHUNK = 1 << 23  # histogram keys (rows x features) computed at once
 
 
 @dataclass(frozen=True)
@@ -268,11 +269,14 @@ def _best_splits(
     # merge adjacent bins where nodes are small: about one bin per sample
     shift = max(0, int(np.log2(n_bins)) - int(np.ceil(np.log2(max(rows.size / k, 2.0)))))
     nb = n_bins >> shift
-    nodes_per_chunk = max(1, _HIST_CHUNK // (2 * m * nb))
+    # features per block, so that one block's keys stay within _KEY_CHUNK elements
+    block = max(1, min(m, _KEY_CHUNK // max(1, rows.size)))
+    nodes_per_chunk = max(1, _HIST_CHUNK // (2 * block * nb))
     per_level = feature_sampling == "level" or m >= n_features
     level_feats = np.sort(rng.choice(n_features, size=m, replace=False)) if per_level else None
-    level_codes = codes_t[level_feats] if level_feats is not None else None
-    slot = np.arange(m, dtype=np.intp) * (nb * 2)
+    level_codes = None
+    if level_feats is not None:
+        level_codes = codes_t if m == n_features else codes_t[level_feats]
     for a in range(0, k, nodes_per_chunk):
         b_end = min(k, a + nodes_per_chunk)
         kc = b_end - a
@@ -283,45 +287,62 @@ def _best_splits(
             sel = np.flatnonzero((pos >= a) & (pos < b_end))
             local = pos[sel] - np.int32(a)
         r = rows[sel]
-        if level_feats is not None and level_codes is not None:
+        if level_feats is not None:
             feats = np.broadcast_to(level_feats, (kc, m))
-            vals = np.take(level_codes, r, axis=1)
         else:
             feats = np.argpartition(rng.random((kc, n_features)), m - 1, axis=1)[:, :m]
-            vals = codes_t[feats[local].T, r[None, :]]
-        key = vals.astype(np.intp)  # bincount's own type: no conversion pass
-        if shift:
-            key >>= shift
-        key <<= 1
-        key += local * (m * nb * 2) + yr[sel]
-        key += slot[:, None]
-        hist = np.bincount(key.ravel(), minlength=kc * m * nb * 2).reshape(kc, m, nb, 2)
-        cum = np.cumsum(hist[:, :, :-1, :], axis=2, dtype=np.float32)  # exact below 2**24
-        p_l = cum[..., 1]
-        n_l = cum[..., 0]
-        n_l += p_l
         n_t = cnt[a:b_end].astype(np.float32)[:, None, None]
         p_t = npos[a:b_end].astype(np.float32)[:, None, None]
-        n_r = n_t - n_l
-        p_r = p_t - p_l
-        # minimising the children's weighted Gini = maximising p_l^2/n_l + p_r^2/n_r
-        with np.errstate(divide="ignore", invalid="ignore"):
-            score = p_l * p_l
-            score /= n_l
-            p_r *= p_r
-            p_r /= n_r
-            score += p_r
-        score[np.minimum(n_l, n_r) < min_samples_leaf] = -np.inf
-        flat_score = score.reshape(kc, -1)
-        arg = np.argmax(flat_score, axis=1)
-        best = flat_score[np.arange(kc), arg]
+        best = np.full(kc, -np.inf, dtype=np.float32)
+        j = np.zeros(kc, dtype=np.int64)
+        b = np.zeros(kc, dtype=np.int64)
+        vals = np.empty((0, 0), dtype=np.uint8)
+        for f0 in range(0, m, block):
+            f1 = min(m, f0 + block)
+            mb = f1 - f0
+            if level_codes is not None:
+                vals = np.take(level_codes[f0:f1], r, axis=1)
+            else:
+                vals = codes_t[feats[local, f0:f1].T, r[None, :]]
+            key = vals.astype(np.intp)  # bincount's own type: no conversion pass
+            if shift:
+                key >>= shift
+            key <<= 1
+            key += local * (mb * nb * 2) + yr[sel]
+            key += (np.arange(mb, dtype=np.intp) * (nb * 2))[:, None]
+            hist = np.bincount(key.ravel(), minlength=kc * mb * nb * 2).reshape(kc, mb, nb, 2)
+            cum = np.cumsum(hist[:, :, :-1, :], axis=2, dtype=np.float32)  # exact below 2**24
+            p_l = cum[..., 1]
+            n_l = cum[..., 0]
+            n_l += p_l
+            n_r = n_t - n_l
+            p_r = p_t - p_l
+            # minimising the children's weighted Gini = maximising p_l^2/n_l + p_r^2/n_r
+            with np.errstate(divide="ignore", invalid="ignore"):
+                score = p_l * p_l
+                score /= n_l
+                p_r *= p_r
+                p_r /= n_r
+                score += p_r
+            score[np.minimum(n_l, n_r) < min_samples_leaf] = -np.inf
+            flat_score = score.reshape(kc, -1)
+            arg = np.argmax(flat_score, axis=1)
+            top = flat_score[np.arange(kc), arg]
+            better = top > best
+            best[better] = top[better]
+            j[better] = f0 + arg[better] // (nb - 1)
+            b[better] = arg[better] % (nb - 1)
         parent = (p_t * p_t / n_t).ravel()
         ok = np.isfinite(best) & (best > parent * (1 + 1e-6) + 1e-9)
-        j, b = np.divmod(arg, nb - 1)
         b_orig = ((b + 1) << shift) - 1
-        best_f[a:b_end] = np.where(ok, feats[np.arange(kc), j], -1)
+        chosen = feats[np.arange(kc), j]
+        best_f[a:b_end] = np.where(ok, chosen, -1)
         best_b[a:b_end] = b_orig
-        go_right[sel] = vals[j[local], np.arange(local.size)] > b_orig[local]
+        if block >= m:  # the codes of the chosen features are at hand
+            row_codes = vals[j[local], np.arange(local.size)]
+        else:
+            row_codes = codes_t[chosen[local], r]
+        go_right[sel] = row_codes > b_orig[local]
     return best_f, best_b, go_right
 
 

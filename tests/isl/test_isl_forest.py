@@ -211,3 +211,30 @@ def test_state_round_trip() -> None:
     a.partial_fit(X2, y2)
     b.partial_fit(X2, y2)  # the generator state came along: same draws
     np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+
+
+@pytest.mark.parametrize("sampling", ["level", "node"])
+def test_chunked_histograms_grow_the_same_tree(
+    monkeypatch: pytest.MonkeyPatch, sampling: str
+) -> None:
+    """Splitting the work into node chunks and feature blocks (memory bound) changes nothing."""
+    import rliac_eval.isl.forest as forest_module
+
+    X, y = blobs(3000, d=12)
+    edges = quantile_edges(X, 32)
+    codes = bin_codes(X, edges)
+    rows = np.arange(0, 3000, 2)
+
+    def grow() -> object:
+        return grow_hist_tree(
+            codes, y, rows, edges, np.random.default_rng(5), max_features=6, max_depth=8,
+            min_samples_leaf=3, min_samples_split=6, n_bins=32, feature_sampling=sampling,
+        )  # fmt: skip
+
+    whole = grow()
+    monkeypatch.setattr(forest_module, "_KEY_CHUNK", 1500)  # 1 feature per block at the root
+    monkeypatch.setattr(forest_module, "_HIST_CHUNK", 200)  # a few nodes per chunk
+    chunked = grow()
+    for field in ("feature", "threshold", "left", "right", "value"):
+        np.testing.assert_array_equal(getattr(chunked, field), getattr(whole, field))
+    assert whole.node_count > 15  # type: ignore[attr-defined]
