@@ -39,6 +39,7 @@ from rliac_eval.exploration.runner import (  # noqa: E402
     make_specs,
     prepare_output,
     report,
+    warm_up,
 )
 from rliac_eval.exploration.simulator import SimulationConfig, simulate  # noqa: E402
 from rliac_eval.exploration.strategies import plan_q_learning  # noqa: E402
@@ -214,7 +215,7 @@ def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
             ) as cluster,
             Client(cluster) as client,
         ):
-            client.run(lambda: None)
+            client.run(warm_up, str(folder))  # workers load the environment and pixels first
             t0 = time.perf_counter()
             execute(specs, folder, scheduler=client)
             out[f"dask_{workers}_s"] = time.perf_counter() - t0
@@ -288,6 +289,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--steps", type=int, default=1000, help="steps of the findings runs")
     parser.add_argument("--jobs", type=int, default=2, help="processes of the findings runs")
+    parser.add_argument(
+        "--parts", default="planning,meta,run,dask", help="which figures (comma list)"
+    )
+    parser.add_argument(
+        "--dask-steps",
+        type=int,
+        default=None,
+        help="steps of each Dask run (default 150, quick 40)",
+    )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = parser.parse_args()
     w, h = (int(v) for v in args.size.split("x"))
@@ -297,10 +307,17 @@ def main() -> None:
     if args.findings:
         figures.update(bench_findings(args.cache, args.seeds, args.steps, args.jobs))
     else:
-        figures.update(bench_planning(repeats=10 if args.quick else 30))
-        figures.update(bench_meta(env, pixels, repeats=30 if args.quick else 100))
-        figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 280)))
-        figures.update(bench_dask(args.cache, runs=4, steps=30 if args.quick else 60))
+        parts = set(args.parts.split(","))
+        if "planning" in parts:
+            figures.update(bench_planning(repeats=10 if args.quick else 30))
+        if "meta" in parts:
+            figures.update(bench_meta(env, pixels, repeats=30 if args.quick else 100))
+        if "run" in parts:
+            figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 280)))
+        if "dask" in parts:
+            figures.update(
+                bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 150))
+            )
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1, default=str))
 

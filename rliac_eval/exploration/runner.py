@@ -124,16 +124,16 @@ def make_specs(
     ]
 
 
-_LOADED: dict[tuple[str, float], Any] = {}
+_LOADED: dict[str, tuple[float, Any]] = {}
 
 
 def _load(path: Path, loader: Callable[[Path], Any]) -> Any:
-    """Load once per process (keyed by path and mtime)."""
-    key = (str(path), path.stat().st_mtime)
-    if key not in _LOADED:
-        _LOADED.clear()
-        _LOADED[key] = loader(path)
-    return _LOADED[key]
+    """Load once per process (reloaded when the file changes)."""
+    mtime = path.stat().st_mtime
+    cached = _LOADED.get(str(path))
+    if cached is None or cached[0] != mtime:
+        _LOADED[str(path)] = (mtime, loader(path))
+    return _LOADED[str(path)][1]
 
 
 def _load_env(path: Path) -> Environment:
@@ -159,6 +159,13 @@ def is_finished(out_dir: Path, spec: RunSpec) -> bool:
     except (OSError, json.JSONDecodeError):
         return False
     return bool(stored.get("spec") == json.loads(json.dumps(spec.as_dict())))
+
+
+def warm_up(out_dir: str) -> None:
+    """Load the environment and pixel cache of ``out_dir`` into this process (worker start-up)."""
+    out = Path(out_dir)
+    _load(out / ENV_FILE, _load_env)
+    _load(out / PIXELS_FILE, PixelCache.load)
 
 
 def run_one(spec: RunSpec, out_dir: str) -> dict[str, Any]:
@@ -401,5 +408,6 @@ __all__ = [
     "report",
     "run_one",
     "run_seed",
+    "warm_up",
     "with_steps",
 ]
