@@ -66,7 +66,8 @@ def euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
     """Cluster labels (0..K-1) of Nx3 points linked by chains of gaps <= ``distance_m``.
 
     This is DBSCAN with one point per core (Open3D's ``cluster_dbscan``), i.e.
-    PCL's Euclidean cluster extraction.
+    PCL's Euclidean cluster extraction; clusters are numbered in order of
+    their first point.
     """
     import open3d as o3d
 
@@ -74,7 +75,11 @@ def euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
     labels = np.asarray(cloud.cluster_dbscan(eps=distance_m, min_points=1), dtype=np.int64)
-    return labels
+    # number clusters by their first point, so that the order never depends on threads
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    rank = np.empty(first.shape[0], dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.shape[0])
+    return rank[inverse.reshape(-1)]
 
 
 def _first_rejection(

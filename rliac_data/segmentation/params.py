@@ -55,6 +55,8 @@ class SegmentationParams:
             within this angle.
         wall_distance_m: a candidate whose centroid is within this of a wall is
             rejected (``near_wall``).
+        wall_link_distance_m: a wall is the largest piece of its RANSAC inliers
+            linked by gaps up to this (coplanar objects elsewhere are not wall).
         cluster_distance_m: Euclidean clustering distance between voxel centroids.
         object_min_size_m: minimum diagonal of a candidate's 3-D bounding box.
         object_max_size_m: maximum diagonal of a candidate's 3-D bounding box.
@@ -97,6 +99,7 @@ class SegmentationParams:
     wall_min_diagonal_m: float = 1.5
     wall_angle_tolerance_rad: float = 0.05
     wall_distance_m: float = 0.1
+    wall_link_distance_m: float = 0.2
     cluster_distance_m: float = 0.1
     object_min_size_m: float = 0.2
     object_max_size_m: float = 1.5
@@ -120,6 +123,7 @@ class SegmentationParams:
             "plane_threshold_m",
             "voxel_leaf_m",
             "wall_threshold_m",
+            "wall_link_distance_m",
             "cluster_distance_m",
             "object_max_size_m",
             "object_max_plane_distance_m",

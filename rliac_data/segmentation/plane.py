@@ -76,20 +76,38 @@ def fit_plane(points: np.ndarray) -> Plane | None:
 def ransac_plane(
     points: np.ndarray, threshold_m: float, iterations: int, seed: int
 ) -> tuple[Plane, np.ndarray] | None:
-    """The largest plane of Nx3 points by Open3D's RANSAC, and its inlier indices."""
-    import open3d as o3d
+    """The largest plane of Nx3 points by RANSAC, and its inlier indices.
 
-    if points.shape[0] < 3:
+    ``iterations`` triples are drawn with a seeded generator and scored
+    together (one matrix of point-to-plane distances). Open3D's
+    ``segment_plane`` was the first choice, but with 0.20 the same input and
+    ``open3d.utility.random.seed`` gave different planes from run to run,
+    and masks must be reproducible.
+    """
+    n = points.shape[0]
+    if n < 3:
         return None
-    o3d.utility.random.seed(seed)
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
-    coefficients, inliers = cloud.segment_plane(
-        distance_threshold=threshold_m, ransac_n=3, num_iterations=iterations
+    pts = np.asarray(points, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    triples = pts[rng.integers(0, n, size=(iterations, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 1e-12
+    if not bool(ok.any()):
+        return None
+    normals = normals[ok] / length[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, triples[ok, 0])
+    # (N x K) distances in float32: 4000 points x 200 planes is 3 MB
+    dist = np.abs(
+        pts.astype(np.float32) @ normals.T.astype(np.float32) + offsets.astype(np.float32)
     )
-    idx = np.asarray(inliers, dtype=np.int64)
-    if idx.shape[0] < 3 or not np.all(np.isfinite(coefficients)):
+    counts = np.count_nonzero(dist < np.float32(threshold_m), axis=0)
+    best = int(np.argmax(counts))  # ties: the first drawn
+    idx = np.flatnonzero(dist[:, best] < np.float32(threshold_m))
+    if idx.shape[0] < 3:
         return None
-    return Plane.from_coefficients(*coefficients), idx
+    a, b, c = normals[best]
+    return Plane.from_coefficients(a, b, c, offsets[best]), idx
 
 
 def refine_plane(plane: Plane, points: np.ndarray, threshold_m: float, rounds: int = 2) -> Plane:

@@ -72,12 +72,30 @@ def _as_wall(inliers: np.ndarray, up: np.ndarray, tolerance_rad: float) -> Wall 
     )
 
 
+def _largest_piece(points: np.ndarray, link_m: float) -> np.ndarray:
+    """The largest spatially connected part of a plane's inliers.
+
+    RANSAC inliers of an infinite plane join things that only happen to be
+    coplanar (a chair back and a far strip of wall); a wall is one piece.
+    """
+    from rliac_data.segmentation.cloud import voxelize
+    from rliac_data.segmentation.clusters import euclidean_clusters
+
+    if points.shape[0] == 0:
+        return points
+    # cluster cells of half the link: a few neighbours each instead of dozens
+    cells = voxelize(points, link_m / 2)
+    labels = euclidean_clusters(cells.centroids, link_m)[cells.inverse]
+    return points[labels == np.argmax(np.bincount(labels))]
+
+
 def find_walls(sample: np.ndarray, major: Plane, params: SegmentationParams) -> tuple[Wall, ...]:
     """Walls among Mx3 voxel centroids (m, camera frame) that are off the major plane.
 
     The largest RANSAC planes are tried in turn; one is a wall when its
     least-squares normal is within ``wall_angle_tolerance_rad`` of
-    perpendicular to the major plane and its inliers span a diagonal of at
+    perpendicular to the major plane and the largest connected piece of its
+    inliers (links up to ``wall_link_distance_m``) spans a diagonal of at
     least ``wall_min_diagonal_m``. Each tried plane's inliers leave the search.
     """
     p = params
@@ -93,7 +111,7 @@ def find_walls(sample: np.ndarray, major: Plane, params: SegmentationParams) -> 
         if found is None:
             break
         _, idx = found
-        inliers = remaining[idx]
+        inliers = _largest_piece(remaining[idx], p.wall_link_distance_m)
         wall = _as_wall(inliers, up, p.wall_angle_tolerance_rad)
         if wall is not None and wall.diagonal_m >= p.wall_min_diagonal_m:
             walls.append(wall)

@@ -151,3 +151,28 @@ def test_tracker_keeps_the_table_over_the_floor_and_never_takes_a_wall() -> None
     plane, warnings = tracker.update(only_wall, only_wall, 1000, up, (only_wall, normals[4500:], 1))
     assert plane is None and "no major plane found" in warnings
     assert tracker.plane_ is not None and abs(tracker.plane_.offset_m - 0.7) < 0.01
+
+
+def test_coplanar_pieces_far_apart_are_not_one_wall() -> None:
+    rng = np.random.default_rng(5)
+    floor = Plane.from_coefficients(0.0, -1.0, 0.0, 1.0)
+
+    def patch(x0: float) -> np.ndarray:  # 0.6 x 0.6 m, vertical, at z = 2 m
+        n = 400
+        return np.column_stack(
+            [rng.uniform(x0, x0 + 0.6, n), rng.uniform(0.0, 0.6, n), np.full(n, 2.0)]
+        )
+
+    params = SegmentationParams.profile("floor")
+    # together they span 2.6 m (a "wall" by extent), but they are two objects
+    assert find_walls(np.vstack([patch(-1.3), patch(0.7)]), floor, params) == ()
+
+
+def test_ransac_is_reproducible() -> None:
+    rng = np.random.default_rng(6)
+    pts = np.vstack([rng.uniform(-1, 1, (500, 3)), rng.uniform(-1, 1, (500, 3)) * [1, 0, 1]])
+    a = ransac_plane(pts, 0.02, 200, 7)
+    b = ransac_plane(pts.copy(), 0.02, 200, 7)
+    assert a is not None and b is not None
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])
+    assert abs(a[0].cos_to(np.array([0.0, 1.0, 0.0]))) > 0.99
