@@ -75,15 +75,19 @@ def main() -> None:
         f"generation: {cpu_fps:.1f} frames per CPU second "
         f"(target >= {TARGET_FPS:.0f}: ratio {cpu_fps / TARGET_FPS:.2f}; what an idle core gives)"
     )
-    cast_cpu = []
+    cast_cpu, trace_cpu = [], []
     for i in indices:
         c = time.process_time()
         b.renderer.cast(seq.poses[i])
         cast_cpu.append(time.process_time() - c)
-    cast_fps = len(cast_cpu) / sum(cast_cpu)
+        c = time.process_time()
+        b.renderer.trace(seq.poses[i])
+        trace_cpu.append(time.process_time() - c)
     print(
-        f"ray cast alone (open3d / Embree, 1 thread): {cast_fps:.1f} per CPU second, "
-        f"{100 * sum(cast_cpu) / sum(cpu):.0f} % of the frame's CPU time"
+        f"one ray per pixel (open3d / Embree, 1 thread): {len(cast_cpu) / sum(cast_cpu):.1f} "
+        f"per CPU second; the sparse trace the renderer uses: "
+        f"{len(trace_cpu) / sum(trace_cpu):.1f} per CPU second "
+        f"({100 * sum(trace_cpu) / sum(cpu):.0f} % of a frame's CPU time)"
     )
     per_4000 = 4000 / fps + build_s
     print(f"4000-frame office at the wall-clock rate: {per_4000 / 60:.1f} min (target < 4 min)")

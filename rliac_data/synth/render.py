@@ -64,6 +64,9 @@ class Renderer:
         kinect: depth model.
         threads: Embree threads (1 = one core; 0 = all).
         seed: seed of the fixed sensor-noise pattern.
+        sparse: cast every other pixel of every other row first and fill the
+            pixels between samples that hit one triangle by intersecting that
+            triangle's plane; cast the rest. False casts every pixel.
     """
 
     AMBIENT = 0.4
@@ -78,12 +81,14 @@ class Renderer:
         *,
         threads: int = 1,
         seed: Sequence[int] = (0,),
+        sparse: bool = True,
     ) -> None:
         self.geometry = geometry
         self.camera = camera
         self.lighting = lighting
         self.kinect = kinect
         self.threads = threads
+        self.sparse = sparse
         w, h = camera.width, camera.height
         u = (np.arange(w, dtype=np.float64) - camera.cx) / camera.fx
         v = (np.arange(h, dtype=np.float64) - camera.cy) / camera.fy
@@ -107,18 +112,79 @@ class Renderer:
         self._tri_plain = (geometry.color[part] * self._tri_light).astype(np.float32)
         self._tri_textured = geometry.tri_textured
 
-    def cast(self, pose_map_camera: np.ndarray) -> dict[str, np.ndarray]:
-        """Raw ray results (flat arrays) for the camera at ``pose_map_camera``."""
+    def _cast(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(global triangle, hit distance) of Mx6 rays; misses -> miss triangle, inf."""
         import open3d as o3d
 
+        hit = self.geometry.raycasting.cast_rays(
+            o3d.core.Tensor.from_numpy(np.ascontiguousarray(rays)), nthreads=self.threads
+        )
+        gid = hit["geometry_ids"].numpy()
+        # Misses carry INVALID_ID: mode="clip" maps them to the tables' last ("miss") entry.
+        tri = np.take(self.geometry.tri_offset, gid, mode="clip") + hit["primitive_ids"].numpy()
+        return np.minimum(tri, self.geometry.miss_triangle), hit["t_hit"].numpy()
+
+    def cast(self, pose_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every pixel's ray: (global triangle, hit distance) as flat arrays."""
+        self._set_rays(pose_map_camera)
+        return self._cast(self._rays)
+
+    def _set_rays(self, pose_map_camera: np.ndarray) -> None:
         rot = pose_map_camera[:3, :3].astype(np.float32)
         np.matmul(self._dirs_cam, rot.T, out=self._dirs_world)
         self._rays[:, :3] = pose_map_camera[:3, 3]
         self._rays[:, 3:] = self._dirs_world
-        result = self.geometry.raycasting.cast_rays(
-            o3d.core.Tensor.from_numpy(self._rays), nthreads=self.threads
+
+    def trace(self, pose_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(global triangle N int64, depth along the optical axis N float32, 0 = miss).
+
+        Sparse mode: a ray is cast through every other pixel of every other
+        row. A pixel between two samples of its row or column, or inside four
+        samples, that all hit the same triangle lies inside that triangle's
+        image (a convex polygon), so it gets the triangle and the depth where
+        its ray meets the triangle's plane; every other pixel is cast. Only
+        something thinner than 2 px between agreeing samples can be missed.
+        """
+        if not self.sparse:
+            tri, t = self.cast(pose_map_camera)
+            return tri, np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32)
+        geo = self.geometry
+        self._set_rays(pose_map_camera)
+        h, w = self.camera.height, self.camera.width
+        rays = self._rays.reshape(h, w, 6)
+        tri_s, t_s = self._cast(rays[::2, ::2].reshape(-1, 6))
+        h2, w2 = (h + 1) // 2, (w + 1) // 2
+        pad = np.full((h2 + 1, w2 + 1), -1, dtype=np.int64)
+        pad[:h2, :w2] = tri_s.reshape(h2, w2)
+        a = pad[:h2, :w2]
+        tri = np.full((h, w), -1, dtype=np.int64)
+        tri[0::2, 0::2] = a
+        right, down, diag = pad[:h2, 1:], pad[1:, :w2], pad[1:, 1:]
+        ho, wo = h // 2, w // 2  # counts of odd rows / columns
+        tri[0::2, 1::2] = np.where(a == right, a, -1)[:, :wo]
+        tri[1::2, 0::2] = np.where(a == down, a, -1)[:ho, :]
+        four = (a == right) & (a == down) & (a == diag)
+        tri[1::2, 1::2] = np.where(four, a, -1)[:ho, :wo]
+        tri = tri.reshape(-1)
+        # Depth of the filled pixels from the plane of their triangle.
+        origin = pose_map_camera[:3, 3]
+        plane = (geo.tri_plane - geo.tri_normal @ origin).astype(np.float32)
+        filled = tri >= 0
+        safe = np.where(filled, tri, geo.miss_triangle)
+        normals = np.take(geo.tri_normal, safe, axis=0)
+        ndot = np.einsum("ij,ij->i", normals, self._dirs_world)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.take(plane, safe) / ndot
+        z[0 : w * h].reshape(h, w)[0::2, 0::2] = np.where(np.isfinite(t_s), t_s, 0.0).reshape(
+            h2, w2
         )
-        return {k: v.numpy() for k, v in result.items()}
+        todo = np.flatnonzero(~filled)
+        if todo.size:
+            tri_c, t_c = self._cast(np.take(self._rays, todo, axis=0))
+            tri[todo] = tri_c
+            z[todo] = t_c
+        z[(tri == geo.miss_triangle) | ~np.isfinite(z)] = 0.0
+        return tri, z.astype(np.float32, copy=False)
 
     def render(
         self, pose_map_camera: np.ndarray, rng: np.random.Generator, exposure: float = 1.0
@@ -129,14 +195,11 @@ class Renderer:
         """
         geo = self.geometry
         h, w = self.camera.height, self.camera.width
-        hit = self.cast(pose_map_camera)
-        t = hit["t_hit"]
-        # Ray misses carry INVALID_ID: mode="clip" maps them to the tables' last ("miss") entry.
-        gid = hit["geometry_ids"]
-        tri = np.take(geo.tri_offset, gid, mode="clip") + hit["primitive_ids"]
-        z = np.where(np.isfinite(t), t, np.float32(0.0))
+        tri, z = self.trace(pose_map_camera)
+        gid = np.take(geo.tri_part, tri)
         dirs = self._dirs_world
-        cos_inc = np.abs(np.einsum("ij,ij->i", hit["primitive_normals"], dirs)) * self._inv_norm
+        normals = np.take(geo.tri_normal, tri, axis=0)
+        cos_inc = np.abs(np.einsum("ij,ij->i", normals, dirs)) * self._inv_norm
 
         color = np.take(self._tri_plain, tri, axis=0, mode="clip")
         textured = np.flatnonzero(np.take(self._tri_textured, tri, mode="clip"))

@@ -222,6 +222,15 @@ class SceneGeometry:
         self.tri_part = np.repeat(np.arange(n + 1), counts)
         normals = [_face_normals(p.vertices, p.triangles) for p in parts]
         self.tri_normal = np.concatenate([*normals, np.zeros((1, 3), np.float32)])
+        # Plane offsets n . v0 (m): a ray o + t d meets triangle k at
+        # t = (tri_plane[k] - n_k . o) / (n_k . d).
+        first = [p.vertices[p.triangles[:, 0]].astype(np.float64) for p in parts]
+        offsets = [
+            np.einsum("ij,ij->i", n.astype(np.float64), v)
+            for n, v in zip(normals, first, strict=True)
+        ]
+        self.tri_plane = np.concatenate([*offsets, np.zeros(1)])
+        self.miss_triangle = len(self.tri_plane) - 1
         # Surface axes: 0 -> (y, z) on x-facing faces, 1 -> (x, z), 2 -> (x, y).
         an = np.abs(self.tri_normal)
         self.tri_axis = np.where(
