@@ -135,8 +135,9 @@ class Renderer:
         self._rays[:, :3] = pose_map_camera[:3, 3]
         self._rays[:, 3:] = self._dirs_world
 
-    def trace(self, pose_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(global triangle N int64, depth along the optical axis N float32, 0 = miss).
+    def trace(self, pose_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per pixel (flat): global triangle (int64), depth along the optical axis
+        (float32 m, 0 = miss) and the dot product of triangle normal and ray.
 
         Sparse mode: a ray is cast through every other pixel of every other
         row. A pixel between two samples of its row or column, or inside four
@@ -147,7 +148,9 @@ class Renderer:
         """
         if not self.sparse:
             tri, t = self.cast(pose_map_camera)
-            return tri, np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32)
+            normals = np.take(self.geometry.tri_normal, tri, axis=0)
+            ndot = np.einsum("ij,ij->i", normals, self._dirs_world)
+            return tri, np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32), ndot
         geo = self.geometry
         self._set_rays(pose_map_camera)
         h, w = self.camera.height, self.camera.width
@@ -166,25 +169,21 @@ class Renderer:
         four = (a == right) & (a == down) & (a == diag)
         tri[1::2, 1::2] = np.where(four, a, -1)[:ho, :wo]
         tri = tri.reshape(-1)
-        # Depth of the filled pixels from the plane of their triangle.
+        cast = np.flatnonzero(tri < 0)
+        if cast.size:
+            tri_c, t_c = self._cast(np.take(self._rays, cast, axis=0))
+            tri[cast] = tri_c
+        # Depth from the plane of each pixel's triangle; the cast pixels keep Embree's.
         origin = pose_map_camera[:3, 3]
         plane = (geo.tri_plane - geo.tri_normal @ origin).astype(np.float32)
-        filled = tri >= 0
-        safe = np.where(filled, tri, geo.miss_triangle)
-        normals = np.take(geo.tri_normal, safe, axis=0)
-        ndot = np.einsum("ij,ij->i", normals, self._dirs_world)
+        ndot = np.einsum("ij,ij->i", np.take(geo.tri_normal, tri, axis=0), self._dirs_world)
         with np.errstate(divide="ignore", invalid="ignore"):
-            z = np.take(plane, safe) / ndot
-        z[0 : w * h].reshape(h, w)[0::2, 0::2] = np.where(np.isfinite(t_s), t_s, 0.0).reshape(
-            h2, w2
-        )
-        todo = np.flatnonzero(~filled)
-        if todo.size:
-            tri_c, t_c = self._cast(np.take(self._rays, todo, axis=0))
-            tri[todo] = tri_c
-            z[todo] = t_c
+            z = np.take(plane, tri) / ndot
+        z.reshape(h, w)[0::2, 0::2] = t_s.reshape(h2, w2)
+        if cast.size:
+            z[cast] = t_c
         z[(tri == geo.miss_triangle) | ~np.isfinite(z)] = 0.0
-        return tri, z.astype(np.float32, copy=False)
+        return tri, z.astype(np.float32, copy=False), ndot
 
     def render(
         self, pose_map_camera: np.ndarray, rng: np.random.Generator, exposure: float = 1.0
@@ -195,11 +194,10 @@ class Renderer:
         """
         geo = self.geometry
         h, w = self.camera.height, self.camera.width
-        tri, z = self.trace(pose_map_camera)
+        tri, z, ndot = self.trace(pose_map_camera)
         gid = np.take(geo.tri_part, tri)
         dirs = self._dirs_world
-        normals = np.take(geo.tri_normal, tri, axis=0)
-        cos_inc = np.abs(np.einsum("ij,ij->i", normals, dirs)) * self._inv_norm
+        cos_inc = np.abs(ndot) * self._inv_norm
 
         color = np.take(self._tri_plain, tri, axis=0, mode="clip")
         textured = np.flatnonzero(np.take(self._tri_textured, tri, mode="clip"))

@@ -16,9 +16,9 @@ def test_sparse_trace_matches_one_ray_per_pixel(building: str, size: tuple[int, 
     for i in range(0, len(seq), 7):
         pose = seq.poses[i]
         r.sparse = True
-        tri_s, z_s = r.trace(pose)
+        tri_s, z_s, _ = r.trace(pose)
         r.sparse = False
-        tri_e, z_e = r.trace(pose)
+        tri_e, z_e, _ = r.trace(pose)
         # Same part (instance, class, material) nearly everywhere: only a
         # pixel on the edge between two triangles of one face may differ.
         part_s = b.geometry.tri_part[tri_s]
