@@ -173,7 +173,8 @@ def exploration(
     an artificial building generated on the fly: short-corridor, long-corridor.
     Finished runs in --out are kept and skipped, so a stopped experiment resumes.
     Writes runs/*.csv, error_curves.png, time_allocation.png, regions.png,
-    table.md and exploration_results.json.
+    table.md, exploration-<strategy>.json (results for rliac-eval leaderboard)
+    and report/exploration_results.json.
 
     \b
     Example:
@@ -221,5 +222,5 @@ def exploration(
             click.echo(f"[{text}]", err=True)
 
     rep = run_experiment(options, on_stage=stage, on_run=tick)
-    click.echo(Path(rep.results_path.parent / "table.md").read_text(encoding="utf-8"), nl=False)
+    click.echo((out / "table.md").read_text(encoding="utf-8"), nl=False)
     click.echo(f"results: {rep.results_path}")

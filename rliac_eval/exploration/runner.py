@@ -42,9 +42,9 @@ from rliac_eval.results import Provenance, Results, TaskSpec, register_task
 ENV_FILE = "environment.pkl"
 PIXELS_FILE = "pixels.npz"
 RUNS_DIR = "runs"
-RESULTS_FILE = "exploration_results.json"
-#: Folder of the shared-schema results files (one per strategy).
-RESULTS_DIR = "results"
+#: The experiment's own summary, in a sub-folder so that ``<out>/*.json`` holds only
+#: shared-schema results files (what ``rliac-eval leaderboard`` reads).
+RESULTS_FILE = "report/exploration_results.json"
 
 register_task(
     "exploration",
@@ -350,8 +350,6 @@ def report(
         "imported": sorted(imported or {}),
         **(provenance or {}),
     }
-    shared = out_dir / RESULTS_DIR
-    shared.mkdir(exist_ok=True)
     for row in table:
         name = str(row["strategy"])
         curve = curves[name]
@@ -379,8 +377,9 @@ def report(
             ),
             main_metric="auc_mean",
             higher_is_better=False,
-        ).save(shared / f"exploration-{name.replace(':', '_')}.json")
+        ).save(out_dir / f"exploration-{name.replace(':', '_')}.json")
     path = out_dir / RESULTS_FILE
+    path.parent.mkdir(exist_ok=True)
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(results, indent=1, default=str), encoding="utf-8")
     tmp.replace(path)
@@ -395,7 +394,6 @@ def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:
 __all__ = [
     "ENV_FILE",
     "PIXELS_FILE",
-    "RESULTS_DIR",
     "RESULTS_FILE",
     "RUNS_DIR",
     "ExperimentReport",

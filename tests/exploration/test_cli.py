@@ -27,7 +27,11 @@ def test_exploration_cli_end_to_end_resumes_and_imports_logs(tmp_path: Path) -> 
         assert (out / name).exists()
     logs = sorted((out / "runs").glob("*.log"))
     assert len(logs) == 6
-    results = json.loads((out / "exploration_results.json").read_text())
+    results = json.loads((out / "report" / "exploration_results.json").read_text())
+    # <out>/*.json are shared-schema results, one per strategy (the leaderboard's input)
+    assert sorted(p.name for p in out.glob("*.json")) == [
+        "exploration-offline.json", "exploration-random.json", "exploration-rliac.json"
+    ]  # fmt: skip
     assert results["parameters"]["steps"] == 12 and len(results["runs"]) == 6
     assert results["runs"][0]["spec"]["learner"] == {"name": "sgd", "params": {"alpha": 0.001}}
     stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.csv")}

@@ -103,7 +103,7 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
     assert len(results["runs"]) == 6
     assert rep.curves["offline"].constant
     # one shared-schema results file per strategy, readable by the leaderboard
-    shared = load_results(tmp_path / "results" / "exploration-rliac.json")
+    shared = load_results(tmp_path / "exploration-rliac.json")
     assert shared.task == "exploration" and shared.method == "rliac" and not shared.higher_is_better
     assert shared.metrics["auc_mean"] == pytest.approx(rep.curves["rliac"].areas().mean())
     assert len(shared.curves["error"]["time_s"]) == len(shared.curves["error"]["mean"])
