@@ -281,7 +281,7 @@ def main() -> None:
         "--run-steps",
         type=int,
         default=None,
-        help="steps of the timed run (default 280, quick 120)",
+        help="steps of the timed run (default 240, quick 120)",
     )
     parser.add_argument(
         "--findings", action="store_true", help="only the reproduction of the paper's findings"
@@ -296,7 +296,7 @@ def main() -> None:
         "--dask-steps",
         type=int,
         default=None,
-        help="steps of each Dask run (default 150, quick 40)",
+        help="steps of each Dask run (default 100, quick 40)",
     )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = parser.parse_args()
@@ -313,10 +313,10 @@ def main() -> None:
         if "meta" in parts:
             figures.update(bench_meta(env, pixels, repeats=30 if args.quick else 100))
         if "run" in parts:
-            figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 280)))
+            figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 240)))
         if "dask" in parts:
             figures.update(
-                bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 150))
+                bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 100))
             )
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1, default=str))
