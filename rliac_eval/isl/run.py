@@ -73,6 +73,12 @@ def build_learner(
     """A new learner with the named features and forest variant."""
     params: dict[str, Any] = {}
     if features == "cnn":
+        if weights is None:
+            msg = (
+                "--features cnn needs --weights PATH (a local GoogLeNet-CAM state_dict; "
+                "weights are never downloaded)"
+            )
+            raise EvaluationError(msg)
         params["weights"] = weights
     elif weights is not None:
         msg = f"--weights applies to cnn features, not {features!r}"

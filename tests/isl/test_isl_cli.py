@@ -80,6 +80,10 @@ def test_isl_command_errors(tmp_path: Path, dataset: Path) -> None:
         main, ["isl", str(dataset), "-o", str(tmp_path / "o"), "--weights", str(weights)]
     )
     assert result.exit_code == 1 and "--weights applies to cnn" in result.output
+    result = CliRunner().invoke(
+        main, ["isl", str(dataset), "-o", str(tmp_path / "o"), "--features", "cnn"]
+    )
+    assert result.exit_code == 1 and "needs --weights" in result.output
 
 
 def test_help_has_an_example() -> None:
