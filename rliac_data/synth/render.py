@@ -152,10 +152,12 @@ class Renderer:
             ndot = np.einsum("ij,ij->i", normals, self._dirs_world)
             return tri, np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32), ndot
         geo = self.geometry
-        self._set_rays(pose_map_camera)
+        rot = pose_map_camera[:3, :3].astype(np.float32)
+        np.matmul(self._dirs_cam, rot.T, out=self._dirs_world)
+        origin = pose_map_camera[:3, 3]
         h, w = self.camera.height, self.camera.width
-        rays = self._rays.reshape(h, w, 6)
-        tri_s, t_s = self._cast(rays[::2, ::2].reshape(-1, 6))
+        samples = self._dirs_world.reshape(h, w, 3)[::2, ::2].reshape(-1, 3)
+        tri_s, t_s = self._cast(_rays(origin, samples))
         h2, w2 = (h + 1) // 2, (w + 1) // 2
         pad = np.full((h2 + 1, w2 + 1), -1, dtype=np.int64)
         pad[:h2, :w2] = tri_s.reshape(h2, w2)
@@ -171,10 +173,9 @@ class Renderer:
         tri = tri.reshape(-1)
         cast = np.flatnonzero(tri < 0)
         if cast.size:
-            tri_c, t_c = self._cast(np.take(self._rays, cast, axis=0))
+            tri_c, t_c = self._cast(_rays(origin, np.take(self._dirs_world, cast, axis=0)))
             tri[cast] = tri_c
         # Depth from the plane of each pixel's triangle; the cast pixels keep Embree's.
-        origin = pose_map_camera[:3, 3]
         plane = (geo.tri_plane - geo.tri_normal @ origin).astype(np.float32)
         ndot = np.einsum("ij,ij->i", np.take(geo.tri_normal, tri, axis=0), self._dirs_world)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -237,6 +238,14 @@ class Renderer:
             semantic=semantic,
             gt_saliency=GT_OF_SEMANTIC[semantic],
         )
+
+
+def _rays(origin: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Mx6 float32 rays (origin, direction) for open3d."""
+    rays = np.empty((len(directions), 6), dtype=np.float32)
+    rays[:, :3] = origin
+    rays[:, 3:] = directions
+    return rays
 
 
 def keep_freed_memory() -> bool:
