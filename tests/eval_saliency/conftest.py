@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from saliency_fixtures import write_dataset
+from eval_saliency.saliency_fixtures import write_dataset
 
 from rliac_data.frame import Frame
 

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from click.testing import CliRunner
-from saliency_fixtures import write_maps
+from eval_saliency.saliency_fixtures import write_maps
 
 from rliac_data.frame import Frame
 from rliac_eval.cli import main

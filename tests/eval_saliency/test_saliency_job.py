@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from saliency_fixtures import EVAL, write_maps
+from eval_saliency.saliency_fixtures import EVAL, write_maps
 from sklearn.metrics import roc_auc_score
 
 from rliac_data.errors import EvaluationError
