@@ -235,11 +235,13 @@ class McapFile:
                 topics += [t for t in FIELD_TOPICS[f] if t in self.topic_types]
         return topics
 
-    def iter_frames(self, fields: Iterable[str]) -> Iterator[_FrameMessages]:
-        """Messages of each frame, in stamp order."""
+    def iter_frames(
+        self, fields: Iterable[str], start: int | None = None, end: int | None = None
+    ) -> Iterator[_FrameMessages]:
+        """Messages of each frame with a stamp in [start, end) ns, in stamp order."""
         topics = [schema.FRAME.name, *self.frame_topics(fields)]
         current: _FrameMessages | None = None
-        for topic, msgtype, stamp, data in self.iter_raw(topics):
+        for topic, msgtype, stamp, data in self.iter_raw(topics, start, end):
             if topic == schema.FRAME.name:
                 if current is not None:
                     yield current
@@ -428,14 +430,24 @@ class Dataset:
     ) -> Iterator[Frame]:
         """Frames in stamp order (only those in ``names`` if given), decoding only ``fields``.
 
-        Reads each file front to back, holding one chunk per file at a time.
+        Reads each file front to back, holding one chunk per file at a time;
+        with ``names``, only the chunks between their first and last stamp.
         """
         _check_fields(fields)
         wanted = None if names is None else set(names)
+        start = end = None
+        if wanted is not None:
+            for name in wanted:
+                self.index(name)
+            stamps = [self._base[self._file_of[n]].stamp_of[n] for n in wanted]
+            if not stamps:
+                return
+            start, end = min(stamps), max(stamps) + 1
         streams = [
-            ((p.stamp_ns, i, p) for p in f.iter_frames(fields)) for i, f in enumerate(self._base)
+            ((p.stamp_ns, i, p) for p in f.iter_frames(fields, start, end))
+            for i, f in enumerate(self._base)
         ]
-        layer_iters = [iter(lay.iter_frames(fields)) for lay in self._layers]
+        layer_iters = [iter(lay.iter_frames(fields, start, end)) for lay in self._layers]
         pending: list[_FrameMessages | None] = [next(it, None) for it in layer_iters]
         for _, _, part in heapq.merge(*streams, key=lambda e: (e[0], e[1])):
             if wanted is not None and part.name not in wanted:

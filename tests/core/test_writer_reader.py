@@ -180,12 +180,20 @@ def test_grid_written_before_frames_lands_at_first_stamp(tmp_path: Path, small_c
     with DatasetWriter(path, dataset_name="g", camera=small_camera) as w:
         w.write_map(grid)
         w.write_frame(frames[0])
-        w.write_map(
-            OccupancyGrid(np.full((4, 5), 100, np.int8), 0.05, stamp_ns=frames[1].stamp_ns)
-        )
+        w.write_map(OccupancyGrid(np.full((4, 5), 100, np.int8), 0.05, stamp_ns=frames[1].stamp_ns))
         w.write_frame(frames[1])
     with open_dataset(path) as ds:
         grids = list(ds.occupancy_grids())
         assert [g.stamp_ns for g in grids] == [frames[0].stamp_ns, frames[1].stamp_ns]
         last = ds.occupancy_grid()
         assert last is not None and (last.data == 100).all()
+
+
+def test_iter_frames_of_named_frames_reads_only_their_span(write_dataset) -> None:
+    with open_dataset(write_dataset(8)) as ds:
+        shard = ["seq/seq_5", "seq/seq_3"]
+        got = list(ds.iter_frames(names=shard))
+        assert [f.name for f in got] == ["seq/seq_3", "seq/seq_5"]
+        assert list(ds.iter_frames(names=[])) == []
+        with pytest.raises(DatasetError, match="no frame named"):
+            list(ds.iter_frames(names=["nope"]))
