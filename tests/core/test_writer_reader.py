@@ -169,7 +169,7 @@ def test_bad_frames_are_refused(tmp_path: Path, small_camera: Camera) -> None:
         small = Frame("s", frames[1].stamp_ns + 1, frames[0].rgb[:10], frames[0].depth_mm)
         with pytest.raises(DatasetError, match="expected rgb and depth of 64x48"):
             w.write_frame(small)
-    with pytest.raises(DatasetError, match="ending in .mcap"):
+    with pytest.raises(DatasetError, match=r"ending in \.mcap"):
         DatasetWriter(tmp_path / "x.bag", dataset_name="x", camera=small_camera)
 
 
