@@ -14,6 +14,7 @@ import numpy as np
 
 from rliac_data import geometry
 from rliac_data.camera import Camera
+from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
 from rliac_data.grid import OccupancyGrid
 from rliac_data.images import image_fields
@@ -22,8 +23,15 @@ from rliac_data.typestore import message_class
 _NS = 1_000_000_000
 
 
+#: builtin_interfaces/Time holds int32 seconds: the last representable stamp (ns).
+MAX_STAMP_NS = (2**31 - 1) * _NS + _NS - 1
+
+
 def time_msg(stamp_ns: int) -> Any:
-    """builtin_interfaces/Time of a stamp (ns)."""
+    """builtin_interfaces/Time of a stamp (ns), 0 <= stamp <= :data:`MAX_STAMP_NS`."""
+    if not 0 <= int(stamp_ns) <= MAX_STAMP_NS:
+        msg = f"Expected a stamp in [0, {MAX_STAMP_NS}] ns (int32 seconds), but got {stamp_ns}"
+        raise DatasetError(msg)
     sec, nanosec = divmod(int(stamp_ns), _NS)
     return message_class("builtin_interfaces/msg/Time")(sec=sec, nanosec=nanosec)
 
@@ -276,6 +284,7 @@ def annotations_msg(boxes: Iterable[Box], stamp: int) -> Any:
 
 
 __all__ = [
+    "MAX_STAMP_NS",
     "annotations_msg",
     "boxes_from_msg",
     "camera_from_info",

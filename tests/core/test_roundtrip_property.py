@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
+from rliac_data.messages import MAX_STAMP_NS
 from rliac_data.reader import open_dataset
 from rliac_data.writer import DatasetWriter
 
@@ -23,7 +24,9 @@ sizes = st.tuples(st.integers(1, 40), st.integers(1, 30))
 def frames(draw: st.DrawFn) -> tuple[Camera, list[Frame]]:
     w, h = draw(sizes)
     n = draw(st.integers(1, 4))
-    stamps = sorted(draw(st.lists(st.integers(0, 2**62), min_size=n, max_size=n, unique=True)))
+    stamps = sorted(
+        draw(st.lists(st.integers(0, MAX_STAMP_NS), min_size=n, max_size=n, unique=True))
+    )
     out = []
     for i, stamp in enumerate(stamps):
         pose = None

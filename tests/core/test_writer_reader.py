@@ -169,6 +169,13 @@ def test_bad_frames_are_refused(tmp_path: Path, small_camera: Camera) -> None:
         small = Frame("s", frames[1].stamp_ns + 1, frames[0].rgb[:10], frames[0].depth_mm)
         with pytest.raises(DatasetError, match="expected rgb and depth of 64x48"):
             w.write_frame(small)
+    late = Frame("late", 2**31 * 10**9, frames[0].rgb, frames[0].depth_mm)
+    with (
+        pytest.raises(DatasetError, match="int32 seconds"),
+        DatasetWriter(tmp_path / "late.mcap", dataset_name="x", camera=small_camera) as w,
+    ):
+        w.write_frame(late)
+    assert not (tmp_path / "late.mcap").exists()
     with pytest.raises(DatasetError, match=r"ending in \.mcap"):
         DatasetWriter(tmp_path / "x.bag", dataset_name="x", camera=small_camera)
 
