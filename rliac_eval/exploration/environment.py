@@ -21,7 +21,8 @@ import hashlib
 import json
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -79,7 +80,6 @@ class Environment:
     grid: OccupancyGrid | None = None
     labels: np.ndarray | None = None
     source_hash: str = ""
-    _table: list[ActionTable] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
         n = self.graph.number_of_nodes()
@@ -96,12 +96,10 @@ class Environment:
         """Number of regions."""
         return len(self.region_frames)
 
-    @property
+    @cached_property
     def table(self) -> ActionTable:
         """The graph as arrays (state index = region index)."""
-        if not self._table:
-            self._table.append(ActionTable.from_graph(self.graph))
-        return self._table[0]
+        return ActionTable.from_graph(self.graph)
 
     @property
     def centroids_m(self) -> np.ndarray:
