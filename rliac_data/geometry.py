@@ -7,7 +7,9 @@ All translations are in metres. A transform ``T_a_b`` maps points from frame
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+
+# scipy is imported inside the functions: it costs ~0.5 s at start-up, which
+# every command's --help would otherwise pay through rliac_data.synth.
 
 
 def make_transform(rotation: np.ndarray, translation_m: np.ndarray) -> np.ndarray:
@@ -20,11 +22,15 @@ def make_transform(rotation: np.ndarray, translation_m: np.ndarray) -> np.ndarra
 
 def from_quaternion(translation_m: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
     """4x4 transform from a translation (m) and a quaternion (x, y, z, w)."""
+    from scipy.spatial.transform import Rotation
+
     return make_transform(Rotation.from_quat(quat_xyzw).as_matrix(), np.asarray(translation_m))
 
 
 def to_quaternion(transform: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(translation (m), quaternion (x, y, z, w) with w >= 0) of a 4x4 transform."""
+    from scipy.spatial.transform import Rotation
+
     q = Rotation.from_matrix(transform[:3, :3]).as_quat()
     if q[3] < 0:
         q = -q
@@ -48,6 +54,8 @@ def interpolate(stamps_ns: np.ndarray, transforms: np.ndarray, query_ns: np.ndar
     Returns:
         Mx4x4 transforms.
     """
+    from scipy.spatial.transform import Rotation, Slerp
+
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     query = np.asarray(query_ns, dtype=np.int64)
     if len(stamps) == 1:

@@ -69,6 +69,11 @@ def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tup
     show_default=True,
     help="ensta-rosbag: chunk compression of the bag.",
 )
+@click.option(
+    "--normalised-depth",
+    is_flag=True,
+    help="ciptadi: 8-bit normalised depth (not metric) instead of uint16 mm.",
+)
 @click.option("--force", is_flag=True, help="Overwrite OUT if it exists.")
 @quiet_option
 def synth(
@@ -80,6 +85,7 @@ def synth(
     fmt: str,
     compressed: bool,
     compression: str,
+    normalised_depth: bool,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -105,7 +111,13 @@ def synth(
     start = time.perf_counter()
     b = generate(building, frames=frames, seed=seed, size=size)
     path = format_module(fmt).write(
-        b, out, force=force, compressed=compressed, compression=compression, quiet=quiet
+        b,
+        out,
+        force=force,
+        compressed=compressed,
+        compression=compression,
+        normalised_depth=normalised_depth,
+        quiet=quiet,
     )
     seconds = time.perf_counter() - start
     click.echo(
