@@ -23,7 +23,7 @@ demo: setup
 	@bash scripts/demo.sh $(DEMO)
 
 bench: setup
-	@set -e; for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b; done
+	@set -e; for b in benchmarks/[!_]*.py; do echo "== $$b"; $(PY) $$b; done
 
 docs: setup
 	$(PY) -m rliac_data.docs
