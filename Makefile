@@ -23,7 +23,8 @@ demo: setup
 	@bash scripts/demo.sh $(DEMO)
 
 bench: setup
-	@set -e; for b in benchmarks/[!_]*.py; do echo "== $$b"; $(PY) $$b; done
+	@missed=""; for b in benchmarks/[!_]*.py; do echo "== $$b"; $(PY) $$b || missed="$$missed $$b"; done; \
+	if [ -n "$$missed" ]; then echo "targets missed or failed in:$$missed"; exit 1; fi
 
 docs: setup
 	$(PY) -m rliac_data.docs
