@@ -13,7 +13,12 @@ from typing import Any
 
 def single_core() -> None:
     """Pin BLAS/OpenMP pools to one thread so figures are per core."""
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    for var in (
+        "OMP_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "NUMEXPR_NUM_THREADS",
+    ):
         os.environ.setdefault(var, "1")
 
 
@@ -45,6 +50,8 @@ def report(name: str, value: float, unit: str, target: float, *, higher_is_bette
     ratio = value / target if higher_is_better else target / value if value else float("inf")
     ok = value >= target if higher_is_better else value <= target
     sign = ">=" if higher_is_better else "<="
-    print(f"{name:<44} {value:10.3f} {unit:<8} target {sign} {target:g} {unit:<8} "
-          f"ratio {ratio:6.2f}  {'ok' if ok else 'MISSED'}")
+    print(
+        f"{name:<44} {value:10.3f} {unit:<8} target {sign} {target:g} {unit:<8} "
+        f"ratio {ratio:6.2f}  {'ok' if ok else 'MISSED'}"
+    )
     return ok

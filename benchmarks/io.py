@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import peak_rss_mib, report, single_core  # noqa: E402
+from _common import peak_rss_mib, report, single_core
 
 single_core()
 
@@ -63,26 +63,39 @@ def main() -> int:
         big, small = Path(tmp) / "big.mcap", Path(tmp) / "small.mcap"
         seconds = write(big, building, views, args.frames)
         write(small, building, views, small_n)
-        ok &= report("write (frames/s)", args.frames / seconds, "frame/s", 60, higher_is_better=True)
+        ok &= report(
+            "write (frames/s)", args.frames / seconds, "frame/s", 60, higher_is_better=True
+        )
         raw = views[0].rgb.nbytes + views[0].depth_mm.nbytes + views[0].gt_saliency.nbytes
         per_frame = big.stat().st_size / args.frames
-        print(f"{'file bytes per frame / raw bytes':<44} {per_frame / raw:10.3f} "
-              f"({per_frame / 1e6:.3f} MB of {raw / 1e6:.3f} MB raw)")
+        print(
+            f"{'file bytes per frame / raw bytes':<44} {per_frame / raw:10.3f} "
+            f"({per_frame / 1e6:.3f} MB of {raw / 1e6:.3f} MB raw)"
+        )
         import cv2
 
         t0 = time.process_time()
         png_bytes = 0
         for v in views:
-            png_bytes += len(cv2.imencode(".png", v.rgb)[1]) + len(cv2.imencode(".png", v.depth_mm)[1])
+            png_bytes += len(cv2.imencode(".png", v.rgb)[1]) + len(
+                cv2.imencode(".png", v.depth_mm)[1]
+            )
         png_ms = 1000 * (time.process_time() - t0) / len(views)
-        print(f"{'PNG alternative: encode rgb+depth (ms/frame)':<44} {png_ms:10.3f} "
-              f"({png_bytes / len(views) / 1e6:.3f} MB/frame; raw+zstd costs "
-              f"{1000 * seconds / args.frames:.1f} ms/frame in all)")
+        print(
+            f"{'PNG alternative: encode rgb+depth (ms/frame)':<44} {png_ms:10.3f} "
+            f"({png_bytes / len(views) / 1e6:.3f} MB/frame; raw+zstd costs "
+            f"{1000 * seconds / args.frames:.1f} ms/frame in all)"
+        )
         ds = open_dataset(big)
         t0 = time.process_time()
         n = sum(1 for _ in ds)
-        ok &= report("sequential read (frames/s)", n / (time.process_time() - t0), "frame/s",
-                     150, higher_is_better=True)
+        ok &= report(
+            "sequential read (frames/s)",
+            n / (time.process_time() - t0),
+            "frame/s",
+            150,
+            higher_is_better=True,
+        )
         rng = random.Random(0)
         picks = [rng.randrange(len(ds)) for _ in range(50)]
         times = []
@@ -91,14 +104,24 @@ def main() -> int:
             ds[k]
             times.append(time.process_time() - t0)
         times.sort()
-        ok &= report("random access, median (ms)", 1000 * times[len(times) // 2], "ms", 20,
-                     higher_is_better=False)
+        ok &= report(
+            "random access, median (ms)",
+            1000 * times[len(times) // 2],
+            "ms",
+            20,
+            higher_is_better=False,
+        )
         print(f"{'random access, max (ms)':<44} {1000 * times[-1]:10.3f}")
         ds.close()
         mem_big = peak_rss_mib(READ.format(path=str(big)))
         mem_small = peak_rss_mib(READ.format(path=str(small)))
-        ok &= report(f"peak memory {args.frames} / {small_n} frames", mem_big / mem_small, "x", 1.2,
-                     higher_is_better=False)
+        ok &= report(
+            f"peak memory {args.frames} / {small_n} frames",
+            mem_big / mem_small,
+            "x",
+            1.2,
+            higher_is_better=False,
+        )
         print(f"{'peak memory (MiB)':<44} {mem_big:10.1f} vs {mem_small:.1f}")
     return 0 if ok else 1
 

@@ -21,7 +21,9 @@ def dataset_summary(ds: Dataset) -> dict[str, Any]:
             topic = f.summary.channels[channel_id].topic
             counts[topic] = counts.get(topic, 0) + n
         if stats.message_count:
-            start = stats.message_start_time if start is None else min(start, stats.message_start_time)
+            start = (
+                stats.message_start_time if start is None else min(start, stats.message_start_time)
+            )
             end = stats.message_end_time if end is None else max(end, stats.message_end_time)
     grid = ds.occupancy_grid()
     cam = ds.camera

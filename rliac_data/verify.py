@@ -139,7 +139,9 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                             try:
                                 arr = image_array(msg)
                             except DatasetError as err:
-                                report.problems.append(f"frame {frame.name}: {channel.topic}: {err}")
+                                report.problems.append(
+                                    f"frame {frame.name}: {channel.topic}: {err}"
+                                )
                                 continue
                             frame.sizes[channel.topic] = (arr.shape[1], arr.shape[0])
                         elif channel.topic == schema.CAMERA_INFO.name:

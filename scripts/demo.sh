@@ -19,7 +19,9 @@ $BIN/rliac-data synth "$OUT/bag" --building office --frames "$FRAMES" --size "$S
 bag=$(ls "$OUT"/bag/*.bag | head -n 1)
 
 step "2/8 convert the bag into the unified MCAP schema"
-$BIN/rliac-data convert "$bag" "$OUT/office.mcap" --eval-split "$OUT/bag/eval_split.txt" --force
+# the eval split, areas and ground truth of the hand-labelled frames come from the
+# manifest the generator wrote beside the bag (as the real dataset's label files)
+$BIN/rliac-data convert "$bag" "$OUT/office.mcap" --force
 
 step "3/8 inspect and verify"
 $BIN/rliac-data info "$OUT/office.mcap"
@@ -36,8 +38,11 @@ $BIN/rliac-eval saliency "$OUT/office.mcap" "$OUT/office.seg.mcap" --method "isl
   --builtin bms,spectral,finegrained,segmentation --out "$OUT/results/saliency"
 
 step "7/8 exploration: RL-IAC against its baselines on the synthetic long corridor"
-$BIN/rliac-eval exploration long-corridor --strategy rliac --strategy uniform \
-  --strategy schmidhuber --strategy random --runs 2 --steps 300 --seed 0 \
+# a lighter forest than the paper's (10 trees, 1 retrained a step, 5,000 samples) keeps
+# this step under a minute; drop the --learner-param flags for the paper's settings
+$BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,random \
+  --runs 2 --steps 300 --seed 0 --jobs 2 --samples-per-frame 100 \
+  --learner-param n_trees=10 --learner-param trees_per_update=1 --learner-param max_samples=5000 \
   --out "$OUT/results/exploration"
 
 step "8/8 leaderboard"
