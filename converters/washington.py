@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 from rliac_data.converters._options import ConversionSummary, ConvertOptions, Skipped, SourceInfo
 
+from rliac_data import washington
 from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError, RliacError
 from rliac_data.export import read_png
@@ -52,16 +53,7 @@ NAME = "washington"
 DEFAULT_PROFILE = Path(__file__).parent / "profiles" / "washington.toml"
 
 #: The 8 scenes of the v1 release, in its order (others follow, sorted).
-V1_SCENES = (
-    "desk_1",
-    "desk_2",
-    "desk_3",
-    "kitchen_small_1",
-    "meeting_small_1",
-    "table_1",
-    "table_small_1",
-    "table_small_2",
-)
+V1_SCENES = washington.V1_SCENES
 
 _V1_RGB = re.compile(r"^(?P<scene>.+)_(?P<n>\d+)\.png$")
 _V2_COLOR = re.compile(r"^(?P<n>\d+)-color\.png$")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -58,6 +60,35 @@ class Camera:
             fy=KINECT_FY * sy,
             cx=(KINECT_CX + 0.5) * sx - 0.5,
             cy=(KINECT_CY + 0.5) * sy - 0.5,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of the intrinsics (px); :meth:`from_dict` inverts it."""
+        return {
+            "width": self.width,
+            "height": self.height,
+            "fx": self.fx,
+            "fy": self.fy,
+            "cx": self.cx,
+            "cy": self.cy,
+            "distortion": list(self.distortion),
+            "frame_id": self.frame_id,
+            "distortion_model": self.distortion_model,
+        }
+
+    @classmethod
+    def from_dict(cls, obj: Mapping[str, Any]) -> Camera:
+        """The camera of a :meth:`to_dict` dict (missing optional keys take defaults)."""
+        return cls(
+            width=int(obj["width"]),
+            height=int(obj["height"]),
+            fx=float(obj["fx"]),
+            fy=float(obj["fy"]),
+            cx=float(obj["cx"]),
+            cy=float(obj["cy"]),
+            distortion=tuple(float(d) for d in obj.get("distortion", (0.0,) * 5)),
+            frame_id=str(obj.get("frame_id", "camera_rgb_optical_frame")),
+            distortion_model=str(obj.get("distortion_model", "plumb_bob")),
         )
 
     @property

@@ -192,18 +192,7 @@ class McapFile:
 
     def camera(self) -> Camera:
         """Intrinsics from the metadata (px)."""
-        c = json.loads(self.meta["camera"])
-        return Camera(
-            width=int(c["width"]),
-            height=int(c["height"]),
-            fx=float(c["fx"]),
-            fy=float(c["fy"]),
-            cx=float(c["cx"]),
-            cy=float(c["cy"]),
-            distortion=tuple(float(x) for x in c.get("distortion", ())),
-            frame_id=str(c.get("frame_id", schema.CAMERA_FRAME)),
-            distortion_model=str(c.get("distortion_model", "plumb_bob")),
-        )
+        return Camera.from_dict(json.loads(self.meta["camera"]))
 
     def iter_raw(
         self, topics: Sequence[str] | None, start: int | None = None, end: int | None = None

@@ -43,23 +43,6 @@ def qos_profiles(*, latched: bool) -> str:
     )
 
 
-def camera_json(camera: Camera) -> str:
-    """The ``camera`` metadata value: intrinsics (px) as JSON."""
-    return json.dumps(
-        {
-            "width": camera.width,
-            "height": camera.height,
-            "fx": camera.fx,
-            "fy": camera.fy,
-            "cx": camera.cx,
-            "cy": camera.cy,
-            "distortion": list(camera.distortion),
-            "distortion_model": camera.distortion_model,
-            "frame_id": camera.frame_id,
-        }
-    )
-
-
 class DatasetWriter:
     """Writes one bare ``.mcap`` file of the unified schema.
 
@@ -123,7 +106,7 @@ class DatasetWriter:
             "depth_unit": schema.DEPTH_UNIT,
             "depth_metric": "true" if depth_metric else "false",
             "poses": poses,
-            "camera": camera_json(camera),
+            "camera": json.dumps(camera.to_dict()),
             "segmentation_profile": segmentation_profile or "",
             "source_content_hash": source_content_hash,
         }

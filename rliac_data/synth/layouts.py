@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rliac_data import washington
 from rliac_data.synth import furniture as fu
 from rliac_data.synth.labels import CEILING, FLOOR, WALL
 from rliac_data.synth.plans import FloorPlan, Rect, Room, snap
@@ -26,16 +27,8 @@ WALK_MOUNT = mount(1.4, np.deg2rad(30.0), forward_m=0.0)
 #: Proto-region size (m).
 REGION_SIZE_M = 5.0
 
-ROOM_SEQUENCE_NAMES = (
-    "desk_1",
-    "desk_2",
-    "desk_3",
-    "kitchen_small_1",
-    "meeting_small_1",
-    "table_1",
-    "table_small_1",
-    "table_small_2",
-)
+#: Room sequences are named after the Washington v1 scenes.
+ROOM_SEQUENCE_NAMES = washington.V1_SCENES
 
 
 @dataclass(frozen=True)

@@ -22,8 +22,6 @@ from rliac_data.synth.formats._manifest import (
     array_digest,
     box_from_json,
     box_to_json,
-    camera_from_json,
-    camera_to_json,
     read_manifest,
 )
 from rliac_data.verify import verify
@@ -89,4 +87,4 @@ def test_manifest_box_and_camera_json_roundtrip(
     box = Box(x, y, x + w, y + h, label=label, instance=instance, score=0.5)
     assert box_from_json(json.loads(json.dumps(box_to_json(box)))) == box
     cam = Camera(width=int(w) + 1, height=int(h) + 1, fx=w, fy=h, cx=x, cy=y)
-    assert camera_from_json(json.loads(json.dumps(camera_to_json(cam)))) == cam
+    assert Camera.from_dict(json.loads(json.dumps(cam.to_dict()))) == cam

@@ -110,36 +110,6 @@ def box_from_json(obj: Mapping[str, Any]) -> Box:
     )
 
 
-def camera_to_json(camera: Camera) -> dict[str, Any]:
-    """A :class:`Camera` as a JSON object (px)."""
-    return {
-        "width": camera.width,
-        "height": camera.height,
-        "fx": camera.fx,
-        "fy": camera.fy,
-        "cx": camera.cx,
-        "cy": camera.cy,
-        "distortion": list(camera.distortion),
-        "frame_id": camera.frame_id,
-        "distortion_model": camera.distortion_model,
-    }
-
-
-def camera_from_json(obj: Mapping[str, Any]) -> Camera:
-    """The :class:`Camera` of :func:`camera_to_json`."""
-    return Camera(
-        width=int(obj["width"]),
-        height=int(obj["height"]),
-        fx=float(obj["fx"]),
-        fy=float(obj["fy"]),
-        cx=float(obj["cx"]),
-        cy=float(obj["cy"]),
-        distortion=tuple(float(d) for d in obj.get("distortion", (0.0,) * 5)),
-        frame_id=str(obj.get("frame_id", "camera_rgb_optical_frame")),
-        distortion_model=str(obj.get("distortion_model", "plumb_bob")),
-    )
-
-
 def grid_to_json(grid: OccupancyGrid) -> dict[str, Any]:
     """Geometry and digest of an :class:`OccupancyGrid` (m, map frame)."""
     return {
@@ -202,7 +172,7 @@ def building_record(building: BuildingLike) -> dict[str, Any]:
         "name": building.name,
         "profile": _jsonable(building.profile),
         "frame_count": int(building.frame_count),
-        "camera": camera_to_json(building.camera),
+        "camera": building.camera.to_dict(),
         "base_to_camera": np.asarray(building.base_to_camera, dtype=float).tolist(),
         "areas": _jsonable(building.areas),
         "eval_split": _jsonable(building.eval_split),
@@ -281,8 +251,6 @@ __all__ = [
     "box_from_json",
     "box_to_json",
     "building_record",
-    "camera_from_json",
-    "camera_to_json",
     "frame_record",
     "grid_to_json",
     "manifest_path",

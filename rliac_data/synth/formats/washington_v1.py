@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from rliac_data import washington
 from rliac_data.export import atomic_folder, write_png
 from rliac_data.frame import Box
 from rliac_data.progress import progress
@@ -40,16 +41,7 @@ from rliac_data.synth.formats._manifest import frame_record, write_manifest
 FORMAT = "washington-v1"
 
 #: The 8 scenes of the real release, in the release's order.
-SCENES = (
-    "desk_1",
-    "desk_2",
-    "desk_3",
-    "kitchen_small_1",
-    "meeting_small_1",
-    "table_1",
-    "table_small_1",
-    "table_small_2",
-)
+SCENES = washington.V1_SCENES
 #: Fewest frames per scene for a single sequence to be cut into the 8 real scenes.
 MIN_FRAMES_PER_SCENE = 4
 
