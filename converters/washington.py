@@ -46,7 +46,7 @@ from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError, RliacError
 from rliac_data.export import read_png
 from rliac_data.frame import Box, Frame
-from rliac_data.progress import progress
+from rliac_data.progress import progress_bar
 from rliac_data.writer import DatasetWriter
 
 NAME = "washington"
@@ -673,8 +673,7 @@ def _convert_v1(
     size = camera.size
     subsample = options.subsampler()
     total = sum(len(s.numbers) for s in scenes)
-    bar = progress(range(total), total=total, desc="washington v1", quiet=options.quiet)
-    ticks = iter(bar)
+    bar = progress_bar(total, desc="washington v1", quiet=options.quiet)
     written, subsampled, last_written = 0, 0, 0
     names: list[str] = []
     grids = []
@@ -692,7 +691,7 @@ def _convert_v1(
         )
         last_stamp = scene_start
         for k, n in enumerate(scene.numbers):
-            next(ticks, None)
+            bar.update(1)
             name = f"{scene.name}/{scene.name}_{n}"
             stamp = profile.stamp_ns(k, scene_start)
             last_stamp = stamp
@@ -740,8 +739,7 @@ def _convert_v1(
                 + ")"
             )
         scene_start = last_stamp + round(profile.gap_s * 1e9)
-    for _ in ticks:
-        pass
+    bar.close()
     if grids and written:
         out.write_map(merge_grids(grids, stamp_ns=max(last_written, 1)))
     if not written:
@@ -799,7 +797,7 @@ def _convert_v2(
     size = camera.size
     subsample = options.subsampler()
     total = sum(len(set(s.color) | set(s.depth)) for s in scenes)
-    ticks = iter(progress(range(total), total=total, desc="washington v2", quiet=options.quiet))
+    bar = progress_bar(total, desc="washington v2", quiet=options.quiet)
     written, subsampled = 0, 0
     names: list[str] = []
     notes: list[str] = []
@@ -827,7 +825,7 @@ def _convert_v2(
             notes.append(f"scene {scene.name}: no labelled point cloud, frames have no boxes")
         last_stamp = scene_start
         for k, index in enumerate(indices):
-            next(ticks, None)
+            bar.update(1)
             name = f"{scene.name}/{scene.name}_{index}"
             stamp = profile.stamp_ns(k, scene_start)
             last_stamp = stamp
@@ -863,8 +861,7 @@ def _convert_v2(
             names.append(name)
             written += 1
         scene_start = last_stamp + round(profile.gap_s * 1e9)
-    for _ in ticks:
-        pass
+    bar.close()
     if not written:
         msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
         raise ConversionError(msg)

@@ -7,8 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-demo}
 BIN=.venv/bin
-FRAMES=${DEMO_FRAMES:-300}
-SIZE=${DEMO_SIZE:-320x240}
+FRAMES=${DEMO_FRAMES:-400}
+SIZE=${DEMO_SIZE:-640x480}
 mkdir -p "$OUT"
 step() { printf '\n== %s\n' "$*"; }
 t0=$(date +%s)
@@ -41,11 +41,11 @@ step "7/8 exploration: RL-IAC against its baselines on the synthetic long corrid
 # a lighter forest than the paper's (10 trees, 1 retrained a step, 5,000 samples) keeps
 # this step under a minute; drop the --learner-param flags for the paper's settings
 $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,random \
-  --runs 2 --steps 300 --seed 0 --jobs 2 --samples-per-frame 100 \
+  --runs 2 --steps 500 --seed 0 --jobs 2 --samples-per-frame 100 \
   --learner-param n_trees=10 --learner-param trees_per_update=1 --learner-param max_samples=5000 \
   --out "$OUT/results/exploration"
 
 step "8/8 leaderboard"
-$BIN/rliac-eval leaderboard "$OUT"/results/*/*.json --format md --out "$OUT/leaderboard.md"
+$BIN/rliac-eval leaderboard "$OUT/results" --format md --out "$OUT/leaderboard.md"
 cat "$OUT/leaderboard.md"
 printf '\ndemo finished in %ss; outputs in %s/\n' "$(( $(date +%s) - t0 ))" "$OUT"

@@ -8,6 +8,7 @@ subclassing :class:`Strategy` and decorating it with
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import ClassVar, TypeVar
 
@@ -21,7 +22,7 @@ from rliac_eval.exploration.regions import ActionTable
 VARIANTS = ("paper", "reference")
 
 
-class Strategy:
+class Strategy(ABC):
     """Base class: chooses where to go next.
 
     Args:
@@ -65,6 +66,7 @@ class Strategy:
         """State reached by ``action`` (``state`` itself for -1)."""
         return state if action < 0 else int(self.table.next_state[state, action])
 
+    @abstractmethod
     def next_region(self, current: int, progress: np.ndarray) -> int:
         """State index of the region to visit next.
 
@@ -72,7 +74,6 @@ class Strategy:
             current: state index of the robot's region.
             progress: learning progress (reward) of every state.
         """
-        raise NotImplementedError
 
 
 S = TypeVar("S", bound=type[Strategy])
