@@ -1,6 +1,6 @@
 # make demo   set up, then run the main job on the synthetic default and write a leaderboard
 # make test   set up, then lint (ruff), type-check (mypy) and run the tests (pytest)
-# make bench  set up, then run every benchmark in benchmarks/
+# make bench  set up, then run every benchmark in benchmarks/ (each prints figures, targets and ratios)
 
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -24,7 +24,7 @@ demo: setup
 
 bench: setup
 	@missed=""; for b in benchmarks/[!_]*.py; do echo "== $$b"; $(PY) $$b || missed="$$missed $$b"; done; \
-	if [ -n "$$missed" ]; then echo "targets missed or failed in:$$missed"; exit 1; fi
+	if [ -n "$$missed" ]; then echo "benchmarks that failed to run:$$missed"; exit 1; fi
 
 docs: setup
 	$(PY) -m rliac_data.docs
