@@ -82,6 +82,11 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
         f"assert rliac_data.__file__.startswith({site!r}), rliac_data.__file__\n"
         "from rliac_data.typestore import typestore\n"
         "assert 'vision_msgs/msg/Detection2DArray' in typestore().types\n"
+        "from pathlib import Path\n"
+        "profiles = Path(rliac_data.converters.__file__).parent / 'profiles'\n"
+        "assert (profiles / 'ensta.toml').is_file() and (profiles / 'washington.toml').is_file()\n"
+        "from rliac_data.segmentation import SegmentationParams\n"
+        "SegmentationParams.profile('floor'); SegmentationParams.profile('tabletop')\n"
         "print(len(mods))\n"
     )
     out = subprocess.run(
