@@ -81,7 +81,10 @@ def cli_reference() -> str:
     for prog, group in (("rliac-data", data_main), ("rliac-eval", eval_main)):
         for name in sorted(group.commands):
             cmd = group.commands[name]
-            ctx = click.Context(cmd, info_name=f"{prog} {name}")
+            # fixed width: help wraps to the terminal otherwise
+            ctx = click.Context(
+                cmd, info_name=f"{prog} {name}", terminal_width=80, max_content_width=80
+            )
             parts.append(f"### `{prog} {name}`\n\n```\n{cmd.get_help(ctx)}\n```\n")
     return "\n".join(parts)
 

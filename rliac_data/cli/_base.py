@@ -36,6 +36,20 @@ quiet_option = click.option(
 )
 
 
+def jobs_option(help: str = "Worker processes.") -> Callable[[F], F]:
+    """``--jobs/-j N``: worker processes, at least 1 (default 1)."""
+    return click.option(
+        "--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True, help=help
+    )
+
+
+def scheduler_option(
+    help: str = "Dask scheduler (tcp://host:8786); overrides --jobs.",
+) -> Callable[[F], F]:
+    """``--scheduler ADDRESS``: run on a Dask cluster instead of the process pool."""
+    return click.option("--scheduler", metavar="ADDRESS", default=None, help=help)
+
+
 class RliacGroup(click.Group):
     """A click group whose commands all map RliacError to a one-line message."""
 
@@ -45,4 +59,4 @@ class RliacGroup(click.Group):
         super().add_command(cmd, name)
 
 
-__all__ = ["RliacGroup", "fail_cleanly", "quiet_option"]
+__all__ = ["RliacGroup", "fail_cleanly", "jobs_option", "quiet_option", "scheduler_option"]

@@ -7,7 +7,7 @@ import json
 import click
 
 from rliac_data.cli import main
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli._base import jobs_option, quiet_option
 
 
 @main.command()
@@ -25,14 +25,7 @@ from rliac_data.cli._base import quiet_option
     default=None,
     help="Parameter profile; default the dataset's hint, else floor.",
 )
-@click.option(
-    "--jobs",
-    "-j",
-    type=click.IntRange(min=1),
-    default=1,
-    show_default=True,
-    help="Worker processes (frames split in contiguous chunks at sequence boundaries).",
-)
+@jobs_option("Worker processes (frames split in contiguous chunks at sequence boundaries).")
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @quiet_option

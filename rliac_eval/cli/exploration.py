@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
 from rliac_eval.cli import main
 
 
@@ -64,8 +64,8 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
 @click.option("--runs", default=10, show_default=True, help="Runs (seeds) per strategy.")
 @click.option("--steps", default=3000, show_default=True, help="Iterations per run.")
 @click.option("--out", required=True, type=click.Path(path_type=Path), help="Output folder.")
-@click.option("--jobs", "-j", default=1, show_default=True, help="Worker processes.")
-@click.option("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786).")
+@jobs_option()
+@scheduler_option()
 @click.option("--seed", default=0, show_default=True, help="Base seed (run k uses seed (S, k)).")
 @click.option(
     "--variant",

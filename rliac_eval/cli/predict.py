@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli._base import jobs_option, quiet_option
 from rliac_data.errors import EvaluationError
 from rliac_eval.cli import main
 
@@ -43,14 +43,7 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     show_default=True,
     help="Frames to predict.",
 )
-@click.option(
-    "--jobs",
-    "-j",
-    type=click.IntRange(min=1),
-    default=1,
-    show_default=True,
-    help="Worker processes.",
-)
+@jobs_option()
 @click.option(
     "--bits",
     type=click.Choice(["8", "16"]),

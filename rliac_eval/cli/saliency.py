@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
 from rliac_eval.cli import main
 
 
@@ -44,17 +44,8 @@ from rliac_eval.cli import main
     "instead of /ground_truth/saliency.",
 )
 @click.option("--allow-missing", is_flag=True, help="Score methods lacking maps for some frames.")
-@click.option(
-    "--jobs",
-    "-j",
-    type=click.IntRange(min=1),
-    default=1,
-    show_default=True,
-    help="Worker processes reading and scoring frames.",
-)
-@click.option(
-    "--scheduler", metavar="ADDRESS", help="Dask scheduler (tcp://host:8786); overrides --jobs."
-)
+@jobs_option("Worker processes reading and scoring frames.")
+@scheduler_option()
 @click.option(
     "--out",
     "-o",
