@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -37,6 +38,20 @@ def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> 
             )
         )
     return frames
+
+
+class CachedBuilding:
+    """A real generated building whose views are rendered once for all tests."""
+
+    def __init__(self, building: Any) -> None:
+        self._b = building
+        self._views = list(building.views())
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._b, name)
+
+    def views(self) -> Any:
+        return iter(self._views)
 
 
 @pytest.fixture

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import CachedBuilding
 from rliac_data.converters import converter_module
 from rliac_data.converters._options import ConvertOptions
 from rliac_data.converters.detect import recognise, run_conversion
@@ -21,20 +22,6 @@ from rliac_data.synth.formats._manifest import array_digest, box_from_json, read
 from rliac_data.verify import verify
 
 FRAMES = 20
-
-
-class CachedBuilding:
-    """A real generated building whose views are rendered once for all tests."""
-
-    def __init__(self, building: Any) -> None:
-        self._b = building
-        self._views = list(building.views())
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._b, name)
-
-    def views(self) -> Any:
-        return iter(self._views)
 
 
 @cache

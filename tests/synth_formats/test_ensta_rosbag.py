@@ -9,6 +9,7 @@ from typing import Any
 import cv2
 import numpy as np
 import pytest
+from conftest import CachedBuilding
 from rosbags.highlevel import AnyReader
 
 from rliac_data.errors import DatasetError
@@ -25,20 +26,6 @@ from rliac_data.synth.formats._manifest import array_digest, read_manifest
 from rliac_data.tf import TfBuffer, stamp_to_ns
 
 FRAMES = 20
-
-
-class CachedBuilding:
-    """A real generated building whose views are rendered once for all tests."""
-
-    def __init__(self, building: Any) -> None:
-        self._b = building
-        self._views = list(building.views())
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._b, name)
-
-    def views(self) -> Any:
-        return iter(self._views)
 
 
 @cache
