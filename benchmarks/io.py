@@ -26,9 +26,9 @@ from _common import peak_rss_mib, report, single_core
 
 single_core()
 
-from rliac_data.reader import open_dataset  # noqa: E402
+from rliac_data.mcap.reader import open_dataset  # noqa: E402
+from rliac_data.mcap.writer import DatasetWriter  # noqa: E402
 from rliac_data.synth import generate  # noqa: E402
-from rliac_data.writer import DatasetWriter  # noqa: E402
 
 
 def write(path: Path, building, views, n: int) -> float:
@@ -44,7 +44,7 @@ def write(path: Path, building, views, n: int) -> float:
 
 
 READ = """
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 for f in open_dataset({path!r}):
     pass
 """

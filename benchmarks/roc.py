@@ -39,7 +39,7 @@ def make_data(folder: Path, n: int, seed: int = 0) -> tuple[Path, Path, Path]:
 
     from rliac_data.camera import Camera
     from rliac_data.frame import Frame
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.writer import DatasetWriter
 
     rng = np.random.default_rng(seed)
     maps, gts = folder / "maps", folder / "gt"

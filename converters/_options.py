@@ -2,7 +2,7 @@
 
 ``rliac-data convert`` builds one :class:`ConvertOptions` from its flags, asks
 ``converter_module(name).probe(source, options)`` for a :class:`SourceInfo`
-(the camera and names the :class:`~rliac_data.writer.DatasetWriter` needs
+(the camera and names the :class:`~rliac_data.mcap.writer.DatasetWriter` needs
 before the first frame), opens the writer with :meth:`SourceInfo.writer_kwargs`
 and hands it to ``convert(source, writer, options)``, which returns a
 :class:`ConversionSummary` that the command prints.
@@ -100,7 +100,7 @@ class SourceInfo:
     description: str = ""
 
     def writer_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of :class:`~rliac_data.writer.DatasetWriter` (all but path/force)."""
+        """Keyword arguments of :class:`~rliac_data.mcap.writer.DatasetWriter` (all but path/force)."""
         return {
             "dataset_name": self.dataset_name,
             "camera": self.camera,

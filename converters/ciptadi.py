@@ -37,8 +37,8 @@ from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.export import read_png
 from rliac_data.frame import Frame
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
-from rliac_data.writer import DatasetWriter
 
 NAME = "ciptadi"
 #: Stamp step between frames (ns): the set is not a sequence.

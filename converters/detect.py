@@ -4,7 +4,7 @@ Every module of :data:`rliac_data.converters.CONVERTER_MODULES` has a
 ``detect(source) -> str | None``; :func:`recognise` asks each in turn and
 takes the one that answers. :func:`run_conversion` is what ``rliac-data
 convert`` calls: it refuses an existing output without ``force``, opens the
-:class:`~rliac_data.writer.DatasetWriter` with what the converter's
+:class:`~rliac_data.mcap.writer.DatasetWriter` with what the converter's
 ``probe(source, options)`` returns (a converter without ``probe`` gets a
 factory it calls once it knows the camera), and closes it atomically: on any
 error or Ctrl-C the target keeps its old content or does not exist.
@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from rliac_data.errors import ConversionError, RliacError
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.writer import DatasetWriter
 
 from . import CONVERTER_MODULES, converter_module
 from ._options import ConversionSummary, ConvertOptions

@@ -37,10 +37,10 @@ from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.export import FRAMES_FILE, IMAGE_DIR, FolderFrame, read_frames_file, read_png
 from rliac_data.frame import Frame
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
 from rliac_data.regionmap import layout_from_nodes, read_input_region_map, read_region_map
 from rliac_data.schema import REGIONS_METADATA_NAME
-from rliac_data.writer import DatasetWriter
 
 NAME = "rliac-folder"
 #: Stamp step when the folder gives none (ns): 5 Hz.

@@ -3,9 +3,9 @@
 Read through rosbags' ``AnyReader``. A TOML profile (default
 ``profiles/ensta.toml``) names the topics and frames; each frame of the
 output is one rgb message plus the depth message nearest in header stamp
-within the pairing tolerance (:class:`rliac_data.pairing.StreamPairer`); its
+within the pairing tolerance (:class:`rliac_data.ros.pairing.StreamPairer`); its
 pose is ``map -> camera`` from the tf buffer at the rgb stamp
-(:class:`rliac_data.tf.TfBuffer`), or ``/slam_out_pose`` composed with the
+(:class:`rliac_data.ros.tf.TfBuffer`), or ``/slam_out_pose`` composed with the
 static chain when tf does not connect the two. The bag is read once:
 frames wait in a short queue until tf has passed their stamp.
 
@@ -32,16 +32,16 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data import images
 from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.messages import camera_from_info, grid_from_msg, pose_matrix
-from rliac_data.pairing import Pair, StreamPairer
+from rliac_data.mcap import images
+from rliac_data.mcap.messages import camera_from_info, grid_from_msg, pose_matrix
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
-from rliac_data.tf import TfBuffer, TfLookupError, normalize_frame
-from rliac_data.writer import DatasetWriter
+from rliac_data.ros.pairing import Pair, StreamPairer
+from rliac_data.ros.tf import TfBuffer, TfLookupError, normalize_frame
 
 from ._options import ConversionSummary, ConvertOptions, Skipped, SourceInfo
 
@@ -828,7 +828,7 @@ def convert(source: Path, writer: Any, options: ConvertOptions) -> ConversionSum
 
     Args:
         source: a ``.bag`` file, a folder of split ``.bag`` files or a ROS 2 bag folder.
-        writer: an open :class:`~rliac_data.writer.DatasetWriter` (its camera must
+        writer: an open :class:`~rliac_data.mcap.writer.DatasetWriter` (its camera must
             match the bag's), or a callable that opens one from the keyword
             arguments of :meth:`SourceInfo.writer_kwargs` (what ``rliac-data
             convert`` passes: the camera is known only once the bag is read).

@@ -46,8 +46,8 @@ from rliac_data.camera import Camera
 from rliac_data.errors import ConversionError, DatasetError, RliacError
 from rliac_data.export import read_png
 from rliac_data.frame import Box, Frame
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress_bar
-from rliac_data.writer import DatasetWriter
 
 NAME = "washington"
 DEFAULT_PROFILE = Path(__file__).parent / "profiles" / "washington.toml"

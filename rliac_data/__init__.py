@@ -22,16 +22,22 @@ from rliac_data.errors import (
 )
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
+from rliac_data.mcap.reader import Dataset, DatasetInfo, open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 
 __all__ = [
     "Box",
     "Camera",
     "ConversionError",
+    "Dataset",
     "DatasetError",
+    "DatasetInfo",
+    "DatasetWriter",
     "EvaluationError",
     "Frame",
     "OccupancyGrid",
     "RliacError",
     "SegmentationError",
     "__version__",
+    "open_dataset",
 ]

@@ -379,8 +379,8 @@ def export(
         force: replace an existing non-empty folder.
         quiet: no progress bar.
     """
+    from rliac_data.mcap.reader import open_dataset
     from rliac_data.progress import progress
-    from rliac_data.reader import open_dataset
     from rliac_data.schema import REGIONS_METADATA_NAME
 
     if format not in EXPORT_FORMATS:
@@ -394,7 +394,7 @@ def export(
         if format == "png":
             count = 0
             for frame in frames:
-                write_png(tmp / f"{safe_relative(frame.name)}.png", frame.rgb)
+                write_png(tmp / f"{safe_relative(frame.name)}.png", frame.need("rgb"))
                 count += 1
             return ExportSummary(Path(out), format, count)
         record = ds.metadata(REGIONS_METADATA_NAME)

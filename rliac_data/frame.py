@@ -4,6 +4,10 @@ Image arrays keep their unit in the field name: ``depth_mm`` is uint16
 millimetres with 0 = no reading; ``pose_map_camera`` is the 4x4 homogeneous
 transform of the camera optical frame in the map frame (metres), so that
 ``p_map = pose_map_camera @ p_camera``.
+
+A value that is absent (not in the file, or not decoded because ``fields=``
+left it out) is ``None``, never an empty array: ``gt_boxes is None`` means
+"not annotated", ``gt_boxes == ()`` means "annotated, no object".
 """
 
 from __future__ import annotations
@@ -13,6 +17,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
+
+from rliac_data.errors import DatasetError
 
 
 @dataclass(frozen=True)
@@ -66,43 +72,71 @@ class Frame:
     Attributes:
         name: stable frame name, e.g. ``desk_1/desk_1_17``.
         stamp_ns: header stamp shared by all messages of the frame (ns).
-        rgb: HxWx3 uint8, RGB channel order.
-        depth_mm: HxW uint16 depth registered to rgb (mm), 0 = no reading.
+        rgb: HxWx3 uint8, RGB channel order, or None (absent / not decoded).
+        depth_mm: HxW uint16 depth registered to rgb (mm), 0 = no reading, or None.
         pose_map_camera: 4x4 float64 camera optical frame in map (m), or None.
         gt_saliency: HxW uint8 (255 salient, 0 not salient, 128 ignore) or None.
-        gt_boxes: ground-truth object boxes with class.
+        gt_boxes: ground-truth object boxes with class; None = not annotated.
         area: area of the building (lab, corridor, ...) or None.
         segmentation: HxW uint8 depth segmentation (0/75/125/255) or None.
-        seg_boxes: SegBoxes (every candidate, with its label).
+        seg_boxes: SegBoxes (every candidate, with its label), or None.
         saliency: method name -> HxW uint8 saliency map (0..255).
+        width, height: image size (px). The reader sets them from the
+            camera; when omitted they are taken from the first image given,
+            and a frame with no image must give them.
     """
 
     name: str
     stamp_ns: int
-    rgb: np.ndarray
-    depth_mm: np.ndarray
+    rgb: np.ndarray | None = None
+    depth_mm: np.ndarray | None = None
     pose_map_camera: np.ndarray | None = None
     gt_saliency: np.ndarray | None = None
-    gt_boxes: tuple[Box, ...] = ()
+    gt_boxes: tuple[Box, ...] | None = None
     area: str | None = None
     segmentation: np.ndarray | None = None
-    seg_boxes: tuple[Box, ...] = ()
+    seg_boxes: tuple[Box, ...] | None = None
     saliency: Mapping[str, np.ndarray] = field(default_factory=_empty_layers)
+    width: int = -1
+    height: int = -1
+
+    def __post_init__(self) -> None:
+        if self.width >= 0 and self.height >= 0:
+            return
+        images = [self.rgb, self.depth_mm, self.gt_saliency, self.segmentation]
+        for image in [*images, *self.saliency.values()]:
+            if image is not None:
+                object.__setattr__(self, "height", int(image.shape[0]))
+                object.__setattr__(self, "width", int(image.shape[1]))
+                return
+        msg = f"Frame {self.name!r}: expected width and height, since it holds no image"
+        raise DatasetError(msg)
 
     @property
-    def height(self) -> int:
-        """Image height (px)."""
-        return int(self.rgb.shape[0])
-
-    @property
-    def width(self) -> int:
-        """Image width (px)."""
-        return int(self.rgb.shape[1])
+    def size(self) -> tuple[int, int]:
+        """(width, height) in pixels."""
+        return self.width, self.height
 
     @property
     def depth_m(self) -> np.ndarray:
-        """Depth in metres as float32, 0 where there is no reading."""
-        return self.depth_mm.astype(np.float32) * np.float32(1e-3)
+        """Depth in metres as float32, 0 where there is no reading.
+
+        Raises:
+            DatasetError: the frame has no depth.
+        """
+        return self.need("depth_mm").astype(np.float32) * np.float32(1e-3)
+
+    def need(self, field_name: str) -> np.ndarray:
+        """The image field ``field_name`` (``rgb``, ``depth_mm``, ...), which must be present.
+
+        Raises:
+            DatasetError: the field is absent or was not decoded.
+        """
+        value = getattr(self, field_name)
+        if value is None:
+            msg = f"Frame {self.name}: no {field_name} (absent from the dataset, or not decoded)"
+            raise DatasetError(msg)
+        return np.asarray(value)
 
 
 __all__ = ["Box", "Frame"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from rliac_data import schema
-from rliac_data.reader import Dataset
+from rliac_data.mcap.reader import Dataset
 
 
 def dataset_summary(ds: Dataset) -> dict[str, Any]:

@@ -11,10 +11,11 @@ from typing import Any
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from rliac_data import messages, schema
+from rliac_data import schema
 from rliac_data.errors import DatasetError
-from rliac_data.images import image_array
-from rliac_data.typestore import deserialize
+from rliac_data.mcap import messages
+from rliac_data.mcap.images import image_array
+from rliac_data.mcap.typestore import deserialize
 
 _IMAGE_TOPICS = (schema.RGB.name, schema.DEPTH.name, schema.GT_SALIENCY.name, schema.SEG_MASK.name)
 

@@ -258,7 +258,7 @@ def _dataset(paths: tuple[str, ...]) -> Any:
     Keyed by process id: a forked worker must not share the parent's file
     offsets, so it opens its own.
     """
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     key = (os.getpid(), paths)
     ds = _OPEN.get(key)
@@ -285,15 +285,13 @@ def _fields(task: ShardTask) -> tuple[str, ...]:
     return tuple(sorted(wanted))
 
 
-_NO_PIXELS = np.zeros((0,), dtype=np.uint8)
-
-
 def _frames(task: ShardTask) -> Iterator[Frame]:
     fields = _fields(task)
     if not fields:
         # Maps from folders, ground truth from annotations: only the names are needed.
+        size = _dataset(task.dataset_paths).camera.size
         for name in task.names:
-            yield Frame(name=name, stamp_ns=0, rgb=_NO_PIXELS, depth_mm=_NO_PIXELS)
+            yield Frame(name=name, stamp_ns=0, width=size[0], height=size[1])
         return
     ds = _dataset(task.dataset_paths)
     if task.sequential:
@@ -306,7 +304,7 @@ def _frames(task: ShardTask) -> Iterator[Frame]:
 def _ground_truth(task: ShardTask, frame: Frame) -> np.ndarray | None:
     if task.annotations is None:
         gt = frame.gt_saliency
-        return None if gt is None or gt.size == 0 else gt
+        return gt
     path = task.annotations.get(frame.name)
     if path is None:
         return None
@@ -499,7 +497,7 @@ def evaluate_saliency(
         EvaluationError: missing maps (unless ``allow_missing``), NaN maps,
             other aspect ratios, no ground truth, no eval split.
     """
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     if not sources:
         msg = "Expected at least one method (--method or --builtin), but got none"
@@ -874,7 +872,7 @@ def predict_maps(
     quiet: bool = True,
 ) -> int:
     """Write a registered method's maps as ``out_dir/<frame name>.png``; returns the count."""
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     if bits not in (8, 16):
         msg = f"Expected 8 or 16 bits per map, but got {bits}"

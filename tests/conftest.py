@@ -12,7 +12,7 @@ import pytest
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.writer import DatasetWriter
 
 
 def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> list[Frame]:

@@ -22,7 +22,7 @@ def info(files: tuple[str, ...], as_json: bool) -> None:
       rliac-data info office.mcap
       rliac-data info office.mcap office.seg.mcap --json
     """
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
     from rliac_data.summary import dataset_summary, format_summary
 
     with open_dataset(list(files)) as ds:

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from rliac_data.reader import Dataset
+    from rliac_data.mcap.reader import Dataset
 
 from rliac_data import schema
 from rliac_data.errors import SegmentationError
@@ -123,7 +123,7 @@ def _segment_frames(frames: Iterator[Frame], seg: Segmenter, source: str) -> Ite
         if sequence_of(frame.name) != sequence:
             sequence = sequence_of(frame.name)
             seg.reset()
-        if frame.depth_mm.ndim != 2:
+        if frame.depth_mm is None or frame.depth_mm.ndim != 2:
             msg = f"{source}: frame {frame.name} has no depth image ({schema.DEPTH.name})"
             raise SegmentationError(msg)
         up = None if frame.pose_map_camera is None else up_from_pose(frame.pose_map_camera)
@@ -147,7 +147,7 @@ def _segment_chunk(
     paths: Sequence[str], names: Sequence[str], params: SegmentationParams
 ) -> list[_Segmented]:
     """Worker: segment the frames ``names`` (one contiguous chunk)."""
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     with open_dataset(list(paths)) as ds:
         return list(_segment_frames(_frames_of(ds, names), Segmenter(ds.camera, params), paths[0]))
@@ -177,7 +177,7 @@ def segment_dataset(
     """Segment every frame of ``source`` and write the masks and SegBoxes as a layer.
 
     Args:
-        source: the dataset file (or files) as :func:`rliac_data.reader.open_dataset` takes.
+        source: the dataset file (or files) as :func:`rliac_data.mcap.reader.open_dataset` takes.
         output: the layer file to write (``.mcap``); ``open_dataset([source, output])``
             merges it with the source by frame name.
         profile: ``floor`` or ``tabletop``; default the dataset's hint, else floor.
@@ -189,8 +189,8 @@ def segment_dataset(
     Raises:
         SegmentationError: depth that is not metric, or an unknown profile.
     """
-    from rliac_data.reader import open_dataset
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.reader import open_dataset
+    from rliac_data.mcap.writer import DatasetWriter
 
     start = time.perf_counter()
     sources = [os.fspath(source)] if isinstance(source, str | os.PathLike) else list(source)

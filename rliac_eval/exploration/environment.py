@@ -319,7 +319,7 @@ def environment_from_dataset(
         max_range_m: depth beyond this is not used (m).
         use_layout: use the ``rliac.regions`` layout record when present.
     """
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     ds = open_dataset(path)
     info = ds.info

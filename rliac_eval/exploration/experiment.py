@@ -102,7 +102,7 @@ def isl_features(name: str = "make3d", **params: Any) -> FeatureFn:
     extractor = get_features(name, **params)
 
     def features(frame: Frame) -> np.ndarray:
-        return np.asarray(extractor.extract(frame.rgb).values, dtype=np.float32)
+        return np.asarray(extractor.extract(frame.need("rgb")).values, dtype=np.float32)
 
     return features
 
@@ -149,7 +149,7 @@ def pixel_cache(
     on_frame: Callable[[int], None] | None = None,
 ) -> PixelCache:
     """The experiment's pixel cache: read from ``out/pixels.npz`` when its key matches."""
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     key = cache_key(
         f"v{CACHE_VERSION}",

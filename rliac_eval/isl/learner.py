@@ -131,7 +131,7 @@ class IncrementalSaliencyLearner:
         key = (frame.name, frame.stamp_ns)
         if key in self._cache:
             return self._cache[key][0]
-        fmap = self.features.extract(frame.rgb)
+        fmap = self.features.extract(frame.need("rgb"))
         self._cache[key] = (fmap, None)
         while len(self._cache) > 2:
             self._cache.popitem(last=False)
@@ -139,13 +139,13 @@ class IncrementalSaliencyLearner:
 
     def segmentation(self, frame: Frame) -> np.ndarray:
         """The frame's labels: its ``segmentation`` layer, else the segmenter on its depth."""
-        if frame.segmentation is not None and frame.segmentation.size:
+        if frame.segmentation is not None:
             return frame.segmentation
         key = (frame.name, frame.stamp_ns)
         cached = self._cache.get(key)
         if cached is not None and cached[1] is not None:
             return cached[1]
-        if frame.depth_mm is None or frame.depth_mm.size == 0:
+        if frame.depth_mm is None:
             msg = f"Frame {frame.name}: no segmentation layer and no depth to segment"
             raise EvaluationError(msg)
         mask = self._segment(frame)
@@ -155,10 +155,10 @@ class IncrementalSaliencyLearner:
 
     def _segment(self, frame: Frame) -> np.ndarray:
         if self.segmenter is not None:
-            return np.asarray(self.segmenter(frame.depth_mm))
+            return np.asarray(self.segmenter(frame.need("depth_mm")))
         from rliac_data.segmentation import SegmentationParams, Segmenter
 
-        h, w = frame.depth_mm.shape
+        h, w = frame.need("depth_mm").shape
         seg = self._default_segmenter
         if seg is None or seg.camera.size != (w, h):
             camera = self.camera if self.camera is not None else Camera.kinect(w, h)
@@ -249,7 +249,7 @@ class IncrementalSaliencyLearner:
         A learner that has not been updated yet predicts 0 everywhere.
         """
         fmap = self._features(frame)
-        labels = self.superpixels.segment(frame.rgb)
+        labels = self.superpixels.segment(frame.need("rgb"))
         if not self.is_fitted:
             return np.zeros(labels.shape, dtype=np.float32)
         if self.superpixels.rule == "centroid":

@@ -148,7 +148,7 @@ def learn_and_export(
             False with it.
         quiet: no progress bars.
     """
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     out = Path(out_dir)
     do_train = (model is None) if train is None else train

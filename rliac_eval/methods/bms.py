@@ -71,7 +71,7 @@ class BMS(SaliencyMethod):
 
     def predict(self, frame: Frame) -> np.ndarray:
         """Saliency of ``frame.rgb`` as HxW float32 in [0, 1]."""
-        return self.predict_rgb(frame.rgb)
+        return self.predict_rgb(frame.need("rgb"))
 
     def predict_rgb(self, rgb: np.ndarray) -> np.ndarray:
         """Saliency of an HxWx3 uint8 RGB image as HxW float32 in [0, 1]."""

@@ -40,7 +40,7 @@ class SpectralResidual(SaliencyMethod):
 
     def predict(self, frame: Frame) -> np.ndarray:
         """Saliency of ``frame.rgb`` as HxW float32 in [0, 1]."""
-        return _compute("StaticSaliencySpectralResidual_create", frame.rgb)
+        return _compute("StaticSaliencySpectralResidual_create", frame.need("rgb"))
 
 
 @register_method("finegrained")
@@ -54,7 +54,7 @@ class FineGrained(SaliencyMethod):
 
     def predict(self, frame: Frame) -> np.ndarray:
         """Saliency of ``frame.rgb`` as HxW float32 in [0, 1]."""
-        return _compute("StaticSaliencyFineGrained_create", frame.rgb)
+        return _compute("StaticSaliencyFineGrained_create", frame.need("rgb"))
 
 
 __all__ = ["FineGrained", "SpectralResidual"]

@@ -72,9 +72,9 @@ class DepthSegmentation(SaliencyMethod):
 
     def predict(self, frame: Frame) -> np.ndarray:
         """uint8 0/255 map of ``frame`` from its stored or recomputed segmentation."""
-        if self.use_stored and frame.segmentation is not None and frame.segmentation.size:
+        if self.use_stored and frame.segmentation is not None:
             return mask_to_saliency(frame.segmentation)
-        if frame.depth_mm.size == 0:
+        if frame.depth_mm is None:
             msg = f"frame {frame.name}: no depth image to segment"
             raise EvaluationError(msg)
         return mask_to_saliency(self._segment(frame.depth_mm))

@@ -9,7 +9,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from rliac_data.cli import main
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import ensta_rosbag
 

@@ -14,7 +14,7 @@ import rliac_data.export as export_module
 from rliac_data.cli import main
 from rliac_data.errors import DatasetError
 from rliac_data.export import export, read_frames_file, safe_relative, segmentation_from_gt
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.regionmap import read_input_region_map, read_region_map
 
 
@@ -116,7 +116,7 @@ def test_cli_export(write_dataset: Callable[..., Path], tmp_path: Path) -> None:
 def test_rliac_folder_export_takes_segmentation_from_a_layer(
     write_dataset: Callable[..., Path], tmp_path: Path
 ) -> None:
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.writer import DatasetWriter
 
     src = write_dataset(3)
     layer = tmp_path / "seg.mcap"

@@ -15,7 +15,7 @@ from rliac_data.converters.detect import recognise, run_conversion
 from rliac_data.converters.rosbag import BagProfile, load_profile
 from scipy.spatial.transform import Rotation
 
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import RegionLayout, generate
 from rliac_data.synth.formats import ensta_rosbag
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest

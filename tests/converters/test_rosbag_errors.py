@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from rliac_data.errors import ConversionError
 from rliac_data.geometry import invert, make_transform
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth.formats.ensta_rosbag import _Messages
 
 T0 = 1_600_000_000 * 10**9
@@ -132,7 +132,7 @@ def test_late_and_sparse_tf_is_waited_for_and_interpolated(tmp_path: Path) -> No
 def test_mounting_published_on_tf_only_is_found(tmp_path: Path) -> None:
     from rosbags.highlevel import AnyReader
 
-    from rliac_data.tf import TfBuffer
+    from rliac_data.ros.tf import TfBuffer
 
     mount = make_transform(rot_z(-90.0), np.array([0.2, 0.0, 1.0]))
     bag = craft_bag(tmp_path / "old.bag", frames=4, mount=mount)
@@ -228,7 +228,7 @@ def test_existing_output_needs_force(tmp_path: Path) -> None:
 def test_interrupt_or_crash_mid_way_keeps_old_target_and_no_temp_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, exc: type[BaseException]
 ) -> None:
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.writer import DatasetWriter
 
     bag = craft_bag(tmp_path / "a.bag", frames=6)
     out = tmp_path / "a.mcap"

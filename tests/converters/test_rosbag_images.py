@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from rliac_data.errors import DatasetError
-from rliac_data.images import (
+from rliac_data.mcap.images import (
     compressed_depth_mm_array,
     compressed_rgb_array,
     depth_mm_array,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rliac_data.pairing import StreamPairer, pair_nearest
+from rliac_data.ros.pairing import StreamPairer, pair_nearest
 
 
 def reference(

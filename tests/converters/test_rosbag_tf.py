@@ -10,7 +10,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 from rliac_data.geometry import from_quaternion, make_transform
-from rliac_data.tf import TfBuffer, TfLookupError
+from rliac_data.ros.tf import TfBuffer, TfLookupError
 
 
 def rot_z(deg: float) -> np.ndarray:

@@ -19,7 +19,7 @@ from rliac_data.converters.washington import load_profile, read_bboxes
 
 from rliac_data.errors import ConversionError
 from rliac_data.frame import Box
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest

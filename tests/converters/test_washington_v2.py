@@ -17,7 +17,7 @@ from rliac_data.converters.washington import read_pose_file
 from scipy.spatial.transform import Rotation
 
 from rliac_data.errors import ConversionError
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest

@@ -10,7 +10,7 @@ from mcap.writer import Writer
 
 from rliac_data.cli import main
 from rliac_data.errors import DatasetError
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 
 
 def _bad_files(tmp_path: Path, good: Path) -> dict[str, tuple[Path, str]]:
@@ -54,7 +54,7 @@ def test_cli_prints_one_line_and_exits_1(tmp_path: Path, write_dataset, command:
 
 
 def test_missing_required_topics(tmp_path: Path, small_camera) -> None:
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.writer import DatasetWriter
 
     path = tmp_path / "no_rgb.mcap"
     w = DatasetWriter(path, dataset_name="x", camera=small_camera)

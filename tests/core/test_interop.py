@@ -15,8 +15,8 @@ from rosbags.highlevel import AnyReader
 
 from rliac_data import schema
 from rliac_data.frame import Box
-from rliac_data.reader import open_dataset
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 
 INTEROP = Path(__file__).resolve().parents[1] / "interop"
 

@@ -13,9 +13,9 @@ from scipy.spatial.transform import Rotation
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
-from rliac_data.messages import MAX_STAMP_NS
-from rliac_data.reader import open_dataset
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.messages import MAX_STAMP_NS
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 
 sizes = st.tuples(st.integers(1, 40), st.integers(1, 30))
 

@@ -57,7 +57,7 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
     }
     assert _tree_modules() <= modules, _tree_modules() - modules
     assert not any(n.startswith(("converters/", "annotations/", "tests/")) for n in names)
-    assert "rliac_data/msgdefs/vision_msgs/Detection2D.msg" in names
+    assert "rliac_data/mcap/msgdefs/vision_msgs/Detection2D.msg" in names
     assert "rliac_data/py.typed" in names
 
     env_dir = tmp_path / "venv"
@@ -80,7 +80,7 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
         "for m in mods: importlib.import_module(m)\n"
         "import rliac_data, rliac_data.converters\n"
         f"assert rliac_data.__file__.startswith({site!r}), rliac_data.__file__\n"
-        "from rliac_data.typestore import typestore\n"
+        "from rliac_data.mcap.typestore import typestore\n"
         "assert 'vision_msgs/msg/Detection2DArray' in typestore().types\n"
         "from pathlib import Path\n"
         "profiles = Path(rliac_data.converters.__file__).parent / 'profiles'\n"

@@ -14,8 +14,8 @@ from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.reader import open_dataset
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 
 
 def test_round_trip_is_lossless(write_dataset, small_camera: Camera) -> None:
@@ -61,7 +61,8 @@ def test_fields_decode_only_what_is_asked(write_dataset) -> None:
     with open_dataset(write_dataset(3)) as ds:
         frames = list(ds.iter_frames(fields=("gt_saliency",)))
         assert [f.name for f in frames] == list(ds.names)
-        assert frames[0].rgb.size == 0 and frames[0].gt_saliency is not None
+        assert frames[0].rgb is None and frames[0].gt_saliency is not None
+        assert frames[0].size == ds.camera.size  # from the camera, not an image
         with pytest.raises(DatasetError, match="Unknown frame fields"):
             ds.read(0, fields=("colour",))
 
@@ -76,8 +77,8 @@ def test_pose_goes_through_base_link(tmp_path: Path, small_camera: Camera) -> No
     ) as w:
         for f in frames:
             w.write_frame(f)
-    from rliac_data import messages
-    from rliac_data.typestore import deserialize
+    from rliac_data.mcap import messages
+    from rliac_data.mcap.typestore import deserialize
 
     with open_dataset(path) as ds:
         f = ds.files[0]

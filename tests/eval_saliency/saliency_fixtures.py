@@ -8,7 +8,7 @@ import numpy as np
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Frame
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.writer import DatasetWriter
 
 W, H = 160, 120
 N_FRAMES = 6

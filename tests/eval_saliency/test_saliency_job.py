@@ -14,8 +14,8 @@ from sklearn.metrics import roc_auc_score
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
-from rliac_data.reader import open_dataset
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_eval.results import load_results
 from rliac_eval.saliency import (
     MapSource,

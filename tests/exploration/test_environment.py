@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_data.synth.formats import mcap
 from rliac_eval.exploration.environment import (

@@ -13,7 +13,7 @@ import torch
 from click.testing import CliRunner
 
 from rliac_data.camera import Camera
-from rliac_data.writer import DatasetWriter
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_eval.cli import main
 from rliac_eval.isl.learner import IncrementalSaliencyLearner
 from rliac_eval.methods import available_methods, get_method

@@ -14,7 +14,8 @@ from rliac_data.camera import Camera
 from rliac_data.cli import main
 from rliac_data.errors import SegmentationError
 from rliac_data.frame import Frame
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.schema import SALIENT
 from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
 from rliac_data.segmentation.dataset import (
@@ -23,7 +24,6 @@ from rliac_data.segmentation.dataset import (
     plan_chunks,
     segment_dataset,
 )
-from rliac_data.writer import DatasetWriter
 
 CAMERA = Camera.kinect(160, 120)
 SCENES = {

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from rliac_data.cli import main
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT, SALIENT
 from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
 from rliac_data.synth.building import generate

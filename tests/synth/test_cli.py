@@ -26,7 +26,7 @@ def test_help_has_an_example() -> None:
 
 
 def test_synth_mcap_reads_back(tmp_path: Path) -> None:
-    from rliac_data.reader import open_dataset
+    from rliac_data.mcap.reader import open_dataset
 
     out = tmp_path / "room.mcap"
     args = ["synth", str(out), "--building", "room", "--frames", "8", "--size", "64x48", "-q"]

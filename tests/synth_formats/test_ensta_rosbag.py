@@ -14,16 +14,16 @@ from rosbags.highlevel import AnyReader
 
 from rliac_data.errors import DatasetError
 from rliac_data.geometry import invert
-from rliac_data.images import (
+from rliac_data.mcap.images import (
     compressed_depth_mm_array,
     compressed_rgb_array,
     depth_mm_array,
     rgb_array,
 )
+from rliac_data.ros.tf import TfBuffer, stamp_to_ns
 from rliac_data.synth import generate
 from rliac_data.synth.formats import ensta_rosbag, format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest
-from rliac_data.tf import TfBuffer, stamp_to_ns
 
 FRAMES = 20
 

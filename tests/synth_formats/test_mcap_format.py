@@ -14,7 +14,7 @@ from rosbags.highlevel import AnyReader
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
-from rliac_data.reader import open_dataset
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import RegionLayout, generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats import mcap as mcap_format

@@ -138,11 +138,11 @@ def frame_record(frame: Frame, *, name: str | None = None, **extra: Any) -> dict
         "stamp_ns": int(frame.stamp_ns),
         "pose_map_camera": None if pose is None else np.asarray(pose, dtype=float).tolist(),
         "area": frame.area,
-        "boxes": [box_to_json(b) for b in frame.gt_boxes],
+        "boxes": [box_to_json(b) for b in frame.gt_boxes or ()],
         "width": frame.width,
         "height": frame.height,
-        "rgb_sha256": array_digest(frame.rgb),
-        "depth_sha256": array_digest(frame.depth_mm),
+        "rgb_sha256": array_digest(frame.need("rgb")),
+        "depth_sha256": array_digest(frame.need("depth_mm")),
         "gt_sha256": None if frame.gt_saliency is None else array_digest(frame.gt_saliency),
     }
     record.update(extra)

@@ -45,7 +45,7 @@ import numpy as np
 
 from rliac_data.errors import DatasetError
 from rliac_data.geometry import BODY_FROM_OPTICAL, invert, make_transform
-from rliac_data.images import encode_compressed_depth, encode_compressed_rgb, image_fields
+from rliac_data.mcap.images import encode_compressed_depth, encode_compressed_rgb, image_fields
 from rliac_data.progress import progress
 from rliac_data.synth.formats._manifest import frame_record, manifest_path, write_manifest
 

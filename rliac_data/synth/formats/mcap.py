@@ -1,6 +1,6 @@
 """A generated building in the unified schema: one MCAP file (``synth --format mcap``).
 
-Written with :class:`~rliac_data.writer.DatasetWriter`: every frame (rgb,
+Written with :class:`~rliac_data.mcap.writer.DatasetWriter`: every frame (rgb,
 depth, pose, ground-truth mask and boxes, area), the occupancy grid, the
 static ``base_link -> camera`` transform, the eval split, the area names and,
 for the buildings that have one, the region layout as the metadata record
@@ -33,7 +33,7 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
     Returns:
         The MCAP path.
     """
-    from rliac_data.writer import DatasetWriter
+    from rliac_data.mcap.writer import DatasetWriter
 
     out = Path(out)
     if manifest_path(out).exists() and not force:

@@ -145,7 +145,7 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
             stem = f"{scene}/{scene}_{n}"
             write_png(tmp / f"{stem}.png", frame.rgb)
             write_png(tmp / f"{stem}_depth.png", frame.depth_mm)
-            boxes[scene].append(tuple(frame.gt_boxes))
+            boxes[scene].append(tuple(frame.gt_boxes or ()))
             names[frame.name] = stem
             records.append(
                 frame_record(

@@ -17,8 +17,8 @@ from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
 from rliac_data.grid import OccupancyGrid
-from rliac_data.images import image_fields
-from rliac_data.typestore import message_class
+from rliac_data.mcap.images import image_fields
+from rliac_data.mcap.typestore import message_class
 
 _NS = 1_000_000_000
 
@@ -52,7 +52,7 @@ def string_msg(text: str) -> Any:
 
 
 def image_msg(array: np.ndarray, encoding: str, stamp: int, frame_id: str) -> Any:
-    """sensor_msgs/Image of ``array`` in ``encoding`` (see :mod:`rliac_data.images`)."""
+    """sensor_msgs/Image of ``array`` in ``encoding`` (see :mod:`rliac_data.mcap.images`)."""
     return message_class("sensor_msgs/msg/Image")(
         header=header(stamp, frame_id), **image_fields(array, encoding)
     )

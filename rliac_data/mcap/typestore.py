@@ -9,15 +9,17 @@ from __future__ import annotations
 
 import functools
 from importlib import resources
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
+if TYPE_CHECKING:  # rosbags loads on first use, so that `--help` stays fast
+    from rosbags.typesys.store import Typestore
 
 
 def _extra_types() -> dict[str, Any]:
+    from rosbags.typesys import get_types_from_msg
+
     types: dict[str, Any] = {}
-    root = resources.files("rliac_data") / "msgdefs"
+    root = resources.files("rliac_data.mcap") / "msgdefs"
     for package in ("vision_msgs", "foxglove_msgs"):
         for entry in sorted(root.joinpath(package).iterdir(), key=lambda e: e.name):
             if entry.name.endswith(".msg"):
@@ -29,6 +31,8 @@ def _extra_types() -> dict[str, Any]:
 @functools.cache
 def typestore() -> Typestore:
     """ROS 2 Humble typestore with vision_msgs and foxglove_msgs registered."""
+    from rosbags.typesys import Stores, get_typestore
+
     store = get_typestore(Stores.ROS2_HUMBLE)
     store.register(_extra_types())
     return store

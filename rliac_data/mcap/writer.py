@@ -18,12 +18,13 @@ from typing import IO, Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from rliac_data import __version__, geometry, messages, schema
+from rliac_data import __version__, geometry, schema
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.typestore import schema_text, serialize, type_hash
+from rliac_data.mcap import messages
+from rliac_data.mcap.typestore import schema_text, serialize, type_hash
 
 _DURATION_INFINITE = "    sec: 2147483647\n    nsec: 4294967295\n"
 
@@ -146,7 +147,7 @@ class DatasetWriter:
 
         Args:
             path: target file (``.mcap``).
-            source: the :class:`rliac_data.reader.Dataset` the layer derives from.
+            source: the :class:`rliac_data.mcap.reader.Dataset` the layer derives from.
             layer_name: what the layer holds, e.g. ``segmentation`` or ``saliency-isl``.
             force: overwrite an existing file.
         """
@@ -280,6 +281,10 @@ class DatasetWriter:
     def write_frame(self, frame: Frame) -> None:
         """Write every message of ``frame`` at its stamp (frames in stamp order)."""
         stamp, cam = int(frame.stamp_ns), self.camera
+        if frame.rgb is None or frame.depth_mm is None:
+            missing = " and ".join(f for f in ("rgb", "depth_mm") if getattr(frame, f) is None)
+            msg = f"{self.path}: frame {frame.name}: expected rgb and depth, but it has no {missing}"
+            raise DatasetError(msg)
         if frame.rgb.shape[:2] != (cam.height, cam.width) or frame.depth_mm.shape != (
             cam.height,
             cam.width,
@@ -313,7 +318,7 @@ class DatasetWriter:
         if frame.gt_saliency is not None:
             gt = messages.image_msg(frame.gt_saliency, schema.MASK_ENCODING, stamp, fid)
             self._write(schema.GT_SALIENCY, gt, stamp)
-        if frame.gt_boxes or frame.gt_saliency is not None:
+        if frame.gt_boxes is not None:
             self._write_boxes(schema.GT_BOXES, schema.GT_BOXES_ANNOTATIONS, frame.gt_boxes, stamp)
         self._write_derived(stamp, frame.segmentation, frame.seg_boxes, frame.saliency)
 

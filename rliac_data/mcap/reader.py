@@ -21,13 +21,14 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
 
-from rliac_data import messages, schema
+from rliac_data import schema
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.images import depth_mm_array, image_array, rgb_array
-from rliac_data.typestore import deserialize
+from rliac_data.mcap import messages
+from rliac_data.mcap.images import depth_mm_array, image_array, rgb_array
+from rliac_data.mcap.typestore import deserialize
 
 #: Frame fields that ``fields=`` may name, and the topics each needs.
 FIELD_TOPICS: dict[str, tuple[str, ...]] = {
@@ -42,7 +43,6 @@ FIELD_TOPICS: dict[str, tuple[str, ...]] = {
     "saliency": (),  # every /saliency/<method> topic
 }
 ALL_FIELDS = tuple(FIELD_TOPICS)
-_EMPTY = np.zeros((0,), dtype=np.uint8)
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
@@ -250,7 +250,7 @@ class McapFile:
         return out
 
 
-def _decode_frame(parts: Sequence[_FrameMessages], fields: Sequence[str]) -> Frame:
+def _decode_frame(parts: Sequence[_FrameMessages], camera: Camera) -> Frame:
     topics: dict[str, tuple[str, bytes]] = {}
     for part in parts:
         topics.update(part.topics)
@@ -273,19 +273,20 @@ def _decode_frame(parts: Sequence[_FrameMessages], fields: Sequence[str]) -> Fra
         for t in sorted(topics)
         if t.startswith(schema.SALIENCY_PREFIX)
     }
-    del fields
     return Frame(
         name=base.name,
         stamp_ns=base.stamp_ns,
-        rgb=_EMPTY if rgb is None else rgb_array(rgb),
-        depth_mm=_EMPTY.astype(np.uint16) if depth is None else depth_mm_array(depth),
+        rgb=None if rgb is None else rgb_array(rgb),
+        depth_mm=None if depth is None else depth_mm_array(depth),
         pose_map_camera=None if pose is None else messages.pose_matrix(pose.pose),
         gt_saliency=None if gt is None else image_array(gt),
-        gt_boxes=() if gt_boxes is None else messages.boxes_from_msg(gt_boxes),
+        gt_boxes=None if gt_boxes is None else messages.boxes_from_msg(gt_boxes),
         area=None if area is None else str(area.data),
         segmentation=None if seg is None else image_array(seg),
-        seg_boxes=() if seg_boxes is None else messages.boxes_from_msg(seg_boxes),
+        seg_boxes=None if seg_boxes is None else messages.boxes_from_msg(seg_boxes),
         saliency=MappingProxyType(saliency),
+        width=camera.width,
+        height=camera.height,
     )
 
 
@@ -412,7 +413,7 @@ class Dataset:
         base = self._base[self._file_of[name]]
         parts = [base.read_frame(name, fields)]
         parts += [lay.read_frame(name, fields) for lay in self._layers if name in lay.stamp_of]
-        return _decode_frame(parts, fields)
+        return _decode_frame(parts, self.camera)
 
     def iter_frames(
         self, fields: Sequence[str] = ALL_FIELDS, names: Iterable[str] | None = None
@@ -454,7 +455,7 @@ class Dataset:
                     pending[j] = next(layer_iters[j], None)
                 else:
                     parts.append(lay.read_frame(part.name, fields))
-            yield _decode_frame(parts, fields)
+            yield _decode_frame(parts, self.camera)
 
     def occupancy_grids(self) -> Iterator[OccupancyGrid]:
         """Every /map grid, in stamp order."""

@@ -1,0 +1,1 @@
+"""ROS conventions that rosbags leaves to its users: a tf buffer and stamp pairing."""
