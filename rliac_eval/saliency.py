@@ -17,7 +17,6 @@ import json
 import os
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,8 +26,9 @@ import numpy as np
 from rliac_data import __version__, schema
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress_bar
-from rliac_eval.methods import SaliencyMethod, method_class
+from rliac_eval.methods import METHODS, SaliencyMethod
 from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
 from rliac_eval.metrics._counts import histogram, to_codes
 from rliac_eval.metrics.pr import DEFAULT_BETA2
@@ -97,7 +97,7 @@ def builtin_sources(names: Iterable[str]) -> list[MapSource]:
     """Sources of registered methods, checking each name exists."""
     out = []
     for name in names:
-        method_class(name)
+        METHODS.get(name)
         out.append(MapSource(name, "builtin"))
     return out
 
@@ -380,47 +380,6 @@ def shard_names(names: Sequence[str], shards: int) -> list[tuple[str, ...]]:
     return [tuple(names[a:b]) for a, b in itertools.pairwise(bounds) if b > a]
 
 
-def run_shards(
-    tasks: Sequence[Any],
-    func: Callable[[Any], Any],
-    *,
-    jobs: int = 1,
-    scheduler: str | None = None,
-) -> Iterator[Any]:
-    """Results of ``func`` over ``tasks``, as they complete.
-
-    In this process when ``jobs <= 1`` and no scheduler, else in a process
-    pool of ``jobs`` workers, or on the Dask cluster at ``scheduler``.
-    """
-    if scheduler:
-        try:
-            from distributed import Client
-            from distributed import as_completed as dask_completed
-        except ImportError as err:
-            msg = "--scheduler needs dask[distributed] (pip install 'rliac[dist]')"
-            raise EvaluationError(msg) from err
-        try:
-            client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as err:
-            msg = f"cannot reach the Dask scheduler at {scheduler} ({err})"
-            raise EvaluationError(msg) from err
-        try:
-            dask_futures = client.map(func, list(tasks), pure=False)
-            for dask_future in dask_completed(dask_futures):
-                yield dask_future.result()
-        finally:
-            client.close()
-        return
-    if jobs <= 1:
-        for task in tasks:
-            yield func(task)
-        return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(func, task) for task in tasks]
-        for future in as_completed(futures):
-            yield future.result()
-
-
 # -- the job ---------------------------------------------------------------------------
 
 
@@ -515,7 +474,7 @@ def evaluate_saliency(
         names = split_names(ds, split)
         info = ds.info
         methods = {
-            s.name: method_class(s.name).for_dataset(ds, **s.params)
+            s.name: METHODS.get(s.name).for_dataset(ds, **s.params)
             for s in sources
             if s.kind == "builtin"
         }
@@ -547,8 +506,8 @@ def evaluate_saliency(
     total: ShardResult | None = None
     with progress_bar(len(names), desc="saliency", quiet=quiet) as bar:
         if parallel:
-            parts: Iterable[ShardResult] = run_shards(
-                tasks, evaluate_shard, jobs=jobs, scheduler=scheduler
+            parts: Iterable[ShardResult] = run_tasks(
+                evaluate_shard, tasks, jobs=jobs, scheduler=scheduler, error=EvaluationError
             )
         else:
             try:
@@ -880,7 +839,7 @@ def predict_maps(
     paths = [str(p) for p in dataset_paths]
     with open_dataset(paths) as ds:
         names = split_names(ds, split)
-        instance = method_class(method).for_dataset(ds, **dict(params or {}))
+        instance = METHODS.get(method).for_dataset(ds, **dict(params or {}))
     target = Path(out_dir)
     target.mkdir(parents=True, exist_ok=True)
     parallel = jobs > 1
@@ -892,7 +851,7 @@ def predict_maps(
     total = 0
     try:
         with progress_bar(len(names), desc=method, quiet=quiet) as bar:
-            for count in run_shards(tasks, predict_shard, jobs=jobs):
+            for count in run_tasks(predict_shard, tasks, jobs=jobs, error=EvaluationError):
                 total += count
                 bar.update(count)
     finally:
@@ -914,7 +873,6 @@ __all__ = [
     "plot_roc",
     "predict_maps",
     "read_map_png",
-    "run_shards",
     "scores_to_results",
     "shard_names",
     "split_names",

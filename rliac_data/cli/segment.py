@@ -7,7 +7,7 @@ import json
 import click
 
 from rliac_data.cli import main
-from rliac_data.cli._base import jobs_option, quiet_option
+from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
 
 
 @main.command()
@@ -26,6 +26,7 @@ from rliac_data.cli._base import jobs_option, quiet_option
     help="Parameter profile; default the dataset's hint, else floor.",
 )
 @jobs_option("Worker processes (frames split in contiguous chunks at sequence boundaries).")
+@scheduler_option("Dask scheduler (tcp://host:8786): the chunks run on its workers.")
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @quiet_option
@@ -34,6 +35,7 @@ def segment(
     output: str,
     profile: str | None,
     jobs: int,
+    scheduler: str | None,
     force: bool,
     as_json: bool,
     quiet: bool,
@@ -49,11 +51,14 @@ def segment(
     \b
     Example:
       rliac-data segment office.mcap -o office.seg.mcap --jobs 2
+      rliac-data segment office.mcap -o office.seg.mcap --scheduler tcp://10.0.0.5:8786
       rliac-data info office.mcap office.seg.mcap
     """
     from rliac_data.segmentation.dataset import segment_dataset
 
-    summary = segment_dataset(file, output, profile=profile, jobs=jobs, force=force, quiet=quiet)
+    summary = segment_dataset(
+        file, output, profile=profile, jobs=jobs, scheduler=scheduler, force=force, quiet=quiet
+    )
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
         return

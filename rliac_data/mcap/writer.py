@@ -283,7 +283,9 @@ class DatasetWriter:
         stamp, cam = int(frame.stamp_ns), self.camera
         if frame.rgb is None or frame.depth_mm is None:
             missing = " and ".join(f for f in ("rgb", "depth_mm") if getattr(frame, f) is None)
-            msg = f"{self.path}: frame {frame.name}: expected rgb and depth, but it has no {missing}"
+            msg = (
+                f"{self.path}: frame {frame.name}: expected rgb and depth, but it has no {missing}"
+            )
             raise DatasetError(msg)
         if frame.rgb.shape[:2] != (cam.height, cam.width) or frame.depth_mm.shape != (
             cam.height,

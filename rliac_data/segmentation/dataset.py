@@ -10,18 +10,16 @@ about ``len / jobs`` frames; each chunk starts with a fresh plane detection.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
 import math
 import os
 import time
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,6 +29,7 @@ if TYPE_CHECKING:
 from rliac_data import schema
 from rliac_data.errors import SegmentationError
 from rliac_data.frame import Box, Frame
+from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress
 from rliac_data.segmentation.params import PROFILES, SegmentationParams
 from rliac_data.segmentation.segmenter import Segmenter, up_from_pose
@@ -171,6 +170,7 @@ def segment_dataset(
     profile: str | None = None,
     params: SegmentationParams | None = None,
     jobs: int = 1,
+    scheduler: str | Any | None = None,
     force: bool = False,
     quiet: bool = False,
 ) -> SegmentationSummary:
@@ -182,7 +182,9 @@ def segment_dataset(
             merges it with the source by frame name.
         profile: ``floor`` or ``tabletop``; default the dataset's hint, else floor.
         params: explicit parameters (override the profile's).
-        jobs: worker processes.
+        jobs: worker processes; the frames are cut into ``jobs`` pieces at
+            most 200 frames long (each starts a fresh plane detection).
+        scheduler: a Dask scheduler address or client: the chunks run there.
         force: overwrite ``output``.
         quiet: no progress bar.
 
@@ -216,7 +218,7 @@ def segment_dataset(
                 {"profile": chosen, "params": json.dumps(dataclasses.asdict(used))},
             )
             bar = progress(
-                _results(ds, paths, chunks, used, jobs),
+                _results(ds, paths, chunks, used, jobs, scheduler),
                 total=len(ds),
                 desc="segment",
                 quiet=quiet,
@@ -243,29 +245,36 @@ def segment_dataset(
     )
 
 
+@dataclass(frozen=True)
+class _ChunkTask:
+    paths: tuple[str, ...]
+    names: tuple[str, ...]
+    params: SegmentationParams
+
+
+def _run_chunk(task: _ChunkTask) -> list[_Segmented]:
+    return _segment_chunk(task.paths, task.names, task.params)
+
+
 def _results(
     ds: Dataset,
     paths: Sequence[str],
     chunks: list[list[str]],
     params: SegmentationParams,
     jobs: int,
+    scheduler: str | Any | None,
 ) -> Iterator[_Segmented]:
-    if jobs == 1 or len(chunks) == 1:
+    if scheduler is None and (jobs == 1 or len(chunks) == 1):
         seg = Segmenter(ds.camera, params)
         yield from _segment_frames(ds.iter_frames(fields=_FIELDS), seg, paths[0])
         return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        # At most 2 chunks per job in flight, taken in order, so the layer is
-        # written in stamp order with bounded memory.
-        pending: deque[Future[list[_Segmented]]] = deque()
-        todo = iter(chunks)
-        for chunk in itertools.islice(todo, 2 * jobs):
-            pending.append(pool.submit(_segment_chunk, paths, chunk, params))
-        while pending:
-            results = pending.popleft().result()
-            for chunk in itertools.islice(todo, 1):
-                pending.append(pool.submit(_segment_chunk, paths, chunk, params))
-            yield from results
+    # Chunks in order, a few in flight: the layer is written in stamp order
+    # with bounded memory.
+    tasks = (_ChunkTask(tuple(paths), tuple(chunk), params) for chunk in chunks)
+    for results in run_tasks(
+        _run_chunk, tasks, jobs=jobs, scheduler=scheduler, ordered=True, error=SegmentationError
+    ):
+        yield from results
 
 
 __all__ = [

@@ -29,7 +29,7 @@ def _strategies(
     names = tuple(n.strip() for v in value for n in v.split(",") if n.strip())
     unknown = [n for n in names if n not in STRATEGIES]
     if unknown:
-        msg = f"unknown strategies {', '.join(unknown)}; known: {', '.join(sorted(STRATEGIES))}"
+        msg = f"unknown strategies {', '.join(unknown)}; known: {', '.join(STRATEGIES)}"
         raise click.BadParameter(msg)
     return names
 

@@ -14,7 +14,7 @@ from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.metalearner import MetaLearner, learning_progress
 from rliac_eval.exploration.regions import ActionTable, RegionBuilder, navigation_graph
 from rliac_eval.exploration.simulator import CostModel, SimulationConfig, simulate
-from rliac_eval.exploration.strategies import STRATEGIES, Strategy, register_strategy
+from rliac_eval.exploration.strategies import STRATEGIES, Strategy, make_strategy
 
 __all__ = [
     "STRATEGIES",
@@ -26,7 +26,7 @@ __all__ = [
     "SimulationConfig",
     "Strategy",
     "learning_progress",
+    "make_strategy",
     "navigation_graph",
-    "register_strategy",
     "simulate",
 ]

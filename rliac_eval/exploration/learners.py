@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.registry import Registry
 from rliac_eval.exploration.simulator import PixelLearner
 
 _CLASSES = np.array([False, True])
@@ -79,12 +80,11 @@ def _isl(seed: int, **params: Any) -> PixelLearner:
     return OnlineForest(random_state=seed, **params)
 
 
-LEARNERS: dict[str, Callable[..., PixelLearner]] = {"isl": _isl, "sgd": _sgd, "nb": _nb}
-
-
-def register_learner(name: str, build: Callable[..., PixelLearner]) -> None:
-    """Add a learner builder ``build(seed, **params)`` under ``name``."""
-    LEARNERS[name] = build
+#: Learner builders ``build(seed, **params)`` by name.
+LEARNERS: Registry[Callable[..., PixelLearner]] = Registry("learner", error=EvaluationError)
+LEARNERS.add("isl", _isl)
+LEARNERS.add("sgd", _sgd)
+LEARNERS.add("nb", _nb)
 
 
 @dataclass(frozen=True)
@@ -96,12 +96,7 @@ class LearnerSpec:
 
     def build(self, seed: int) -> PixelLearner:
         """A fresh learner seeded with ``seed``."""
-        try:
-            builder = LEARNERS[self.name]
-        except KeyError:
-            msg = f"Unknown learner {self.name!r}; expected one of {sorted(LEARNERS)}"
-            raise EvaluationError(msg) from None
-        return builder(seed, **dict(self.params))
+        return LEARNERS.get(self.name)(seed, **dict(self.params))
 
 
-__all__ = ["LEARNERS", "LearnerSpec", "SklearnPixelLearner", "register_learner"]
+__all__ = ["LEARNERS", "LearnerSpec", "SklearnPixelLearner"]

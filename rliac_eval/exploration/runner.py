@@ -14,13 +14,13 @@ workers must see the output folder, e.g. on a shared file system).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import pickle
 import platform
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
 from rliac_eval.exploration.curves import Curve, error_curves, format_table, summary_table
 from rliac_eval.exploration.environment import Environment
@@ -106,7 +107,7 @@ def make_specs(
     """The runs of an experiment: ``runs`` seeds for each strategy."""
     unknown = [s for s in strategies if s not in STRATEGIES]
     if unknown:
-        msg = f"Unknown strategies {unknown}; expected some of {sorted(STRATEGIES)}"
+        msg = f"Unknown strategies {unknown}; expected some of {', '.join(STRATEGIES)}"
         raise EvaluationError(msg)
     if log_format not in ("csv", "reference"):
         msg = f"Expected log format 'csv' or 'reference', but got {log_format!r}"
@@ -231,32 +232,9 @@ def execute(
         if on_done is not None:
             on_done(summary)
 
-    if scheduler is not None:
-        try:
-            from distributed import Client
-            from distributed import as_completed as dask_completed
-        except ImportError as err:
-            msg = f"--scheduler needs dask.distributed ({err})"
-            raise EvaluationError(msg) from err
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
-        try:
-            futures = [
-                client.submit(run_one, s, out, pure=False, key=f"rliac-{s.key}-{time.time_ns()}")
-                for s in pending
-            ]
-            for fut in dask_completed(futures):
-                finished(fut.result())
-        finally:
-            if client is not scheduler:
-                client.close()
-    elif jobs > 1 and len(pending) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = [pool.submit(run_one, s, out) for s in pending]
-            for fut in as_completed(futs):
-                finished(fut.result())
-    else:
-        for s in pending:
-            finished(run_one(s, out))
+    work = functools.partial(run_one, out_dir=out)
+    for summary in run_tasks(work, pending, jobs=jobs, scheduler=scheduler, error=EvaluationError):
+        finished(summary)
     summaries = []
     for s in specs:
         if s.key not in done:
@@ -310,7 +288,7 @@ def report(
         **load_runs(out_dir, specs),
         **(imported or {}),
     }
-    constant = {name for name in runs if name in STRATEGIES and STRATEGIES[name].offline}
+    constant = {name for name in runs if name in STRATEGIES and STRATEGIES.get(name).offline}
     curves = error_curves(runs, constant=constant)
     if target_error is None:
         finals = [c.mean[-1] for c in curves.values()]

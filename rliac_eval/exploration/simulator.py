@@ -118,7 +118,7 @@ class SimulationConfig:
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
-            msg = f"Unknown strategy {self.strategy!r}; expected one of {sorted(STRATEGIES)}"
+            msg = f"Unknown strategy {self.strategy!r}; expected one of {', '.join(STRATEGIES)}"
             raise EvaluationError(msg)
         if self.cost_model not in ("fixed", "measured"):
             msg = f"Expected cost model 'fixed' or 'measured', but got {self.cost_model!r}"

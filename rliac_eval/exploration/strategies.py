@@ -3,19 +3,19 @@
 A strategy picks the next region (a state index of an :class:`ActionTable`)
 from the current one and the learning progress of every region. Add one by
 subclassing :class:`Strategy` and decorating it with
-``@register_strategy("name")``; the CLI lists the registry.
+``@STRATEGIES.register("name")``; the CLI lists the registry.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
-from typing import ClassVar, TypeVar
+from typing import ClassVar
 
 import networkx as nx
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.registry import Registry
 from rliac_eval.exploration.regions import ActionTable
 
 #: Known variants: the paper's parameters, or the reference C++ code's.
@@ -76,35 +76,15 @@ class Strategy(ABC):
         """
 
 
-S = TypeVar("S", bound=type[Strategy])
-
-STRATEGIES: dict[str, type[Strategy]] = {}
-
-
-def register_strategy(name: str) -> Callable[[S], S]:
-    """Class decorator adding a :class:`Strategy` subclass to the registry."""
-
-    def add(cls: S) -> S:
-        if name in STRATEGIES:
-            msg = f"Strategy {name!r} is already registered ({STRATEGIES[name].__name__})"
-            raise EvaluationError(msg)
-        cls.name = name
-        STRATEGIES[name] = cls
-        return cls
-
-    return add
+#: Exploration strategies by name.
+STRATEGIES: Registry[type[Strategy]] = Registry("strategy", error=EvaluationError)
 
 
 def make_strategy(
     name: str, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
 ) -> Strategy:
     """Instantiate the registered strategy ``name``."""
-    try:
-        cls = STRATEGIES[name]
-    except KeyError:
-        msg = f"Unknown strategy {name!r}; expected one of {sorted(STRATEGIES)}"
-        raise EvaluationError(msg) from None
-    return cls(table, rng, variant)
+    return STRATEGIES.get(name)(table, rng, variant)
 
 
 def plan_q_learning(
@@ -187,7 +167,7 @@ def plan_q_learning(
     return q
 
 
-@register_strategy("rliac")
+@STRATEGIES.register("rliac")
 class RlIac(Strategy):
     """RL-IAC: Q-learning planning before every move (PAPER.md 8).
 
@@ -240,7 +220,7 @@ class RlIac(Strategy):
         return self.move(current, int(q[current].argmax()))
 
 
-@register_strategy("iac")
+@STRATEGIES.register("iac")
 class Iac(Strategy):
     """IAC: go to the region of highest progress, wherever it is (10% random)."""
 
@@ -257,7 +237,7 @@ class Iac(Strategy):
         return int(self.rng.choice(best))
 
 
-@register_strategy("uniform")
+@STRATEGIES.register("uniform")
 class Uniform(Strategy):
     """Uniform coverage: a TSP tour over all regions, repeated (networkx Christofides)."""
 
@@ -297,7 +277,7 @@ def tsp_tour(table: ActionTable) -> list[int]:
     return [int(s) for s in tour[:-1]]
 
 
-@register_strategy("schmidhuber")
+@STRATEGIES.register("schmidhuber")
 class Schmidhuber(Strategy):
     """One Q-matrix kept across steps, one update per arrival, 50% random actions."""
 
@@ -327,7 +307,7 @@ class Schmidhuber(Strategy):
         return self.move(current, action)
 
 
-@register_strategy("random")
+@STRATEGIES.register("random")
 class RandomActions(Strategy):
     """A random action along the graph, then a random position."""
 
@@ -335,7 +315,7 @@ class RandomActions(Strategy):
         return self.move(current, self.random_action(current))
 
 
-@register_strategy("offline")
+@STRATEGIES.register("offline")
 class Offline(Strategy):
     """The model trained once on all training frames: a constant line, no exploration."""
 
@@ -357,6 +337,5 @@ __all__ = [
     "Uniform",
     "make_strategy",
     "plan_q_learning",
-    "register_strategy",
     "tsp_tour",
 ]

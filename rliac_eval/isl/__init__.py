@@ -1,8 +1,8 @@
 """ISL: incremental saliency learning from the depth segmentation (PAPER.md sections 2-4).
 
-Importing this package registers the saliency methods ``isl`` and ``cam``
-(:mod:`rliac_eval.isl.methods`); the other names load on first use, so the
-import stays light (no OpenCV, scikit-learn or torch until needed).
+The saliency methods ``isl`` and ``cam`` live in :mod:`rliac_eval.isl.methods`
+(named in ``rliac_eval.methods.METHODS``); the names below load on first
+use, so the import stays light (no OpenCV, scikit-learn or torch until needed).
 """
 
 from __future__ import annotations
@@ -10,12 +10,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from rliac_eval.isl import methods
-
 _LAZY = {
     "FeatureExtractor": "rliac_eval.isl.features",
     "FeatureMap": "rliac_eval.isl.features",
-    "available_features": "rliac_eval.isl.features",
+    "FEATURES": "rliac_eval.isl.features",
     "get_features": "rliac_eval.isl.features",
     "OnlineForest": "rliac_eval.isl.forest",
     "IncrementalSaliencyLearner": "rliac_eval.isl.learner",
@@ -23,8 +21,6 @@ _LAZY = {
     "f1_error": "rliac_eval.isl.learner",
     "Superpixels": "rliac_eval.isl.superpixels",
 }
-
-del methods
 
 
 def __getattr__(name: str) -> Any:
@@ -34,13 +30,13 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "FEATURES",
     "FeatureExtractor",
     "FeatureMap",
     "IncrementalSaliencyLearner",
     "ModelFileError",
     "OnlineForest",
     "Superpixels",
-    "available_features",
     "f1_error",
     "get_features",
 ]

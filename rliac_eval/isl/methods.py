@@ -1,6 +1,7 @@
 """ISL and CAM as registered saliency methods ("isl", "cam").
 
-Importing this module registers them in :mod:`rliac_eval.methods`, e.g.
+:mod:`rliac_eval.methods` names them lazily (``METHODS.lazy``), so this
+module and its heavy dependencies load on first use, e.g.
 ``get_method("isl", model="isl.npz")`` or ``rliac-eval predict DATASET -m cam
 -p weights=\\"cam.pt\\"``. Both load their model lazily on the first
 prediction (and again in each worker process), so they pickle cheaply.
@@ -13,10 +14,9 @@ from typing import Any
 import numpy as np
 
 from rliac_data.frame import Frame
-from rliac_eval.methods.registry import SaliencyMethod, register_method
+from rliac_eval.methods.registry import SaliencyMethod
 
 
-@register_method("isl")
 class IslMethod(SaliencyMethod):
     """A trained ISL model (``rliac-eval isl ... --save MODEL``) predicting from RGB.
 
@@ -26,6 +26,7 @@ class IslMethod(SaliencyMethod):
             file has moved since training.
     """
 
+    name = "isl"
     fields = ("rgb",)
 
     def __init__(self, model: str, weights: str | None = None) -> None:
@@ -50,7 +51,6 @@ class IslMethod(SaliencyMethod):
         return np.asarray(self.learner().predict(frame), dtype=np.float32)
 
 
-@register_method("cam")
 class CamMethod(SaliencyMethod):
     """Class activation maps of GoogLeNet-CAM, absent classes zeroed, superpixel upsampling.
 
@@ -60,6 +60,7 @@ class CamMethod(SaliencyMethod):
             dataset (one per line); None enables all 1000 classes.
     """
 
+    name = "cam"
     fields = ("rgb",)
 
     def __init__(self, weights: str, classes: str | None = None) -> None:

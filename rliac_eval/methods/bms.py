@@ -21,7 +21,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
-from rliac_eval.methods.registry import SaliencyMethod, register_method
+from rliac_eval.methods.registry import METHODS, SaliencyMethod
 
 _KERNEL = np.ones((3, 3), dtype=np.uint8)
 
@@ -40,7 +40,7 @@ def _surrounded(boolean_map: np.ndarray) -> np.ndarray:
     return (~touching[labels]).astype(np.uint8)
 
 
-@register_method("bms")
+@METHODS.register("bms")
 class BMS(SaliencyMethod):
     """Boolean Map Saliency on the RGB image.
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
-from rliac_eval.methods.registry import SaliencyMethod, as_unit_float, register_method
+from rliac_eval.methods.registry import METHODS, SaliencyMethod, as_unit_float
 
 
 def _compute(factory_name: str, rgb: np.ndarray) -> np.ndarray:
@@ -28,7 +28,7 @@ def _compute(factory_name: str, rgb: np.ndarray) -> np.ndarray:
     return as_unit_float(smap)
 
 
-@register_method("spectral")
+@METHODS.register("spectral")
 class SpectralResidual(SaliencyMethod):
     """Spectral residual saliency (Hou & Zhang 2007), OpenCV's implementation.
 
@@ -43,7 +43,7 @@ class SpectralResidual(SaliencyMethod):
         return _compute("StaticSaliencySpectralResidual_create", frame.need("rgb"))
 
 
-@register_method("finegrained")
+@METHODS.register("finegrained")
 class FineGrained(SaliencyMethod):
     """Fine-grained static saliency (Montabone & Soto 2010), OpenCV's implementation.
 

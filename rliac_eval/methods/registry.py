@@ -4,9 +4,9 @@ A method is a class with hyperparameters in ``__init__`` (sklearn style) and
 ``predict(frame) -> HxW`` map (float32 in [0, 1] or uint8 0..255). Register
 one without touching the CLI::
 
-    from rliac_eval.methods import SaliencyMethod, register_method
+    from rliac_eval.methods import METHODS, SaliencyMethod
 
-    @register_method("mine")
+    @METHODS.register("mine")
     class Mine(SaliencyMethod):
         fields = ("rgb",)
         def predict(self, frame): ...
@@ -16,20 +16,20 @@ from __future__ import annotations
 
 import inspect
 from abc import ABC, abstractmethod
-from collections.abc import Callable
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.registry import Registry
 
 
 class SaliencyMethod(ABC):
     """A saliency method: frame in, HxW map out.
 
     Class attributes:
-        name: registry name (set by :func:`register_method`).
+        name: registry name (set by ``METHODS.register``).
         fields: frame fields ``predict`` reads (``rgb``, ``depth_mm``,
             ``segmentation``, ...), so readers decode only those.
     """
@@ -71,47 +71,13 @@ class SaliencyMethod(ABC):
         return {p: getattr(self, p) for p in names if hasattr(self, p)}
 
 
-M = TypeVar("M", bound=type[SaliencyMethod])
-
-_REGISTRY: dict[str, type[SaliencyMethod]] = {}
-
-
-def register_method(name: str) -> Callable[[M], M]:
-    """Class decorator: make a :class:`SaliencyMethod` available as ``name``."""
-
-    def decorate(cls: M) -> M:
-        if name in _REGISTRY and _REGISTRY[name] is not cls:
-            msg = f"Saliency method {name!r} is already registered by {_REGISTRY[name].__name__}"
-            raise EvaluationError(msg)
-        cls.name = name
-        _REGISTRY[name] = cls
-        return cls
-
-    return decorate
-
-
-def method_class(name: str) -> type[SaliencyMethod]:
-    """The class registered as ``name``.
-
-    Raises:
-        EvaluationError: unknown name (the message lists the known ones).
-    """
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        known = ", ".join(available_methods()) or "none"
-        msg = f"Unknown saliency method {name!r}; available: {known}"
-        raise EvaluationError(msg) from None
+#: Saliency methods by name.
+METHODS: Registry[type[SaliencyMethod]] = Registry("saliency method", error=EvaluationError)
 
 
 def get_method(name: str, **params: Any) -> SaliencyMethod:
     """A new instance of the method registered as ``name``, with ``params``."""
-    return method_class(name).create(**params)
-
-
-def available_methods() -> tuple[str, ...]:
-    """Registered method names, sorted."""
-    return tuple(sorted(_REGISTRY))
+    return METHODS.get(name).create(**params)
 
 
 def as_unit_float(smap: np.ndarray) -> np.ndarray:
@@ -123,11 +89,4 @@ def as_unit_float(smap: np.ndarray) -> np.ndarray:
     return np.clip((smap - lo) / (hi - lo), 0.0, 1.0)
 
 
-__all__ = [
-    "SaliencyMethod",
-    "as_unit_float",
-    "available_methods",
-    "get_method",
-    "method_class",
-    "register_method",
-]
+__all__ = ["METHODS", "SaliencyMethod", "as_unit_float", "get_method"]

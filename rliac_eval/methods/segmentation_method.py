@@ -15,7 +15,7 @@ from rliac_data import schema
 from rliac_data.camera import Camera
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
-from rliac_eval.methods.registry import SaliencyMethod, register_method
+from rliac_eval.methods.registry import METHODS, SaliencyMethod
 
 
 def mask_to_saliency(mask: np.ndarray) -> np.ndarray:
@@ -23,7 +23,7 @@ def mask_to_saliency(mask: np.ndarray) -> np.ndarray:
     return np.where(np.asarray(mask) == schema.SALIENT, 255, 0).astype(np.uint8)
 
 
-@register_method("segmentation")
+@METHODS.register("segmentation")
 class DepthSegmentation(SaliencyMethod):
     """Depth segmentation with unknown / unavailable counted as not salient.
 

@@ -12,10 +12,8 @@ from rliac_data.frame import Frame
 from rliac_eval.methods import (
     BUILTIN_METHODS,
     SaliencyMethod,
-    available_methods,
+    METHODS,
     get_method,
-    method_class,
-    register_method,
 )
 from rliac_eval.methods.segmentation_method import DepthSegmentation, mask_to_saliency
 from rliac_eval.metrics import roc_auc
@@ -37,13 +35,13 @@ def _frame(rgb: np.ndarray, **kw: object) -> Frame:
 
 
 def test_builtins_registered() -> None:
-    assert set(BUILTIN_METHODS) <= set(available_methods())
-    with pytest.raises(EvaluationError, match=r"available: .*bms"):
+    assert set(BUILTIN_METHODS) <= set(METHODS.names())
+    with pytest.raises(EvaluationError, match=r"expected one of: .*bms"):
         get_method("nope")
 
 
 def test_register_a_user_method() -> None:
-    @register_method("test-constant-half")
+    @METHODS.register("test-constant-half")
     class Half(SaliencyMethod):
         def __init__(self, value: float = 0.5) -> None:
             self.value = value
@@ -53,9 +51,9 @@ def test_register_a_user_method() -> None:
 
     method = get_method("test-constant-half", value=0.25)
     assert method.get_params() == {"value": 0.25}
-    assert method_class("test-constant-half") is Half
+    assert METHODS.get("test-constant-half") is Half
     with pytest.raises(EvaluationError, match="already registered"):
-        register_method("bms")(Half)
+        METHODS.register("bms")(Half)
 
 
 # Spectral residual finds small objects (its spectrum is taken at 64x64); BMS's

@@ -12,7 +12,6 @@ from rliac_eval.exploration.strategies import (
     Strategy,
     make_strategy,
     plan_q_learning,
-    register_strategy,
     tsp_tour,
 )
 
@@ -128,7 +127,7 @@ def test_random_moves_along_edges() -> None:
 
 
 def test_registry_accepts_a_user_strategy() -> None:
-    @register_strategy("test-stay")
+    @STRATEGIES.register("test-stay")
     class Stay(Strategy):
         def next_region(self, current: int, progress: np.ndarray) -> int:
             return current
@@ -140,9 +139,14 @@ def test_registry_accepts_a_user_strategy() -> None:
             )
             == 1
         )
-        with pytest.raises(EvaluationError):
-            register_strategy("test-stay")(Stay)
+        STRATEGIES.register("test-stay")(Stay)  # the same class again: a no-op
+
+        class Other(Stay):
+            pass
+
+        with pytest.raises(EvaluationError, match="already registered"):
+            STRATEGIES.register("test-stay")(Other)
     finally:
-        del STRATEGIES["test-stay"]
+        STRATEGIES.remove("test-stay")
     with pytest.raises(EvaluationError, match="Unknown strategy"):
         make_strategy("nope", line_table(2), np.random.default_rng(0))

@@ -16,7 +16,7 @@ from rliac_data.camera import Camera
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_eval.cli import main
 from rliac_eval.isl.learner import IncrementalSaliencyLearner
-from rliac_eval.methods import available_methods, get_method
+from rliac_eval.methods import METHODS, get_method
 
 
 @pytest.fixture
@@ -95,7 +95,7 @@ def test_cam_method_zeroes_absent_classes(make_scene: Any, tmp_path: Path) -> No
     from rliac_eval.isl.cam import ClassActivationSaliency, read_classes
     from rliac_eval.isl.features.cnn import build_googlenet_cam
 
-    assert {"isl", "cam"} <= set(available_methods())
+    assert {"isl", "cam"} <= set(METHODS.names())
     torch.manual_seed(0)
     net = build_googlenet_cam()
     weights = tmp_path / "cam.pt"

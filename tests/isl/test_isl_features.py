@@ -10,13 +10,13 @@ import pytest
 import torch
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.isl.features import FeatureMap, available_features, get_features
+from rliac_eval.isl.features import FEATURES, FeatureMap, get_features
 from rliac_eval.isl.features.cnn import CNNFeatures, build_googlenet_cam
 from rliac_eval.isl.features.make3d import Make3DFeatures
 
 
 def test_registry_lists_both_and_rejects_unknown() -> None:
-    assert {"make3d", "cnn"} <= set(available_features())
+    assert {"make3d", "cnn"} <= set(FEATURES.names())
     with pytest.raises(EvaluationError, match="Unknown feature extractor 'sift'"):
         get_features("sift")
 

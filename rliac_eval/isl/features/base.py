@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.registry import Registry
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,43 +64,19 @@ def check_rgb(rgb: np.ndarray) -> np.ndarray:
     return rgb
 
 
-E = TypeVar("E", bound=type[FeatureExtractor])
-
-_REGISTRY: dict[str, type[FeatureExtractor]] = {}
-
-
-def register_features(name: str) -> Callable[[E], E]:
-    """Class decorator: make a :class:`FeatureExtractor` available as ``name``."""
-
-    def decorate(cls: E) -> E:
-        cls.name = name
-        _REGISTRY[name] = cls
-        return cls
-
-    return decorate
-
-
-def available_features() -> tuple[str, ...]:
-    """Registered extractor names, sorted."""
-    return tuple(sorted(_REGISTRY))
+#: Feature extractors by name.
+FEATURES: Registry[type[FeatureExtractor]] = Registry("feature extractor", error=EvaluationError)
 
 
 def get_features(name: str, **params: Any) -> FeatureExtractor:
     """A new extractor registered as ``name`` with ``params``."""
-    try:
-        cls = _REGISTRY[name]
-    except KeyError:
-        known = ", ".join(available_features())
-        msg = f"Unknown feature extractor {name!r}; available: {known}"
-        raise EvaluationError(msg) from None
-    return cls(**params)
+    return FEATURES.get(name)(**params)
 
 
 __all__ = [
+    "FEATURES",
     "FeatureExtractor",
     "FeatureMap",
-    "available_features",
     "check_rgb",
     "get_features",
-    "register_features",
 ]

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.isl.features.base import FeatureExtractor, FeatureMap, check_rgb, register_features
+from rliac_eval.isl.features.base import FEATURES, FeatureExtractor, FeatureMap, check_rgb
 
 #: Caffe ImageNet mean in BGR order (0..255).
 CAFFE_MEAN_BGR = (104.0, 117.0, 123.0)
@@ -143,7 +143,7 @@ def load_weights(module: Any, weights: str | Path) -> None:
         raise EvaluationError(msg) from err
 
 
-@register_features("cnn")
+@FEATURES.register("cnn")
 class CNNFeatures(FeatureExtractor):
     """Maps of one layer of a torch network (default: GoogLeNet-CAM ``cam_conv``).
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from rliac_eval.isl.features.base import FeatureExtractor, FeatureMap, check_rgb, register_features
+from rliac_eval.isl.features.base import FEATURES, FeatureExtractor, FeatureMap, check_rgb
 
 _L3 = np.array([1.0, 2.0, 1.0], dtype=np.float32) / 4.0
 _E3 = np.array([-1.0, 0.0, 1.0], dtype=np.float32) / 2.0
@@ -52,7 +52,7 @@ def _edge_masks(sigma: float = 1.0) -> list[np.ndarray]:
     return out
 
 
-@register_features("make3d")
+@FEATURES.register("make3d")
 class Make3DFeatures(FeatureExtractor):
     """Make3D-like texture and colour-context features (87 per cell).
 
