@@ -11,8 +11,8 @@ from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_eval.methods import (
     BUILTIN_METHODS,
-    SaliencyMethod,
     METHODS,
+    SaliencyMethod,
     get_method,
 )
 from rliac_eval.methods.segmentation_method import DepthSegmentation, mask_to_saliency
