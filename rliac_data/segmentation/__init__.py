@@ -8,6 +8,9 @@ Typical use::
         result = seg(frame.depth_mm)
         result.mask, result.boxes, result.plane_camera
 
+    seq = SequenceSegmenter(camera)           # frames of several sequences, any order
+    seq(frame).mask                           # one plane tracker per sequence
+
 See docs/segmentation.md for the steps, the parameters and the deviations
 from the paper.
 """
@@ -23,6 +26,7 @@ from rliac_data.segmentation.segmenter import (
     segment,
     up_from_pose,
 )
+from rliac_data.segmentation.sequence import SequenceSegmenter, sequence_of
 from rliac_data.segmentation.walls import Wall
 
 __all__ = [
@@ -34,7 +38,9 @@ __all__ = [
     "SegmentationParams",
     "SegmentationResult",
     "Segmenter",
+    "SequenceSegmenter",
     "Wall",
     "segment",
+    "sequence_of",
     "up_from_pose",
 ]

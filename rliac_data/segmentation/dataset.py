@@ -32,7 +32,7 @@ from rliac_data.frame import Box, Frame
 from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress
 from rliac_data.segmentation.params import PROFILES, SegmentationParams
-from rliac_data.segmentation.segmenter import Segmenter, up_from_pose
+from rliac_data.segmentation.sequence import SequenceSegmenter, sequence_of
 
 #: Profile used when neither the caller nor the dataset names one.
 DEFAULT_PROFILE = "floor"
@@ -85,11 +85,6 @@ class _Segmented:
     warnings: tuple[str, ...]
 
 
-def sequence_of(name: str) -> str:
-    """The sequence of frame ``name``: the part before its last ``/`` ('' if none)."""
-    return name.rpartition("/")[0]
-
-
 def choose_profile(requested: str | None, hint: str) -> str:
     """``requested`` if given, else the dataset's hint if it names a profile, else floor."""
     if requested is not None:
@@ -115,19 +110,16 @@ def plan_chunks(names: Sequence[str], jobs: int) -> list[list[str]]:
 _FIELDS = ("depth_mm", "pose_map_camera")
 
 
-def _segment_frames(frames: Iterator[Frame], seg: Segmenter, source: str) -> Iterator[_Segmented]:
-    """Segment frames in order, restarting the plane tracking at each new sequence."""
-    sequence: str | None = None
+def _segment_frames(
+    frames: Iterator[Frame], seg: SequenceSegmenter, source: str
+) -> Iterator[_Segmented]:
+    """Segment frames in order, tracking the plane along each sequence."""
     for frame in frames:
-        if sequence_of(frame.name) != sequence:
-            sequence = sequence_of(frame.name)
-            seg.reset()
         if frame.depth_mm is None or frame.depth_mm.ndim != 2:
             msg = f"{source}: frame {frame.name} has no depth image ({schema.DEPTH.name})"
             raise SegmentationError(msg)
-        up = None if frame.pose_map_camera is None else up_from_pose(frame.pose_map_camera)
         try:
-            result = seg(frame.depth_mm, up_camera=up)
+            result = seg(frame)
         except SegmentationError as err:
             msg = f"{source}: frame {frame.name}: {err}"
             raise SegmentationError(msg) from err
@@ -149,7 +141,8 @@ def _segment_chunk(
     from rliac_data.mcap.reader import open_dataset
 
     with open_dataset(list(paths)) as ds:
-        return list(_segment_frames(_frames_of(ds, names), Segmenter(ds.camera, params), paths[0]))
+        seg = SequenceSegmenter(ds.camera, params)
+        return list(_segment_frames(_frames_of(ds, names), seg, paths[0]))
 
 
 def _frames_of(ds: Dataset, names: Sequence[str]) -> Iterator[Frame]:
@@ -265,7 +258,7 @@ def _results(
     scheduler: str | Any | None,
 ) -> Iterator[_Segmented]:
     if scheduler is None and (jobs == 1 or len(chunks) == 1):
-        seg = Segmenter(ds.camera, params)
+        seg = SequenceSegmenter(ds.camera, params)
         yield from _segment_frames(ds.iter_frames(fields=_FIELDS), seg, paths[0])
         return
     # Chunks in order, a few in flight: the layer is written in stamp order
@@ -284,5 +277,4 @@ __all__ = [
     "choose_profile",
     "plan_chunks",
     "segment_dataset",
-    "sequence_of",
 ]

@@ -106,6 +106,10 @@ class Segmenter:
         """Forget the tracked plane, e.g. at the start of another sequence."""
         self._tracker.reset()
 
+    def resume(self, plane: Plane | None) -> None:
+        """Track ``plane`` (camera frame) from the next frame on; None = detect afresh."""
+        self._tracker.plane_ = plane
+
     def __call__(
         self, depth_mm: np.ndarray, *, up_camera: np.ndarray | None = None
     ) -> SegmentationResult:

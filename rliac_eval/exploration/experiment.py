@@ -109,16 +109,13 @@ def isl_features(name: str = "make3d", **params: Any) -> FeatureFn:
 
 def depth_segmenter(camera: Any, profile: str = "") -> SegmentFn:
     """Segmentation of frames lacking a layer: one plane tracker per sequence (name prefix)."""
-    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+    from rliac_data.segmentation import SegmentationParams, SequenceSegmenter
 
     params = SegmentationParams.profile(profile) if profile else None
-    trackers: dict[str, Any] = {}
+    seg = SequenceSegmenter(camera, params)
 
     def segment(frame: Frame) -> np.ndarray:
-        sequence = frame.name.rsplit("/", 1)[0] if "/" in frame.name else ""
-        seg = trackers.setdefault(sequence, Segmenter(camera, params))
-        up = None if frame.pose_map_camera is None else up_from_pose(frame.pose_map_camera)
-        return np.asarray(seg(frame.depth_mm, up_camera=up).mask)
+        return np.asarray(seg(frame).mask)
 
     return segment
 

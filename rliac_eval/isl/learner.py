@@ -122,7 +122,6 @@ class IncrementalSaliencyLearner:
             OrderedDict()
         )
         self._default_segmenter: Any = None
-        self._sequence: str | None = None
         self.n_observed_ = 0
 
     # -- inputs -----------------------------------------------------------
@@ -156,7 +155,7 @@ class IncrementalSaliencyLearner:
     def _segment(self, frame: Frame) -> np.ndarray:
         if self.segmenter is not None:
             return np.asarray(self.segmenter(frame.need("depth_mm")))
-        from rliac_data.segmentation import SegmentationParams, Segmenter
+        from rliac_data.segmentation import SegmentationParams, SequenceSegmenter
 
         h, w = frame.need("depth_mm").shape
         seg = self._default_segmenter
@@ -164,18 +163,9 @@ class IncrementalSaliencyLearner:
             camera = self.camera if self.camera is not None else Camera.kinect(w, h)
             if camera.size != (w, h):
                 camera = camera.scaled(w, h)
-            seg = Segmenter(camera, SegmentationParams.profile(self.profile))
+            seg = SequenceSegmenter(camera, SegmentationParams.profile(self.profile))
             self._default_segmenter = seg
-        sequence = frame.name.rsplit("/", 1)[0] if "/" in frame.name else ""
-        if sequence != self._sequence:  # plane tracking is per sequence
-            seg.reset()
-            self._sequence = sequence
-        up = None
-        if frame.pose_map_camera is not None and np.shape(frame.pose_map_camera) == (4, 4):
-            from rliac_data.segmentation import up_from_pose
-
-            up = up_from_pose(frame.pose_map_camera)
-        return np.asarray(seg(frame.depth_mm, up_camera=up).mask)
+        return np.asarray(seg(frame).mask)
 
     def samples(self, fmap: FeatureMap, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Labelled samples of one frame: (n x C features, n labels in {0, 1}).
