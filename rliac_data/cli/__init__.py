@@ -1,16 +1,16 @@
 """The ``rliac-data`` command: convert, inspect, verify and derive datasets.
 
-Each subcommand lives in its own module of this package and registers itself
-on :data:`main`; the modules are thin (parse, call the library, print).
+Each subcommand lives in its own module of this package, which knows nothing
+of :data:`main`; this module adds them. The modules are thin (parse, call
+the library, print).
 """
 
 from __future__ import annotations
 
-import importlib
-
 import click
 
 from rliac_data import __version__
+from rliac_data.cli import convert, export, info, segment, synth, verify
 from rliac_data.cli._base import RliacGroup
 
 
@@ -26,10 +26,16 @@ def main() -> None:
     """
 
 
-#: Modules of this package that define subcommands, in help order.
-COMMAND_MODULES = ("synth", "convert", "info", "verify", "segment", "export")
-
-for _name in COMMAND_MODULES:
-    importlib.import_module(f"rliac_data.cli.{_name}")
+#: Subcommands, in help order.
+COMMANDS: tuple[click.Command, ...] = (
+    synth.synth,
+    convert.convert,
+    info.info,
+    verify.verify,
+    segment.segment,
+    export.export,
+)
+for _command in COMMANDS:
+    main.add_command(_command)
 
 __all__ = ["main"]

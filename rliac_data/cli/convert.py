@@ -6,13 +6,12 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli import main
 from rliac_data.cli._base import quiet_option
 
 _FORMATS = ("auto", "ensta", "washington", "ciptadi", "rliac-folder")
 
 
-@main.command()
+@click.command()
 @click.argument("source", type=click.Path(path_type=Path))
 @click.argument("out", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(

@@ -6,11 +6,10 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli import main
 from rliac_data.cli._base import quiet_option
 
 
-@main.command()
+@click.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.argument("out_dir", type=click.Path(file_okay=False))
 @click.option(

@@ -6,10 +6,8 @@ import json
 
 import click
 
-from rliac_data.cli import main
 
-
-@main.command()
+@click.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of text.")
 def info(files: tuple[str, ...], as_json: bool) -> None:

@@ -6,11 +6,10 @@ import json
 
 import click
 
-from rliac_data.cli import main
 from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
 
 
-@main.command()
+@click.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False))
 @click.option(
     "-o",

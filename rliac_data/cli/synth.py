@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli import main
 from rliac_data.cli._base import quiet_option
 
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
@@ -26,7 +25,7 @@ def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tup
     return w, h
 
 
-@main.command()
+@click.command()
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option(
     "--building",

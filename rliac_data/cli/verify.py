@@ -6,10 +6,8 @@ import sys
 
 import click
 
-from rliac_data.cli import main
 
-
-@main.command()
+@click.command()
 @click.argument("file", type=click.Path(dir_okay=False))
 def verify(file: str) -> None:
     """Check FILE: CRCs, every message decodes, frame structure, metadata.

@@ -1,17 +1,17 @@
 """The ``rliac-eval`` command: score saliency maps, box proposals, exploration.
 
-Each subcommand lives in its own module of this package and registers itself
-on :data:`main`; the modules are thin (parse, call the library, print).
+Each subcommand lives in its own module of this package, which knows nothing
+of :data:`main`; this module adds them. The modules are thin (parse, call
+the library, print).
 """
 
 from __future__ import annotations
-
-import importlib
 
 import click
 
 from rliac_data.cli._base import RliacGroup
 from rliac_eval import __version__
+from rliac_eval.cli import exploration, isl, leaderboard, predict, saliency
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -26,10 +26,15 @@ def main() -> None:
     """
 
 
-#: Modules of this package that define subcommands, in help order.
-COMMAND_MODULES: tuple[str, ...] = ("saliency", "predict", "leaderboard", "isl", "exploration")
-
-for _name in COMMAND_MODULES:
-    importlib.import_module(f"rliac_eval.cli.{_name}")
+#: Subcommands, in help order.
+COMMANDS: tuple[click.Command, ...] = (
+    saliency.saliency,
+    predict.predict,
+    leaderboard.leaderboard,
+    isl.isl,
+    exploration.exploration,
+)
+for _command in COMMANDS:
+    main.add_command(_command)
 
 __all__ = ["main"]

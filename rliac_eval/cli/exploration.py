@@ -9,7 +9,6 @@ from typing import Any
 import click
 
 from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
-from rliac_eval.cli import main
 
 
 def _size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
@@ -48,7 +47,7 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     return out
 
 
-@main.command()
+@click.command()
 @click.argument("env")
 @click.option(
     "--strategy",

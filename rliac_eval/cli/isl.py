@@ -7,7 +7,6 @@ import click
 import rliac_eval.isl  # noqa: F401  (registers the "isl" and "cam" methods)
 from rliac_data.cli._base import quiet_option
 from rliac_data.errors import EvaluationError
-from rliac_eval.cli import main
 
 
 def _checkpoints(text: str | None) -> tuple[int, ...]:
@@ -24,7 +23,7 @@ def _checkpoints(text: str | None) -> tuple[int, ...]:
     return values
 
 
-@main.command()
+@click.command()
 @click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
 @click.option(
     "--out",

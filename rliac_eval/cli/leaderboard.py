@@ -7,10 +7,8 @@ from pathlib import Path
 
 import click
 
-from rliac_eval.cli import main
 
-
-@main.command()
+@click.command()
 @click.argument("results", nargs=-1, required=True, type=click.Path(exists=True))
 @click.option(
     "--format",

@@ -9,7 +9,6 @@ import click
 
 from rliac_data.cli._base import jobs_option, quiet_option
 from rliac_data.errors import EvaluationError
-from rliac_eval.cli import main
 
 
 def _params(items: tuple[str, ...]) -> dict[str, Any]:
@@ -26,7 +25,7 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     return out
 
 
-@main.command()
+@click.command()
 @click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
 @click.option("--method", "-m", required=True, help="Registered method (bms, spectral, ...).")
 @click.option(

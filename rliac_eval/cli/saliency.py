@@ -8,10 +8,9 @@ from pathlib import Path
 import click
 
 from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
-from rliac_eval.cli import main
 
 
-@main.command()
+@click.command()
 @click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
 @click.option(
     "--method",

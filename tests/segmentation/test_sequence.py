@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from segmentation.seg_scenes import Scene
 
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Frame
 from rliac_data.segmentation import SegmentationParams, SequenceSegmenter, sequence_of
-from segmentation.seg_scenes import Scene
 
 CAMERA = Camera.kinect(160, 120)
 PARAMS = SegmentationParams.profile("floor")
