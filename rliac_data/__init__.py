@@ -18,6 +18,7 @@ from rliac_data.errors import (
     DatasetError,
     EvaluationError,
     RliacError,
+    RliacWarning,
     SegmentationError,
 )
 from rliac_data.frame import Box, Frame
@@ -37,6 +38,7 @@ __all__ = [
     "Frame",
     "OccupancyGrid",
     "RliacError",
+    "RliacWarning",
     "SegmentationError",
     "__version__",
     "open_dataset",

@@ -1,7 +1,9 @@
 """The exception hierarchy of rliac: one root, one subclass per layer.
 
 CLIs catch :class:`RliacError` and print its message on one line with exit
-code 1; anything else is a bug and keeps its traceback.
+code 1; anything else is a bug and keeps its traceback. Warnings a user
+should read (a result computed on something worth knowing) are
+:class:`RliacWarning`; CLIs print them as ``warning: ...`` lines.
 """
 
 from __future__ import annotations
@@ -27,10 +29,15 @@ class EvaluationError(RliacError):
     """An evaluation lacks inputs or got inconsistent ones."""
 
 
+class RliacWarning(UserWarning):
+    """Root of the warnings rliac issues on purpose (printed as one line by the CLIs)."""
+
+
 __all__ = [
     "ConversionError",
     "DatasetError",
     "EvaluationError",
     "RliacError",
+    "RliacWarning",
     "SegmentationError",
 ]

@@ -141,6 +141,10 @@ def saliency_topic(method: str) -> Topic:
 METADATA_NAME = "rliac"
 INDEX_METADATA_NAME = "rliac.index"
 REGIONS_METADATA_NAME = "rliac.regions"
+#: Metadata record of a ground-truth layer: where its truth came from.
+GROUND_TRUTH_METADATA_NAME = "rliac.ground_truth"
+#: ``layer_name`` of a ground-truth layer (``rliac-data annotations commit``).
+GROUND_TRUTH_LAYER = "ground-truth"
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,7 @@ METADATA_KEYS: tuple[MetadataKey, ...] = (
     MetadataKey("camera", "JSON object of the intrinsics (px)"),
     MetadataKey("segmentation_profile", "segmentation profile that fits (floor, tabletop) or ``"),
     MetadataKey("source_content_hash", "layers: content hash of the dataset they derive from"),
+    MetadataKey("layer_name", "layers: what they hold (`segmentation`, `ground-truth`, ...)"),
     MetadataKey("content_hash", "sha256 over every message (topic, stamp, bytes) in order"),
 )
 
@@ -182,6 +187,8 @@ __all__ = [
     "DEPTH_ENCODING",
     "DEPTH_UNIT",
     "FRAME",
+    "GROUND_TRUTH_LAYER",
+    "GROUND_TRUTH_METADATA_NAME",
     "GT_BOXES",
     "GT_BOXES_ANNOTATIONS",
     "GT_IGNORE",

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data import __version__, schema
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress_bar
@@ -40,7 +40,7 @@ ASPECT_TOLERANCE = 0.02
 SHOW_MISSING = 5
 
 
-class SaliencyWarning(UserWarning):
+class SaliencyWarning(RliacWarning):
     """A suspicious map (constant) or ground truth; the evaluation goes on."""
 
 

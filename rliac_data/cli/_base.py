@@ -4,23 +4,46 @@ from __future__ import annotations
 
 import functools
 import sys
+import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import click
 
-from rliac_data.errors import RliacError
+from rliac_data.errors import RliacError, RliacWarning
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    if issubclass(category, RliacWarning):
+        click.echo(f"warning: {message}", err=True)
+    else:
+        _DEFAULT_SHOW(message, category, filename, lineno, file, line)
+
+
+_DEFAULT_SHOW = warnings.showwarning
+
+
 def fail_cleanly(func: F) -> F:
-    """Turn an :class:`RliacError` into one line on stderr and exit code 1."""
+    """Turn an :class:`RliacError` into one line on stderr and exit code 1.
+
+    :class:`RliacWarning` warnings are printed as ``warning: ...`` lines.
+    """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return func(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.showwarning = _show_warning
+                return func(*args, **kwargs)
         except RliacError as err:
             click.echo(f"error: {err}", err=True)
             sys.exit(1)

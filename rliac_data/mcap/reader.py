@@ -11,6 +11,7 @@ from __future__ import annotations
 import heapq
 import json
 import os
+import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,7 @@ from mcap.reader import SeekingReader
 
 from rliac_data import schema
 from rliac_data.camera import Camera
-from rliac_data.errors import DatasetError
+from rliac_data.errors import DatasetError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import messages
@@ -65,6 +66,10 @@ class DatasetInfo:
         segmentation_profile: profile hint or "".
         files: the files, base files first.
         layers: topics provided by layer files.
+        ground_truth: where the ground truth comes from: ``""`` (none),
+            ``dataset`` (the base files) or ``layer`` (a ground-truth layer).
+        ground_truth_hash: content hash of the file(s) holding the ground
+            truth ("" when none), recorded by every result computed on it.
     """
 
     schema_version: str
@@ -82,6 +87,8 @@ class DatasetInfo:
     segmentation_profile: str = ""
     files: tuple[str, ...] = ()
     layers: tuple[str, ...] = ()
+    ground_truth: str = ""
+    ground_truth_hash: str = ""
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -101,6 +108,8 @@ class DatasetInfo:
             "segmentation_profile": self.segmentation_profile,
             "files": list(self.files),
             "layers": list(self.layers),
+            "ground_truth": self.ground_truth,
+            "ground_truth_hash": self.ground_truth_hash,
         }
 
 
@@ -320,15 +329,58 @@ class Dataset:
         self.names: tuple[str, ...] = tuple(name for _, _, name in entries)
         self._position = {name: k for k, name in enumerate(self.names)}
         self.camera: Camera = self._base[0].camera()
+        self._check_layers()
         self.info = self._make_info()
+
+    def _check_layers(self) -> None:
+        """Refuse a layer made from another version of the dataset (no base file in common)."""
+        hashes = [f.meta.get("content_hash", "") for f in self._base]
+        for lay in self._layers:
+            made_from = lay.meta.get("source_content_hash", "")
+            if made_from and not set(made_from.split("+")) & set(hashes):
+                msg = (
+                    f"{lay.path}: a layer of another version of the dataset (made from content "
+                    f"hash {made_from[:12]}..., {self._base[0].path} has {hashes[0][:12]}...); "
+                    "recompute it from this dataset"
+                )
+                raise DatasetError(msg)
 
     def _make_info(self) -> DatasetInfo:
         first = self._base[0].meta
         split: list[str] = []
         areas: list[str] = []
+        for f in [*self._base, *self._layers]:
+            areas += [a for a in json.loads(f.meta.get("areas", "[]")) if a not in areas]
         for f in self._base:
             split += json.loads(f.meta.get("eval_split", "[]"))
-            areas += [a for a in json.loads(f.meta.get("areas", "[]")) if a not in areas]
+        truth_topics = {schema.GT_SALIENCY.name, schema.GT_BOXES.name}
+        base_truth = [f for f in self._base if truth_topics & set(f.topic_types)]
+        layer_truth = [f for f in self._layers if truth_topics & set(f.topic_types)]
+        truth, truth_hash = "", ""
+        if base_truth:
+            truth = "dataset"
+            truth_hash = "+".join(f.meta.get("content_hash", "") for f in base_truth)
+        if layer_truth:
+            if base_truth:
+                warnings.warn(
+                    f"the ground truth of {layer_truth[-1].path} replaces the ground truth in "
+                    f"{base_truth[0].path}",
+                    RliacWarning,
+                    stacklevel=3,
+                )
+            truth = "layer"
+            truth_hash = "+".join(f.meta.get("content_hash", "") for f in layer_truth)
+        for lay in self._layers:
+            layer_split = json.loads(lay.meta.get("eval_split", "[]"))
+            if lay.meta.get("layer_name") == schema.GROUND_TRUTH_LAYER and layer_split:
+                if split and set(split) != set(layer_split):
+                    warnings.warn(
+                        f"the eval split of {lay.path} ({len(layer_split)} frames) replaces "
+                        f"that of the dataset ({len(split)} frames)",
+                        RliacWarning,
+                        stacklevel=3,
+                    )
+                split = layer_split
         layer_topics = sorted(
             {t for f in self._layers for t in f.topic_types if t != schema.FRAME.name}
         )
@@ -348,6 +400,8 @@ class Dataset:
             segmentation_profile=first.get("segmentation_profile", ""),
             files=tuple(str(f.path) for f in [*self._base, *self._layers]),
             layers=tuple(layer_topics),
+            ground_truth=truth,
+            ground_truth_hash=truth_hash,
         )
 
     # -- container protocol ---------------------------------------------------------

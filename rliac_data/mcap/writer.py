@@ -60,6 +60,7 @@ class DatasetWriter:
         force: overwrite an existing file.
         kind: ``dataset`` or ``layer`` (use :meth:`layer`).
         source_content_hash: for layers, the content hash of their dataset.
+        layer_name: for layers, what they hold (``segmentation``, ``ground-truth``, ...).
 
     Example:
         >>> with DatasetWriter("out.mcap", dataset_name="demo", camera=cam) as w:
@@ -82,6 +83,7 @@ class DatasetWriter:
         force: bool = False,
         kind: str = "dataset",
         source_content_hash: str = "",
+        layer_name: str = "",
     ) -> None:
         self.path = Path(path)
         if self.path.suffix != ".mcap":
@@ -110,6 +112,7 @@ class DatasetWriter:
             "camera": json.dumps(camera.to_dict()),
             "segmentation_profile": segmentation_profile or "",
             "source_content_hash": source_content_hash,
+            "layer_name": layer_name,
         }
         self._base_to_camera = np.eye(4) if base_to_camera is None else np.asarray(base_to_camera)
         self._static: list[tuple[str, str, np.ndarray]] = []
@@ -163,6 +166,7 @@ class DatasetWriter:
             force=force,
             kind="layer",
             source_content_hash=info.content_hash,
+            layer_name=layer_name,
         )
 
     # -- records ----------------------------------------------------------------
@@ -317,11 +321,7 @@ class DatasetWriter:
         if frame.area is not None:
             self._write(schema.AREA, messages.string_msg(frame.area), stamp)
             self.set_areas([frame.area])
-        if frame.gt_saliency is not None:
-            gt = messages.image_msg(frame.gt_saliency, schema.MASK_ENCODING, stamp, fid)
-            self._write(schema.GT_SALIENCY, gt, stamp)
-        if frame.gt_boxes is not None:
-            self._write_boxes(schema.GT_BOXES, schema.GT_BOXES_ANNOTATIONS, frame.gt_boxes, stamp)
+        self._write_truth(stamp, frame.gt_saliency, frame.gt_boxes)
         self._write_derived(stamp, frame.segmentation, frame.seg_boxes, frame.saliency)
 
     def write_layer(
@@ -332,11 +332,48 @@ class DatasetWriter:
         segmentation: np.ndarray | None = None,
         seg_boxes: Sequence[Box] | None = None,
         saliency: Mapping[str, np.ndarray] | None = None,
+        gt_saliency: np.ndarray | None = None,
+        gt_boxes: Sequence[Box] | None = None,
+        area: str | None = None,
     ) -> None:
-        """Write derived topics of source frame ``name`` (at the source's stamp, ns)."""
+        """Write derived topics of source frame ``name`` (at the source's stamp, ns).
+
+        Args:
+            name: the source frame's name.
+            stamp_ns: the source frame's stamp (ns).
+            segmentation: HxW uint8 depth segmentation (0/75/125/255).
+            seg_boxes: SegBoxes.
+            saliency: method -> HxW uint8 map.
+            gt_saliency: HxW uint8 ground truth (255 / 0 / 128 ignore).
+            gt_boxes: ground-truth boxes (``()`` = annotated, no object).
+            area: area label of the frame.
+        """
         stamp = int(stamp_ns)
         self._register_frame(name, stamp)
+        if area is not None:
+            self._write(schema.AREA, messages.string_msg(area), stamp)
+            self.set_areas([area])
+        self._write_truth(stamp, gt_saliency, gt_boxes)
         self._write_derived(stamp, segmentation, seg_boxes, saliency or {})
+
+    def _write_truth(
+        self, stamp: int, gt_saliency: np.ndarray | None, gt_boxes: Sequence[Box] | None
+    ) -> None:
+        if gt_saliency is not None:
+            self._check_size("ground-truth mask", gt_saliency)
+            gt = messages.image_msg(gt_saliency, schema.MASK_ENCODING, stamp, self.camera.frame_id)
+            self._write(schema.GT_SALIENCY, gt, stamp)
+        if gt_boxes is not None:
+            self._write_boxes(schema.GT_BOXES, schema.GT_BOXES_ANNOTATIONS, gt_boxes, stamp)
+
+    def _check_size(self, what: str, image: np.ndarray) -> None:
+        cam = self.camera
+        if image.shape[:2] != (cam.height, cam.width):
+            msg = (
+                f"{self.path}: expected a {what} of {cam.width}x{cam.height}, "
+                f"but got {image.shape[1]}x{image.shape[0]}"
+            )
+            raise DatasetError(msg)
 
     def _write_derived(
         self,
