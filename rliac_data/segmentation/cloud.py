@@ -1,4 +1,4 @@
-"""Depth images as point clouds in the camera optical frame, and voxel grids.
+"""Depth images as point clouds in the camera optical frame, voxel grids and Euclidean clusters.
 
 Points are float32 metres in the camera optical frame (x right, y down, z
 forward); every point keeps the flat index of its pixel, so that results can
@@ -218,6 +218,26 @@ def voxelize(points: np.ndarray, leaf_m: float) -> VoxelGrid:
     return VoxelGrid(sums / counts[:, None], counts, inverse)
 
 
+def euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
+    """Cluster labels (0..K-1) of Nx3 points linked by chains of gaps <= ``distance_m``.
+
+    This is DBSCAN with one point per core (Open3D's ``cluster_dbscan``), i.e.
+    PCL's Euclidean cluster extraction; clusters are numbered in order of
+    their first point.
+    """
+    import open3d as o3d
+
+    if points.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    labels = np.asarray(cloud.cluster_dbscan(eps=distance_m, min_points=1), dtype=np.int64)
+    # number clusters by their first point, so that the order never depends on threads
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    rank = np.empty(first.shape[0], dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.shape[0])
+    return rank[inverse.reshape(-1)]
+
+
 __all__ = [
     "WARN_NEGATIVE",
     "WARN_NONFINITE",
@@ -225,5 +245,6 @@ __all__ = [
     "PixelCloud",
     "VoxelGrid",
     "depth_to_metres",
+    "euclidean_clusters",
     "voxelize",
 ]

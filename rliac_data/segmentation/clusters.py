@@ -1,7 +1,8 @@
-"""Object candidates: Euclidean clusters of the points above the major plane, and filters.
+"""Object candidates: the Euclidean clusters of the points above the major plane, filtered.
 
-Clustering runs on voxel centroids; every pixel then takes the cluster of its
-voxel, so candidates and their boxes are exact to the pixel.
+Clustering (``cloud.euclidean_clusters``) runs on voxel centroids; every pixel
+then takes the cluster of its voxel, so candidates and their boxes are exact
+to the pixel.
 """
 
 from __future__ import annotations
@@ -60,26 +61,6 @@ class Candidate:
     pixels: int
     kept: bool
     rejected_by: str | None
-
-
-def euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
-    """Cluster labels (0..K-1) of Nx3 points linked by chains of gaps <= ``distance_m``.
-
-    This is DBSCAN with one point per core (Open3D's ``cluster_dbscan``), i.e.
-    PCL's Euclidean cluster extraction; clusters are numbered in order of
-    their first point.
-    """
-    import open3d as o3d
-
-    if points.shape[0] == 0:
-        return np.zeros(0, dtype=np.int64)
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
-    labels = np.asarray(cloud.cluster_dbscan(eps=distance_m, min_points=1), dtype=np.int64)
-    # number clusters by their first point, so that the order never depends on threads
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    rank = np.empty(first.shape[0], dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(first.shape[0])
-    return rank[inverse.reshape(-1)]
 
 
 def _first_rejection(
@@ -228,5 +209,4 @@ __all__ = [
     "REJECT_TOO_SMALL",
     "Candidate",
     "candidates_from_clusters",
-    "euclidean_clusters",
 ]

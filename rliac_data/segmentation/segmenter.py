@@ -15,12 +15,14 @@ import numpy as np
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Box
-from rliac_data.segmentation.cloud import Backprojector, PixelCloud, depth_to_metres, voxelize
-from rliac_data.segmentation.clusters import (
-    Candidate,
-    candidates_from_clusters,
+from rliac_data.segmentation.cloud import (
+    Backprojector,
+    PixelCloud,
+    depth_to_metres,
     euclidean_clusters,
+    voxelize,
 )
+from rliac_data.segmentation.clusters import Candidate, candidates_from_clusters
 from rliac_data.segmentation.mask import border_band, compose_mask
 from rliac_data.segmentation.params import SegmentationParams
 from rliac_data.segmentation.plane import Plane, PlaneTracker

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rliac_data.segmentation.cloud import euclidean_clusters, voxelize
 from rliac_data.segmentation.params import SegmentationParams
 from rliac_data.segmentation.plane import Plane, fit_plane, ransac_plane
 
@@ -78,9 +79,6 @@ def _largest_piece(points: np.ndarray, link_m: float) -> np.ndarray:
     RANSAC inliers of an infinite plane join things that only happen to be
     coplanar (a chair back and a far strip of wall); a wall is one piece.
     """
-    from rliac_data.segmentation.cloud import voxelize
-    from rliac_data.segmentation.clusters import euclidean_clusters
-
     if points.shape[0] == 0:
         return points
     # cluster cells of half the link: a few neighbours each instead of dozens

@@ -11,8 +11,7 @@ from scipy.spatial import cKDTree
 
 from rliac_data.camera import Camera
 from rliac_data.segmentation import Plane, SegmentationParams
-from rliac_data.segmentation.cloud import Backprojector, voxelize
-from rliac_data.segmentation.clusters import euclidean_clusters
+from rliac_data.segmentation.cloud import Backprojector, euclidean_clusters, voxelize
 from rliac_data.segmentation.plane import PlaneTracker, fit_plane, ransac_plane
 from rliac_data.segmentation.walls import find_walls
 
