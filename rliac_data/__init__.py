@@ -10,8 +10,6 @@ Typical use::
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 from rliac_data.camera import Camera
 from rliac_data.errors import (
     ConversionError,
@@ -25,6 +23,7 @@ from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap.reader import Dataset, DatasetInfo, open_dataset
 from rliac_data.mcap.writer import DatasetWriter
+from rliac_data.version import __version__
 
 __all__ = [
     "Box",

@@ -18,13 +18,14 @@ from typing import IO, Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from rliac_data import __version__, geometry, schema
+from rliac_data import geometry, schema
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import messages
 from rliac_data.mcap.typestore import schema_text, serialize, type_hash
+from rliac_data.version import __version__
 
 _DURATION_INFINITE = "    sec: 2147483647\n    nsec: 4294967295\n"
 
