@@ -30,7 +30,7 @@ from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress_bar
 from rliac_eval.methods import METHODS, SaliencyMethod
 from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
-from rliac_eval.metrics._counts import histogram, to_codes
+from rliac_eval.metrics.counts import histogram, to_codes
 from rliac_eval.metrics.pr import DEFAULT_BETA2
 from rliac_eval.results import Provenance, Results
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from rliac_eval.metrics._counts import histogram_of, mae_from_counts
+from rliac_eval.metrics.counts import histogram_of, mae_from_counts
 
 
 def mae(pred: np.ndarray, target: np.ndarray, mask: np.ndarray | None = None) -> float:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.metrics._counts import PooledCounts, code_values, cumulative, histogram_of, totals
+from rliac_eval.metrics.counts import PooledCounts, code_values, cumulative, histogram_of, totals
 
 #: beta^2 of the F-measure used by salient-object benchmarks (precision weighted).
 DEFAULT_BETA2 = 0.3

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.metrics._counts import (
+from rliac_eval.metrics.counts import (
     PooledCounts,
     auc_from_counts,
     code_values,

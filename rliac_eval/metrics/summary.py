@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rliac_eval.metrics._counts import histogram_of, totals
+from rliac_eval.metrics.counts import histogram_of, totals
 from rliac_eval.metrics.mae import MAE
 from rliac_eval.metrics.pr import DEFAULT_BETA2, FMeasure, PrCurve, PrecisionRecall
 from rliac_eval.metrics.roc import ROC, FrameAUC, RocCurve

@@ -174,7 +174,7 @@ def test_property_ignored_pixels_do_not_count(pred: np.ndarray, seed: int) -> No
 
 
 def test_histogram_exact_beyond_float32_counts() -> None:
-    from rliac_eval.metrics._counts import histogram
+    from rliac_eval.metrics.counts import histogram
 
     n = (1 << 24) + 3  # one bin holding more than float32 counts exactly
     codes = np.zeros(n, np.uint8)

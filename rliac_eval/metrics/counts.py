@@ -1,4 +1,4 @@
-"""Private helpers: confusion histograms per threshold, shared by every metric.
+"""Confusion histograms per threshold: shared by every metric and by the saliency job.
 
 A saliency map is first turned into integer *codes* (its 8- or 16-bit grey
 level) and the ground truth into *labels* (0 negative, 1 positive, 2 ignore).
