@@ -10,7 +10,7 @@ from __future__ import annotations
 import click
 
 from rliac_data import __version__
-from rliac_data.cli import convert, export, info, segment, synth, verify
+from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
 from rliac_data.cli._base import RliacGroup
 
 
@@ -34,6 +34,7 @@ COMMANDS: tuple[click.Command, ...] = (
     verify.verify,
     segment.segment,
     export.export,
+    annotating.annotations,
 )
 for _command in COMMANDS:
     main.add_command(_command)

@@ -426,6 +426,11 @@ class Dataset:
             msg = f"{self.info.files[0]}: no frame named {name!r}"
             raise DatasetError(msg) from None
 
+    def stamp_ns(self, name: str) -> int:
+        """Stamp (ns) of frame ``name``, read from the index (no message is decoded)."""
+        self.index(name)
+        return self._base[self._file_of[name]].stamp_of[name]
+
     @property
     def eval_split(self) -> tuple[str, ...]:
         """Frame names held out for evaluation."""
