@@ -33,7 +33,7 @@ from rliac_eval.exploration.environment import Environment, environment_from_dat
 from rliac_eval.exploration.experiment import ExperimentOptions, dataset_paths, pixel_cache  # noqa: E402
 from rliac_eval.exploration.learners import LearnerSpec  # noqa: E402
 from rliac_eval.exploration.metalearner import MetaLearner, f1_error  # noqa: E402
-from rliac_eval.exploration.regions import ActionTable, graph_from_edges  # noqa: E402
+from rliac_eval.exploration.navigation import ActionTable, graph_from_edges  # noqa: E402
 from rliac_eval.exploration.runner import (  # noqa: E402
     execute,
     make_specs,

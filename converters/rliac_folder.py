@@ -8,7 +8,7 @@ layer, since it comes with the source. ``input_region_map.dat`` (frame ->
 region) and ``region_map.dat`` (navigation graph) go into the metadata record
 ``rliac.regions``: the region layout as JSON (key ``json``: ``frame_region``
 by frame name, ``region_area``, ``edges`` [a, b, direction], ``centroids_m``
-laid out from the graph, see :func:`rliac_data.regionmap.layout_from_nodes`)
+laid out from the graph, see :func:`rliac_data.regions.layout_from_nodes`)
 and the original ``region_map.dat`` text (key ``region_map``).
 
 Frames are named ``image_data/imgNNN`` and stamped 0.2 s apart (5 Hz, the
@@ -39,7 +39,7 @@ from rliac_data.export import FRAMES_FILE, IMAGE_DIR, FolderFrame, read_frames_f
 from rliac_data.frame import Frame
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
-from rliac_data.regionmap import layout_from_nodes, read_input_region_map, read_region_map
+from rliac_data.regions import layout_from_nodes, read_input_region_map, read_region_map
 from rliac_data.schema import REGIONS_METADATA_NAME
 
 NAME = "rliac-folder"

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import DatasetError
-from rliac_data.regionmap import (
+from rliac_data.regions import (
     RegionNode,
     nodes_from_layout,
     region_ids,
@@ -409,7 +409,7 @@ def export(
 
 def read_input_region_map_values(folder: Path) -> set[int]:
     """Region indices used in ``folder/input_region_map.dat``."""
-    from rliac_data.regionmap import read_input_region_map
+    from rliac_data.regions import read_input_region_map
 
     return set(read_input_region_map(folder / "input_region_map.dat").values())
 

@@ -20,19 +20,12 @@ longest shared border wins.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import networkx as nx
 import numpy as np
 from scipy import ndimage
 
 from rliac_data.camera import Camera
 from rliac_data.errors import EvaluationError
 from rliac_data.grid import OccupancyGrid
-
-#: Action names in the order of the columns of :class:`ActionTable`.
-DIRECTIONS: tuple[str, ...] = ("up", "down", "left", "right")
-OPPOSITE = {"up": "down", "down": "up", "left": "right", "right": "left"}
 
 #: Cells whose occupancy is below this value (percent) count as free.
 FREE_THRESHOLD = 50
@@ -113,146 +106,6 @@ class RegionBuilder:
                 labels[np.isin(labels, met)] = new_id
             labels[comp] = new_id
 
-    def graph(self) -> nx.Graph:
-        """The navigation graph of the current regions (see :func:`navigation_graph`)."""
-        return navigation_graph(self.labels_, self.grid, self.proto_cells)
-
-
-def navigation_graph(labels: np.ndarray, grid: OccupancyGrid, proto_cells: int) -> nx.Graph:
-    """Navigation graph of a region labelling.
-
-    Args:
-        labels: HxW int region id per cell, -1 where none.
-        grid: the grid the labels lie on (for cell -> metre conversion).
-        proto_cells: edge of a proto-region (cells).
-
-    Returns:
-        An undirected graph; node attributes ``pos`` (x, y centroid in m, map
-        frame) and ``cells`` (count); edge attributes ``weight`` (centroid
-        distance, m), ``border`` (shared border, cells) and ``moves``
-        ({node: direction from that node to the other}).
-    """
-    g = nx.Graph()
-    ids = np.unique(labels)
-    ids = ids[ids >= 0]
-    if ids.size == 0:
-        return g
-    rows, cols = np.nonzero(labels >= 0)
-    lab = labels[rows, cols]
-    centres = grid.cell_to_world(np.stack([rows, cols], axis=1))
-    counts = np.bincount(np.searchsorted(ids, lab), minlength=ids.size)
-    sums_x = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 0], minlength=ids.size)
-    sums_y = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 1], minlength=ids.size)
-    for i, rid in enumerate(ids):
-        pos = (float(sums_x[i] / counts[i]), float(sums_y[i] / counts[i]))
-        g.add_node(int(rid), pos=pos, cells=int(counts[i]))
-    # Candidate pairs across proto-region borders: (a, b, direction of b seen from a).
-    candidates: list[tuple[int, int, int, str]] = []
-    for axis, direction in ((1, "right"), (0, "up")):
-        a = labels[:, :-1] if axis == 1 else labels[:-1, :]
-        b = labels[:, 1:] if axis == 1 else labels[1:, :]
-        index = np.arange(labels.shape[axis] - 1)
-        crosses = (index + 1) % proto_cells == 0
-        crosses = crosses[None, :] if axis == 1 else crosses[:, None]
-        ok = (a >= 0) & (b >= 0) & (a != b) & crosses
-        if not ok.any():
-            continue
-        pairs, border = np.unique(np.stack([a[ok], b[ok]], axis=1), axis=0, return_counts=True)
-        candidates += [
-            (int(n), int(x), int(y), direction) for (x, y), n in zip(pairs, border, strict=True)
-        ]
-    taken: set[tuple[int, str]] = set()
-    for border_len, u, v, direction in sorted(candidates, key=lambda c: (-c[0], c[1], c[2])):
-        back = OPPOSITE[direction]
-        if (u, direction) in taken or (v, back) in taken or g.has_edge(u, v):
-            continue
-        taken.update({(u, direction), (v, back)})
-        weight = float(np.hypot(*np.subtract(g.nodes[u]["pos"], g.nodes[v]["pos"])))
-        g.add_edge(u, v, weight=weight, border=border_len, moves={u: direction, v: back})
-    return g
-
-
-def graph_from_edges(
-    centroids_m: dict[int, tuple[float, float]],
-    edges: tuple[tuple[int, int, str], ...] | list[tuple[int, int, str]],
-) -> nx.Graph:
-    """Navigation graph from a given layout (e.g. the generator's region layout).
-
-    Args:
-        centroids_m: region id -> (x, y) centroid (m, map frame).
-        edges: (a, b, direction of b seen from a); direction in :data:`DIRECTIONS`.
-
-    Returns:
-        A graph with the attributes of :func:`navigation_graph`; ``weight`` is
-        the centroid distance (m).
-    """
-    g = nx.Graph()
-    for rid in sorted(centroids_m):
-        x, y = centroids_m[rid]
-        g.add_node(int(rid), pos=(float(x), float(y)), cells=0)
-    for a, b, direction in edges:
-        if direction not in OPPOSITE:
-            msg = f"Expected an edge direction in {DIRECTIONS}, but got {direction!r} ({a}-{b})"
-            raise EvaluationError(msg)
-        if a not in g or b not in g:
-            msg = f"Edge {a}-{b} names a region without a centroid"
-            raise EvaluationError(msg)
-        weight = float(np.hypot(*np.subtract(g.nodes[a]["pos"], g.nodes[b]["pos"])))
-        g.add_edge(
-            int(a), int(b), weight=weight, border=0, moves={a: direction, b: OPPOSITE[direction]}
-        )
-    check_degree(g)
-    return g
-
-
-def check_degree(g: nx.Graph) -> None:
-    """Raise when a node has two neighbours in one direction (so more than 4)."""
-    for node in g.nodes:
-        seen = [g.edges[node, other]["moves"][node] for other in g.neighbors(node)]
-        if len(seen) != len(set(seen)):
-            msg = f"Region {node} has several neighbours in one direction: {sorted(seen)}"
-            raise EvaluationError(msg)
-
-
-@dataclass(frozen=True, eq=False)
-class ActionTable:
-    """The navigation graph as arrays for planning.
-
-    Attributes:
-        nodes: region id of each state index.
-        next_state: NxA state index reached by each action, -1 where none
-            (A = 4, columns in :data:`DIRECTIONS` order).
-        cost_m: NxA travelled distance of each action (m), inf where none.
-    """
-
-    nodes: tuple[int, ...]
-    next_state: np.ndarray
-    cost_m: np.ndarray
-
-    @classmethod
-    def from_graph(cls, g: nx.Graph) -> ActionTable:
-        """Arrays of ``g`` (nodes sorted by id)."""
-        nodes = tuple(sorted(int(n) for n in g.nodes))
-        index = {n: i for i, n in enumerate(nodes)}
-        nxt = np.full((len(nodes), len(DIRECTIONS)), -1, dtype=np.int64)
-        cost = np.full((len(nodes), len(DIRECTIONS)), np.inf)
-        for u, v, data in g.edges(data=True):
-            for a, b in ((u, v), (v, u)):
-                col = DIRECTIONS.index(data["moves"][a])
-                nxt[index[a], col] = index[b]
-                cost[index[a], col] = data["weight"]
-        return cls(nodes=nodes, next_state=nxt, cost_m=cost)
-
-    @property
-    def n_states(self) -> int:
-        """Number of states (regions)."""
-        return len(self.nodes)
-
-    @property
-    def valid(self) -> np.ndarray:
-        """NxA boolean mask of the available actions."""
-        return self.next_state >= 0
-
 
 def footprint_cells(grid: OccupancyGrid, xy_m: np.ndarray, radius_m: float) -> np.ndarray:
     """HxW mask of the free cells within ``radius_m`` of a map point reachable from it.
@@ -321,14 +174,9 @@ def visible_free_cells(
 
 
 __all__ = [
-    "DIRECTIONS",
-    "OPPOSITE",
-    "ActionTable",
+    "FREE_THRESHOLD",
     "RegionBuilder",
-    "check_degree",
     "footprint_cells",
     "free_cells",
-    "graph_from_edges",
-    "navigation_graph",
     "visible_free_cells",
 ]

@@ -194,7 +194,7 @@ def nodes_from_layout(
     Args:
         layout: ``frame_region``, ``region_area``, ``edges`` ([a, b, direction of
             b from a]) and ``centroids_m`` ({id: [x, y]}) as in
-            :meth:`rliac_data.synth.regions.RegionLayout.to_json` (ids may be strings).
+            :meth:`rliac_data.regions.RegionLayout.to_json` (ids may be strings).
         speed_m_s: move cost (s) = centroid distance (m) / speed.
 
     Returns:

@@ -34,7 +34,6 @@ from rliac_data.synth.labels import (
     TABLE,
     WALL,
 )
-from rliac_data.synth.regions import RegionLayout
 from rliac_data.synth.scene import SceneObject
 
 __all__ = [
@@ -54,7 +53,6 @@ __all__ = [
     "TABLE",
     "WALL",
     "KinectModel",
-    "RegionLayout",
     "SceneObject",
     "SyntheticBuilding",
     "SyntheticSequence",

@@ -19,6 +19,7 @@ from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
+from rliac_data.regions import EdgeSet, RegionLayout, centroids_of, grid_regions
 from rliac_data.synth.kinect import KinectModel
 from rliac_data.synth.labels import OBJECT
 from rliac_data.synth.layouts import (
@@ -30,7 +31,6 @@ from rliac_data.synth.layouts import (
     SequenceSpec,
 )
 from rliac_data.synth.plans import RESOLUTION_M, Rect
-from rliac_data.synth.regions import EdgeSet, RegionLayout, centroids_of, grid_regions
 from rliac_data.synth.render import Renderer
 from rliac_data.synth.scene import SceneGeometry, SceneObject, box_mesh
 from rliac_data.synth.trajectory import base_transforms, handheld_poses, robot_base_poses

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.metalearner import MetaLearner, learning_progress
-from rliac_eval.exploration.regions import ActionTable, RegionBuilder, navigation_graph
+from rliac_eval.exploration.navigation import ActionTable, navigation_graph
 from rliac_eval.exploration.simulator import CostModel, SimulationConfig, simulate
 from rliac_eval.exploration.strategies import STRATEGIES, Strategy, make_strategy
 

@@ -32,14 +32,12 @@ from scipy import ndimage
 
 from rliac_data.errors import EvaluationError
 from rliac_data.grid import OccupancyGrid
-from rliac_eval.exploration.regions import (
-    DIRECTIONS,
+from rliac_data.regions import DIRECTIONS, RegionBuilder, footprint_cells, visible_free_cells
+from rliac_eval.exploration.navigation import (
     ActionTable,
-    RegionBuilder,
     check_degree,
-    footprint_cells,
     graph_from_edges,
-    visible_free_cells,
+    navigation_graph,
 )
 
 #: Metadata record holding a region layout (JSON in key ``json``).
@@ -270,7 +268,7 @@ def environment_from_views(
     if not builder.region_ids:
         msg = f"{name}: no frame sees a free cell of the grid, so there is no region"
         raise EvaluationError(msg)
-    g, mapping = _relabel(builder.graph())
+    g, mapping = _relabel(navigation_graph(builder.labels_, grid, builder.proto_cells))
     lut = np.full(int(builder.labels_.max()) + 2, -1, dtype=np.int64)
     for old, new in mapping.items():
         lut[old] = new
@@ -399,7 +397,7 @@ def environment_from_region_files(
     so that each edge of a breadth-first tree from region 0 is as long as its
     cost (s) at :data:`MOVE_SPEED_M_S`; frames sit at their region centroid.
     """
-    from rliac_data.regionmap import read_input_region_map, read_region_map
+    from rliac_data.regions import read_input_region_map, read_region_map
 
     nodes = read_region_map(region_map)
     inputs = read_input_region_map(input_region_map)
@@ -447,7 +445,7 @@ def write_region_files(env: Environment, region_map: Path, input_region_map: Pat
 
     Costs are move times at 0.5 m/s (s); "stay" costs 0; the model index is 0.
     """
-    from rliac_data.regionmap import RegionNode, write_input_region_map, write_region_map
+    from rliac_data.regions import RegionNode, write_input_region_map, write_region_map
 
     table = env.table
     nodes = []

@@ -16,7 +16,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.registry import Registry
-from rliac_eval.exploration.regions import ActionTable
+from rliac_eval.exploration.navigation import ActionTable
 
 #: Known variants: the paper's parameters, or the reference C++ code's.
 VARIANTS = ("paper", "reference")

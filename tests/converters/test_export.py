@@ -15,7 +15,7 @@ from rliac_data.cli import main
 from rliac_data.errors import DatasetError
 from rliac_data.export import export, read_frames_file, safe_relative, segmentation_from_gt
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.regionmap import read_input_region_map, read_region_map
+from rliac_data.regions import read_input_region_map, read_region_map
 
 
 def test_png_export_makes_subfolders_and_is_lossless(

@@ -17,7 +17,7 @@ from rliac_data.converters.detect import recognise, run_conversion
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.export import export, segmentation_from_gt
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.regionmap import (
+from rliac_data.regions import (
     RegionNode,
     format_input_region_map,
     format_region_map,

@@ -16,7 +16,8 @@ from rliac_data.converters.rosbag import BagProfile, load_profile
 from scipy.spatial.transform import Rotation
 
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.synth import RegionLayout, generate
+from rliac_data.regions import RegionLayout
+from rliac_data.synth import generate
 from rliac_data.synth.formats import ensta_rosbag
 from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
 from rliac_data.verify import verify

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.exploration.regions import ActionTable, graph_from_edges
+from rliac_eval.exploration.navigation import ActionTable, graph_from_edges
 from rliac_eval.exploration.strategies import (
     STRATEGIES,
     Strategy,

@@ -1,6 +1,5 @@
 from __future__ import annotations
 
-import networkx as nx
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -8,13 +7,8 @@ from scipy import ndimage
 
 from rliac_data.camera import Camera
 from rliac_data.grid import OccupancyGrid
-from rliac_eval.exploration.regions import (
-    ActionTable,
-    RegionBuilder,
-    footprint_cells,
-    graph_from_edges,
-    visible_free_cells,
-)
+from rliac_data.regions import RegionBuilder, footprint_cells, visible_free_cells
+from rliac_eval.exploration.navigation import navigation_graph
 
 
 def free_grid(h: int, w: int, res: float = 1.0) -> OccupancyGrid:
@@ -59,7 +53,7 @@ def test_view_across_proto_regions_splits_by_proto() -> None:
     b = RegionBuilder(free_grid(10, 10), proto_size_m=5.0)
     b.update(box((10, 10), 3, 7, 3, 7))  # covers 4 proto-regions
     assert len(b.region_ids) == 4
-    g = b.graph()
+    g = navigation_graph(b.labels_, b.grid, b.proto_cells)
     assert g.number_of_edges() == 4  # a square: each region has 2 neighbours
     for u, v, d in g.edges(data=True):
         assert np.isclose(d["weight"], np.hypot(*np.subtract(g.nodes[u]["pos"], g.nodes[v]["pos"])))
@@ -76,7 +70,7 @@ def test_wall_splits_a_proto_region() -> None:
     assert (labels[:, 2] == -1).all()
     # 2 regions per proto-region column on the left, 1 proto-region to the right, 2 rows
     assert len(b.region_ids) == 2 * 2 + 2
-    g = b.graph()
+    g = navigation_graph(b.labels_, b.grid, b.proto_cells)
     assert not g.has_edge(left, right)  # the wall separates them: no shared border
 
 
@@ -86,7 +80,7 @@ def test_graph_keeps_one_neighbour_per_direction() -> None:
     data[5:, 2] = 100
     b = RegionBuilder(OccupancyGrid(data, 1.0), proto_size_m=5.0)
     b.update(np.ones((10, 5), dtype=bool))
-    g = b.graph()
+    g = navigation_graph(b.labels_, b.grid, b.proto_cells)
     bottom = int(b.labels_[0, 0])
     assert len(b.region_ids) == 3
     assert g.degree[bottom] == 1  # two regions above, only one "up" neighbour kept
@@ -121,20 +115,11 @@ def test_region_invariants_on_random_views(
         rows, cols = np.nonzero(cells)
         assert len(set(rows // 5)) == 1 and len(set(cols // 5)) == 1  # inside one proto-region
         assert ndimage.label(cells)[1] == 1  # connected
-    g = b.graph()
+    g = navigation_graph(b.labels_, b.grid, b.proto_cells)
     assert max((d for _, d in g.degree), default=0) <= 4
     for node in g.nodes:
         moves = [g.edges[node, o]["moves"][node] for o in g.neighbors(node)]
         assert len(moves) == len(set(moves))
-
-
-def test_action_table_matches_graph() -> None:
-    g = graph_from_edges({0: (0, 0), 1: (3, 4), 2: (0, -2)}, [(0, 1, "right"), (0, 2, "down")])
-    t = ActionTable.from_graph(g)
-    assert t.next_state[0].tolist() == [-1, 2, -1, 1]
-    assert t.next_state[1].tolist() == [-1, -1, 0, -1]
-    assert np.isclose(t.cost_m[0, 3], 5.0) and np.isclose(t.cost_m[0, 1], 2.0)
-    assert nx.is_connected(g)
 
 
 def test_visible_free_cells_stop_at_walls() -> None:

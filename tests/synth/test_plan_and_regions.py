@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rliac_data.grid import FREE, OCCUPIED, UNKNOWN
-from rliac_data.synth import BUILDINGS, OBJECT, RegionLayout, SyntheticBuilding, generate
-from rliac_data.synth.regions import OPPOSITE
+from rliac_data.regions import OPPOSITE, RegionLayout
+from rliac_data.synth import BUILDINGS, OBJECT, SyntheticBuilding, generate
 
 
 @pytest.mark.parametrize("name", BUILDINGS)

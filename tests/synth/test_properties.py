@@ -6,9 +6,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rliac_data.regions import EdgeSet, RegionLayout
 from rliac_data.synth.building import _distribute, _spread
 from rliac_data.synth.layouts import SequenceSpec
-from rliac_data.synth.regions import EdgeSet, RegionLayout
 
 
 @given(

@@ -15,7 +15,8 @@ from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.synth import RegionLayout, generate
+from rliac_data.regions import RegionLayout
+from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats import mcap as mcap_format
 from rliac_data.synth.formats._manifest import (

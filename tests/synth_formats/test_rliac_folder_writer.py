@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from rliac_data.regionmap import read_input_region_map, read_region_map
+from rliac_data.regions import read_input_region_map, read_region_map
 from rliac_data.synth import generate
 from rliac_data.synth.formats import format_module
 from rliac_data.synth.formats._manifest import array_digest, read_manifest

@@ -41,7 +41,7 @@ from rliac_data.export import (
     write_rliac_folder,
 )
 from rliac_data.progress import progress
-from rliac_data.regionmap import region_ids
+from rliac_data.regions import region_ids
 from rliac_data.synth.formats._manifest import array_digest, frame_record, write_manifest
 
 FORMAT = "rliac-folder"
