@@ -27,7 +27,7 @@ bench: setup
 	if [ -n "$$missed" ]; then echo "benchmarks that failed to run:$$missed"; exit 1; fi
 
 docs: setup
-	$(PY) -m rliac_data.docs
+	$(PY) tools/docs.py
 
 clean:
 	rm -rf $(DEMO) build dist *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -56,7 +56,10 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
         if n.endswith(".py")
     }
     assert _tree_modules() <= modules, _tree_modules() - modules
-    assert not any(n.startswith(("converters/", "annotations/", "tests/")) for n in names)
+    assert not any(
+        n.startswith(("converters/", "annotations/", "tests/", "tools/", "benchmarks/"))
+        for n in names
+    )
     assert "rliac_data/mcap/msgdefs/vision_msgs/Detection2D.msg" in names
     assert "rliac_data/py.typed" in names
 

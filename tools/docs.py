@@ -1,8 +1,12 @@
 """Generate the parts of docs/ that restate code: schema tables and CLI help.
 
-``python -m rliac_data.docs`` rewrites them; a test fails when they are stale.
-Generated parts sit between ``<!-- generated: NAME -->`` and
+``python tools/docs.py`` (``make docs``) rewrites them; a test fails when they
+are stale. Generated parts sit between ``<!-- generated: NAME -->`` and
 ``<!-- end generated -->`` markers; the prose around them is hand-written.
+The tables come from :mod:`rliac_data.schema`, the CLI reference from the
+``--help`` of every command of ``rliac-data`` and ``rliac-eval``. This script
+needs a checkout (it rewrites docs/ beside it), so it is not part of the
+installed package.
 """
 
 from __future__ import annotations
@@ -14,7 +18,10 @@ from pathlib import Path
 import click
 
 from rliac_data import schema
+from rliac_data.cli import main as data_main
+from rliac_eval.cli import main as eval_main
 
+#: docs/ of the checkout this script sits in.
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 _BLOCK = re.compile(r"(<!-- generated: (\S+) -->\n)(.*?)(<!-- end generated -->)", re.S)
 
@@ -74,9 +81,6 @@ def container_table() -> str:
 
 def cli_reference() -> str:
     """``--help`` of every command of both CLIs, as Markdown."""
-    from rliac_data.cli import main as data_main
-    from rliac_eval.cli import main as eval_main
-
     parts: list[str] = []
     for prog, group in (("rliac-data", data_main), ("rliac-eval", eval_main)):
         for name in sorted(group.commands):
