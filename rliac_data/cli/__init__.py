@@ -11,7 +11,7 @@ import click
 
 from rliac_data import __version__
 from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
-from rliac_data.cli._base import RliacGroup
+from rliac_data.cli.base import RliacGroup
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli._base import RliacGroup, quiet_option
+from rliac_data.cli.base import RliacGroup, quiet_option
 
 
 @click.group(cls=RliacGroup)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli.base import quiet_option
 
 _FORMATS = ("auto", "ensta", "washington", "ciptadi", "rliac-folder")
 

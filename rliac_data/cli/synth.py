@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli._base import quiet_option
+from rliac_data.cli.base import quiet_option
 
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
 _FORMATS = ("mcap", "ensta-rosbag", "washington-v1", "washington-v2", "ciptadi", "rliac-folder")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli._base import RliacGroup
+from rliac_data.cli.base import RliacGroup
 from rliac_eval import __version__
 from rliac_eval.cli import exploration, isl, leaderboard, predict, saliency
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 
 
 def _size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:

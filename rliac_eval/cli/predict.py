@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli._base import jobs_option, quiet_option
+from rliac_data.cli.base import jobs_option, quiet_option
 from rliac_data.errors import EvaluationError
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli._base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 
 
 @click.command()

@@ -1,4 +1,4 @@
-"""Shared pieces of the click CLIs: error mapping and common options."""
+"""Shared pieces of both CLIs (rliac-data, rliac-eval): error mapping, group, options."""
 
 from __future__ import annotations
 
