@@ -14,7 +14,7 @@ setup:
 lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	$(VENV)/bin/mypy rliac_data rliac_eval converters annotations
+	$(VENV)/bin/mypy rliac_data rliac_eval converters annotations tools
 
 test: lint
 	$(VENV)/bin/pytest -q -n 2 --durations=15

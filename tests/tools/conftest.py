@@ -29,3 +29,9 @@ def load_tool(name: str) -> ModuleType:
 def docs_tool() -> ModuleType:
     """``tools/docs.py``."""
     return load_tool("docs")
+
+
+@pytest.fixture(scope="session")
+def contracts() -> ModuleType:
+    """``tools/import_contracts.py``."""
+    return load_tool("import_contracts")
