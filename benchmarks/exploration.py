@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from rliac_eval.exploration.environment import Environment, environment_from_dataset  # noqa: E402
 from rliac_eval.exploration.experiment import ExperimentOptions, dataset_paths, pixel_cache  # noqa: E402
 from rliac_eval.exploration.learners import LearnerSpec  # noqa: E402
-from rliac_eval.exploration.metalearner import MetaLearner, f1_error  # noqa: E402
+from rliac_eval.exploration.metalearner import MetaLearner  # noqa: E402
 from rliac_eval.exploration.navigation import ActionTable, graph_from_edges  # noqa: E402
 from rliac_eval.exploration.runner import (  # noqa: E402
     execute,
@@ -43,6 +43,7 @@ from rliac_eval.exploration.runner import (  # noqa: E402
 )
 from rliac_eval.exploration.simulator import SimulationConfig, simulate  # noqa: E402
 from rliac_eval.exploration.strategies import plan_q_learning  # noqa: E402
+from rliac_eval.metrics.f1 import f1_error  # noqa: E402
 
 PLANNING_TARGET_S = 0.025
 PLANNING_PAPER_S = (0.250, 0.300)

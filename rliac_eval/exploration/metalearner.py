@@ -24,25 +24,6 @@ RMAX_PROGRESS = 1.0
 REFERENCE_RMAX_PROGRESS = 100.0
 
 
-def f1_error(observed: np.ndarray, estimated: np.ndarray) -> float:
-    """1 - F1 of binary estimates against binary observations.
-
-    F1 = 2tp / (2tp + fp + fn); a frame with neither positives nor predicted
-    positives has no error (F1 taken as 1).
-
-    Args:
-        observed: boolean labels (True = salient).
-        estimated: boolean estimates (saliency >= 0.5).
-    """
-    o = np.asarray(observed, dtype=bool)
-    e = np.asarray(estimated, dtype=bool)
-    tp = int(np.count_nonzero(o & e))
-    wrong = int(np.count_nonzero(o ^ e))
-    if tp == 0 and wrong == 0:
-        return 0.0
-    return 1.0 - 2.0 * tp / (2.0 * tp + wrong)
-
-
 def least_squares_slope(y: np.ndarray) -> float:
     """Ordinary least-squares slope of ``y`` against its index 0..n-1."""
     y = np.asarray(y, dtype=np.float64)
@@ -168,7 +149,6 @@ __all__ = [
     "REFERENCE_RMAX_PROGRESS",
     "RMAX_PROGRESS",
     "MetaLearner",
-    "f1_error",
     "learning_progress",
     "least_squares_slope",
     "orthogonal_slope",

@@ -31,9 +31,10 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_eval.exploration.environment import Environment
-from rliac_eval.exploration.metalearner import MetaLearner, f1_error
+from rliac_eval.exploration.metalearner import MetaLearner
 from rliac_eval.exploration.pixels import PixelCache
 from rliac_eval.exploration.strategies import STRATEGIES, make_strategy
+from rliac_eval.metrics.f1 import f1_error
 
 
 class PixelLearner(Protocol):

@@ -18,7 +18,6 @@ _LAZY = {
     "OnlineForest": "rliac_eval.isl.forest",
     "IncrementalSaliencyLearner": "rliac_eval.isl.learner",
     "ModelFileError": "rliac_eval.isl.learner",
-    "f1_error": "rliac_eval.isl.learner",
     "Superpixels": "rliac_eval.isl.superpixels",
 }
 
@@ -37,6 +36,5 @@ __all__ = [
     "ModelFileError",
     "OnlineForest",
     "Superpixels",
-    "f1_error",
     "get_features",
 ]

@@ -28,6 +28,7 @@ from rliac_data.schema import NOT_SALIENT, SALIENT
 from rliac_eval.isl.features import FeatureExtractor, FeatureMap, get_features
 from rliac_eval.isl.forest import OnlineForest
 from rliac_eval.isl.superpixels import Superpixels, centroid_cells, superpixel_values
+from rliac_eval.metrics.f1 import f1_error
 
 #: Model file format written by :meth:`IncrementalSaliencyLearner.save`.
 MODEL_FORMAT = "rliac-isl-model"
@@ -41,33 +42,6 @@ Segment = Callable[[np.ndarray], np.ndarray]
 
 class ModelFileError(EvaluationError):
     """A saved ISL model cannot be read: not a model, or another format version."""
-
-
-def f1_error(saliency: np.ndarray, labels: np.ndarray, threshold: float = 0.5) -> float:
-    """``1 - F1`` of a saliency map against a segmentation (PAPER.md section 7).
-
-    Args:
-        saliency: HxW map in [0, 1].
-        labels: HxW segmentation (255 salient, 0 not salient, others ignored).
-        threshold: a pixel is predicted salient when its saliency >= threshold.
-
-    Returns:
-        ``1 - 2tp / (2tp + fp + fn)`` over the labelled pixels; 0.0 when there
-        is neither a salient label nor a salient prediction (nothing to find).
-    """
-    if saliency.shape != labels.shape:
-        msg = (
-            f"Expected saliency and labels of one size, but got {saliency.shape} and {labels.shape}"
-        )
-        raise EvaluationError(msg)
-    observed = (labels == SALIENT) | (labels == NOT_SALIENT)
-    truth = labels[observed] == SALIENT
-    pred = saliency[observed] >= threshold
-    tp = int(np.count_nonzero(truth & pred))
-    fp = int(np.count_nonzero(~truth & pred))
-    fn = int(np.count_nonzero(truth & ~pred))
-    denom = 2 * tp + fp + fn
-    return 0.0 if denom == 0 else 1.0 - 2.0 * tp / denom
 
 
 class IncrementalSaliencyLearner:
@@ -253,9 +227,19 @@ class IncrementalSaliencyLearner:
         return values[labels]
 
     def error(self, frame: Frame, labels: np.ndarray | None = None) -> float:
-        """``1 - F1`` of the prediction against the frame's segmentation (or ``labels``)."""
+        """``1 - F1(O, E)`` of the prediction against the frame's segmentation (or ``labels``).
+
+        O are the pixels the segmentation labels salient (255) or not salient
+        (0), other labels are ignored; E is the prediction at those pixels,
+        binarised at 0.5 (PAPER.md section 7).
+        """
         mask = self.segmentation(frame) if labels is None else labels
-        return f1_error(self.predict(frame), mask)
+        saliency = self.predict(frame)
+        if saliency.shape != mask.shape:
+            msg = f"{frame.name}: expected labels of {saliency.shape}, but got {mask.shape}"
+            raise EvaluationError(msg)
+        observed = (mask == SALIENT) | (mask == NOT_SALIENT)
+        return f1_error(mask[observed] == SALIENT, saliency[observed] >= 0.5)
 
     # -- persistence --------------------------------------------------------
 
@@ -349,5 +333,4 @@ __all__ = [
     "MODEL_VERSION",
     "IncrementalSaliencyLearner",
     "ModelFileError",
-    "f1_error",
 ]

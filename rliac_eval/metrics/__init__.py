@@ -1,4 +1,4 @@
-"""Saliency and proposal metrics: streaming objects and one-shot functions.
+"""Saliency, proposal and exploration metrics: streaming objects and one-shot functions.
 
 Streaming objects follow torchmetrics: ``update(pred, target, mask)``,
 ``compute()``, ``reset()``, plus ``merge(other)`` for shards. Maps are scored
@@ -9,6 +9,7 @@ confusion histograms.
 from __future__ import annotations
 
 from rliac_eval.metrics.detection import DetectionRate, box_iou, detection_rate
+from rliac_eval.metrics.f1 import f1_error
 from rliac_eval.metrics.mae import MAE, mae
 from rliac_eval.metrics.pr import (
     FMeasure,
@@ -33,6 +34,7 @@ __all__ = [
     "SaliencyScores",
     "box_iou",
     "detection_rate",
+    "f1_error",
     "mae",
     "max_f_measure",
     "pr_curve",

@@ -4,16 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from sklearn.metrics import f1_score
 
 from rliac_data.errors import EvaluationError
 from rliac_eval.exploration.metalearner import (
     REFERENCE_RMAX_PROGRESS,
     RMAX_PROGRESS,
     MetaLearner,
-    f1_error,
     learning_progress,
     least_squares_slope,
     orthogonal_slope,
@@ -50,16 +46,6 @@ def test_orthogonal_slope_differs_from_least_squares() -> None:
     _w, v = np.linalg.eigh(pts.T @ pts)
     assert math.isclose(tls, v[1, 1] / v[0, 1])
     assert tls > ols > 0
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.booleans(), min_size=1, max_size=50), st.integers(0, 2**31))
-def test_f1_error_matches_sklearn(observed: list[bool], seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    o = np.array(observed)
-    e = rng.random(o.size) < 0.5
-    expected = 1.0 - f1_score(o, e, zero_division=1.0)
-    assert math.isclose(f1_error(o, e), expected, abs_tol=1e-12)
 
 
 def test_rmax_below_three_samples_then_lp() -> None:

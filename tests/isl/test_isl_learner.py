@@ -17,22 +17,28 @@ from rliac_eval.isl.learner import (
     MODEL_VERSION,
     IncrementalSaliencyLearner,
     ModelFileError,
-    f1_error,
 )
 from rliac_eval.methods import get_method
+from rliac_eval.metrics import f1_error
 
 
-def test_f1_error_by_hand() -> None:
+def test_error_scores_only_the_labelled_pixels() -> None:
     labels = np.array([[SALIENT, SALIENT, NOT_SALIENT, NOT_SALIENT, UNDETERMINED, UNAVAILABLE]])
-    sal = np.array([[0.9, 0.2, 0.6, 0.1, 1.0, 1.0]], np.float32)
-    # tp=1, fn=1, fp=1 (ignored labels do not count): F1 = 2/(2+1+1) = 0.5
-    assert f1_error(sal, labels) == pytest.approx(0.5)
-    assert f1_error(np.where(labels == SALIENT, 1.0, 0.0), labels) == 0.0
-    assert f1_error(np.zeros((1, 6)), labels) == 1.0
-    nothing = np.full((1, 3), NOT_SALIENT, np.uint8)
-    assert f1_error(np.zeros((1, 3)), nothing) == 0.0  # nothing to find, nothing found
-    with pytest.raises(EvaluationError, match="one size"):
-        f1_error(np.zeros((2, 2)), nothing)
+    frame = Frame("room/probe", 0, np.zeros((1, 6, 3), np.uint8))
+    learner = IncrementalSaliencyLearner("make3d")
+    predictions = {
+        # tp=1, fn=1, fp=1 (ignored labels do not count): F1 = 2/(2+1+1) = 0.5
+        0.5: np.array([[0.9, 0.2, 0.6, 0.1, 1.0, 1.0]], np.float32),
+        0.0: np.where(labels == SALIENT, 1.0, 0.0),
+        1.0: np.zeros((1, 6)),
+    }
+    for expected, saliency in predictions.items():
+        learner.predict = lambda _frame, s=saliency: s  # type: ignore[method-assign]
+        assert learner.error(frame, labels) == pytest.approx(expected)
+    nothing = np.full((1, 6), NOT_SALIENT, np.uint8)
+    assert learner.error(frame, nothing) == 0.0  # nothing to find, nothing found
+    with pytest.raises(EvaluationError, match="room/probe: expected labels of"):
+        learner.error(frame, np.zeros((2, 2), np.uint8))
 
 
 def mean_error(learner: IncrementalSaliencyLearner, frames: list[Frame]) -> float:
@@ -86,7 +92,11 @@ def test_explicit_labels_and_segmenter(frames: list[Frame]) -> None:
     learner.observe(bare)
     assert calls == [(120, 160)]
     learner.update()
-    assert learner.error(bare) == f1_error(learner.predict(bare), frame.segmentation)
+    seg = frame.segmentation
+    assert seg is not None
+    observed = (seg == SALIENT) | (seg == NOT_SALIENT)
+    expected = f1_error(seg[observed] == SALIENT, learner.predict(bare)[observed] >= 0.5)
+    assert learner.error(bare) == expected
     assert calls == [(120, 160)]  # the error reuses the cached segmentation
     with pytest.raises(EvaluationError, match="labels of"):
         learner.observe(bare, labels=np.zeros((3, 3), np.uint8))
