@@ -82,6 +82,7 @@ def lint(
         filter(None, [str(Path(__file__).parent), env.get("PYTHONPATH")])
     )
     env["NO_COLOR"] = "1"
+    env["COLUMNS"] = "200"  # one import a line: rich wraps to the terminal otherwise
     command = [
         sys.executable,
         "-c",

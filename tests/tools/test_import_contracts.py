@@ -44,6 +44,21 @@ VIOLATIONS: dict[str, tuple[dict[str, str], list[str]]] = {
         {"rliac_data.converters.probe": "import rliac_eval.metrics\n"},
         ["rliac_data.converters.probe -> rliac_eval.metrics (l.1)"],
     ),
+    "readers": (
+        {
+            "rliac_data.converters.probe_fmt.read": (
+                "from rliac_data.synth import generate\n"
+                "from rliac_data.converters.probe_fmt import helpers\n"
+            ),
+            "rliac_data.converters.probe_fmt.helpers": "import rliac_data.synth.labels\n",
+            # the native writer may use the generator
+            "rliac_data.converters.probe_fmt.write": "import rliac_data.synth\n",
+        },
+        [
+            "rliac_data.converters.probe_fmt.read -> rliac_data.synth (l.1)",
+            "rliac_data.converters.probe_fmt.read -> rliac_data.converters.probe_fmt.helpers (l.2)",
+        ],
+    ),
     "no-dev-code": (
         {
             "rliac_data.probe_dev": "import tests.conftest\nimport benchmarks._common\n",
