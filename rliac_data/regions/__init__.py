@@ -1,10 +1,13 @@
 """Regions: where the robot learns, how regions connect, and the reference region files.
 
-Modules: :mod:`.layout` (the ``RegionLayout`` record of the ``rliac.regions``
-metadata and its JSON, directions, :class:`EdgeSet`), :mod:`.builder`
-(regions of an occupancy grid cut into proto-regions, grown from views,
+Modules: :mod:`.layout` (the :class:`RegionLayout` record of the
+``rliac.regions`` metadata and its JSON, the directions, :class:`EdgeSet`),
+:mod:`.builder` (regions of an occupancy grid cut into proto-regions and
+split by walls, grown from views, joined across proto-region borders;
 PAPER.md section 6) and :mod:`.regionmap` (the reference implementation's
-``region_map.dat`` / ``input_region_map.dat`` and layout <-> nodes).
+``region_map.dat`` / ``input_region_map.dat``, layout <-> nodes). The
+generator (``rliac_data.synth``), the rliac-folder format and the
+exploration benchmark (``rliac_eval.exploration``) all take them from here.
 """
 
 from __future__ import annotations
@@ -12,19 +15,25 @@ from __future__ import annotations
 from rliac_data.regions.builder import (
     FREE_THRESHOLD,
     RegionBuilder,
+    border_candidates,
+    cell_centroids,
     footprint_cells,
     free_cells,
+    join_borders,
+    regions_at,
+    relabel,
     visible_free_cells,
 )
 from rliac_data.regions.layout import (
+    DIRECTION_XY,
     DIRECTIONS,
     OPPOSITE,
     EdgeSet,
     RegionLayout,
     centroids_of,
-    grid_regions,
 )
 from rliac_data.regions.regionmap import (
+    MOVES,
     SPEED_M_S,
     RegionNode,
     format_input_region_map,
@@ -42,19 +51,23 @@ from rliac_data.regions.regionmap import (
 
 __all__ = [
     "DIRECTIONS",
+    "DIRECTION_XY",
     "FREE_THRESHOLD",
+    "MOVES",
     "OPPOSITE",
     "SPEED_M_S",
     "EdgeSet",
     "RegionBuilder",
     "RegionLayout",
     "RegionNode",
+    "border_candidates",
+    "cell_centroids",
     "centroids_of",
     "footprint_cells",
     "format_input_region_map",
     "format_region_map",
     "free_cells",
-    "grid_regions",
+    "join_borders",
     "layout_from_nodes",
     "nodes_from_layout",
     "parse_input_region_map",
@@ -62,6 +75,8 @@ __all__ = [
     "read_input_region_map",
     "read_region_map",
     "region_ids",
+    "regions_at",
+    "relabel",
     "visible_free_cells",
     "write_input_region_map",
     "write_region_map",

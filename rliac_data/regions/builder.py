@@ -1,4 +1,4 @@
-"""Incremental regions over an occupancy grid and the navigation graph (PAPER.md 6).
+"""Regions of an occupancy grid: proto-regions split by walls, grown view by view (PAPER.md 6).
 
 The grid is cut into square proto-regions of ``proto_size_m`` (5 m) aligned on
 the grid origin. Each view brings the set V of visible free cells; inside every
@@ -10,27 +10,29 @@ unseen cells split it) is compared with the regions of P that it *meets*
 - one: that region is extended with C;
 - two or more: they are merged with C into a new region (the old ids vanish).
 
-The navigation graph has one node per region (its centroid, metres, map frame)
-and an edge between regions of 4-adjacent proto-regions that share a border,
-weighted by the centroid distance (m). Each node keeps at most one neighbour
-per direction (``up`` = +y, ``down`` = -y, ``left`` = -x, ``right`` = +x in the
-map frame), so at most 4; where several regions compete for one direction the
-longest shared border wins.
+One view of every free cell gives the static cut: the connected parts of the
+free floor within each proto-region (what the generator uses for the office).
+Regions of 4-adjacent proto-regions that share a border are joined
+(:func:`join_borders`), longest border first, each region keeping at most one
+neighbour per direction (``up`` = +y = next row, ``right`` = +x = next column).
+Used by the generator (``rliac_data.synth``) and the exploration benchmark
+(``rliac_eval.exploration``); scipy is imported on first use.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from rliac_data.camera import Camera
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import DatasetError
 from rliac_data.grid import OccupancyGrid
+from rliac_data.regions.layout import EdgeSet
 
 #: Cells whose occupancy is below this value (percent) count as free.
 FREE_THRESHOLD = 50
 
-_CROSS = ndimage.generate_binary_structure(2, 1)
+#: 4-connectivity: cells touch through a shared edge (scipy's generate_binary_structure(2, 1)).
+_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
 
 
 def free_cells(grid: OccupancyGrid) -> np.ndarray:
@@ -53,7 +55,7 @@ class RegionBuilder:
     def __init__(self, grid: OccupancyGrid, proto_size_m: float = 5.0) -> None:
         if proto_size_m <= 0:
             msg = f"Expected a positive proto-region size, but got {proto_size_m} m"
-            raise EvaluationError(msg)
+            raise DatasetError(msg)
         self.grid = grid
         self.proto_size_m = proto_size_m
         self.proto_cells = max(1, round(proto_size_m / grid.resolution_m))
@@ -80,7 +82,7 @@ class RegionBuilder:
         """
         if visible.shape != self.labels_.shape:
             msg = f"Expected a visibility mask of shape {self.labels_.shape}, got {visible.shape}"
-            raise EvaluationError(msg)
+            raise DatasetError(msg)
         v = visible.astype(bool) & self._free
         rows, cols = np.nonzero(v)
         if rows.size == 0:
@@ -92,6 +94,8 @@ class RegionBuilder:
 
     def _update_proto(self, v: np.ndarray, labels: np.ndarray) -> None:
         """Apply the create / extend / merge rules inside one proto-region (in place)."""
+        from scipy import ndimage
+
         components, count = ndimage.label(v, structure=_CROSS)
         for k in range(1, count + 1):
             comp = components == k
@@ -107,6 +111,106 @@ class RegionBuilder:
             labels[comp] = new_id
 
 
+def border_candidates(labels: np.ndarray, proto_cells: int) -> list[tuple[int, int, str, int]]:
+    """Pairs of regions of 4-adjacent proto-regions that share a border.
+
+    Args:
+        labels: HxW int region id per cell, -1 where none (row = +y, col = +x).
+        proto_cells: edge of a proto-region (cells).
+
+    Returns:
+        (a, b, direction of b from a, shared border in cells), a below or left
+        of b, longest border first, then by ids.
+    """
+    candidates: list[tuple[int, int, str, int]] = []
+    for axis, direction in ((1, "right"), (0, "up")):
+        a = labels[:, :-1] if axis == 1 else labels[:-1, :]
+        b = labels[:, 1:] if axis == 1 else labels[1:, :]
+        index = np.arange(labels.shape[axis] - 1)
+        crosses = (index + 1) % proto_cells == 0
+        crosses = crosses[None, :] if axis == 1 else crosses[:, None]
+        ok = (a >= 0) & (b >= 0) & (a != b) & crosses
+        if not ok.any():
+            continue
+        pairs, border = np.unique(np.stack([a[ok], b[ok]], axis=1), axis=0, return_counts=True)
+        candidates += [
+            (int(x), int(y), direction, int(n)) for (x, y), n in zip(pairs, border, strict=True)
+        ]
+    candidates.sort(key=lambda c: (-c[3], c[0], c[1]))
+    return candidates
+
+
+def join_borders(
+    edges: EdgeSet, labels: np.ndarray, proto_cells: int
+) -> list[tuple[int, int, str, int]]:
+    """Join the regions of 4-adjacent proto-regions that share a border (PAPER.md 6).
+
+    Greedy over :func:`border_candidates`, longest border first: a pair is
+    joined when neither region has a neighbour in that direction yet (so
+    where several regions compete for one direction the longest border wins).
+
+    Args:
+        edges: the edges so far (every id of ``labels`` must be one of its regions).
+        labels: HxW int region id per cell, -1 where none.
+        proto_cells: edge of a proto-region (cells).
+
+    Returns:
+        The candidates joined, in the order they were joined.
+    """
+    return [c for c in border_candidates(labels, proto_cells) if edges.add(c[0], c[1], c[2])]
+
+
+def cell_centroids(
+    labels: np.ndarray, grid: OccupancyGrid
+) -> tuple[dict[int, tuple[float, float]], dict[int, int]]:
+    """(centroid, cell count) of every region: the mean of its cell centres (m, map frame)."""
+    ids = np.unique(labels)
+    ids = ids[ids >= 0]
+    if ids.size == 0:
+        return {}, {}
+    rows, cols = np.nonzero(labels >= 0)
+    slot = np.searchsorted(ids, labels[rows, cols])
+    centres = grid.cell_to_world(np.stack([rows, cols], axis=1))
+    counts = np.bincount(slot, minlength=ids.size)
+    sums_x = np.bincount(slot, weights=centres[:, 0], minlength=ids.size)
+    sums_y = np.bincount(slot, weights=centres[:, 1], minlength=ids.size)
+    centroids = {
+        int(r): (float(sums_x[i] / counts[i]), float(sums_y[i] / counts[i]))
+        for i, r in enumerate(ids)
+    }
+    return centroids, {int(r): int(counts[i]) for i, r in enumerate(ids)}
+
+
+def regions_at(labels: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Region of each Nx2 (row, col) cell: the one under it, else the one of the nearest region cell.
+
+    Nearest is Euclidean in cells; cells outside the grid are first moved to
+    its border.
+
+    Raises:
+        DatasetError: ``labels`` holds no region.
+    """
+    if not (labels >= 0).any():
+        msg = "Expected at least one region cell to assign cells to, but the labels hold none"
+        raise DatasetError(msg)
+    from scipy import ndimage
+
+    _, (near_r, near_c) = ndimage.distance_transform_edt(labels < 0, return_indices=True)
+    rc = np.atleast_2d(np.asarray(cells, dtype=np.int64))
+    r = np.clip(rc[:, 0], 0, labels.shape[0] - 1)
+    c = np.clip(rc[:, 1], 0, labels.shape[1] - 1)
+    return labels[near_r[r, c], near_c[r, c]].astype(np.int64)
+
+
+def relabel(labels: np.ndarray, mapping: dict[int, int]) -> np.ndarray:
+    """``labels`` with region ids renamed by ``mapping``; ids it lacks become -1 (no region)."""
+    top = max(int(labels.max(initial=-1)), *mapping, -1)
+    lut = np.full(top + 2, -1, dtype=np.int64)  # lut[-1] (no region) stays -1
+    for old, new in mapping.items():
+        lut[old] = new
+    return lut[labels]
+
+
 def footprint_cells(grid: OccupancyGrid, xy_m: np.ndarray, radius_m: float) -> np.ndarray:
     """HxW mask of the free cells within ``radius_m`` of a map point reachable from it.
 
@@ -118,6 +222,8 @@ def footprint_cells(grid: OccupancyGrid, xy_m: np.ndarray, radius_m: float) -> n
     rr, cc = np.mgrid[0 : grid.height, 0 : grid.width]
     near = (rr - rc[0]) ** 2 + (cc - rc[1]) ** 2 <= (radius_m / grid.resolution_m) ** 2
     disc = near & free_cells(grid)
+    from scipy import ndimage
+
     components, _ = ndimage.label(disc, structure=_CROSS)
     if not grid.contains(rc[None, :])[0] or components[rc[0], rc[1]] == 0:
         return disc
@@ -176,7 +282,12 @@ def visible_free_cells(
 __all__ = [
     "FREE_THRESHOLD",
     "RegionBuilder",
+    "border_candidates",
+    "cell_centroids",
     "footprint_cells",
     "free_cells",
+    "join_borders",
+    "regions_at",
+    "relabel",
     "visible_free_cells",
 ]

@@ -1,23 +1,31 @@
-"""Region layouts: which frame lies in which region, and the navigation graph.
+"""Region layouts: which frame lies in which region, and how regions connect.
 
-For the artificial buildings (PAPER.md section 9) every room sequence is cut
-into 5-6 sub-sequences of equal length and every corridor into 5 m
-segments; for the office, regions are the parts of a regular 5 m grid of
-proto-regions that walls split apart (PAPER.md section 6). Each region has
-at most one neighbour per direction (up = +y, down = -y, right = +x,
-left = -x in the map), hence at most four.
+A :class:`RegionLayout` is the record of the ``rliac.regions`` metadata
+(``{"json": layout.to_json()}``): the generator writes one for every
+building, the rliac-folder converter one from the reference region files,
+and the exploration benchmark builds its environment from it. Each region
+has at most one neighbour per direction (``up`` = +y, ``down`` = -y,
+``right`` = +x, ``left`` = -x in the map frame), hence at most four;
+:class:`EdgeSet` keeps that rule while edges are added.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from rliac_data.errors import DatasetError
+
+#: The four moves between regions, in the column order of the reference files and of
+#: the exploration's action table.
 DIRECTIONS = ("up", "down", "left", "right")
 OPPOSITE = {"up": "down", "down": "up", "left": "right", "right": "left"}
+#: Unit step of each direction (x, y) in the map frame.
+DIRECTION_XY = {"up": (0.0, 1.0), "down": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,28 +54,59 @@ class RegionLayout:
         """Direction -> neighbouring region of ``region``."""
         return {d: b for a, b, d in self.edges if a == region}
 
-    def to_json(self) -> str:
-        """JSON text (keys sorted, stable)."""
-        return json.dumps(
-            {
-                "frame_region": self.frame_region,
-                "region_area": {str(k): v for k, v in self.region_area.items()},
-                "edges": [list(e) for e in self.edges],
-                "centroids_m": {str(k): list(v) for k, v in self.centroids_m.items()},
-            },
-            sort_keys=True,
-        )
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: region ids as strings (JSON keys), edges as lists."""
+        return {
+            "frame_region": self.frame_region,
+            "region_area": {str(k): v for k, v in self.region_area.items()},
+            "edges": [list(e) for e in self.edges],
+            "centroids_m": {str(k): list(v) for k, v in self.centroids_m.items()},
+        }
 
     @classmethod
-    def from_json(cls, text: str) -> RegionLayout:
-        """Inverse of :meth:`to_json`."""
-        raw = json.loads(text)
-        return cls(
-            frame_region={k: int(v) for k, v in raw["frame_region"].items()},
-            region_area={int(k): str(v) for k, v in raw["region_area"].items()},
-            edges=tuple((int(a), int(b), str(d)) for a, b, d in raw["edges"]),
-            centroids_m={int(k): (float(v[0]), float(v[1])) for k, v in raw["centroids_m"].items()},
-        )
+    def from_dict(cls, raw: Mapping[str, Any], *, source: str = "region layout") -> RegionLayout:
+        """Inverse of :meth:`to_dict`; ids may be ints or strings, ``region_area`` may be absent.
+
+        Raises:
+            DatasetError: a key is missing or a value is not of the expected
+                form (names ``source``).
+        """
+        try:
+            return cls(
+                frame_region={str(k): int(v) for k, v in raw["frame_region"].items()},
+                region_area={int(k): str(v) for k, v in raw.get("region_area", {}).items()},
+                edges=tuple((int(a), int(b), str(d)) for a, b, d in raw["edges"]),
+                centroids_m={
+                    int(k): (float(v[0]), float(v[1])) for k, v in raw["centroids_m"].items()
+                },
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            msg = (
+                f"{source}: expected frame_region, edges and centroids_m "
+                f"(region_area optional), but it lacks or mangles {err}"
+            )
+            raise DatasetError(msg) from err
+
+    def to_json(self) -> str:
+        """JSON text (keys sorted, stable)."""
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, *, source: str = "region layout") -> RegionLayout:
+        """Inverse of :meth:`to_json`.
+
+        Raises:
+            DatasetError: the text is not JSON or not a layout (names ``source``).
+        """
+        try:
+            raw = json.loads(text)
+        except json.JSONDecodeError as err:
+            msg = f"{source}: expected a JSON region layout, but {err}"
+            raise DatasetError(msg) from err
+        if not isinstance(raw, Mapping):
+            msg = f"{source}: expected a JSON object, but got {type(raw).__name__}"
+            raise DatasetError(msg)
+        return cls.from_dict(raw, source=source)
 
 
 def _axis_directions(delta: np.ndarray) -> tuple[str, str]:
@@ -78,10 +117,15 @@ def _axis_directions(delta: np.ndarray) -> tuple[str, str]:
 
 
 class EdgeSet:
-    """Greedy assignment of directions so each region has one neighbour per direction."""
+    """Greedy assignment of directions so each region has one neighbour per direction.
 
-    def __init__(self, centroids: dict[int, tuple[float, float]]) -> None:
-        self.centroids = centroids
+    Args:
+        centroids: region id -> (x, y) centroid (m, map frame); gives the
+            direction of an edge added without one.
+    """
+
+    def __init__(self, centroids: Mapping[int, tuple[float, float]]) -> None:
+        self.centroids = dict(centroids)
         self.used: dict[int, dict[str, int]] = {r: {} for r in centroids}
 
     def free(self, a: int, direction: str) -> bool:
@@ -149,69 +193,20 @@ class EdgeSet:
 
 
 def centroids_of(
-    frame_region: dict[str, int], xy: dict[str, np.ndarray]
+    frame_region: Mapping[str, int], xy: Mapping[str, np.ndarray]
 ) -> dict[int, tuple[float, float]]:
-    """Mean camera position (m) of every region's frames."""
+    """Mean camera position (m, map frame) of every region's frames."""
     acc: dict[int, list[np.ndarray]] = {}
     for name, r in frame_region.items():
         acc.setdefault(r, []).append(xy[name])
     return {r: tuple(float(v) for v in np.mean(p, axis=0)) for r, p in acc.items()}  # type: ignore[misc]
 
 
-def grid_regions(
-    free: np.ndarray,
-    cell_of_frame: dict[str, tuple[int, int]],
-    cells_per_region: int,
-) -> tuple[dict[str, int], list[tuple[int, int, str, int]]]:
-    """Regions of an occupancy raster cut by a regular grid of proto-regions.
-
-    Args:
-        free: HxW bool free cells (row = y, col = x).
-        cell_of_frame: frame name -> (row, col) of its camera position.
-        cells_per_region: proto-region edge (cells).
-
-    Returns:
-        (frame -> region id, candidate edges (a, b, direction of b from a,
-        shared border in cells)), region ids numbered in first-frame order.
-    """
-    from scipy.ndimage import label
-
-    h, w = free.shape
-    comp = np.zeros((h, w), dtype=np.int64)
-    n_total = 0
-    for r0 in range(0, h, cells_per_region):
-        for c0 in range(0, w, cells_per_region):
-            block = free[r0 : r0 + cells_per_region, c0 : c0 + cells_per_region]
-            lab, n = label(block)
-            comp[r0 : r0 + cells_per_region, c0 : c0 + cells_per_region] = np.where(
-                lab > 0, lab + n_total, 0
-            )
-            n_total += n
-    # Frames standing on a wall cell (should not happen) take the nearest free cell.
-    from scipy.ndimage import distance_transform_edt
-
-    _, (ri, ci) = distance_transform_edt(comp == 0, return_indices=True)
-    ids: dict[int, int] = {}
-    frame_region: dict[str, int] = {}
-    for name, (r, c) in cell_of_frame.items():
-        r, c = int(np.clip(r, 0, h - 1)), int(np.clip(c, 0, w - 1))
-        k = int(comp[ri[r, c], ci[r, c]])
-        frame_region[name] = ids.setdefault(k, len(ids))
-    pairs: dict[tuple[int, int, str], int] = {}
-    for axis, direction in ((1, "right"), (0, "up")):
-        for b0 in range(cells_per_region, (w if axis == 1 else h), cells_per_region):
-            if axis == 1:
-                left, right = comp[:, b0 - 1], comp[:, b0]
-            else:
-                left, right = comp[b0 - 1, :], comp[b0, :]
-            both = (left > 0) & (right > 0)
-            for a, b in zip(left[both], right[both], strict=True):
-                if int(a) in ids and int(b) in ids:
-                    key = (ids[int(a)], ids[int(b)], direction)
-                    pairs[key] = pairs.get(key, 0) + 1
-    candidates = [(a, b, d, n) for (a, b, d), n in pairs.items()]
-    candidates.sort(key=lambda e: (-e[3], e[0], e[1]))
-    return frame_region, candidates
-
-
-__all__ = ["DIRECTIONS", "OPPOSITE", "EdgeSet", "RegionLayout", "centroids_of", "grid_regions"]
+__all__ = [
+    "DIRECTIONS",
+    "DIRECTION_XY",
+    "OPPOSITE",
+    "EdgeSet",
+    "RegionLayout",
+    "centroids_of",
+]

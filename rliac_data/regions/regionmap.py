@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import DatasetError
+from rliac_data.regions.layout import DIRECTION_XY, DIRECTIONS
 
-#: Directions of a node's neighbours and costs, in file order.
-DIRECTIONS = ("up", "down", "left", "right", "stay")
+#: A node's neighbours and costs, in file order: the four directions, then staying.
+MOVES = (*DIRECTIONS, "stay")
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _LIST = r"\[\s*([^\]]*)\]"
@@ -57,15 +58,15 @@ class RegionNode:
     def neighbour(self, direction: str) -> int | None:
         """The region reached going ``direction``, or None when there is none."""
         try:
-            target = self.neighbours[DIRECTIONS.index(direction)]
+            target = self.neighbours[MOVES.index(direction)]
         except ValueError:
-            msg = f"Expected a direction among {', '.join(DIRECTIONS)}, but got {direction!r}"
+            msg = f"Expected a direction among {', '.join(MOVES)}, but got {direction!r}"
             raise DatasetError(msg) from None
         return None if target == self.index and direction != "stay" else target
 
     def cost(self, direction: str) -> float:
         """The cost of moving ``direction``."""
-        return self.costs[DIRECTIONS.index(direction)]
+        return self.costs[MOVES.index(direction)]
 
 
 def _numbers(text: str, where: str, count: int) -> list[str]:
@@ -209,12 +210,12 @@ def nodes_from_layout(
     costs = {k: [0.0] * 5 for k in range(len(ids))}
     for a, b, direction in layout.get("edges", ()):
         a, b = int(a), int(b)
-        if a not in index or b not in index or direction not in DIRECTIONS[:4]:
+        if a not in index or b not in index or direction not in DIRECTIONS:
             msg = (
                 f"region layout: edge {a} -> {b} ({direction}) names an unknown region or direction"
             )
             raise DatasetError(msg)
-        slot = DIRECTIONS.index(str(direction))
+        slot = MOVES.index(str(direction))
         neighbours[index[a]][slot] = index[b]
         if a in centroids and b in centroids:
             costs[index[a]][slot] = float(np.linalg.norm(centroids[a] - centroids[b])) / speed_m_s
@@ -250,7 +251,6 @@ def layout_from_nodes(
     Edges whose neighbour does not name it back are kept one way.
     """
     by_index = {n.index: n for n in nodes}
-    steps = {"up": (0.0, 1.0), "down": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
     centroids: dict[int, tuple[float, float]] = {}
     edges: list[list[Any]] = []
     offset_x = 0.0
@@ -262,7 +262,7 @@ def layout_from_nodes(
         while queue:
             node = by_index[queue.pop(0)]
             x, y = centroids[node.index]
-            for direction, (dx, dy) in steps.items():
+            for direction, (dx, dy) in DIRECTION_XY.items():
                 target = node.neighbour(direction)
                 if target is None or target not in by_index:
                     continue
@@ -272,7 +272,7 @@ def layout_from_nodes(
                     queue.append(target)
         offset_x = max(c[0] for c in centroids.values()) + 5.0
     for node in sorted(by_index.values(), key=lambda n: n.index):
-        for direction in steps:
+        for direction in DIRECTIONS:
             target = node.neighbour(direction)
             if target is not None and target in by_index:
                 edges.append([node.index, target, direction])
@@ -297,7 +297,7 @@ def _read_text(path: Path) -> str:
 
 
 __all__ = [
-    "DIRECTIONS",
+    "MOVES",
     "SPEED_M_S",
     "RegionNode",
     "format_input_region_map",

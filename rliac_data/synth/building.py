@@ -19,7 +19,16 @@ from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.regions import EdgeSet, RegionLayout, centroids_of, grid_regions
+from rliac_data.regions import (
+    EdgeSet,
+    RegionBuilder,
+    RegionLayout,
+    centroids_of,
+    free_cells,
+    join_borders,
+    regions_at,
+    relabel,
+)
 from rliac_data.synth.kinect import KinectModel
 from rliac_data.synth.labels import OBJECT
 from rliac_data.synth.layouts import (
@@ -30,7 +39,7 @@ from rliac_data.synth.layouts import (
     Layout,
     SequenceSpec,
 )
-from rliac_data.synth.plans import RESOLUTION_M, Rect
+from rliac_data.synth.plans import Rect
 from rliac_data.synth.render import Renderer
 from rliac_data.synth.scene import SceneGeometry, SceneObject, box_mesh
 from rliac_data.synth.trajectory import base_transforms, handheld_poses, robot_base_poses
@@ -273,23 +282,28 @@ class SyntheticBuilding:
         return RegionLayout(frame_region, region_area, edges.edges(), centroids)
 
     def _grid_layout(self) -> RegionLayout:
-        plan = self.layout.plan
-        free, _, _ = plan.rasters()
-        b = plan.bounds
-        cell_of_frame: dict[str, tuple[int, int]] = {}
+        """Office regions: the free floor cut into 5 m proto-regions, split by walls (PAPER.md 6).
+
+        The cut is the one the exploration benchmark makes from views
+        (:class:`RegionBuilder`), here from one view of the whole floor plan
+        (furniture does not split a region); regions without a frame are
+        dropped, the others numbered in order of their first frame.
+        """
+        grid = self.layout.plan.grid()  # walls only: furniture does not split regions
+        builder = RegionBuilder(grid, REGION_SIZE_M)
+        builder.update(free_cells(grid))
         xy: dict[str, np.ndarray] = {}
         area_of: dict[str, str] = {}
         for s in self.sequences:
             for i, name in enumerate(s.frame_names):
-                p = s.positions_xy[i]
-                cell_of_frame[name] = (
-                    int((p[1] - b.y0) / RESOLUTION_M),
-                    int((p[0] - b.x0) / RESOLUTION_M),
-                )
-                xy[name] = p
+                xy[name] = s.positions_xy[i]
                 area_of[name] = s.areas[i]
-        cells = round(REGION_SIZE_M / RESOLUTION_M)
-        frame_region, candidates = grid_regions(free, cell_of_frame, cells)
+        cells = grid.world_to_cell(np.array(list(xy.values())).reshape(-1, 2))
+        ids: dict[int, int] = {}
+        frame_region = {
+            name: ids.setdefault(int(k), len(ids))
+            for name, k in zip(xy, regions_at(builder.labels_, cells), strict=True)
+        }
         centroids = centroids_of(frame_region, xy)
         votes: dict[int, dict[str, int]] = {}
         for name, r in frame_region.items():
@@ -297,12 +311,11 @@ class SyntheticBuilding:
             v[area_of[name]] = v.get(area_of[name], 0) + 1
         region_area = {r: max(v, key=lambda a: (v[a], a)) for r, v in votes.items()}
         edges = EdgeSet(centroids)
-        for a, bb, d, _ in candidates:
-            edges.add(a, bb, d)
+        join_borders(edges, relabel(builder.labels_, ids), builder.proto_cells)
         # The robot drove from region to region: those are connected too.
         for s in self.sequences:
-            ids = [frame_region[n] for n in s.frame_names]
-            for a, bb in itertools.pairwise(ids):
+            route = [frame_region[n] for n in s.frame_names]
+            for a, bb in itertools.pairwise(route):
                 edges.add(a, bb)
         edges.connect_all()
         return RegionLayout(frame_region, region_area, edges.edges(), centroids)

@@ -6,13 +6,16 @@ each region with their positions (m, map frame), the area of each region and
 the held-out evaluation frames. It is built
 
 - from a dataset whose MCAP carries a region layout (metadata record
-  ``rliac.regions``, written by the synthetic buildings ``short-corridor`` and
-  ``long-corridor``): regions, edges and centroids are the layout's;
+  ``rliac.regions``, a :class:`rliac_data.regions.RegionLayout` written by the
+  generator for every building and by the rliac-folder converter): regions,
+  edges and centroids are the layout's;
 - from any dataset with poses and an occupancy grid: regions are built with
-  :class:`RegionBuilder` from the visible free cells of every frame (depth +
-  pose, or a footprint disc around the camera), then each frame is assigned to
-  the region under its position (the nearest region cell if none);
-- from the reference files ``region_map.dat`` / ``input_region_map.dat``.
+  :class:`rliac_data.regions.RegionBuilder` from the visible free cells of
+  every frame (depth + pose, or a footprint disc around the camera), then each
+  frame is assigned to the region under its position (the nearest region cell
+  if none);
+- from the reference files ``region_map.dat`` / ``input_region_map.dat``
+  (through :func:`rliac_data.regions.layout_from_nodes`).
 """
 
 from __future__ import annotations
@@ -28,22 +31,34 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
-from scipy import ndimage
 
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import DatasetError, EvaluationError
 from rliac_data.grid import OccupancyGrid
-from rliac_data.regions import DIRECTIONS, RegionBuilder, footprint_cells, visible_free_cells
+from rliac_data.regions import (
+    SPEED_M_S,
+    RegionBuilder,
+    RegionLayout,
+    RegionNode,
+    footprint_cells,
+    layout_from_nodes,
+    read_input_region_map,
+    read_region_map,
+    regions_at,
+    relabel,
+    visible_free_cells,
+    write_input_region_map,
+    write_region_map,
+)
+from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_eval.exploration.navigation import (
     ActionTable,
     check_degree,
     graph_from_edges,
+    graph_to_json,
     navigation_graph,
+    relabel_graph,
 )
 
-#: Metadata record holding a region layout (JSON in key ``json``).
-REGIONS_METADATA = "rliac.regions"
-#: Robot speed used to turn reference move costs (s) into distances (m), and back.
-MOVE_SPEED_M_S = 0.5
 #: Area of a region whose frames carry none.
 UNKNOWN_AREA = "unknown"
 
@@ -135,25 +150,6 @@ class Environment:
         }
 
 
-def graph_to_json(g: nx.Graph) -> dict[str, Any]:
-    """A JSON-able form of a navigation graph."""
-    return {
-        "nodes": [[int(n), *map(float, g.nodes[n]["pos"])] for n in sorted(g.nodes)],
-        "edges": [[int(u), int(v), d["moves"][u]] for u, v, d in sorted(g.edges(data=True))],
-    }
-
-
-def _relabel(g: nx.Graph) -> tuple[nx.Graph, dict[int, int]]:
-    """The graph with nodes renumbered 0..N-1 in id order, and the old -> new map."""
-    mapping = {old: new for new, old in enumerate(sorted(g.nodes))}
-    inv = {new: old for old, new in mapping.items()}
-    h = nx.relabel_nodes(g, mapping, copy=True)
-    for u, v, d in h.edges(data=True):
-        old = d["moves"]
-        d["moves"] = {u: old[inv[u]], v: old[inv[v]]}
-    return h, mapping
-
-
 def _split(
     frame_region: np.ndarray, names: Sequence[str], eval_names: Sequence[str], n_regions: int
 ) -> tuple[tuple[tuple[int, ...], ...], tuple[int, ...]]:
@@ -178,7 +174,7 @@ def _areas(frame_region: np.ndarray, frame_area: Sequence[str | None], n: int) -
 def environment_from_layout(
     name: str,
     *,
-    layout: Mapping[str, Any],
+    layout: RegionLayout | Mapping[str, Any],
     frame_names: Sequence[str],
     positions_m: np.ndarray | None,
     eval_names: Sequence[str],
@@ -186,13 +182,14 @@ def environment_from_layout(
     grid: OccupancyGrid | None = None,
     source_hash: str = "",
 ) -> Environment:
-    """An environment from a region layout (the generator's ``RegionLayout`` as a dict).
+    """An environment from a region layout.
 
     Args:
         name: environment name.
-        layout: ``frame_region`` {frame name: region id}, ``region_area``
-            {id: area}, ``edges`` [[a, b, direction of b from a], ...],
-            ``centroids_m`` {id: [x, y]} (ids may be strings, as in JSON).
+        layout: a :class:`RegionLayout`, or its JSON form (``frame_region``
+            {frame name: region id}, ``region_area`` {id: area}, optional,
+            ``edges`` [[a, b, direction of b from a], ...], ``centroids_m``
+            {id: [x, y]}; ids may be strings, as in JSON).
         frame_names: every frame of the source, in order.
         positions_m: Fx2 frame positions (m); None = the region centroid.
         eval_names: held-out frame names.
@@ -200,18 +197,16 @@ def environment_from_layout(
         grid: occupancy grid for pictures.
         source_hash: content hash of the source.
     """
-    try:
-        centroids = {int(k): (float(v[0]), float(v[1])) for k, v in layout["centroids_m"].items()}
-        edges = [(int(a), int(b), str(d)) for a, b, d in layout["edges"]]
-        frame_region_map = {str(k): int(v) for k, v in layout["frame_region"].items()}
-        region_area = {int(k): str(v) for k, v in layout.get("region_area", {}).items()}
-    except (KeyError, TypeError, ValueError) as err:
-        msg = f"{name}: the region layout lacks or mangles {err}; expected frame_region, edges, centroids_m"
-        raise EvaluationError(msg) from err
-    g, mapping = _relabel(graph_from_edges(centroids, edges))
+    if not isinstance(layout, RegionLayout):
+        try:
+            layout = RegionLayout.from_dict(layout, source=f"{name}: region layout")
+        except DatasetError as err:
+            raise EvaluationError(str(err)) from err
+    region_area = layout.region_area
+    g, mapping = relabel_graph(graph_from_edges(layout.centroids_m, layout.edges))
     n = g.number_of_nodes()
     frame_region = np.array(
-        [mapping.get(frame_region_map.get(f, -1), -1) for f in frame_names], dtype=np.int64
+        [mapping.get(layout.frame_region.get(f, -1), -1) for f in frame_names], dtype=np.int64
     )
     cent = np.array([g.nodes[i]["pos"] for i in range(n)]).reshape(-1, 2)
     if positions_m is None:
@@ -268,17 +263,11 @@ def environment_from_views(
     if not builder.region_ids:
         msg = f"{name}: no frame sees a free cell of the grid, so there is no region"
         raise EvaluationError(msg)
-    g, mapping = _relabel(navigation_graph(builder.labels_, grid, builder.proto_cells))
-    lut = np.full(int(builder.labels_.max()) + 2, -1, dtype=np.int64)
-    for old, new in mapping.items():
-        lut[old] = new
-    labels = lut[builder.labels_]
+    g, mapping = relabel_graph(navigation_graph(builder.labels_, grid, builder.proto_cells))
+    labels = relabel(builder.labels_, mapping)
     # Frames map to the region under their position, else the nearest region cell.
-    _, (near_r, near_c) = ndimage.distance_transform_edt(labels < 0, return_indices=True)
-    rc = grid.world_to_cell(np.asarray(positions_m, dtype=np.float64).reshape(-1, 2))
-    rc[:, 0] = np.clip(rc[:, 0], 0, grid.height - 1)
-    rc[:, 1] = np.clip(rc[:, 1], 0, grid.width - 1)
-    frame_region = labels[near_r[rc[:, 0], rc[:, 1]], near_c[rc[:, 0], rc[:, 1]]].astype(np.int64)
+    cells = grid.world_to_cell(np.asarray(positions_m, dtype=np.float64).reshape(-1, 2))
+    frame_region = regions_at(labels, cells)
     n = g.number_of_nodes()
     region_frames, eval_frames = _split(frame_region, frame_names, eval_names, n)
     areas = _areas(frame_region, frame_area or [None] * len(frame_names), n)
@@ -304,6 +293,7 @@ def environment_from_dataset(
     views: str = "depth",
     footprint_radius_m: float = 2.0,
     max_range_m: float = 3.0,
+    stride_px: int = 4,
     use_layout: bool = True,
 ) -> Environment:
     """An environment from a unified MCAP dataset (see the module docstring).
@@ -315,6 +305,7 @@ def environment_from_dataset(
             ``"footprint"`` (a disc of ``footprint_radius_m`` around the camera).
         footprint_radius_m: footprint radius (m).
         max_range_m: depth beyond this is not used (m).
+        stride_px: depth pixels cast as rays, one every ``stride_px`` (px).
         use_layout: use the ``rliac.regions`` layout record when present.
     """
     from rliac_data.mcap.reader import open_dataset
@@ -323,7 +314,7 @@ def environment_from_dataset(
     info = ds.info
     name = info.dataset_name
     names = tuple(ds.names)
-    layout_record = ds.metadata(REGIONS_METADATA) if use_layout else None
+    layout_record = ds.metadata(REGIONS_METADATA_NAME) if use_layout else None
     fields: tuple[str, ...] = ("pose_map_camera", "area")
     if layout_record is None and views == "depth":
         fields = (*fields, "depth_mm")
@@ -347,17 +338,27 @@ def environment_from_dataset(
             raise EvaluationError(msg)
         if views == "depth":
             masks.append(
-                visible_free_cells(grid, frame.depth_m, ds.camera, pose, max_range_m=max_range_m)
+                visible_free_cells(
+                    grid,
+                    frame.depth_m,
+                    ds.camera,
+                    pose,
+                    max_range_m=max_range_m,
+                    stride_px=stride_px,
+                )
             )
         else:
             masks.append(footprint_cells(grid, np.array(positions[-1]), footprint_radius_m))
     pos = np.array(positions, dtype=np.float64).reshape(-1, 2)
     if layout_record is not None:
+        where = f"{path}: metadata {REGIONS_METADATA_NAME}"
         try:
-            layout = json.loads(layout_record["json"])
-        except (KeyError, json.JSONDecodeError) as err:
-            msg = f"{path}: metadata {REGIONS_METADATA} is not a JSON layout ({err})"
-            raise EvaluationError(msg) from err
+            layout = RegionLayout.from_json(layout_record["json"], source=where)
+        except KeyError:
+            msg = f"{where}: expected a 'json' key holding the layout"
+            raise EvaluationError(msg) from None
+        except DatasetError as err:
+            raise EvaluationError(str(err)) from err
         return environment_from_layout(
             name,
             layout=layout,
@@ -394,41 +395,17 @@ def environment_from_region_files(
     """An environment from the reference ``region_map.dat`` and ``input_region_map.dat``.
 
     The reference files give move costs, not positions: centroids are laid out
-    so that each edge of a breadth-first tree from region 0 is as long as its
-    cost (s) at :data:`MOVE_SPEED_M_S`; frames sit at their region centroid.
+    from the graph by :func:`rliac_data.regions.layout_from_nodes` (each
+    neighbour ``cost x`` :data:`~rliac_data.regions.SPEED_M_S` away in its
+    direction, a zero cost as 1 m), as the rliac-folder converter does; frames
+    sit at their region centroid. Areas are ``region_area``'s, else the most
+    common of ``frame_area`` among a region's frames, else ``unknown``.
     """
-    from rliac_data.regions import read_input_region_map, read_region_map
-
     nodes = read_region_map(region_map)
     inputs = read_input_region_map(input_region_map)
-    step = {"up": (0.0, 1.0), "down": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
-    pos: dict[int, tuple[float, float]] = {}
-    for root in sorted(nodes):
-        if root in pos:
-            continue
-        pos[root] = (0.0, 0.0) if not pos else (max(p[0] for p in pos.values()) + 10.0, 0.0)
-        queue = [root]
-        while queue:
-            u = queue.pop(0)
-            for d in DIRECTIONS:
-                v = nodes[u].neighbour(d)
-                if v is None or v in pos:
-                    continue
-                c = nodes[u].cost(d) * MOVE_SPEED_M_S
-                pos[v] = (pos[u][0] + step[d][0] * c, pos[u][1] + step[d][1] * c)
-                queue.append(v)
-    edges = []
-    for u, node in nodes.items():
-        for d in DIRECTIONS:
-            v = node.neighbour(d)
-            if v is not None and u < v:
-                edges.append((u, v, d))
-    layout = {
-        "centroids_m": pos,
-        "edges": edges,
-        "frame_region": dict(inputs),
-        "region_area": dict(region_area or {}),
-    }
+    layout = layout_from_nodes(nodes.values(), inputs)
+    # layout_from_nodes names every region; here areas come from the caller or the frames.
+    layout["region_area"] = {str(k): v for k, v in (region_area or {}).items()}
     names = tuple(inputs)
     return environment_from_layout(
         name,
@@ -443,17 +420,15 @@ def environment_from_region_files(
 def write_region_files(env: Environment, region_map: Path, input_region_map: Path) -> None:
     """Write the environment as reference ``region_map.dat`` / ``input_region_map.dat``.
 
-    Costs are move times at 0.5 m/s (s); "stay" costs 0; the model index is 0.
+    Costs are move times (s) at :data:`~rliac_data.regions.SPEED_M_S`; "stay" costs 0;
+    the model index is 0.
     """
-    from rliac_data.regions import RegionNode, write_input_region_map, write_region_map
-
     table = env.table
     nodes = []
     for i in range(env.n_regions):
         neighbours = [int(table.next_state[i, a]) if table.valid[i, a] else i for a in range(4)]
         costs = [
-            float(table.cost_m[i, a]) / MOVE_SPEED_M_S if table.valid[i, a] else 0.0
-            for a in range(4)
+            float(table.cost_m[i, a]) / SPEED_M_S if table.valid[i, a] else 0.0 for a in range(4)
         ]
         nodes.append(RegionNode(i, (*neighbours, i), (*costs, 0.0), 0))  # type: ignore[arg-type]
     write_region_map(region_map, nodes)
@@ -466,14 +441,11 @@ def write_region_files(env: Environment, region_map: Path, input_region_map: Pat
 
 
 __all__ = [
-    "MOVE_SPEED_M_S",
-    "REGIONS_METADATA",
     "UNKNOWN_AREA",
     "Environment",
     "environment_from_dataset",
     "environment_from_layout",
     "environment_from_region_files",
     "environment_from_views",
-    "graph_to_json",
     "write_region_files",
 ]

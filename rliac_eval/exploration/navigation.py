@@ -9,17 +9,23 @@ neighbour per direction (:data:`rliac_data.regions.DIRECTIONS`), so at most 4.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import networkx as nx
 import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.grid import OccupancyGrid
-from rliac_data.regions import DIRECTIONS, OPPOSITE
+from rliac_data.regions import DIRECTIONS, OPPOSITE, EdgeSet, cell_centroids, join_borders
 
 
 def navigation_graph(labels: np.ndarray, grid: OccupancyGrid, proto_cells: int) -> nx.Graph:
-    """Navigation graph of a region labelling.
+    """Navigation graph of a region labelling (PAPER.md 6).
+
+    Nodes are the regions at the mean of their cell centres; edges join
+    regions of 4-adjacent proto-regions that share a border
+    (:func:`rliac_data.regions.join_borders`: longest border first, one
+    neighbour per direction).
 
     Args:
         labels: HxW int region id per cell, -1 where none.
@@ -33,42 +39,12 @@ def navigation_graph(labels: np.ndarray, grid: OccupancyGrid, proto_cells: int) 
         ({node: direction from that node to the other}).
     """
     g = nx.Graph()
-    ids = np.unique(labels)
-    ids = ids[ids >= 0]
-    if ids.size == 0:
-        return g
-    rows, cols = np.nonzero(labels >= 0)
-    lab = labels[rows, cols]
-    centres = grid.cell_to_world(np.stack([rows, cols], axis=1))
-    counts = np.bincount(np.searchsorted(ids, lab), minlength=ids.size)
-    sums_x = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 0], minlength=ids.size)
-    sums_y = np.bincount(np.searchsorted(ids, lab), weights=centres[:, 1], minlength=ids.size)
-    for i, rid in enumerate(ids):
-        pos = (float(sums_x[i] / counts[i]), float(sums_y[i] / counts[i]))
-        g.add_node(int(rid), pos=pos, cells=int(counts[i]))
-    # Candidate pairs across proto-region borders: (a, b, direction of b seen from a).
-    candidates: list[tuple[int, int, int, str]] = []
-    for axis, direction in ((1, "right"), (0, "up")):
-        a = labels[:, :-1] if axis == 1 else labels[:-1, :]
-        b = labels[:, 1:] if axis == 1 else labels[1:, :]
-        index = np.arange(labels.shape[axis] - 1)
-        crosses = (index + 1) % proto_cells == 0
-        crosses = crosses[None, :] if axis == 1 else crosses[:, None]
-        ok = (a >= 0) & (b >= 0) & (a != b) & crosses
-        if not ok.any():
-            continue
-        pairs, border = np.unique(np.stack([a[ok], b[ok]], axis=1), axis=0, return_counts=True)
-        candidates += [
-            (int(n), int(x), int(y), direction) for (x, y), n in zip(pairs, border, strict=True)
-        ]
-    taken: set[tuple[int, str]] = set()
-    for border_len, u, v, direction in sorted(candidates, key=lambda c: (-c[0], c[1], c[2])):
-        back = OPPOSITE[direction]
-        if (u, direction) in taken or (v, back) in taken or g.has_edge(u, v):
-            continue
-        taken.update({(u, direction), (v, back)})
+    centroids, counts = cell_centroids(labels, grid)
+    for rid in sorted(centroids):
+        g.add_node(rid, pos=centroids[rid], cells=counts[rid])
+    for u, v, direction, border in join_borders(EdgeSet(centroids), labels, proto_cells):
         weight = float(np.hypot(*np.subtract(g.nodes[u]["pos"], g.nodes[v]["pos"])))
-        g.add_edge(u, v, weight=weight, border=border_len, moves={u: direction, v: back})
+        g.add_edge(u, v, weight=weight, border=border, moves={u: direction, v: OPPOSITE[direction]})
     return g
 
 
@@ -154,4 +130,30 @@ class ActionTable:
         return self.next_state >= 0
 
 
-__all__ = ["ActionTable", "check_degree", "graph_from_edges", "navigation_graph"]
+def graph_to_json(g: nx.Graph) -> dict[str, Any]:
+    """A JSON-able form of a navigation graph."""
+    return {
+        "nodes": [[int(n), *map(float, g.nodes[n]["pos"])] for n in sorted(g.nodes)],
+        "edges": [[int(u), int(v), d["moves"][u]] for u, v, d in sorted(g.edges(data=True))],
+    }
+
+
+def relabel_graph(g: nx.Graph) -> tuple[nx.Graph, dict[int, int]]:
+    """The graph with nodes renumbered 0..N-1 in id order, and the old -> new map."""
+    mapping = {old: new for new, old in enumerate(sorted(g.nodes))}
+    inv = {new: old for old, new in mapping.items()}
+    h = nx.relabel_nodes(g, mapping, copy=True)
+    for u, v, d in h.edges(data=True):
+        old = d["moves"]
+        d["moves"] = {u: old[inv[u]], v: old[inv[v]]}
+    return h, mapping
+
+
+__all__ = [
+    "ActionTable",
+    "check_degree",
+    "graph_from_edges",
+    "graph_to_json",
+    "navigation_graph",
+    "relabel_graph",
+]

@@ -74,3 +74,32 @@ def test_reference_region_files_round_trip(building_file: Path, tmp_path: Path) 
     assert [
         back.frame_region[back.frame_names.index(n)] for n in env.frame_names
     ] == env.frame_region.tolist()
+
+
+def test_region_files_lay_out_centroids_as_the_converter_does(tmp_path: Path) -> None:
+    # 0 -right 4 s-> 1 -up 0 s-> 2; region 3 stands alone. At 0.5 m/s: 2 m, then 1 m (a zero
+    # cost counts as 1 m, so two regions never share a centroid).
+    (tmp_path / "region_map.dat").write_text(
+        "0 = [0,0,0,1,0],[0,0,0,4,0],[0];\n"
+        "1 = [2,1,0,1,1],[0,0,4,0,0],[0];\n"
+        "2 = [2,1,2,2,2],[0,0,0,0,0],[0];\n"
+        "3 = [3,3,3,3,3],[0,0,0,0,0],[0];\n"
+    )
+    (tmp_path / "input_region_map.dat").write_text(
+        "[image_data/img000.png] = 0\n[image_data/img001.png] = 2\n[image_data/img002.png] = 3\n"
+    )
+    env = environment_from_region_files(
+        "ref",
+        region_map=tmp_path / "region_map.dat",
+        input_region_map=tmp_path / "input_region_map.dat",
+        frame_area={"image_data/img001.png": "lab"},
+        region_area={0: "corridor"},
+    )
+    assert env.centroids_m[:3].tolist() == [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]]
+    assert env.centroids_m[3, 0] >= 7.0  # beside the others
+    assert env.table.cost_m[0].tolist() == [np.inf, np.inf, np.inf, 2.0]
+    assert env.table.cost_m[1, 0] == 1.0
+    # areas: the given one, else the frames' vote, else unknown
+    assert env.region_area == ("corridor", "unknown", "lab", "unknown")
+    assert env.frame_region.tolist() == [0, 2, 3]
+    assert env.positions_m.tolist()[1] == [2.0, 1.0]  # a frame sits at its region centroid

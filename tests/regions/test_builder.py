@@ -1,13 +1,28 @@
+"""The grid region builder: proto-regions, views, borders, frame assignment (PAPER.md 6)."""
+
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
 from rliac_data.camera import Camera
+from rliac_data.errors import DatasetError
 from rliac_data.grid import OccupancyGrid
-from rliac_data.regions import RegionBuilder, footprint_cells, visible_free_cells
+from rliac_data.regions import (
+    EdgeSet,
+    RegionBuilder,
+    border_candidates,
+    cell_centroids,
+    footprint_cells,
+    free_cells,
+    join_borders,
+    regions_at,
+    relabel,
+    visible_free_cells,
+)
 from rliac_eval.exploration.navigation import navigation_graph
 
 
@@ -145,3 +160,98 @@ def test_footprint_excludes_cells_behind_a_wall() -> None:
     grid = OccupancyGrid(data, 0.1)
     m = footprint_cells(grid, np.array([0.85, 1.0]), 0.5)
     assert m.any() and not m[:, 10:].any()
+
+
+def _components_per_proto(free: np.ndarray, p: int) -> np.ndarray:
+    """Reference static cut: scipy's 4-connected components of each p x p block, -1 elsewhere."""
+    out = np.full(free.shape, -1, dtype=np.int64)
+    n = 0
+    for r0 in range(0, free.shape[0], p):
+        for c0 in range(0, free.shape[1], p):
+            lab, k = ndimage.label(free[r0 : r0 + p, c0 : c0 + p])
+            out[r0 : r0 + p, c0 : c0 + p] = np.where(lab > 0, lab - 1 + n, -1)
+            n += k
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([3, 4, 5]), st.integers(7, 23), st.integers(7, 23))
+def test_one_view_of_the_whole_floor_gives_the_parts_of_each_proto_region(
+    seed: int, p: int, h: int, w: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    data = np.where(rng.random((h, w)) < 0.3, 100, 0).astype(np.int8)
+    data[rng.random((h, w)) < 0.05] = -1  # unknown cells are not free either
+    grid = OccupancyGrid(data, 1.0)
+    b = RegionBuilder(grid, proto_size_m=float(p))
+    b.update(free_cells(grid))
+    # the same cells, the same ids (numbered proto by proto in row-major order, as scipy does)
+    assert np.array_equal(b.labels_, _components_per_proto(free_cells(grid), p))
+
+
+def _brute_force_borders(labels: np.ndarray, p: int) -> dict[tuple[int, int, str], int]:
+    out: dict[tuple[int, int, str], int] = {}
+    h, w = labels.shape
+    for r in range(h):
+        for c in range(w):
+            for dr, dc, d in ((0, 1, "right"), (1, 0, "up")):
+                rr, cc = r + dr, c + dc
+                if rr >= h or cc >= w or (r // p, c // p) == (rr // p, cc // p):
+                    continue
+                a, b = int(labels[r, c]), int(labels[rr, cc])
+                if a >= 0 and b >= 0 and a != b:
+                    out[(a, b, d)] = out.get((a, b, d), 0) + 1
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([2, 3, 5]))
+def test_border_candidates_count_shared_cell_edges_across_proto_borders(seed: int, p: int) -> None:
+    rng = np.random.default_rng(seed)
+    data = np.where(rng.random((14, 17)) < 0.25, 100, 0).astype(np.int8)
+    grid = OccupancyGrid(data, 1.0)
+    b = RegionBuilder(grid, proto_size_m=float(p))
+    b.update(free_cells(grid))
+    found = border_candidates(b.labels_, p)
+    assert {(a, c, d): n for a, c, d, n in found} == _brute_force_borders(b.labels_, p)
+    assert [(-n, a, c) for a, c, _, n in found] == sorted((-n, a, c) for a, c, _, n in found)
+
+
+def test_join_borders_gives_each_direction_to_the_longest_border() -> None:
+    # 10 x 5 cells, 5-cell protos: region 0 below; above, a wall at column 1 leaves
+    # region 1 (1 cell wide) and region 2 (3 cells wide) side by side.
+    labels = np.full((10, 5), -1)
+    labels[:5, :] = 0
+    labels[5:, 0] = 1
+    labels[5:, 2:] = 2
+    assert border_candidates(labels, 5) == [(0, 2, "up", 3), (0, 1, "up", 1)]
+    edges = EdgeSet({0: (2.5, 2.5), 1: (0.5, 7.5), 2: (3.5, 7.5)})
+    assert join_borders(edges, labels, 5) == [(0, 2, "up", 3)]
+    assert edges.edges() == ((0, 2, "up"), (2, 0, "down"))
+
+
+def test_cell_centroids_are_the_mean_cell_centres() -> None:
+    labels = np.full((4, 6), -1)
+    labels[0, 0:2] = 7  # cells (0, 0) and (0, 1)
+    labels[3, 5] = 2
+    grid = OccupancyGrid(np.zeros((4, 6), np.int8), 0.5, origin_x_m=10.0, origin_y_m=-1.0)
+    centroids, counts = cell_centroids(labels, grid)
+    assert counts == {2: 1, 7: 2}
+    assert centroids[7] == pytest.approx((10.5, -0.75))
+    assert centroids[2] == pytest.approx((12.75, 0.75))
+    assert cell_centroids(np.full((2, 2), -1), grid) == ({}, {})
+
+
+def test_regions_at_takes_the_region_under_else_the_nearest() -> None:
+    labels = np.full((5, 9), -1)
+    labels[:, :2] = 0
+    labels[:, 7:] = 1
+    cells = np.array([[2, 1], [2, 3], [2, 5], [0, -4], [9, 40]])
+    assert regions_at(labels, cells).tolist() == [0, 0, 1, 0, 1]
+    with pytest.raises(DatasetError, match="no"):
+        regions_at(np.full((3, 3), -1), np.array([[0, 0]]))
+
+
+def test_relabel_renames_and_drops_ids() -> None:
+    labels = np.array([[-1, 4, 4], [9, 0, -1]])
+    assert relabel(labels, {4: 0, 0: 1}).tolist() == [[-1, 0, 0], [-1, 1, -1]]

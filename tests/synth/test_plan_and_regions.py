@@ -103,6 +103,36 @@ def test_room_and_office_layouts(room: SyntheticBuilding, office: SyntheticBuild
     assert set(r.region_area.values()) == {"lab", "office", "corridor", "hall"}
 
 
+def test_office_regions_are_the_floor_parts_of_each_proto_region(
+    office: SyntheticBuilding,
+) -> None:
+    """Reference: scipy's components of the free floor in every 5 m block, frames by first use."""
+    from scipy import ndimage
+
+    from rliac_data.synth.layouts import REGION_SIZE_M
+    from rliac_data.synth.plans import RESOLUTION_M
+
+    free, _, _ = office.layout.plan.rasters()
+    p = round(REGION_SIZE_M / RESOLUTION_M)
+    part = np.zeros(free.shape, dtype=np.int64)
+    n = 0
+    for r0 in range(0, free.shape[0], p):
+        for c0 in range(0, free.shape[1], p):
+            lab, k = ndimage.label(free[r0 : r0 + p, c0 : c0 + p])
+            part[r0 : r0 + p, c0 : c0 + p] = np.where(lab > 0, lab + n, 0)
+            n += k
+    g = office.grid
+    ids: dict[int, int] = {}
+    expected = {}
+    for s in office.sequences:
+        rc = g.world_to_cell(s.positions_xy)
+        for name, (r, c) in zip(s.frame_names, rc, strict=True):
+            assert part[r, c] > 0  # every frame stands on the free floor
+            expected[name] = ids.setdefault(int(part[r, c]), len(ids))
+    assert office.regions is not None
+    assert office.regions.frame_region == expected
+
+
 def test_corridor_regions_hold_no_salient_pixels(short_corridor: SyntheticBuilding) -> None:
     b = short_corridor
     r = b.regions

@@ -1,12 +1,10 @@
-"""Property tests of the small pure helpers (frame budgets, spreads, region JSON)."""
+"""Property tests of the small pure helpers (frame budgets, spreads)."""
 
 from __future__ import annotations
 
-import numpy as np
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from rliac_data.regions import EdgeSet, RegionLayout
 from rliac_data.synth.building import _distribute, _spread
 from rliac_data.synth.layouts import SequenceSpec
 
@@ -29,26 +27,3 @@ def test_spread_is_sorted_unique_in_range(n: int, m: int) -> None:
     assert idx == sorted(set(idx))
     assert all(0 <= i < n for i in idx)
     assert len(idx) == min(n, m) or m > n
-
-
-@settings(max_examples=30)
-@given(st.lists(st.tuples(st.floats(-50, 50), st.floats(-50, 50)), min_size=2, max_size=25))
-def test_edge_sets_keep_one_neighbour_per_direction_and_connect(points: list) -> None:
-    centroids = {i: p for i, p in enumerate(points)}
-    edges = EdgeSet(centroids)
-    for a in range(len(points) - 1):
-        if a % 3:  # leave gaps: several components for connect_all to join
-            edges.add(a, a + 1)
-    edges.connect_all()
-    layout = RegionLayout({}, {i: "x" for i in centroids}, edges.edges(), centroids)
-    for r in layout.regions:
-        nb = layout.neighbours(r)
-        assert len(nb) <= 4
-        assert len(set(nb.values())) == len(nb)
-    assert len(edges.components()) == 1
-    again = RegionLayout.from_json(layout.to_json())
-    assert again.edges == layout.edges
-    assert np.allclose(
-        [again.centroids_m[k] for k in sorted(centroids)],
-        [layout.centroids_m[k] for k in sorted(centroids)],
-    )
