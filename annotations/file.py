@@ -30,9 +30,11 @@ killed annotator loses at most the frame being edited.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -264,6 +266,60 @@ def box_from_json(obj: Mapping[str, Any]) -> Box:
         raise DatasetError(msg) from err
 
 
+def describe_change(old: FrameAnnotation, new: FrameAnnotation) -> str | None:
+    """What replacing ``old`` by ``new`` would change, in words; None when nothing would."""
+    parts: list[str] = []
+    before, after = old.mask(), new.mask()
+    if before is None and after is not None:
+        parts.append("a mask where there was none")
+    elif before is not None and after is None:
+        parts.append("its mask removed")
+    elif before is not None and after is not None and not np.array_equal(before, after):
+        parts.append(f"{int(np.count_nonzero(before != after))} mask pixels")
+    if old.boxes != new.boxes:
+        count = "none" if old.boxes is None else len(old.boxes)
+        parts.append(f"boxes {count} -> {'none' if new.boxes is None else len(new.boxes)}")
+    if new.area is not None and old.area != new.area:
+        parts.append(f"area {old.area!r} -> {new.area!r}")
+    return ", ".join(parts) or None
+
+
+@contextmanager
+def editing(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Hold the edit lock of the annotation file ``path`` while the block runs.
+
+    The lock is ``.<name>.lock`` beside the file, held with ``flock`` (the
+    kernel drops it when the holder dies, so a killed annotator leaves no
+    stale lock). One browser annotator, or one import, edits a file at a time.
+
+    Raises:
+        DatasetError: another process holds the lock.
+    """
+    target = Path(path)
+    lock = target.with_name(f".{target.name}.lock")
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        msg = f"{target}: cannot create the lock file {lock} ({err.strerror or err})"
+        raise DatasetError(msg) from err
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        msg = (
+            f"{target}: already open in another annotator or import (pid {holder}); "
+            "close it first (one editor per file)"
+        )
+        raise DatasetError(msg) from None
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield target
+    finally:
+        os.close(fd)  # releases the flock
+
+
 @dataclass(frozen=True)
 class DatasetRef:
     """The dataset an annotation file belongs to.
@@ -280,6 +336,26 @@ class DatasetRef:
     height: int
     content_hash: str = ""
     segmentation_hash: str = ""
+
+    @classmethod
+    def of(cls, dataset: Any) -> DatasetRef:
+        """The reference of an open :class:`~rliac_data.mcap.reader.Dataset`.
+
+        It binds the file to the dataset's content hash and records the
+        content hash of its segmentation layer when one was opened with it.
+        """
+        segmentation = [
+            f.meta.get("content_hash", "")
+            for f in dataset.files
+            if f.kind != "dataset" and f.meta.get("layer_name") == "segmentation"
+        ]
+        return cls(
+            name=dataset.info.dataset_name,
+            width=int(dataset.camera.width),
+            height=int(dataset.camera.height),
+            content_hash=dataset.info.content_hash,
+            segmentation_hash="+".join(segmentation),
+        )
 
     def to_json(self) -> dict[str, Any]:
         """JSON object of the reference."""
@@ -347,6 +423,28 @@ class AnnotationFile:
     def held_out(self) -> tuple[str, ...]:
         """The eval split: its explicit list, else every frame of the file."""
         return self.eval_split or tuple(self.frames)
+
+    @classmethod
+    def new(
+        cls,
+        dataset: Any,
+        names: Iterable[str],
+        *,
+        selection: Mapping[str, Any] | None = None,
+    ) -> AnnotationFile:
+        """A file of ``todo`` frames ``names`` of the open ``dataset``, all held out.
+
+        Args:
+            dataset: the :class:`~rliac_data.mcap.reader.Dataset` (with its
+                segmentation layer, if one is used to bootstrap).
+            names: the selected frames (they become the eval split).
+            selection: how they were selected (see :mod:`.select`).
+        """
+        names = tuple(names)
+        out = cls(DatasetRef.of(dataset), eval_split=names, selection=dict(selection or {}))
+        for name in names:
+            out.put(FrameAnnotation(name, dataset.stamp_ns(name)))
+        return out
 
     # -- the dataset ----------------------------------------------------------------
 
@@ -490,6 +588,8 @@ __all__ = [
     "HistoryEntry",
     "box_from_json",
     "box_to_json",
+    "describe_change",
+    "editing",
     "now_iso",
     "split_mask",
 ]

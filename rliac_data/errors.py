@@ -29,11 +29,16 @@ class EvaluationError(RliacError):
     """An evaluation lacks inputs or got inconsistent ones."""
 
 
+class AnnotationError(RliacError):
+    """The annotation tools were asked for something they cannot do (a port in use, ...)."""
+
+
 class RliacWarning(UserWarning):
     """Root of the warnings rliac issues on purpose (printed as one line by the CLIs)."""
 
 
 __all__ = [
+    "AnnotationError",
     "ConversionError",
     "DatasetError",
     "EvaluationError",
