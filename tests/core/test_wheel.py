@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -28,8 +29,20 @@ def _tree_modules() -> set[str]:
     return out
 
 
+def _sources(dest: Path) -> Path:
+    """What a build reads, copied: the checkout's build/ keeps files that were moved
+    or deleted since, which a wheel built in place would ship."""
+    dest.mkdir()
+    for name in ("pyproject.toml", "setup.py", "README.md"):
+        shutil.copy2(ROOT / name, dest / name)
+    for folder in SOURCE_PACKAGES:
+        shutil.copytree(ROOT / folder, dest / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    return dest
+
+
 def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
     dist = tmp_path / "dist"
+    source = _sources(tmp_path / "src")
     subprocess.run(
         [
             sys.executable,
@@ -41,7 +54,7 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
             "-q",
             "-w",
             str(dist),
-            str(ROOT),
+            str(source),
         ],
         check=True,
         capture_output=True,
@@ -55,7 +68,7 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
         for n in names
         if n.endswith(".py")
     }
-    assert _tree_modules() <= modules, _tree_modules() - modules
+    assert modules == _tree_modules(), modules ^ _tree_modules()
     assert not any(
         n.startswith(("converters/", "annotations/", "tests/", "tools/", "benchmarks/"))
         for n in names
