@@ -17,13 +17,14 @@ Usage::
 
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import tomllib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,7 +72,7 @@ def stage(dest: Path, root: Path = ROOT) -> Path:
 def lint(
     staged: Path, contracts: Sequence[str] = (), root: Path = ROOT
 ) -> subprocess.CompletedProcess[str]:
-    """Run ``lint-imports`` with ``root``'s contracts on a :func:`stage`\\ d tree.
+    """Run ``lint-imports`` with the contracts of ``root``'s pyproject.toml on a staged tree.
 
     It runs in a fresh interpreter whose working folder is ``staged``, so that
     grimp finds the staged packages before the editable install of the checkout.
@@ -221,18 +222,14 @@ def find_cycles(imports: Iterable[tuple[str, str]]) -> list[list[tuple[str, str]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Stage the checkout, lint it and print import-linter's report; 1 if a contract is broken."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    contracts = [args[i + 1] for i, a in enumerate(args[:-1]) if a == "--contract"]
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--contract", action="append", default=[], help="only this contract id")
+    args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="rliac-imports-") as tmp:
-        result = lint(stage(Path(tmp)), contracts)
+        result = lint(stage(Path(tmp)), args.contract)
     sys.stdout.write(result.stdout)
     sys.stderr.write(result.stderr)
     return result.returncode
-
-
-def contracts_of(config: Mapping[str, Any]) -> list[str]:
-    """Ids of the contracts of a parsed pyproject.toml."""
-    return [c["id"] for c in config["tool"]["importlinter"]["contracts"]]
 
 
 if __name__ == "__main__":
