@@ -1,6 +1,8 @@
-"""Exploration benchmark of RL-IAC: regions, navigation graph, meta-learner, strategies.
+"""Exploration benchmark of RL-IAC: navigation graph, meta-learner, strategies, simulator.
 
-Modules: :mod:`.regions` (incremental regions and the navigation graph),
+The regions themselves (layouts, the grid region builder, the reference
+region files) are the core's, :mod:`rliac_data.regions`. Modules:
+:mod:`.navigation` (the navigation graph and its action table),
 :mod:`.metalearner` (error history, learning progress), :mod:`.strategies`
 (RL-IAC and baselines, one registry), :mod:`.environment` (what the robot
 explores), :mod:`.pixels` (cached features and labels), :mod:`.learners`,
