@@ -83,14 +83,15 @@ def measure(cmd: list[str]) -> dict[str, Any]:
 
 
 def make_bags(work: Path, *, frames: int, small: int, render: int, size: tuple[int, int]) -> None:
+    from rliac_data.converters import write_native
     from rliac_data.synth import generate
-    from rliac_data.synth.formats import ensta_rosbag
 
     t = time.perf_counter()
     building = generate("office", frames=render, seed=0, size=size)
     for n, name in ((frames, "big"), (small, "small")):
         (work / name).mkdir()
-        ensta_rosbag.write(LoopedBuilding(building, n), work / name / "ensta.bag", quiet=True)
+        looped = LoopedBuilding(building, n)
+        write_native("ensta-rosbag", looped, work / name / "ensta.bag", quiet=True)
     print(f"made the bags ({frames} and {small} frames) in {time.perf_counter() - t:.0f} s")
 
 

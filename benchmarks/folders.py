@@ -29,12 +29,10 @@ from _common import report, single_core
 single_core()
 
 import cv2  # noqa: E402
-from rliac_data.converters._options import ConvertOptions  # noqa: E402
-from rliac_data.converters.detect import run_conversion  # noqa: E402
 
-from rliac_data.export import export  # noqa: E402
+from rliac_data.converters import ConvertOptions, export, write_native  # noqa: E402
+from rliac_data.converters.run import run_conversion  # noqa: E402
 from rliac_data.synth import generate  # noqa: E402
-from rliac_data.synth.formats import format_module  # noqa: E402
 
 
 def cpu(func: object) -> float:
@@ -53,7 +51,7 @@ def main() -> None:
     building = generate("room", frames=frames, seed=0, size=size)
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        source = format_module("washington-v1").write(building, tmp / "v1", quiet=True)
+        source = write_native("washington-v1", building, tmp / "v1", quiet=True).path
         pairs = sorted(source.rglob("*_depth.png"))
         n = len(pairs)
         print(f"{n} frames of {size[0]}x{size[1]} (room), CPU time of this process")

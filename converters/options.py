@@ -1,11 +1,13 @@
-"""Options every converter takes, what it says about a source, and its summary.
+"""What goes into a conversion or an export and what comes out of it.
 
 ``rliac-data convert`` builds one :class:`ConvertOptions` from its flags, asks
-``converter_module(name).probe(source, options)`` for a :class:`SourceInfo`
-(the camera and names the :class:`~rliac_data.mcap.writer.DatasetWriter` needs
+the converter's ``probe(source, options)`` for a :class:`SourceInfo` (the
+camera and names the :class:`~rliac_data.mcap.writer.DatasetWriter` needs
 before the first frame), opens the writer with :meth:`SourceInfo.writer_kwargs`
 and hands it to ``convert(source, writer, options)``, which returns a
-:class:`ConversionSummary` that the command prints.
+:class:`ConversionSummary` that the command prints (see
+:func:`rliac_data.converters.run.run_conversion`). ``rliac-data export``
+returns an :class:`ExportSummary`.
 """
 
 from __future__ import annotations
@@ -210,9 +212,29 @@ class ConversionSummary:
         return out
 
 
+@dataclass(frozen=True)
+class ExportSummary:
+    """What an export (``rliac-data export``) wrote.
+
+    Attributes:
+        out: the output folder.
+        format: ``--format`` name (``png``, ``rliac-folder``).
+        frames: frames written.
+        segmentation_masks: ``imgNNN_GT.png`` masks written (rliac-folder).
+        regions: regions of ``input_region_map.dat`` (rliac-folder).
+    """
+
+    out: Path
+    format: str
+    frames: int
+    segmentation_masks: int = 0
+    regions: int = 0
+
+
 __all__ = [
     "ConversionSummary",
     "ConvertOptions",
+    "ExportSummary",
     "Skipped",
     "SourceInfo",
     "Subsampler",

@@ -1,13 +1,12 @@
 """``--from auto``: recognise a source's layout, then run its converter.
 
-Every module of :data:`rliac_data.converters.CONVERTER_MODULES` has a
+Every converter of :data:`rliac_data.converters.CONVERTERS` has a
 ``detect(source) -> str | None``; :func:`recognise` asks each in turn and
 takes the one that answers. :func:`run_conversion` is what ``rliac-data
 convert`` calls: it refuses an existing output without ``force``, opens the
 :class:`~rliac_data.mcap.writer.DatasetWriter` with what the converter's
-``probe(source, options)`` returns (a converter without ``probe`` gets a
-factory it calls once it knows the camera), and closes it atomically: on any
-error or Ctrl-C the target keeps its old content or does not exist.
+``probe(source, options)`` returns and closes it atomically: on any error or
+Ctrl-C the target keeps its old content or does not exist.
 """
 
 from __future__ import annotations
@@ -15,13 +14,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+from rliac_data.converters import CONVERTERS
+from rliac_data.converters.options import ConversionSummary, ConvertOptions
 from rliac_data.errors import ConversionError, RliacError
 from rliac_data.mcap.writer import DatasetWriter
-
-from . import CONVERTER_MODULES, converter_module
-from ._options import ConversionSummary, ConvertOptions
 
 
 @dataclass(frozen=True)
@@ -52,22 +49,15 @@ def recognise(source: Path) -> Recognised:
         msg = f"{source}: the folder is empty; expected a dataset to convert"
         raise ConversionError(msg)
     found: list[Recognised] = []
-    for name in CONVERTER_MODULES:
+    for name in CONVERTERS:
         try:
-            module = converter_module(name)
-        except ImportError:  # a converter not written yet must not break the others
-            continue
-        detector = getattr(module, "detect", None)
-        if detector is None:
-            continue
-        try:
-            description = detector(source)
+            description = CONVERTERS.get(name).detect(source)
         except RliacError:
             description = None
         if description:
             found.append(Recognised(name, description))
     if not found:
-        known = ", ".join(CONVERTER_MODULES)
+        known = ", ".join(CONVERTERS)
         msg = (
             f"{source}: not a layout any converter recognises ({known}); "
             "name the format with --from"
@@ -78,21 +68,6 @@ def recognise(source: Path) -> Recognised:
         msg = f"{source}: several converters recognise it ({names}); name the format with --from"
         raise ConversionError(msg)
     return found[0]
-
-
-class _WriterFactory:
-    """Opens the DatasetWriter on first call, with the converter's keyword arguments."""
-
-    def __init__(self, out: Path, *, force: bool) -> None:
-        self.out, self.force = out, force
-        self.writer: DatasetWriter | None = None
-
-    def __call__(self, **kwargs: Any) -> DatasetWriter:
-        if self.writer is not None:
-            msg = f"{self.out}: the converter opened the output twice"
-            raise ConversionError(msg)
-        self.writer = DatasetWriter(self.out, force=self.force, **kwargs)
-        return self.writer
 
 
 def run_conversion(
@@ -126,38 +101,16 @@ def run_conversion(
         raise ConversionError(msg)
     if source_format == "auto":
         found = recognise(source)
+        converter = CONVERTERS.get(found.name)
     else:
-        module = converter_module(source_format)  # unknown names fail here
-        detector = getattr(module, "detect", None)
-        description = (detector(source) if detector and source.exists() else None) or str(source)
-        found = Recognised(source_format, description)
-    module = converter_module(found.name)
-    factory = _WriterFactory(out, force=force)
+        converter = CONVERTERS.get(source_format)  # unknown names fail here
+        description = converter.detect(source) if source.exists() else None
+        found = Recognised(source_format, description or str(source))
     start = time.perf_counter()
-    try:
-        probe = getattr(module, "probe", None)
-        if probe is not None:  # the converter says what the writer needs up front
-            info = probe(source, options)
-            summary = module.convert(source, factory(**info.writer_kwargs()), options)
-        else:  # the converter opens the writer through the factory when it knows
-            summary = module.convert(source, factory, options)
-    except BaseException:
-        if factory.writer is not None:
-            factory.writer.abort()
-        raise
-    if factory.writer is None:
-        msg = f"{source}: the {found.name} converter found nothing to write"
-        raise ConversionError(msg)
-    if summary.frames_written == 0:
-        factory.writer.abort()
-        reasons = "; ".join(f"{n} x {r}" for r, n in summary.skipped_by_reason().items())
-        msg = f"{source}: no frame could be converted" + (f" ({reasons})" if reasons else "")
-        raise ConversionError(msg)
-    try:
-        factory.writer.close()
-    except BaseException:
-        factory.writer.abort()
-        raise
+    info = converter.probe(source, options)
+    with DatasetWriter(out, force=force, **info.writer_kwargs()) as writer:
+        # The converter raises when no frame could be written: the writer then aborts.
+        summary = converter.convert(source, writer, options)
     duration = time.perf_counter() - start
     return summary.timed(duration, out.stat().st_size), found
 

@@ -5,7 +5,7 @@ regard to case) whose files pair by stem; RGB and GT may be PNG, JPEG or BMP,
 depth is PNG. Frames are named by their stem, in natural order, 1 s apart
 (the set is 80 separate frames, not a sequence).
 
-- 16-bit depth is millimetres (metric).
+- 16-bit depth is metric: counts of ``[depth] scale_m`` metres (default 1 mm).
 - 8-bit depth is normalised (not metric): it is stored as is (0..255) in the
   16UC1 depth topic and the metadata says ``depth_metric = false``, so that
   depth segmentation refuses it with a clear message.
@@ -13,29 +13,33 @@ depth is PNG. Frames are named by their stem, in natural order, 1 s apart
 - A frame without GT keeps no mask; a frame without depth is skipped.
 
 All frames must share one depth kind (that of the first readable frame).
-The set carries no evaluation split (``--eval-split`` sets one). Intrinsics:
-the Kinect defaults scaled to the image size, or ``[camera]`` of ``--profile``.
+The set carries no evaluation split (``--eval-split`` sets one). Intrinsics
+and depth scale come from the profile ``ciptadi/profile.toml`` (the Kinect
+defaults, scaled to the image size), or from ``--profile``.
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rliac_data.converters._options import ConversionSummary, ConvertOptions, SourceInfo
-from rliac_data.converters.washington import (
-    SkipLog,
-    finish_split,
-    load_frame_images,
-    load_profile,
-)
 
-from rliac_data.camera import Camera
+from rliac_data.converters._common import (
+    CAMERA_KEYS,
+    CameraProfile,
+    ConversionLog,
+    ProfileKeys,
+    load_frame_images,
+    read_png,
+    scale_depth_mm,
+)
+from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
 from rliac_data.errors import ConversionError, DatasetError
-from rliac_data.export import read_png
 from rliac_data.frame import Frame
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
@@ -44,6 +48,29 @@ NAME = "ciptadi"
 #: Stamp step between frames (ns): the set is not a sequence.
 FRAME_STEP_NS = 1_000_000_000
 _IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
+
+
+@dataclass(frozen=True)
+class CiptadiProfile(CameraProfile):
+    """Conventions of the set (``ciptadi/profile.toml``).
+
+    Attributes:
+        depth_scale_m: metres per count of 16-bit depth.
+    """
+
+    depth_scale_m: float
+
+
+_PROFILE_KEYS: ProfileKeys = {
+    "camera": CAMERA_KEYS,
+    "depth": {"scale_m": "depth_scale_m"},
+}
+
+
+def load_profile(path: Path | None = None) -> CiptadiProfile:
+    """The Ciptadi profile in TOML file ``path`` over the default one (None = the default)."""
+    default = resources.files(__package__) / "profile.toml"
+    return _load_profile(CiptadiProfile, _PROFILE_KEYS, default, path)
 
 
 def _subfolder(root: Path, name: str) -> Path | None:
@@ -114,12 +141,7 @@ def _layout(source: Path) -> _Layout:
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     """Camera and depth kind of a Ciptadi folder (from its first readable frame)."""
     layout = _layout(source)
-    width, height = layout.size
-    camera = (
-        Camera.kinect(width, height)
-        if options.profile is None
-        else load_profile(options.profile).camera_for(width, height)
-    )
+    camera = load_profile(options.profile).camera_for(*layout.size)
     metric = layout.depth_bits == 16
     return SourceInfo(
         dataset_name=Path(source).name,
@@ -145,16 +167,15 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
     layout = _layout(source)
     rgb_files, depth_files, gt_files, stems = layout.rgb, layout.depth, layout.gt, layout.stems
     depth_bits = layout.depth_bits
+    # 8-bit depth is normalised, not metric: stored as it is
+    scale_m = load_profile(options.profile).depth_scale_m
+    mm_per_count = scale_m * 1000.0 if depth_bits == 16 else 1.0
     width, height = writer.camera.size
-    log = SkipLog(strict=options.strict)
-    out = writer
-    subsample = options.subsampler()
-    written, subsampled, without_gt = 0, 0, 0
-    names: list[str] = []
+    log = ConversionLog(source, NAME, options)
+    without_gt = 0
     for index, stem in enumerate(progress(stems, desc="ciptadi", quiet=options.quiet)):
         stamp = index * FRAME_STEP_NS
-        if not subsample.keep(stamp):
-            subsampled += 1
+        if not log.keep(stamp):
             continue
         if stem not in rgb_files:
             log.skip(stem, "missing rgb", f"{depth_files[stem]} has no RGB image")
@@ -183,32 +204,20 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
                 continue
         else:
             without_gt += 1
-        out.write_frame(
+        writer.write_frame(
             Frame(
                 name=stem,
                 stamp_ns=stamp,
                 rgb=rgb,
-                depth_mm=depth.astype(np.uint16),
+                depth_mm=scale_depth_mm(depth.astype(np.uint16), mm_per_count),
                 gt_saliency=gt,
             )
         )
-        names.append(stem)
-        written += 1
-    if not written:
-        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
-        raise ConversionError(msg)
+        log.wrote(stem)
     notes = [] if depth_bits == 16 else ["depth is 8-bit normalised: stored as not metric"]
-    notes += finish_split(out, options, names)
     if without_gt:
         notes.append(f"{without_gt} frames have no GT mask")
-    return ConversionSummary(
-        source=source,
-        source_format=NAME,
-        frames_written=written,
-        skipped=tuple(log.skipped),
-        subsampled=subsampled,
-        notes=tuple(notes),
-    )
+    return log.finish(writer, notes=notes)
 
 
 def _first_frame(
@@ -227,4 +236,13 @@ def _first_frame(
     return None
 
 
-__all__ = ["FRAME_STEP_NS", "NAME", "binarise", "convert", "detect", "probe"]
+__all__ = [
+    "FRAME_STEP_NS",
+    "NAME",
+    "CiptadiProfile",
+    "binarise",
+    "convert",
+    "detect",
+    "load_profile",
+    "probe",
+]

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data.export import atomic_folder, write_png
+from rliac_data.converters._common import atomic_folder, write_png
 from rliac_data.progress import progress
-from rliac_data.synth.formats._manifest import array_digest, frame_record, write_manifest
+from rliac_data.synth.manifest import NativeOutput, array_digest, frame_record, write_manifest
 
 FORMAT = "ciptadi"
 FOLDERS = ("RGB", "depth", "GT")
@@ -59,7 +59,7 @@ def write(
     quiet: bool = False,
     normalised_depth: bool = False,
     **_: Any,
-) -> Path:
+) -> NativeOutput:
     """Write ``building`` in the Ciptadi layout into folder ``out``.
 
     Args:
@@ -70,11 +70,10 @@ def write(
         normalised_depth: write 8-bit normalised depth instead of uint16 mm.
 
     Returns:
-        ``out``.
+        ``out``, the file stem of each frame (``0001``, ...) and the eval split.
     """
     out = Path(out)
     records = []
-    names: dict[str, str] = {}
     with atomic_folder(out, force=force) as tmp:
         views = progress(building.views(), total=building.frame_count, desc=FORMAT, quiet=quiet)
         for index, view in enumerate(views):
@@ -87,7 +86,6 @@ def write(
             if gt is not None:
                 write_png(tmp / "GT" / f"{s}.png", gt)
             stored = replace(frame, depth_mm=depth.astype(np.uint16), gt_saliency=gt)
-            names[frame.name] = s
             records.append(
                 frame_record(
                     stored,
@@ -101,17 +99,14 @@ def write(
             )
         for folder in FOLDERS:
             (tmp / folder).mkdir(exist_ok=True)
-    split = [names[n] for n in building.eval_split if n in names]
-    write_manifest(
+    return write_manifest(
         out,
         building,
         format_name=FORMAT,
         frames=records,
-        eval_split=split,
         force=True,
         depth_metric=not normalised_depth,
     )
-    return out
 
 
 __all__ = ["FOLDERS", "FORMAT", "binary_gt", "normalise_depth", "stem", "write"]

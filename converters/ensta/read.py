@@ -1,7 +1,7 @@
 """Robot ROS bags (ROS 1 ``.bag`` files, ROS 2 bag folders) into the unified schema.
 
 Read through rosbags' ``AnyReader``. A TOML profile (default
-``profiles/ensta.toml``) names the topics and frames; each frame of the
+``ensta/profile.toml``) names the topics and frames; each frame of the
 output is one rgb message plus the depth message nearest in header stamp
 within the pairing tolerance (:class:`rliac_data.ros.pairing.StreamPairer`); its
 pose is ``map -> camera`` from the tf buffer at the rgb stamp
@@ -14,7 +14,7 @@ the bag (0-based, before subsampling), so names are stable whatever
 ``--every`` / ``--rate`` keep. ``/map`` grids are kept once per
 ``map.keep_every_s`` plus the last one. A ``manifest.json`` beside the bag
 (the labels sidecar the generator writes, see
-:mod:`rliac_data.synth.formats.ensta_rosbag`) provides the eval split, areas,
+:mod:`rliac_data.converters.ensta.write`) provides the eval split, areas,
 ground-truth masks and boxes of the frames it names.
 """
 
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import struct
-import tomllib
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
@@ -33,6 +32,9 @@ from typing import Any
 import numpy as np
 
 from rliac_data.camera import Camera
+from rliac_data.converters._common import ConversionLog, ProfileKeys, scale_depth_mm
+from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
@@ -43,10 +45,8 @@ from rliac_data.progress import progress
 from rliac_data.ros.pairing import Pair, StreamPairer
 from rliac_data.ros.tf import TfBuffer, TfLookupError, normalize_frame
 
-from ._options import ConversionSummary, ConvertOptions, Skipped, SourceInfo
-
+NAME = "ensta"
 CONVERTER_NAME = "rliac rosbag"
-DEFAULT_PROFILE = "ensta.toml"
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 COMPRESSED_TYPE = "sensor_msgs/msg/CompressedImage"
@@ -66,7 +66,7 @@ _REINDEX_HINT = (
 
 @dataclass(frozen=True)
 class BagProfile:
-    """Topic and frame names of a robot, from a TOML profile.
+    """Topic and frame names of a robot, from a TOML profile (``ensta/profile.toml``).
 
     Attributes:
         name: dataset name ("" = the bag's stem).
@@ -83,27 +83,27 @@ class BagProfile:
         fx, fy, cx, cy: intrinsics (px) when the bag has no camera_info (0 = Kinect).
     """
 
-    name: str = ""
-    source_format: str = "ensta-rosbag"
-    rgb: tuple[str, ...] = ("/camera/rgb/image_color",)
-    depth: tuple[str, ...] = ("/camera/depth_registered/image_raw",)
-    camera_info: tuple[str, ...] = ("/camera/rgb/camera_info",)
-    tf: tuple[str, ...] = ("/tf",)
-    tf_static: tuple[str, ...] = ("/tf_static",)
-    map: tuple[str, ...] = ("/map",)
-    slam_pose: tuple[str, ...] = ("/slam_out_pose",)
-    map_frame: str = "map"
-    base_frame: str = "base_link"
-    camera_frame: str = ""
-    float_scale_m: float = 1.0
-    uint16_scale_mm: float = 1.0
-    tolerance_ms: float = 20.0
-    tf_extrapolation_ms: float = 0.0
-    map_keep_every_s: float = 10.0
-    fx: float = 0.0
-    fy: float = 0.0
-    cx: float = 0.0
-    cy: float = 0.0
+    name: str
+    source_format: str
+    rgb: tuple[str, ...]
+    depth: tuple[str, ...]
+    camera_info: tuple[str, ...]
+    tf: tuple[str, ...]
+    tf_static: tuple[str, ...]
+    map: tuple[str, ...]
+    slam_pose: tuple[str, ...]
+    map_frame: str
+    base_frame: str
+    camera_frame: str
+    float_scale_m: float
+    uint16_scale_mm: float
+    tolerance_ms: float
+    tf_extrapolation_ms: float
+    map_keep_every_s: float
+    fx: float
+    fy: float
+    cx: float
+    cy: float
 
     @property
     def tolerance_ns(self) -> int:
@@ -111,7 +111,7 @@ class BagProfile:
         return round(self.tolerance_ms * 1e6)
 
 
-_PROFILE_KEYS: dict[str, dict[str, str]] = {
+_PROFILE_KEYS: ProfileKeys = {
     "dataset": {"name": "name", "source_format": "source_format"},
     "topics": {
         k: k for k in ("rgb", "depth", "camera_info", "tf", "tf_static", "map", "slam_pose")
@@ -125,40 +125,13 @@ _PROFILE_KEYS: dict[str, dict[str, str]] = {
 
 
 def load_profile(path: Path | None = None) -> BagProfile:
-    """The profile in TOML file ``path`` (None = the default ENSTA profile).
+    """The profile in TOML file ``path`` over the default ENSTA profile (None = the default).
 
-    Keys missing from the file keep the default profile's values.
+    Keys missing from the file keep the default profile's values; unknown
+    sections or keys are errors.
     """
-    try:
-        if path is None:
-            text = (resources.files(__package__) / "profiles" / DEFAULT_PROFILE).read_text("utf-8")
-            where = f"profiles/{DEFAULT_PROFILE}"
-        else:
-            text, where = Path(path).read_text("utf-8"), str(path)
-        doc = tomllib.loads(text)
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        msg = f"Cannot read the bag profile {path}: {err}"
-        raise ConversionError(msg) from err
-    base = load_profile() if path is not None else BagProfile()
-    values: dict[str, Any] = {}
-    for section, table in doc.items():
-        keys = _PROFILE_KEYS.get(section)
-        if keys is None or not isinstance(table, dict):
-            msg = (
-                f"{where}: unknown section [{section}]; expected one of {', '.join(_PROFILE_KEYS)}"
-            )
-            raise ConversionError(msg)
-        for key, value in table.items():
-            if key not in keys:
-                msg = f"{where}: unknown key {key!r} in [{section}]; expected {', '.join(keys)}"
-                raise ConversionError(msg)
-            attr = keys[key]
-            if section == "topics":
-                value = (value,) if isinstance(value, str) else tuple(str(v) for v in value)
-            elif isinstance(getattr(base, attr), float):
-                value = float(value)
-            values[attr] = value
-    return replace(base, **values)
+    default = resources.files(__package__) / "profile.toml"
+    return _load_profile(BagProfile, _PROFILE_KEYS, default, path)
 
 
 # -- opening ---------------------------------------------------------------------------
@@ -312,7 +285,7 @@ def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
             msg = (
                 f"{source}: no {role} topic (looked for {looked}); the bag has: "
                 f"{_bag_topics(reader) or 'no topics'}. Name the right topic in a profile "
-                "(copy converters/profiles/ensta.toml) and pass --profile"
+                "(copy converters/ensta/profile.toml) and pass --profile"
             )
             raise ConversionError(msg)
     return chosen
@@ -443,7 +416,7 @@ def _stem(source: Path) -> str:
 
 def _sidecar(source: Path) -> dict[str, Any] | None:
     """The generator's manifest beside the bag, if it describes this bag."""
-    from rliac_data.synth.formats._manifest import manifest_path, read_manifest
+    from rliac_data.synth.manifest import manifest_path, read_manifest
 
     path = manifest_path(source)
     if not path.is_file():
@@ -483,7 +456,7 @@ class _Labels:
     def apply(self, frame: Frame) -> Frame:
         import cv2
 
-        from rliac_data.synth.formats._manifest import box_from_json
+        from rliac_data.synth.manifest import box_from_json
 
         entry = self.frames.get(frame.name)
         if entry is None:
@@ -642,10 +615,7 @@ def _decode_depth(msg: Any, msgtype: str, topic: str, name: str, profile: BagPro
         depth = images.depth_mm_array(msg, scale_m=profile.float_scale_m)
         if msg.encoding == "32FC1":
             return depth
-    if profile.uint16_scale_mm != 1.0:
-        mm = np.rint(depth.astype(np.float64) * profile.uint16_scale_mm)
-        depth = np.clip(mm, 0, 65535).astype(np.uint16)
-    return depth
+    return scale_depth_mm(depth, profile.uint16_scale_mm)
 
 
 class _Converter:
@@ -655,19 +625,10 @@ class _Converter:
         self.source, self.writer, self.options = source, writer, options
         self.profile = load_profile(options.profile)
         self.stem = _stem(source)
-        self.skipped: list[Skipped] = []
-        self.subsampled = 0
-        self.written: list[str] = []
+        self.log = ConversionLog(source, NAME, options)
         self.maps_written = 0
         self.last_written_map: OccupancyGrid | None = None
         self.end_stamp = 0  # newest stamp given to the writer (ns)
-
-    def skip(self, name: str, reason: str, detail: str = "") -> None:
-        if self.options.strict:
-            msg = f"{self.source}: frame {name}: {reason}" + (f" ({detail})" if detail else "")
-            msg += "; without --strict such frames are skipped"
-            raise ConversionError(msg)
-        self.skipped.append(Skipped(name, reason, detail))
 
     def _write_map(self, grid: OccupancyGrid) -> None:
         # The writer needs stamps in order: a grid older than the last frame moves up.
@@ -697,13 +658,12 @@ class _Converter:
             reader.close()
 
     def _run(self, reader: Any) -> ConversionSummary:
-        profile, writer, options = self.profile, self.writer, self.options
+        profile, writer, options, log = self.profile, self.writer, self.options, self.log
         topics = _select(reader, profile, self.source)
         stream = _BagStream(reader, topics, profile)
         labels = _Labels.of(self.source)
         camera = writer.camera
         has_poses = bool(topics.tf or topics.slam_pose)
-        subsampler = options.subsampler()
         last_stamp: int | None = None
         tol_ms = f"{profile.tolerance_ms:g} ms"
         total = sum(c.msgcount for c in topics.rgb)
@@ -714,20 +674,19 @@ class _Converter:
             pair = cand.pair
             stamp = pair.left_ns
             if pair.right is None:
-                self.skip(name, f"no depth within {tol_ms}", f"rgb at {stamp} ns")
+                log.skip(name, f"no depth within {tol_ms}", f"rgb at {stamp} ns")
                 continue
             if last_stamp is not None and stamp < last_stamp:
-                self.skip(name, "rgb stamp out of order", f"{stamp} ns after {last_stamp} ns")
+                log.skip(name, "rgb stamp out of order", f"{stamp} ns after {last_stamp} ns")
                 continue
-            if not subsampler.keep(stamp):
-                self.subsampled += 1
+            if not log.keep(stamp):
                 continue
             pose = None
             if has_poses:
                 try:
                     pose = stream.pose(camera.frame_id, stamp)
                 except TfLookupError as err:
-                    self.skip(name, "no pose at the rgb stamp", str(err))
+                    log.skip(name, "no pose at the rgb stamp", str(err))
                     continue
             frame = self._decode(name, stamp, pair, reader, topics, pose)
             if frame is None:
@@ -736,7 +695,7 @@ class _Converter:
                 frame = labels.apply(frame)
             self._write_maps_until(stream.maps, stamp)
             writer.write_frame(frame)
-            self.written.append(name)
+            log.wrote(name)
             last_stamp = self.end_stamp = stamp
         return self._finish(stream, labels)
 
@@ -756,10 +715,10 @@ class _Converter:
             rgb_msg = reader.deserialize(rgb_raw, rgb_conn.msgtype)
             rgb = _decode_rgb(rgb_msg, rgb_conn.msgtype, rgb_conn.topic, name)
         except DatasetError as err:
-            self.skip(name, "unreadable rgb", str(err))
+            self.log.skip(name, "unreadable rgb", str(err))
             return None
         except _reader_errors() as err:
-            self.skip(name, "unreadable rgb", f"{type(err).__name__}: {err}")
+            self.log.skip(name, "unreadable rgb", f"{type(err).__name__}: {err}")
             return None
         try:
             depth_msg = reader.deserialize(depth_raw, depth_conn.msgtype)
@@ -767,10 +726,10 @@ class _Converter:
                 depth_msg, depth_conn.msgtype, depth_conn.topic, name, self.profile
             )
         except DatasetError as err:
-            self.skip(name, "unreadable depth", str(err))
+            self.log.skip(name, "unreadable depth", str(err))
             return None
         except _reader_errors() as err:
-            self.skip(name, "unreadable depth", f"{type(err).__name__}: {err}")
+            self.log.skip(name, "unreadable depth", f"{type(err).__name__}: {err}")
             return None
         camera = self.writer.camera
         if rgb.shape[:2] != depth.shape or rgb.shape[:2] != (camera.height, camera.width):
@@ -784,54 +743,34 @@ class _Converter:
         return Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, pose_map_camera=pose)
 
     def _finish(self, stream: _BagStream, labels: _Labels | None) -> ConversionSummary:
-        writer = self.writer
         while stream.maps:
             self._write_map(stream.maps.popleft())
         last = stream.last_map
         if last is not None and last is not self.last_written_map:
             self._write_map(last)  # the last grid is always kept
-        kept = self.maps_written
         notes: list[str] = []
         unmatched_depth = stream.pairer.unmatched_right
         if unmatched_depth:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
-        notes.append(f"/map grids: {stream.maps_seen} in the bag, {kept} kept")
-        split = self.options.eval_split
-        if labels is not None:
-            notes.append("areas and ground truth from the manifest beside the bag")
-        if split is None and labels is not None:
-            split = labels.eval_split
+        notes.append(f"/map grids: {stream.maps_seen} in the bag, {self.maps_written} kept")
+        if labels is None:
+            return self.log.finish(self.writer, notes=notes)
+        notes.append("areas and ground truth from the manifest beside the bag")
+        if self.options.eval_split is None:
             notes.append("eval split from the manifest beside the bag")
-        if split:
-            written = set(self.written)
-            missing = [n for n in split if n not in written]
-            writer.set_eval_split([n for n in split if n in written])
-            notes.append(f"eval split: {len(split) - len(missing)} frames")
-            if missing:
-                notes.append(f"eval-split names not written: {len(missing)} (e.g. {missing[0]})")
-        if labels is not None:
-            writer.set_areas(labels.areas)
-            if labels.regions is not None:
-                writer.add_metadata("rliac.regions", {"json": json.dumps(labels.regions)})
-        return ConversionSummary(
-            source=self.source,
-            source_format="ensta",
-            frames_written=len(self.written),
-            skipped=tuple(self.skipped),
-            subsampled=self.subsampled,
-            notes=tuple(notes),
-        )
+        self.writer.set_areas(labels.areas)
+        if labels.regions is not None:
+            self.writer.add_metadata("rliac.regions", {"json": json.dumps(labels.regions)})
+        return self.log.finish(self.writer, notes=notes, source_split=labels.eval_split)
 
 
-def convert(source: Path, writer: Any, options: ConvertOptions) -> ConversionSummary:
+def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> ConversionSummary:
     """Convert bag ``source`` into ``writer``.
 
     Args:
         source: a ``.bag`` file, a folder of split ``.bag`` files or a ROS 2 bag folder.
-        writer: an open :class:`~rliac_data.mcap.writer.DatasetWriter` (its camera must
-            match the bag's), or a callable that opens one from the keyword
-            arguments of :meth:`SourceInfo.writer_kwargs` (what ``rliac-data
-            convert`` passes: the camera is known only once the bag is read).
+        writer: the open writer, made from :func:`probe`'s :class:`SourceInfo`
+            (its camera must match the bag's).
         options: the user's options.
 
     Raises:
@@ -839,14 +778,12 @@ def convert(source: Path, writer: Any, options: ConvertOptions) -> ConversionSum
             mismatch, corrupt or unindexed bag, or (with ``options.strict``)
             an unreadable frame.
     """
-    source = Path(source)
-    if callable(writer) and not hasattr(writer, "write_frame"):
-        writer = writer(**probe(source, options).writer_kwargs())
-    return _Converter(source, writer, options).run()
+    return _Converter(Path(source), writer, options).run()
 
 
 __all__ = [
     "CONVERTER_NAME",
+    "NAME",
     "BagProfile",
     "bag_paths",
     "convert",

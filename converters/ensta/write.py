@@ -47,7 +47,7 @@ from rliac_data.errors import DatasetError
 from rliac_data.geometry import BODY_FROM_OPTICAL, invert, make_transform
 from rliac_data.mcap.images import encode_compressed_depth, encode_compressed_rgb, image_fields
 from rliac_data.progress import progress
-from rliac_data.synth.formats._manifest import frame_record, manifest_path, write_manifest
+from rliac_data.synth.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 
 RGB_TOPIC = "/camera/rgb/image_color"
 RGB_COMPRESSED_TOPIC = "/camera/rgb/image_color/compressed"
@@ -98,8 +98,13 @@ def depth_offsets_ns(seed: int, count: int) -> np.ndarray:
     return (magnitude * sign).astype(np.int64)
 
 
-class _Messages:
-    """Builds ROS 1 (Noetic) or ROS 2 (Humble) messages and serialises them."""
+class BagMessages:
+    """Builds ROS 1 (Noetic) or ROS 2 (Humble) messages and serialises them.
+
+    Args:
+        ros_version: 1 (rosbag1 wire format) or 2 (CDR).
+        tf_type: ``tf2_msgs/msg/TFMessage`` or the old ``tf/msg/tfMessage``.
+    """
 
     def __init__(self, ros_version: int, tf_type: str) -> None:
         from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -268,7 +273,7 @@ def _grid_reveal(grid: Any, xy_m: list[tuple[float, float]]) -> np.ndarray:
 
 def _events(
     building: Any,
-    msgs: _Messages,
+    msgs: BagMessages,
     *,
     stem: str,
     gt_dir: Path,
@@ -358,7 +363,6 @@ def _events(
         else:
             depth_msg = msgs.image(frame.depth_mm, "16UC1", td, fid, "depth")
             yield td, DEPTH_TOPIC, "sensor_msgs/msg/Image", False, depth_msg
-        name = f"{stem}/{stem}_{n}"
         gt_file = None
         if frame.gt_saliency is not None:
             gt_path = gt_dir / f"{stem}_{n}_gt.png"
@@ -369,7 +373,7 @@ def _events(
         records.append(
             frame_record(
                 frame,
-                name=name,
+                name=f"{stem}/{stem}_{n}",
                 sequence=str(getattr(view.sequence, "name", view.sequence)),
                 index=view.index,
                 rgb_stamp_ns=t,
@@ -397,7 +401,7 @@ def write(
     depth_encoding: str = "16UC1",
     tf_type: str = "tf2_msgs/msg/TFMessage",
     **_: Any,
-) -> Path:
+) -> NativeOutput:
     """Write ``building`` as the ENSTA robot's bag at ``out``, with its manifest.
 
     Args:
@@ -419,7 +423,7 @@ def write(
         tf_type: ``tf2_msgs/msg/TFMessage`` or the old ``tf/msg/tfMessage``.
 
     Returns:
-        The bag path.
+        The bag path, the ``<bag stem>/<bag stem>_<n>`` name of each frame and the eval split.
     """
     out = Path(out)
     compression = None if compression in (None, "", "none") else compression
@@ -461,7 +465,7 @@ def write(
     root = out if ros2 else out.parent  # where manifest.json and ground_truth/ go
     stage = tmp if ros2 else root  # ground truth of a ROS 2 bag moves in with its folder
     gt_tmp = stage / "ground_truth" / f".{stem}.part" if not ros2 else None
-    msgs = _Messages(2 if ros2 else 1, tf_type)
+    msgs = BagMessages(2 if ros2 else 1, tf_type)
     records: list[dict[str, Any]] = []
     try:
         sink = _BagSink(tmp, 2 if ros2 else 1, compression, storage)
@@ -514,16 +518,11 @@ def write(
         if gt_tmp is not None and gt_tmp.exists():
             shutil.rmtree(gt_tmp, ignore_errors=True)
         raise
-    eval_names = _eval_names(building, records)
-    split_tmp = split_file.with_name(f".{split_file.name}.part")
-    split_tmp.write_text("".join(f"{name}\n" for name in eval_names), encoding="utf-8")
-    split_tmp.replace(split_file)
-    write_manifest(
+    written = write_manifest(
         out,
         building,
         format_name="ensta-rosbag",
         frames=records,
-        eval_split=eval_names,
         force=True,
         bag={
             "ros_version": 2 if ros2 else 1,
@@ -537,8 +536,10 @@ def write(
             "ground_truth_dir": f"ground_truth/{stem}",
         },
     )
-    assert manifest_path(out).exists()
-    return out
+    split_tmp = split_file.with_name(f".{split_file.name}.part")
+    split_tmp.write_text("".join(f"{name}\n" for name in written.eval_split), encoding="utf-8")
+    split_tmp.replace(split_file)
+    return written
 
 
 def _name_storage_after_folder(folder: Path, name: str) -> None:
@@ -568,14 +569,7 @@ def bag_stem(building: Any) -> str:
     return str(building.name)
 
 
-def _eval_names(building: Any, records: list[dict[str, Any]]) -> list[str]:
-    """The building's eval split under the bag's frame names."""
-    by_source = {r["source_name"]: r["name"] for r in records}
-    split = building.eval_split or ()
-    return [by_source[name] for name in split if name in by_source]
-
-
-def _write_event(sink: _BagSink, msgs: _Messages, event: tuple[Any, ...]) -> None:
+def _write_event(sink: _BagSink, msgs: BagMessages, event: tuple[Any, ...]) -> None:
     stamp, _, topic, msgtype, latched, message = event
     conn = sink.connection(topic, msgtype, msgs.store, latched=latched)
     sink.write(conn, stamp, msgs.serialize(message, msgtype))
@@ -592,6 +586,7 @@ __all__ = [
     "SLAM_POSE_TOPIC",
     "TF_STATIC_TOPIC",
     "TF_TOPIC",
+    "BagMessages",
     "bag_stem",
     "depth_offsets_ns",
     "map_to_odom",

@@ -11,31 +11,44 @@ by frame name, ``region_area``, ``edges`` [a, b, direction], ``centroids_m``
 laid out from the graph, see :func:`rliac_data.regions.layout_from_nodes`)
 and the original ``region_map.dat`` text (key ``region_map``).
 
-Frames are named ``image_data/imgNNN`` and stamped 0.2 s apart (5 Hz, the
-robot's rate), unless ``rliac_frames.txt`` (written by ``rliac-data export``)
-gives their names, stamps and eval split. The format has no poses. The
-intrinsics are the Kinect defaults scaled to the image size, or ``[camera]``
-of ``--profile``.
+Frames are named ``image_data/imgNNN`` and stamped ``1 / stamps.frame_rate_hz``
+apart (default 0.2 s: 5 Hz, the robot's rate), unless ``rliac_frames.txt``
+(written by ``rliac-data export`` and ``synth``) gives their names, stamps and
+eval split. The format has no poses. Intrinsics and frame rate come from the
+profile ``rliac_folder/profile.toml`` (the Kinect defaults, scaled to the
+image size), or from ``--profile``.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from rliac_data.converters._options import ConversionSummary, ConvertOptions, SourceInfo
-from rliac_data.converters.washington import (
-    SkipLog,
-    finish_split,
-    load_frame_images,
-    load_profile,
-)
 
-from rliac_data.camera import Camera
+from rliac_data.converters._common import (
+    CAMERA_KEYS,
+    CameraProfile,
+    ConversionLog,
+    ProfileKeys,
+    first_rgb_size,
+    load_frame_images,
+    read_png,
+)
+from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
+from rliac_data.converters.rliac_folder.files import (
+    FRAMES_FILE,
+    IMAGE_DIR,
+    INPUT_REGION_MAP,
+    REGION_MAP,
+    FolderFrame,
+    read_frames_file,
+)
 from rliac_data.errors import ConversionError, DatasetError
-from rliac_data.export import FRAMES_FILE, IMAGE_DIR, FolderFrame, read_frames_file, read_png
 from rliac_data.frame import Frame
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
@@ -43,10 +56,35 @@ from rliac_data.regions import layout_from_nodes, read_input_region_map, read_re
 from rliac_data.schema import REGIONS_METADATA_NAME
 
 NAME = "rliac-folder"
-#: Stamp step when the folder gives none (ns): 5 Hz.
-FRAME_STEP_NS = 200_000_000
 _RGB = re.compile(r"^img(\d+)\.png$")
 _SEGMENTATION_VALUES = frozenset((0, 75, 125, 255))
+
+
+@dataclass(frozen=True)
+class FolderProfile(CameraProfile):
+    """What a reference folder does not hold (``rliac_folder/profile.toml``).
+
+    Attributes:
+        frame_rate_hz: frame rate given to frames without a stamp (Hz).
+    """
+
+    frame_rate_hz: float
+
+    def stamp_ns(self, number: int) -> int:
+        """Stamp (ns) of image ``imgNNN`` number ``number`` when the folder gives none."""
+        return round(number * 1e9 / self.frame_rate_hz)
+
+
+_PROFILE_KEYS: ProfileKeys = {
+    "camera": CAMERA_KEYS,
+    "stamps": {"frame_rate_hz": "frame_rate_hz"},
+}
+
+
+def load_profile(path: Path | None = None) -> FolderProfile:
+    """The reference-folder profile in TOML file ``path`` over the default one (None = the default)."""
+    default = resources.files(__package__) / "profile.toml"
+    return _load_profile(FolderProfile, _PROFILE_KEYS, default, path)
 
 
 def _images(source: Path) -> dict[int, Path]:
@@ -65,22 +103,11 @@ def detect(source: Path) -> str | None:
     """Describe a reference folder at ``source``, or None if it is not one."""
     source = Path(source)
     images = _images(source)
-    dat = [n for n in ("input_region_map.dat", "region_map.dat") if (source / n).is_file()]
+    dat = [n for n in (INPUT_REGION_MAP, REGION_MAP) if (source / n).is_file()]
     if not images or not dat:
         return None
     masks = sum(1 for p in images.values() if p.with_name(f"{p.stem}_GT.png").is_file())
     return f"rliac reference folder: {len(images)} frames, {masks} _GT masks, {', '.join(dat)}"
-
-
-def _first_size(source: Path, images: dict[int, Path]) -> tuple[int, int]:
-    for path in images.values():
-        try:
-            rgb = read_png(path, kind="rgb")
-        except DatasetError:
-            continue
-        return rgb.shape[1], rgb.shape[0]
-    msg = f"{source / IMAGE_DIR}: none of the {len(images)} imgNNN.png images can be read"
-    raise ConversionError(msg)
 
 
 def _check(source: Path) -> dict[int, Path]:
@@ -98,12 +125,11 @@ def _check(source: Path) -> dict[int, Path]:
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     """Camera (Kinect defaults or the profile's) of a reference folder."""
     images = _check(source)
-    width, height = _first_size(Path(source), images)
-    camera = (
-        Camera.kinect(width, height)
-        if options.profile is None
-        else load_profile(options.profile).camera_for(width, height)
-    )
+    size = first_rgb_size(list(images.values()))
+    if size is None:
+        msg = f"{Path(source) / IMAGE_DIR}: none of the {len(images)} imgNNN.png images can be read"
+        raise ConversionError(msg)
+    camera = load_profile(options.profile).camera_for(*size)
     return SourceInfo(
         dataset_name=Path(source).name,
         camera=camera,
@@ -124,19 +150,18 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
     """
     source = Path(source)
     images = _check(source)
+    profile = load_profile(options.profile)
     side: dict[str, FolderFrame] = {}
     if (source / FRAMES_FILE).is_file():
         side = read_frames_file(source / FRAMES_FILE)
     input_regions = {}
-    if (source / "input_region_map.dat").is_file():
-        input_regions = read_input_region_map(source / "input_region_map.dat")
+    if (source / INPUT_REGION_MAP).is_file():
+        input_regions = read_input_region_map(source / INPUT_REGION_MAP)
     nodes = None
-    if (source / "region_map.dat").is_file():
-        nodes = read_region_map(source / "region_map.dat")
-    log = SkipLog(strict=options.strict)
-    subsample = options.subsampler()
-    written, subsampled, masks = 0, 0, 0
-    names: list[str] = []
+    if (source / REGION_MAP).is_file():
+        nodes = read_region_map(source / REGION_MAP)
+    log = ConversionLog(source, NAME, options)
+    masks = 0
     frame_region: dict[str, int] = {}
     odd_masks: list[str] = []
     last_stamp = -1
@@ -146,12 +171,11 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
         stem = rgb_path.stem
         line = side.get(stem)
         name = line.name if line is not None else f"{IMAGE_DIR}/{stem}"
-        stamp = line.stamp_ns if line is not None else number * FRAME_STEP_NS
+        stamp = line.stamp_ns if line is not None else profile.stamp_ns(number)
         if stamp < last_stamp:
             msg = f"{source / FRAMES_FILE}: stamps must not decrease, but {stem} is at {stamp} ns"
             raise ConversionError(msg)
-        if not subsample.keep(stamp):
-            subsampled += 1
+        if not log.keep(stamp):
             continue
         loaded = load_frame_images(
             name,
@@ -184,11 +208,7 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
             Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, segmentation=seg)
         )
         last_stamp = stamp
-        names.append(name)
-        written += 1
-    if not written:
-        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
-        raise ConversionError(msg)
+        log.wrote(name)
     notes = [f"{masks} _GT segmentation masks -> /segmentation/mask"]
     if odd_masks:
         notes.append(f"{len(odd_masks)} _GT masks hold values other than 0/75/125/255")
@@ -196,22 +216,14 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
         layout = layout_from_nodes((nodes or {}).values(), frame_region)
         record = {"json": json.dumps(layout, sort_keys=True), "source": NAME}
         if nodes is not None:
-            record["region_map"] = (source / "region_map.dat").read_text(encoding="utf-8")
+            record["region_map"] = (source / REGION_MAP).read_text(encoding="utf-8")
         writer.add_metadata(REGIONS_METADATA_NAME, record)
         notes.append(
             f"regions: {len(set(frame_region.values()))} used by frames, "
             f"{len(nodes or {})} graph nodes -> metadata {REGIONS_METADATA_NAME}"
         )
     source_split = [line.name for line in side.values() if line.eval]
-    notes += finish_split(writer, options, names, source_split)
-    return ConversionSummary(
-        source=source,
-        source_format=NAME,
-        frames_written=written,
-        skipped=tuple(log.skipped),
-        subsampled=subsampled,
-        notes=tuple(notes),
-    )
+    return log.finish(writer, notes=notes, source_split=source_split)
 
 
-__all__ = ["FRAME_STEP_NS", "NAME", "convert", "detect", "probe"]
+__all__ = ["NAME", "FolderProfile", "convert", "detect", "load_profile", "probe"]

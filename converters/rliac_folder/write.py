@@ -1,37 +1,61 @@
-"""Folder datasets: PNG input/output shared by the folder formats, and ``rliac-data export``.
+"""The reference folder layout, written: one writer for ``synth`` and for ``export``.
 
-The folder formats (Washington v1/v2, Ciptadi, the reference ``rliac-folder``)
-are written by the synthetic generator and by :func:`export`, and read by the
-converters; the helpers here do the parts they share: writing a folder
-atomically (a crash leaves the target as it was), lossless PNG writing and
-reading with errors that name the file.
+:func:`write_folder` lays frames out as the reference C++ program reads them
+(PAPER.md section 6)::
 
-:func:`export` writes a unified MCAP dataset back out:
+    OUT/image_data/imgNNN.png          RGB, 8-bit (NNN = frame number from 000)
+    OUT/image_data/imgNNN_depth.png    depth, uint16 mm, 0 = no reading
+    OUT/image_data/imgNNN_GT.png       segmentation mask, 0 / 75 / 125 / 255
+    OUT/input_region_map.dat           "[image_data/imgNNN.png] = k" a frame
+    OUT/region_map.dat                 "n = [up,down,left,right,stay],[costs],[model];"
+    OUT/rliac_frames.txt               frame names, stamps, eval flags (ours)
 
-- ``png``: ``OUT/<frame name>.png`` (RGB), sub-folders wherever the frame
-  name holds ``/``, for external saliency methods (DSS, SalGAN, CAM);
-- ``rliac-folder``: the reference C++ program's input
-  (``image_data/imgNNN.png``, ``imgNNN_depth.png``, ``imgNNN_GT.png``,
-  ``input_region_map.dat``, ``region_map.dat``) plus ``rliac_frames.txt``,
-  which the reference program ignores and the converter reads back, so that an
-  export -> convert round trip keeps frame names, stamps and the eval split.
+Two callers use it:
+
+- :func:`export` (``rliac-data export --format rliac-folder``) writes a
+  unified dataset: ``_GT`` masks from the frame's segmentation (a layer
+  given beside the dataset, or the base file), else from its ground truth
+  (:func:`segmentation_from_gt`); regions from the ``rliac.regions`` record.
+- :func:`write` (``rliac-data synth --format rliac-folder``) writes a
+  generated building, with ``manifest.json``: the ``_GT`` masks are the
+  ground truth in the reference encoding (salient 255 -> 255, not salient 0
+  -> 0, ignore 128 -> 125 undetermined), what a perfect segmentation would
+  give, byte-identical from run to run; with ``segmentation="depth"`` they are
+  what the reference program pre-computes, the depth segmentation of
+  :mod:`rliac_data.segmentation` (the building's profile, one plane tracker
+  per sequence, the camera's up direction from its pose); open3d's RANSAC
+  makes that vary slightly from run to run, so it is not the default.
+
+Regions are a region layout's (renumbered 0..N-1 in sorted id order, move
+costs the centroid distance over 0.5 m/s), else one region per sequence
+(:func:`rliac_data.segmentation.sequence_of`), in a row.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
-from collections.abc import Iterable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rliac_data.converters._common import atomic_folder, write_png
+from rliac_data.converters.options import ExportSummary
+from rliac_data.converters.rliac_folder.files import (
+    FRAMES_FILE,
+    IMAGE_DIR,
+    INPUT_REGION_MAP,
+    REGION_MAP,
+    FolderFrame,
+    image_stem,
+    write_frames_file,
+)
 from rliac_data.errors import DatasetError
+from rliac_data.frame import Frame
+from rliac_data.mcap.reader import Dataset
+from rliac_data.progress import progress
 from rliac_data.regions import (
     RegionNode,
     nodes_from_layout,
@@ -39,138 +63,18 @@ from rliac_data.regions import (
     write_input_region_map,
     write_region_map,
 )
+from rliac_data.schema import (
+    GT_IGNORE,
+    GT_SALIENT,
+    NOT_SALIENT,
+    REGIONS_METADATA_NAME,
+    SALIENT,
+    UNDETERMINED,
+)
+from rliac_data.segmentation.sequence import sequence_of
+from rliac_data.synth.manifest import NativeOutput, array_digest, frame_record, write_manifest
 
-#: ``--format`` names of :func:`export`.
-EXPORT_FORMATS = ("png", "rliac-folder")
-
-#: Side file of an rliac-folder export: image, stamp (ns), frame name, eval flag.
-FRAMES_FILE = "rliac_frames.txt"
-IMAGE_DIR = "image_data"
-
-# Reference segmentation encoding (rliac_data.schema) and ground-truth values.
-_SALIENT, _NOT_SALIENT, _UNDETERMINED = 255, 0, 125
-_GT_IGNORE = 128
-
-
-# -- folders and PNGs -----------------------------------------------------------------
-
-
-def check_output(out: Path, *, force: bool) -> None:
-    """Refuse an output folder that exists with content unless ``force``.
-
-    Raises:
-        DatasetError: ``out`` is a file, or a non-empty folder without ``force``,
-            or its parent folder does not exist.
-    """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        msg = f"{out}: exists and is not a folder"
-        raise DatasetError(msg)
-    if out.is_dir() and any(out.iterdir()) and not force:
-        msg = f"{out}: exists and is not empty; pass force=True (--force) to replace it"
-        raise DatasetError(msg)
-    if not out.parent.is_dir():
-        msg = f"{out}: the folder {out.parent} does not exist"
-        raise DatasetError(msg)
-
-
-@contextmanager
-def atomic_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
-    """Yield a temporary folder beside ``out`` that replaces ``out`` on success.
-
-    On an exception (Ctrl-C included) the temporary folder is removed and
-    ``out`` keeps its old content or does not exist.
-    """
-    out = Path(out)
-    check_output(out, force=force)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.{os.getpid()}.old")
-        out.rename(old)
-    tmp.rename(out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
-def write_png(path: Path, image: np.ndarray) -> None:
-    """Write a lossless PNG: HxWx3 uint8 RGB, or HxW uint8 / uint16 (e.g. depth in mm)."""
-    import cv2
-
-    if image.ndim == 3:
-        if image.shape[2] != 3 or image.dtype != np.uint8:
-            msg = f"{path}: expected an HxWx3 uint8 RGB image, but got {image.dtype} {image.shape}"
-            raise DatasetError(msg)
-        data = np.ascontiguousarray(image[:, :, ::-1])  # cv2 writes BGR
-    elif image.ndim == 2 and image.dtype in (np.uint8, np.uint16):
-        data = np.ascontiguousarray(image)
-    else:
-        msg = f"{path}: expected an HxW uint8/uint16 image, but got {image.dtype} {image.shape}"
-        raise DatasetError(msg)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), data, [cv2.IMWRITE_PNG_COMPRESSION, 1]):
-        msg = f"{path}: cannot write the PNG"
-        raise DatasetError(msg)
-
-
-def read_png(path: Path, *, kind: str) -> np.ndarray:
-    """Read an image file as it is stored.
-
-    Args:
-        path: the image file.
-        kind: ``rgb`` (-> HxWx3 uint8 RGB), ``depth`` (-> HxW uint8 or uint16, as
-            stored) or ``mask`` (-> HxW uint8; a colour mask is reduced to its
-            first channel).
-
-    Raises:
-        DatasetError: the file is missing, unreadable, truncated or of another kind.
-    """
-    import cv2
-
-    path = Path(path)
-    if not path.is_file():
-        msg = f"{path}: no such file"
-        raise DatasetError(msg)
-    flags = cv2.IMREAD_COLOR if kind == "rgb" else cv2.IMREAD_UNCHANGED
-    image = cv2.imread(str(path), flags)
-    if image is None:
-        msg = f"{path}: cannot decode the image (unreadable or truncated)"
-        raise DatasetError(msg)
-    if kind == "rgb":
-        return np.ascontiguousarray(image[:, :, ::-1])
-    if image.ndim == 3:
-        if kind == "depth":
-            msg = f"{path}: expected a one-channel depth image, but got {image.shape[2]} channels"
-            raise DatasetError(msg)
-        image = image[:, :, 0]
-    if kind == "mask" and image.dtype != np.uint8:
-        msg = f"{path}: expected an 8-bit mask, but got {image.dtype}"
-        raise DatasetError(msg)
-    if kind == "depth" and image.dtype not in (np.uint8, np.uint16):
-        msg = f"{path}: expected 8- or 16-bit depth, but got {image.dtype}"
-        raise DatasetError(msg)
-    return np.ascontiguousarray(image)
-
-
-def safe_relative(name: str) -> str:
-    """``name`` as a relative path inside an output folder (no ``..``, not absolute).
-
-    Raises:
-        DatasetError: the name would leave the folder.
-    """
-    parts = name.split("/")
-    if not name or name.startswith("/") or any(p in ("", ".", "..") for p in parts):
-        msg = f"frame {name!r}: its name cannot be used as a path inside the output folder"
-        raise DatasetError(msg)
-    return name
-
-
-# -- rliac-folder -----------------------------------------------------------------------
+FORMAT = "rliac-folder"
 
 
 def segmentation_from_gt(gt: np.ndarray) -> np.ndarray:
@@ -179,60 +83,10 @@ def segmentation_from_gt(gt: np.ndarray) -> np.ndarray:
     255 (salient) stays 255, 128 (ignore) becomes 125 (undetermined), anything
     else 0 (not salient).
     """
-    out = np.full(gt.shape, _NOT_SALIENT, dtype=np.uint8)
-    out[gt == _SALIENT] = _SALIENT
-    out[gt == _GT_IGNORE] = _UNDETERMINED
+    out = np.full(gt.shape, NOT_SALIENT, dtype=np.uint8)
+    out[gt == GT_SALIENT] = SALIENT
+    out[gt == GT_IGNORE] = UNDETERMINED
     return out
-
-
-def image_stem(index: int) -> str:
-    """Stem of frame ``index`` in ``image_data/``: ``img000``, ``img001``, ..., ``img1000``."""
-    return f"img{index:03d}"
-
-
-@dataclass(frozen=True)
-class FolderFrame:
-    """One line of ``rliac_frames.txt``.
-
-    Attributes:
-        stem: image stem in ``image_data/`` (``img000``).
-        stamp_ns: header stamp (ns).
-        name: frame name in the unified dataset.
-        eval: whether the frame is in the eval split.
-    """
-
-    stem: str
-    stamp_ns: int
-    name: str
-    eval: bool = False
-
-
-def write_frames_file(path: Path, frames: Iterable[FolderFrame]) -> None:
-    """Write ``rliac_frames.txt``: a header comment, then tab-separated lines."""
-    lines = ["# image\tstamp_ns\tframe name\teval (1 = held out)\n"]
-    lines += [f"{f.stem}\t{f.stamp_ns}\t{f.name}\t{int(f.eval)}\n" for f in frames]
-    Path(path).write_text("".join(lines), encoding="utf-8")
-
-
-def read_frames_file(path: Path) -> dict[str, FolderFrame]:
-    """``rliac_frames.txt`` as stem -> :class:`FolderFrame`.
-
-    Raises:
-        DatasetError: a line is malformed (names the file and line).
-    """
-    frames: dict[str, FolderFrame] = {}
-    for number, line in enumerate(Path(path).read_text(encoding="utf-8").splitlines(), 1):
-        if not line.strip() or line.startswith("#"):
-            continue
-        parts = line.split("\t")
-        if len(parts) != 4 or not parts[1].lstrip("-").isdigit() or parts[3] not in ("0", "1"):
-            msg = (
-                f"{path}, line {number}: expected 'imgNNN<TAB>stamp_ns<TAB>name<TAB>0|1', "
-                f"but got {line!r}"
-            )
-            raise DatasetError(msg)
-        frames[parts[0]] = FolderFrame(parts[0], int(parts[1]), parts[2], parts[3] == "1")
-    return frames
 
 
 def chain_region_map(count: int, *, cost: float = 1.0) -> list[RegionNode]:
@@ -246,24 +100,41 @@ def chain_region_map(count: int, *, cost: float = 1.0) -> list[RegionNode]:
     return nodes
 
 
-def write_rliac_folder(
-    tmp: Path,
-    frames: Iterable[Any],
+@dataclass(frozen=True)
+class FolderContents:
+    """What :func:`write_folder` wrote.
+
+    Attributes:
+        frames: the lines of ``rliac_frames.txt``, in image order.
+        regions: image stem -> region index in ``input_region_map.dat``.
+        masks: ``imgNNN_GT.png`` files written.
+    """
+
+    frames: tuple[FolderFrame, ...]
+    regions: Mapping[str, int]
+    masks: int
+
+
+def write_folder(
+    out: Path,
+    frames: Iterable[Frame],
     *,
     layout: Mapping[str, Any] | None = None,
     region_map_text: str | None = None,
     eval_split: Iterable[str] = (),
     segmentation: str = "auto",
-) -> list[FolderFrame]:
-    """Write frames into the (empty) folder ``tmp`` in the reference layout.
+    force: bool = False,
+) -> FolderContents:
+    """Write frames into folder ``out`` in the reference layout, atomically.
 
     Args:
-        tmp: target folder (use :func:`atomic_folder`).
-        frames: :class:`rliac_data.frame.Frame` objects, in stamp order.
+        out: the folder; replaced only on success (an error or Ctrl-C leaves
+            it as it was).
+        frames: frames with rgb and depth, in stamp order.
         layout: region layout (``frame_region``, ``edges``, ``centroids_m``, ...
             as in the ``rliac.regions`` metadata); its region ids are renumbered
-            0..N-1 in sorted order. None = one region per sequence (the part of
-            the frame name before ``/``) in order of appearance, in a row.
+            0..N-1 in sorted order. None = one region per sequence in order of
+            appearance, in a row.
         region_map_text: ``region_map.dat`` text to write as is (its indices
             must be the renumbered ones); None = derived from ``layout``.
         eval_split: names of the frames held out for evaluation.
@@ -271,49 +142,54 @@ def write_rliac_folder(
             segmentation, else from its ground truth (:func:`segmentation_from_gt`),
             else none; ``segmentation`` / ``gt`` use only that source; ``none``
             writes no ``_GT`` files.
+        force: replace an existing non-empty folder.
 
-    Returns:
-        The lines of ``rliac_frames.txt`` (also written).
+    Raises:
+        DatasetError: a frame has no region in ``layout``, or lacks the
+            segmentation source asked for; ``out`` is not empty without ``force``.
     """
     held_out = set(eval_split)
-    image_dir = tmp / IMAGE_DIR
-    image_dir.mkdir(parents=True, exist_ok=True)
-    lines: list[FolderFrame] = []
-    image_regions: dict[str, int] = {}
-    sequences: dict[str, int] = {}
     index = {r: k for k, r in enumerate(region_ids(layout))} if layout is not None else {}
     frame_region = {} if layout is None else dict(layout.get("frame_region", {}))
-    for number, frame in enumerate(frames):
-        stem = image_stem(number)
-        write_png(image_dir / f"{stem}.png", frame.rgb)
-        write_png(image_dir / f"{stem}_depth.png", frame.depth_mm)
-        seg = _segmentation_of(frame, segmentation)
-        if seg is not None:
-            write_png(image_dir / f"{stem}_GT.png", seg)
-        if layout is not None:
-            if frame.name not in frame_region:
-                msg = f"frame {frame.name}: the region layout gives it no region"
-                raise DatasetError(msg)
-            region = index[int(frame_region[frame.name])]
+    lines: list[FolderFrame] = []
+    regions: dict[str, int] = {}
+    sequences: dict[str, int] = {}
+    masks = 0
+    with atomic_folder(Path(out), force=force) as tmp:
+        image_dir = tmp / IMAGE_DIR
+        image_dir.mkdir()
+        for number, frame in enumerate(frames):
+            stem = image_stem(number)
+            write_png(image_dir / f"{stem}.png", frame.need("rgb"))
+            write_png(image_dir / f"{stem}_depth.png", frame.need("depth_mm"))
+            seg = _segmentation_of(frame, segmentation)
+            if seg is not None:
+                write_png(image_dir / f"{stem}_GT.png", seg)
+                masks += 1
+            if layout is not None:
+                if frame.name not in frame_region:
+                    msg = f"frame {frame.name}: the region layout gives it no region"
+                    raise DatasetError(msg)
+                regions[stem] = index[int(frame_region[frame.name])]
+            else:
+                regions[stem] = sequences.setdefault(sequence_of(frame.name), len(sequences))
+            lines.append(FolderFrame(stem, int(frame.stamp_ns), frame.name, frame.name in held_out))
+        if region_map_text is not None:
+            (tmp / REGION_MAP).write_text(region_map_text, encoding="ascii")
         else:
-            region = sequences.setdefault(frame.name.split("/", 1)[0], len(sequences))
-        image_regions[f"{IMAGE_DIR}/{stem}.png"] = region
-        lines.append(FolderFrame(stem, int(frame.stamp_ns), frame.name, frame.name in held_out))
-    if region_map_text is not None:
-        (tmp / "region_map.dat").write_text(region_map_text, encoding="ascii")
-    else:
-        nodes = (
-            nodes_from_layout(layout)
-            if layout is not None
-            else chain_region_map(max(len(sequences), 1))
-        )
-        write_region_map(tmp / "region_map.dat", nodes)
-    write_input_region_map(tmp / "input_region_map.dat", image_regions)
-    write_frames_file(tmp / FRAMES_FILE, lines)
-    return lines
+            nodes = (
+                nodes_from_layout(layout)
+                if layout is not None
+                else chain_region_map(max(len(sequences), 1))
+            )
+            write_region_map(tmp / REGION_MAP, nodes)
+        image_regions = {f"{IMAGE_DIR}/{stem}.png": region for stem, region in regions.items()}
+        write_input_region_map(tmp / INPUT_REGION_MAP, image_regions)
+        write_frames_file(tmp / FRAMES_FILE, lines)
+    return FolderContents(tuple(lines), regions, masks)
 
 
-def _segmentation_of(frame: Any, source: str) -> np.ndarray | None:
+def _segmentation_of(frame: Frame, source: str) -> np.ndarray | None:
     if source in ("auto", "segmentation") and frame.segmentation is not None:
         return np.asarray(frame.segmentation, dtype=np.uint8)
     if source in ("auto", "gt") and frame.gt_saliency is not None:
@@ -340,97 +216,126 @@ def layout_from_metadata(record: Mapping[str, str]) -> tuple[dict[str, Any], str
     return layout, record.get("region_map")
 
 
-# -- export -----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ExportSummary:
-    """What :func:`export` wrote.
-
-    Attributes:
-        out: the output folder.
-        format: ``png`` or ``rliac-folder``.
-        frames: frames written.
-        segmentation_masks: ``_GT`` masks written (rliac-folder).
-        regions: regions of ``input_region_map.dat`` (rliac-folder).
-    """
-
-    out: Path
-    format: str
-    frames: int
-    segmentation_masks: int = 0
-    regions: int = 0
-
-
 def export(
-    dataset: Path | Sequence[Path],
+    dataset: Dataset, out: Path, *, force: bool = False, quiet: bool = False
+) -> ExportSummary:
+    """Write an open unified dataset (or base + layers) as a reference folder ``out``.
+
+    ``rliac_frames.txt`` keeps frame names, stamps and the eval split, so that
+    export -> convert gives them back. Poses, boxes and areas are not part of
+    the format.
+    """
+    fields = ("rgb", "depth_mm", "gt_saliency", "segmentation")
+    frames = progress(
+        dataset.iter_frames(fields), total=len(dataset), desc=f"export {FORMAT}", quiet=quiet
+    )
+    record = dataset.metadata(REGIONS_METADATA_NAME)
+    layout, text = layout_from_metadata(record) if record else (None, None)
+    written = write_folder(
+        out,
+        frames,
+        layout=layout,
+        region_map_text=text,
+        eval_split=dataset.eval_split,
+        force=force,
+    )
+    regions = len(set(written.regions.values()))
+    return ExportSummary(Path(out), FORMAT, len(written.frames), written.masks, regions)
+
+
+def write(
+    building: Any,
     out: Path,
     *,
-    format: str = "png",
     force: bool = False,
     quiet: bool = False,
-) -> ExportSummary:
-    """Write the frames of a unified MCAP dataset (or base + layers) into a folder.
+    segmentation: str = "gt",
+    **_: Any,
+) -> NativeOutput:
+    """Write generated ``building`` in the reference folder layout into ``out``, with its manifest.
 
     Args:
-        dataset: the ``.mcap`` file, or several opened as one (base + layers).
-        out: output folder; replaced atomically.
-        format: ``png`` (``<frame name>.png`` RGB frames) or ``rliac-folder``.
+        building: the generated building.
+        out: output folder.
         force: replace an existing non-empty folder.
         quiet: no progress bar.
+        segmentation: ``gt`` (the ground truth re-encoded, deterministic) or
+            ``depth`` (depth segmentation, as the reference program computes
+            it) for the ``imgNNN_GT.png`` masks.
+
+    Returns:
+        ``out``; frame names and the eval split are the generator's own.
     """
-    from rliac_data.mcap.reader import open_dataset
-    from rliac_data.progress import progress
-    from rliac_data.schema import REGIONS_METADATA_NAME
-
-    if format not in EXPORT_FORMATS:
-        msg = f"Unknown export format {format!r}; expected one of: {', '.join(EXPORT_FORMATS)}"
+    if segmentation not in ("depth", "gt"):
+        msg = f"Expected segmentation to be 'depth' or 'gt', but got {segmentation!r}"
         raise DatasetError(msg)
-    check_output(Path(out), force=force)
-    ds = open_dataset(dataset)
-    fields = ("rgb",) if format == "png" else ("rgb", "depth_mm", "gt_saliency", "segmentation")
-    frames = progress(ds.iter_frames(fields), total=len(ds), desc=f"export {format}", quiet=quiet)
-    with atomic_folder(Path(out), force=force) as tmp:
-        if format == "png":
-            count = 0
-            for frame in frames:
-                write_png(tmp / f"{safe_relative(frame.name)}.png", frame.need("rgb"))
-                count += 1
-            return ExportSummary(Path(out), format, count)
-        record = ds.metadata(REGIONS_METADATA_NAME)
-        layout, text = layout_from_metadata(record) if record else (None, None)
-        lines = write_rliac_folder(
-            tmp, frames, layout=layout, region_map_text=text, eval_split=ds.eval_split
-        )
-        masks = sum(1 for _ in (tmp / IMAGE_DIR).glob("*_GT.png"))
-        regions = len(read_input_region_map_values(tmp))
-    return ExportSummary(Path(out), format, len(lines), masks, regions)
+    out = Path(out)
+    segmenter = _depth_segmenter(building) if segmentation == "depth" else None
+    layout = None if building.regions is None else json.loads(building.regions.to_json())
+    records: list[dict[str, Any]] = []
+
+    def frames() -> Iterable[Frame]:
+        views = progress(building.views(), total=building.frame_count, desc=FORMAT, quiet=quiet)
+        for number, view in enumerate(views):
+            frame = view.frame
+            if segmenter is not None:
+                seg = np.asarray(segmenter(frame).mask)
+            elif frame.gt_saliency is not None:
+                seg = segmentation_from_gt(frame.gt_saliency)
+            else:
+                seg = None
+            stem = image_stem(number)
+            records.append(
+                frame_record(
+                    frame,
+                    sequence=view.sequence,
+                    index=view.index,
+                    segmentation_sha256=None if seg is None else array_digest(seg),
+                    files={
+                        "rgb": f"{IMAGE_DIR}/{stem}.png",
+                        "depth": f"{IMAGE_DIR}/{stem}_depth.png",
+                        "segmentation": None if seg is None else f"{IMAGE_DIR}/{stem}_GT.png",
+                    },
+                )
+            )
+            yield replace(frame, segmentation=seg)
+
+    written = write_folder(
+        out,
+        frames(),
+        layout=layout,
+        eval_split=building.eval_split,
+        segmentation="segmentation" if segmentation == "depth" else "auto",
+        force=force,
+    )
+    for record, line in zip(records, written.frames, strict=True):
+        record["region"] = written.regions[line.stem]
+    index = {str(r): k for k, r in enumerate(region_ids(layout))} if layout is not None else {}
+    return write_manifest(
+        out,
+        building,
+        format_name=FORMAT,
+        frames=records,
+        force=True,
+        region_index=index,
+        segmentation=segmentation,
+    )
 
 
-def read_input_region_map_values(folder: Path) -> set[int]:
-    """Region indices used in ``folder/input_region_map.dat``."""
-    from rliac_data.regions import read_input_region_map
+def _depth_segmenter(building: Any) -> Any:
+    """The depth segmentation of the building's frames: one plane tracker per sequence."""
+    from rliac_data.segmentation import SegmentationParams, SequenceSegmenter
 
-    return set(read_input_region_map(folder / "input_region_map.dat").values())
+    return SequenceSegmenter(building.camera, SegmentationParams.profile(building.profile))
 
 
 __all__ = [
-    "EXPORT_FORMATS",
-    "FRAMES_FILE",
-    "IMAGE_DIR",
-    "ExportSummary",
-    "FolderFrame",
-    "atomic_folder",
+    "FORMAT",
+    "FolderContents",
     "chain_region_map",
-    "check_output",
     "export",
-    "image_stem",
     "layout_from_metadata",
-    "read_frames_file",
-    "read_png",
-    "safe_relative",
     "segmentation_from_gt",
-    "write_frames_file",
-    "write_png",
-    "write_rliac_folder",
+    "write",
+    "write_folder",
 ]

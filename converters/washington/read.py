@@ -21,39 +21,44 @@ named ``scene_NN/scene_NN_<n>``. Boxes and (optionally) pixelwise masks come
 from the labelled cloud: each valid depth pixel, back-projected with the
 frame's pose, takes the label of the nearest cloud point within
 ``label_radius_m``; labelled points are split into instances by Euclidean
-clustering (``instance_distance_m``); a box is the tight pixel box of an
-instance. Mask pixels are 255 on labelled objects, 0 elsewhere and 128
-(ignore) where the depth has no reading.
+clustering (``instance_distance_m``, on voxel centroids as the depth
+segmentation clusters); a box is the tight pixel box of an instance. Mask
+pixels are 255 on labelled objects, 0 elsewhere and 128 (ignore) where the
+depth has no reading.
 
 Intrinsics, depth scale, frame rate (the releases have no stamps) and the v2
-category list come from the profile ``profiles/washington.toml``.
+category list come from the profile ``washington/profile.toml``.
 """
 
 from __future__ import annotations
 
 import re
-import tomllib
-from collections.abc import Sequence
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rliac_data.converters._options import ConversionSummary, ConvertOptions, Skipped, SourceInfo
 
-from rliac_data import washington
 from rliac_data.camera import Camera
-from rliac_data.errors import ConversionError, DatasetError, RliacError
-from rliac_data.export import read_png
+from rliac_data.converters._common import (
+    CAMERA_KEYS,
+    CameraProfile,
+    ConversionLog,
+    ProfileKeys,
+    first_rgb_size,
+    load_frame_images,
+    scale_depth_mm,
+)
+from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
+from rliac_data.converters.washington.scenes import V1_SCENES
+from rliac_data.errors import ConversionError
 from rliac_data.frame import Box, Frame
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress_bar
 
 NAME = "washington"
-DEFAULT_PROFILE = Path(__file__).parent / "profiles" / "washington.toml"
-
-#: The 8 scenes of the v1 release, in its order (others follow, sorted).
-V1_SCENES = washington.V1_SCENES
 
 _V1_RGB = re.compile(r"^(?P<scene>.+)_(?P<n>\d+)\.png$")
 _V2_COLOR = re.compile(r"^(?P<n>\d+)-color\.png$")
@@ -64,11 +69,10 @@ _V2_SCENE = re.compile(r"^scene_(?P<nn>\d+)$")
 
 
 @dataclass(frozen=True)
-class WashingtonProfile:
-    """Conventions of the release (``profiles/washington.toml``).
+class WashingtonProfile(CameraProfile):
+    """Conventions of the release (``washington/profile.toml``).
 
     Attributes:
-        camera: intrinsics at the profile's image size (px).
         depth_scale_m: metres per depth count.
         frame_rate_hz: frame rate given to the stamp-less frames (Hz).
         gap_s: time between the last frame of a scene and the next scene (s).
@@ -76,146 +80,50 @@ class WashingtonProfile:
         categories: v2 category names; label k is ``categories[k - 1]``.
         support_categories: v2 categories boxed but not salient in masks.
         label_radius_m: nearest labelled point accepted for a pixel (m).
-        instance_distance_m: voxel edge of the instance clustering (m).
+        instance_distance_m: largest gap inside one instance (m).
         masks: whether v2 conversion writes pixelwise ground-truth masks.
     """
 
-    camera: Camera
-    depth_scale_m: float = 0.001
-    frame_rate_hz: float = 30.0
-    gap_s: float = 10.0
-    start_s: float = 0.0
-    categories: tuple[str, ...] = ()
-    support_categories: tuple[str, ...] = ()
-    label_radius_m: float = 0.03
-    instance_distance_m: float = 0.04
-    masks: bool = True
+    depth_scale_m: float
+    frame_rate_hz: float
+    gap_s: float
+    start_s: float
+    categories: tuple[str, ...]
+    support_categories: tuple[str, ...]
+    label_radius_m: float
+    instance_distance_m: float
+    masks: bool
 
     def stamp_ns(self, frame_index: int, scene_start_ns: int) -> int:
         """Stamp (ns) of 0-based frame ``frame_index`` of a scene starting at ``scene_start_ns``."""
         return scene_start_ns + round(frame_index * 1e9 / self.frame_rate_hz)
 
-    def camera_for(self, width: int, height: int) -> Camera:
-        """The profile camera scaled to ``width`` x ``height`` pixels."""
-        if (width, height) == self.camera.size:
-            return self.camera
-        return self.camera.scaled(width, height)
+
+_PROFILE_KEYS: ProfileKeys = {
+    "camera": CAMERA_KEYS,
+    "depth": {"scale_m": "depth_scale_m"},
+    "stamps": {k: k for k in ("frame_rate_hz", "gap_s", "start_s")},
+    "v2": {
+        k: k
+        for k in (
+            "categories",
+            "support_categories",
+            "label_radius_m",
+            "instance_distance_m",
+            "masks",
+        )
+    },
+}
 
 
-def load_profile(path: Path | None) -> WashingtonProfile:
-    """Read a Washington profile (TOML); None = the default profile.
+def load_profile(path: Path | None = None) -> WashingtonProfile:
+    """The Washington profile in TOML file ``path`` over the default one (None = the default).
 
     Raises:
-        ConversionError: the file is unreadable or lacks / mistypes a key.
+        ConversionError: the file is unreadable, or holds an unknown or mistyped key.
     """
-    path = DEFAULT_PROFILE if path is None else Path(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        msg = f"Cannot read the profile {path}: {err}"
-        raise ConversionError(msg) from err
-    try:
-        cam = doc["camera"]
-        camera = Camera(
-            width=int(cam["width"]),
-            height=int(cam["height"]),
-            fx=float(cam["fx"]),
-            fy=float(cam["fy"]),
-            cx=float(cam["cx"]),
-            cy=float(cam["cy"]),
-        )
-        stamps = doc.get("stamps", {})
-        v2 = doc.get("v2", {})
-        return WashingtonProfile(
-            camera=camera,
-            depth_scale_m=float(doc.get("depth", {}).get("scale_m", 0.001)),
-            frame_rate_hz=float(stamps.get("frame_rate_hz", 30.0)),
-            gap_s=float(stamps.get("gap_s", 10.0)),
-            start_s=float(stamps.get("start_s", 0.0)),
-            categories=tuple(str(c) for c in v2.get("categories", ())),
-            support_categories=tuple(str(c) for c in v2.get("support_categories", ())),
-            label_radius_m=float(v2.get("label_radius_m", 0.03)),
-            instance_distance_m=float(v2.get("instance_distance_m", 0.04)),
-            masks=bool(v2.get("masks", True)),
-        )
-    except (KeyError, TypeError, ValueError, DatasetError) as err:
-        msg = f"Profile {path}: expected [camera] width, height, fx, fy, cx, cy and numbers ({err})"
-        raise ConversionError(msg) from err
-
-
-# -- shared by the folder converters ----------------------------------------------------
-
-
-@dataclass
-class SkipLog:
-    """Frames left out of a conversion; with ``strict`` the first one fails it."""
-
-    strict: bool = False
-    skipped: list[Skipped] = field(default_factory=list)
-
-    def skip(self, name: str, reason: str, detail: str = "") -> None:
-        """Record frame ``name`` as skipped for ``reason``.
-
-        Raises:
-            ConversionError: in strict mode.
-        """
-        if self.strict:
-            msg = f"frame {name}: {reason}: {detail} (rerun without --strict to skip it)"
-            raise ConversionError(msg)
-        self.skipped.append(Skipped(name, reason, detail))
-
-
-def load_frame_images(
-    name: str,
-    rgb_path: Path,
-    depth_path: Path | None,
-    log: SkipLog,
-    *,
-    size: tuple[int, int] | None,
-    depth_bits: tuple[int, ...] = (16,),
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """(rgb, depth) of one frame, or None after logging why it is skipped.
-
-    Args:
-        name: frame name, for messages.
-        rgb_path, depth_path: the image files (depth None = missing).
-        log: where skipped frames go.
-        size: (width, height) every frame must have, None = any.
-        depth_bits: accepted depth PNG bit depths.
-    """
-    if depth_path is None or not depth_path.is_file():
-        log.skip(name, "missing depth", f"no depth image for {rgb_path}")
-        return None
-    try:
-        rgb = read_png(rgb_path, kind="rgb")
-        depth = read_png(depth_path, kind="depth")
-    except DatasetError as err:
-        log.skip(name, "unreadable image", str(err))
-        return None
-    bits = 16 if depth.dtype == np.uint16 else 8
-    if bits not in depth_bits:
-        log.skip(name, "unexpected depth format", f"{depth_path}: {bits}-bit depth")
-        return None
-    if rgb.shape[:2] != depth.shape:
-        detail = (
-            f"rgb {rgb.shape[1]}x{rgb.shape[0]} ({rgb_path.name}) but depth "
-            f"{depth.shape[1]}x{depth.shape[0]} ({depth_path.name})"
-        )
-        log.skip(name, "rgb/depth size mismatch", detail)
-        return None
-    if size is not None and (rgb.shape[1], rgb.shape[0]) != size:
-        detail = f"{rgb.shape[1]}x{rgb.shape[0]}, expected {size[0]}x{size[1]} like the first frame"
-        log.skip(name, "frame size differs", detail)
-        return None
-    return rgb, depth
-
-
-def depth_to_mm(depth: np.ndarray, scale_m: float) -> np.ndarray:
-    """uint16 depth in mm from stored counts of ``scale_m`` metres each (0 stays 0)."""
-    if scale_m == 0.001 and depth.dtype == np.uint16:
-        return depth
-    mm = np.rint(depth.astype(np.float64) * (scale_m * 1000.0))
-    return np.clip(mm, 0, 65535).astype(np.uint16)
+    default = resources.files(__package__) / "profile.toml"
+    return _load_profile(WashingtonProfile, _PROFILE_KEYS, default, path)
 
 
 # -- v1 ---------------------------------------------------------------------------------
@@ -486,7 +394,7 @@ class LabelProjector:
         next_id = 1
         for category in np.unique(labels[keep]):
             idx = np.nonzero(labels == category)[0]
-            clusters = _euclidean_clusters(points_m[idx], profile.instance_distance_m)
+            clusters = instances(points_m[idx], profile.instance_distance_m)
             for c in np.unique(clusters):
                 self._instance[idx[clusters == c]] = next_id
                 self._category[next_id] = int(category)
@@ -531,27 +439,19 @@ class LabelProjector:
         return mask, tuple(boxes)
 
 
-def _euclidean_clusters(points: np.ndarray, distance_m: float) -> np.ndarray:
-    """Instance labels 0..K-1 of points: connected groups of touching voxels.
+def instances(points_m: np.ndarray, distance_m: float) -> np.ndarray:
+    """Instance labels 0..K-1 of the Nx3 points (m) of one category.
 
-    Points are binned into voxels of edge ``distance_m``; voxels that touch
-    (26-neighbourhood) are connected, so points closer than ``distance_m``
-    always share a label. Working on voxels keeps a cloud of millions of
-    points cheap.
+    As the depth segmentation does, the points are thinned to the centroids
+    of voxels of edge ``distance_m / 2``; centroids linked by chains of gaps
+    of at most ``distance_m`` are one instance (Euclidean clustering), and each
+    point takes the instance of its voxel. On clouds of millions of points
+    this costs a fraction of clustering the points themselves.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from rliac_data.segmentation.cloud import euclidean_clusters, voxelize
 
-    if len(points) == 0:
-        return np.zeros(0, dtype=np.int64)
-    keys = np.floor(points / distance_m).astype(np.int64)
-    voxels, inverse = np.unique(keys, axis=0, return_inverse=True)
-    pairs = cKDTree(voxels).query_pairs(np.sqrt(3.0) + 1e-6, output_type="ndarray")
-    n = len(voxels)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
-    return labels[np.ravel(inverse)].astype(np.int64)
+    voxels = voxelize(points_m, distance_m / 2.0)
+    return euclidean_clusters(voxels.centroids, distance_m)[voxels.inverse]
 
 
 def read_point_cloud(path: Path) -> np.ndarray:
@@ -615,7 +515,7 @@ def probe(source: Path, options: ConvertOptions) -> SourceInfo:
         paths = [p for s in v2 for p in (s.color[n] for n in sorted(s.color))]
     else:
         paths = [p for s in v1 for p in (s.rgb[n] for n in sorted(s.rgb))]
-    size = _first_size(paths)
+    size = first_rgb_size(paths)
     if size is None:
         msg = f"{source}: none of the {len(paths)} RGB images can be read"
         raise ConversionError(msg)
@@ -649,16 +549,6 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
     return _convert_v1(source, v1, writer, options, profile)
 
 
-def _first_size(paths: Sequence[Path]) -> tuple[int, int] | None:
-    for path in paths:
-        try:
-            rgb = read_png(path, kind="rgb")
-        except RliacError:
-            continue
-        return rgb.shape[1], rgb.shape[0]
-    return None
-
-
 def _convert_v1(
     source: Path,
     scenes: list[V1Scene],
@@ -668,14 +558,12 @@ def _convert_v1(
 ) -> ConversionSummary:
     from rliac_data.converters.pose_estimation import PoseEstimator, merge_grids
 
-    log = SkipLog(strict=options.strict)
+    log = ConversionLog(source, NAME, options)
     out, camera = writer, writer.camera
     size = camera.size
-    subsample = options.subsampler()
     total = sum(len(s.numbers) for s in scenes)
     bar = progress_bar(total, desc="washington v1", quiet=options.quiet)
-    written, subsampled, last_written = 0, 0, 0
-    names: list[str] = []
+    last_written = 0
     grids = []
     notes: list[str] = []
     next_offset_x = 0.0
@@ -695,8 +583,7 @@ def _convert_v1(
             name = f"{scene.name}/{scene.name}_{n}"
             stamp = profile.stamp_ns(k, scene_start)
             last_stamp = stamp
-            if not subsample.keep(stamp):
-                subsampled += 1
+            if not log.keep(stamp):
                 continue
             if n not in scene.rgb:
                 log.skip(name, "missing rgb", f"{scene.depth[n]} has no RGB image")
@@ -705,7 +592,7 @@ def _convert_v1(
             if images is None:
                 continue
             rgb, depth = images
-            depth = depth_to_mm(depth, profile.depth_scale_m)
+            depth = scale_depth_mm(depth, profile.depth_scale_m * 1000.0)
             pose = estimator.update(rgb, depth) if estimator is not None else None
             frame_boxes: tuple[Box, ...] = ()
             if boxes is not None:
@@ -723,8 +610,7 @@ def _convert_v1(
                     gt_boxes=frame_boxes,
                 )
             )
-            names.append(name)
-            written += 1
+            log.wrote(name)
             last_written = stamp
         if estimator is not None:
             grids.append(estimator.grid())
@@ -740,49 +626,9 @@ def _convert_v1(
             )
         scene_start = last_stamp + round(profile.gap_s * 1e9)
     bar.close()
-    if grids and written:
+    if grids and log.written:
         out.write_map(merge_grids(grids, stamp_ns=max(last_written, 1)))
-    if not written:
-        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
-        raise ConversionError(msg)
-    notes += finish_split(out, options, names)
-    return ConversionSummary(
-        source=source,
-        source_format=NAME,
-        frames_written=written,
-        skipped=tuple(log.skipped),
-        subsampled=subsampled,
-        notes=tuple(notes),
-    )
-
-
-def finish_split(
-    out: DatasetWriter,
-    options: ConvertOptions,
-    names: Sequence[str],
-    source_split: Sequence[str] = (),
-) -> list[str]:
-    """Set the eval split (``--eval-split``, else the source's) on the written frames.
-
-    Returns:
-        Notes for the summary (split size, names that matched no written frame).
-
-    Raises:
-        ConversionError: ``--eval-split`` names frames, none of which was written.
-    """
-    split = options.eval_split if options.eval_split is not None else tuple(source_split)
-    written = set(names)
-    kept = [n for n in split if n in written]
-    unknown = [n for n in split if n not in written]
-    if unknown and not kept and options.eval_split is not None:
-        shown = ", ".join(unknown[:5]) + (", ..." if len(unknown) > 5 else "")
-        msg = f"--eval-split names {len(unknown)} frames, none of them in the output: {shown}"
-        raise ConversionError(msg)
-    out.set_eval_split(kept)
-    notes = [f"eval split: {len(kept)} frames"] if kept else []
-    if unknown:
-        notes.append(f"eval split: {len(unknown)} names match no written frame")
-    return notes
+    return log.finish(out, notes=notes)
 
 
 def _convert_v2(
@@ -792,14 +638,11 @@ def _convert_v2(
     options: ConvertOptions,
     profile: WashingtonProfile,
 ) -> ConversionSummary:
-    log = SkipLog(strict=options.strict)
+    log = ConversionLog(source, NAME, options)
     out, camera = writer, writer.camera
     size = camera.size
-    subsample = options.subsampler()
     total = sum(len(set(s.color) | set(s.depth)) for s in scenes)
     bar = progress_bar(total, desc="washington v2", quiet=options.quiet)
-    written, subsampled = 0, 0
-    names: list[str] = []
     notes: list[str] = []
     scene_start = round(profile.start_s * 1e9)
     for scene in scenes:
@@ -829,8 +672,7 @@ def _convert_v2(
             name = f"{scene.name}/{scene.name}_{index}"
             stamp = profile.stamp_ns(k, scene_start)
             last_stamp = stamp
-            if not subsample.keep(stamp):
-                subsampled += 1
+            if not log.keep(stamp):
                 continue
             if index not in scene.color:
                 log.skip(name, "missing rgb", f"{scene.depth[index]} has no colour image")
@@ -841,7 +683,7 @@ def _convert_v2(
             if images is None:
                 continue
             rgb, depth = images
-            depth = depth_to_mm(depth, profile.depth_scale_m)
+            depth = scale_depth_mm(depth, profile.depth_scale_m * 1000.0)
             pose = poses[index]
             mask: np.ndarray | None = None
             boxes: tuple[Box, ...] = ()
@@ -858,30 +700,15 @@ def _convert_v2(
                     gt_boxes=boxes,
                 )
             )
-            names.append(name)
-            written += 1
+            log.wrote(name)
         scene_start = last_stamp + round(profile.gap_s * 1e9)
     bar.close()
-    if not written:
-        msg = f"{source}: no frame could be converted ({len(log.skipped)} skipped)"
-        raise ConversionError(msg)
-    notes += finish_split(out, options, names)
-    return ConversionSummary(
-        source=source,
-        source_format=NAME,
-        frames_written=written,
-        skipped=tuple(log.skipped),
-        subsampled=subsampled,
-        notes=tuple(notes),
-    )
+    return log.finish(out, notes=notes)
 
 
 __all__ = [
-    "DEFAULT_PROFILE",
     "NAME",
-    "V1_SCENES",
     "LabelProjector",
-    "SkipLog",
     "V1Scene",
     "V2Scene",
     "WashingtonProfile",
@@ -889,7 +716,7 @@ __all__ = [
     "detect",
     "find_v1_scenes",
     "find_v2_scenes",
-    "load_frame_images",
+    "instances",
     "load_profile",
     "probe",
     "read_bboxes",

@@ -32,16 +32,13 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data import washington
-from rliac_data.export import atomic_folder, write_png
+from rliac_data.converters._common import atomic_folder, write_png
+from rliac_data.converters.washington.scenes import V1_SCENES
 from rliac_data.frame import Box
 from rliac_data.progress import progress
-from rliac_data.synth.formats._manifest import frame_record, write_manifest
+from rliac_data.synth.manifest import NativeOutput, frame_record, write_manifest
 
 FORMAT = "washington-v1"
-
-#: The 8 scenes of the real release, in the release's order.
-SCENES = washington.V1_SCENES
 #: Fewest frames per scene for a single sequence to be cut into the 8 real scenes.
 MIN_FRAMES_PER_SCENE = 4
 
@@ -57,10 +54,11 @@ class ScenePlan:
 
     def __init__(self, sequences: Sequence[tuple[str, int]]) -> None:
         self._cuts: dict[str, list[tuple[str, int]]] = {}
-        if len(sequences) == 1 and sequences[0][1] >= MIN_FRAMES_PER_SCENE * len(SCENES):
+        if len(sequences) == 1 and sequences[0][1] >= MIN_FRAMES_PER_SCENE * len(V1_SCENES):
             name, count = sequences[0]
-            bounds = np.linspace(0, count, len(SCENES) + 1).round().astype(int)
-            self._cuts[name] = [(s, int(b)) for s, b in zip(SCENES, bounds[:-1], strict=True)]
+            bounds = np.linspace(0, count, len(V1_SCENES) + 1).round().astype(int)
+            cuts = zip(V1_SCENES, bounds[:-1], strict=True)
+            self._cuts[name] = [(s, int(b)) for s, b in cuts]
         else:
             for name, _ in sequences:
                 self._cuts[name] = [(name, 0)]
@@ -126,17 +124,18 @@ def mat_bytes(per_frame: Sequence[Sequence[Box]]) -> bytes:
     return bytes(data)
 
 
-def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any) -> Path:
+def write(
+    building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any
+) -> NativeOutput:
     """Write ``building`` as Washington RGB-D Scenes v1 into folder ``out``.
 
     Returns:
-        ``out``.
+        ``out``, the ``<scene>/<scene>_<n>`` name of each frame and the eval split.
     """
     out = Path(out)
     plan = ScenePlan([(s.name, len(s)) for s in building.sequences])
     boxes: dict[str, list[tuple[Box, ...]]] = {scene: [] for scene in plan.scenes}
     records = []
-    names: dict[str, str] = {}
     with atomic_folder(out, force=force) as tmp:
         views = progress(building.views(), total=building.frame_count, desc=FORMAT, quiet=quiet)
         for view in views:
@@ -146,7 +145,6 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
             write_png(tmp / f"{stem}.png", frame.rgb)
             write_png(tmp / f"{stem}_depth.png", frame.depth_mm)
             boxes[scene].append(tuple(frame.gt_boxes or ()))
-            names[frame.name] = stem
             records.append(
                 frame_record(
                     frame,
@@ -160,25 +158,21 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
             mat = tmp / scene / f"{scene}.mat"
             mat.parent.mkdir(parents=True, exist_ok=True)
             mat.write_bytes(mat_bytes(per_frame))
-    split = [names[n] for n in building.eval_split if n in names]
-    write_manifest(
+    return write_manifest(
         out,
         building,
         format_name=FORMAT,
         frames=records,
-        eval_split=split,
         force=True,
         scenes=plan.scenes,
         box_convention="matlab 1-based inclusive: left=x_min+1, right=x_max, top=y_min+1, "
         "bottom=y_max",
     )
-    return out
 
 
 __all__ = [
     "FORMAT",
     "MAT_HEADER",
-    "SCENES",
     "ScenePlan",
     "bboxes_cell",
     "mat_bytes",

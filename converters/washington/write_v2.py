@@ -15,41 +15,30 @@ quaternion (w first) then translation (m), printed with 17 significant
 digits so that poses read back within 1e-12. The cloud is
 :meth:`SyntheticBuilding.scene_points` of the sequence's room; its label is
 the category index of the object a point lies on, in the category list of
-``converters/profiles/washington.toml`` (the real v2 categories, then the
+``converters/washington/profile.toml`` (the real v2 categories, then the
 generator's extra classes), 0 for structure, tables and distractors, which
 are not salient objects. v2 has no instance labels and no stamps.
 """
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rliac_data.export import atomic_folder, write_png
+from rliac_data.converters._common import atomic_folder, write_png
+from rliac_data.converters.washington.read import load_profile
 from rliac_data.geometry import to_quaternion
 from rliac_data.progress import progress
-from rliac_data.synth.formats._manifest import frame_record, write_manifest
+from rliac_data.synth.manifest import NativeOutput, frame_record, write_manifest
 
 FORMAT = "washington-v2"
-_PROFILE = Path(__file__).resolve().parents[3] / "converters" / "profiles" / "washington.toml"
 
 
 def categories() -> tuple[str, ...]:
     """The v2 category list of the default Washington profile (label k = entry k - 1)."""
-    from importlib import resources
-
-    try:
-        text = (
-            resources.files("rliac_data.converters")
-            .joinpath("profiles/washington.toml")
-            .read_text()
-        )
-    except (ModuleNotFoundError, FileNotFoundError):
-        text = _PROFILE.read_text(encoding="utf-8")
-    return tuple(tomllib.loads(text)["v2"]["categories"])
+    return load_profile().categories
 
 
 def pose_line(pose_map_camera: np.ndarray) -> str:
@@ -96,7 +85,7 @@ def write(
     quiet: bool = False,
     point_spacing_m: float = 0.01,
     **_: Any,
-) -> Path:
+) -> NativeOutput:
     """Write ``building`` as Washington RGB-D Scenes v2 into folder ``out``.
 
     Args:
@@ -107,14 +96,13 @@ def write(
         point_spacing_m: mean distance of the scene cloud's points (m).
 
     Returns:
-        ``out``.
+        ``out``, the ``scene_NN/scene_NN_<n>`` name of each frame and the eval split.
     """
     out = Path(out)
     names = categories()
     unlisted = sorted({o.label for o in building.objects} - set(names))
     numbers = {s.name: f"{k + 1:02d}" for k, s in enumerate(building.sequences)}
     records = []
-    renamed: dict[str, str] = {}
     with atomic_folder(out, force=force) as tmp:
         (tmp / "pc").mkdir()
         for seq in building.sequences:
@@ -132,7 +120,6 @@ def write(
             write_png(tmp / folder / f"{view.index:05d}-depth.png", frame.depth_mm)
             poses[nn].append(pose_line(frame.pose_map_camera))
             name = f"scene_{nn}/scene_{nn}_{view.index}"
-            renamed[frame.name] = name
             records.append(
                 frame_record(
                     frame,
@@ -147,19 +134,17 @@ def write(
             )
         for nn, lines in poses.items():
             (tmp / "pc" / f"{nn}.pose").write_text("".join(f"{x}\n" for x in lines), "ascii")
-    write_manifest(
+    return write_manifest(
         out,
         building,
         format_name=FORMAT,
         frames=records,
-        eval_split=[renamed[n] for n in building.eval_split if n in renamed],
         force=True,
         scenes={seq: f"scene_{nn}" for seq, nn in numbers.items()},
         categories=list(names),
         unlabelled_classes=unlisted,
         point_spacing_m=point_spacing_m,
     )
-    return out
 
 
 __all__ = [

@@ -7,8 +7,7 @@ from pathlib import Path
 import click
 
 from rliac_data.cli.base import quiet_option
-
-_FORMATS = ("auto", "ensta", "washington", "ciptadi", "rliac-folder")
+from rliac_data.converters import CONVERTERS
 
 
 @click.command()
@@ -17,7 +16,7 @@ _FORMATS = ("auto", "ensta", "washington", "ciptadi", "rliac-folder")
 @click.option(
     "--from",
     "source_format",
-    type=click.Choice(_FORMATS),
+    type=click.Choice(("auto", *CONVERTERS.names())),
     default="auto",
     show_default=True,
     help="Source format; auto recognises the layout and says what it found.",
@@ -69,8 +68,8 @@ def convert(
       rliac-data convert robot.bag robot.mcap --profile my_robot.toml --rate 2
       rliac-data convert rgbd-scenes/ scenes.mcap --from washington --estimate-poses
     """
-    from rliac_data.converters._options import ConvertOptions, read_eval_split
-    from rliac_data.converters.detect import run_conversion
+    from rliac_data.converters import ConvertOptions, read_eval_split
+    from rliac_data.converters.run import run_conversion
 
     options = ConvertOptions(
         profile=profile,

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from rliac_data.cli.base import quiet_option
+from rliac_data.converters import EXPORTERS
 
 
 @click.command()
@@ -15,7 +16,7 @@ from rliac_data.cli.base import quiet_option
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["png", "rliac-folder"]),
+    type=click.Choice(EXPORTERS.names()),
     default="png",
     show_default=True,
     help="png: RGB frames as OUT_DIR/<frame name>.png (sub-folders where names hold '/'); "
@@ -36,7 +37,7 @@ def export(files: tuple[str, ...], out_dir: str, fmt: str, force: bool, quiet: b
       rliac-data export office.mcap frames/ --format png
       rliac-data export office.mcap office.seg.mcap ref/ --format rliac-folder
     """
-    from rliac_data.export import export as run_export
+    from rliac_data.converters import export as run_export
 
     summary = run_export(
         [Path(f) for f in files], Path(out_dir), format=fmt, force=force, quiet=quiet

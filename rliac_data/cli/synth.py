@@ -8,9 +8,9 @@ from pathlib import Path
 import click
 
 from rliac_data.cli.base import quiet_option
+from rliac_data.converters import WRITERS
 
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
-_FORMATS = ("mcap", "ensta-rosbag", "washington-v1", "washington-v2", "ciptadi", "rliac-folder")
 
 
 def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
@@ -53,7 +53,7 @@ def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tup
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(_FORMATS),
+    type=click.Choice(WRITERS.names()),
     default="mcap",
     show_default=True,
     help="Output layout: the unified MCAP schema or a real dataset's native layout.",
@@ -102,14 +102,15 @@ def synth(
       rliac-data synth scenes/ --building short-corridor --format washington-v1
       rliac-data synth robot.bag --format ensta-rosbag --compression lz4
     """
+    from rliac_data.converters import write_native
     from rliac_data.synth import generate
-    from rliac_data.synth.formats import format_module
     from rliac_data.synth.render import keep_freed_memory
 
     keep_freed_memory()
     start = time.perf_counter()
     b = generate(building, frames=frames, seed=seed, size=size)
-    path = format_module(fmt).write(
+    written = write_native(
+        fmt,
         b,
         out,
         force=force,
@@ -120,6 +121,6 @@ def synth(
     )
     seconds = time.perf_counter() - start
     click.echo(
-        f"{path}: {b.frame_count} frames in {len(b.sequences)} sequences of {building} "
+        f"{written.path}: {b.frame_count} frames in {len(b.sequences)} sequences of {building} "
         f"(seed {seed}, {size[0]}x{size[1]}, {fmt}) in {seconds:.1f} s"
     )

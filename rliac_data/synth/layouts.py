@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rliac_data import washington
 from rliac_data.synth import furniture as fu
 from rliac_data.synth.labels import CEILING, FLOOR, WALL
 from rliac_data.synth.plans import FloorPlan, Rect, Room, snap
@@ -27,8 +26,19 @@ WALK_MOUNT = mount(1.4, np.deg2rad(30.0), forward_m=0.0)
 #: Proto-region size (m).
 REGION_SIZE_M = 5.0
 
-#: Room sequences are named after the Washington v1 scenes.
-ROOM_SEQUENCE_NAMES = washington.V1_SCENES
+#: Room sequences are named after the 8 scenes of the Washington RGB-D Scenes v1 release, in
+#: its order (a test keeps them equal to ``rliac_data.converters.washington.V1_SCENES``; the
+#: core does not import the converters).
+ROOM_SEQUENCE_NAMES: tuple[str, ...] = (
+    "desk_1",
+    "desk_2",
+    "desk_3",
+    "kitchen_small_1",
+    "meeting_small_1",
+    "table_1",
+    "table_small_1",
+    "table_small_2",
+)
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,14 @@
-"""``manifest.json``: the exact ground truth a native-format writer used.
+"""``manifest.json``: the generator's record of what a native-format writer wrote.
 
 A folder output holds ``manifest.json``; a file output has
 ``<file name>.manifest.json`` beside it (see :func:`manifest_path`).
 
-Every writer in :mod:`rliac_data.synth.formats` puts a manifest beside its
-output so converter tests compare what they read with what was written. The
-manifest holds JSON only: images are identified by :func:`array_digest` (a
+Every native writer (``rliac_data.converters.<format>.write``, and
+:mod:`rliac_data.synth.mcap`) puts a manifest beside its output, so that tests
+compare what a converter reads with what was written: it is the oracle of
+the converter tests, and no converter ever reads it (a real recording has
+none). :func:`write_manifest` returns the same record's summary, a
+:class:`NativeOutput`. The manifest holds JSON only: images are identified by :func:`array_digest` (a
 SHA-256 over dtype, shape and bytes), so "bit-identical" is a string compare;
 poses are 4x4 lists (m, camera optical frame in map); boxes are pixel boxes.
 
@@ -25,7 +28,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -38,6 +42,23 @@ from rliac_data.grid import OccupancyGrid
 
 MANIFEST_NAME = "manifest.json"
 MANIFEST_VERSION = 1
+
+
+@dataclass(frozen=True)
+class NativeOutput:
+    """What a native writer wrote (``rliac_data.converters.write_native``).
+
+    Attributes:
+        path: the output: the file or folder a converter reads (for the
+            ``ensta-rosbag`` folder layout, the bag inside the folder).
+        frame_names: generator frame name -> the name the converter will give
+            that frame (``desk_1/desk_1_0`` -> ``scene_01/scene_01_0``).
+        eval_split: the building's eval split under the converted names.
+    """
+
+    path: Path
+    frame_names: Mapping[str, str] = field(default_factory=dict)
+    eval_split: tuple[str, ...] = ()
 
 
 class BuildingLike(Protocol):
@@ -187,10 +208,9 @@ def write_manifest(
     *,
     format_name: str,
     frames: Iterable[Mapping[str, Any]],
-    eval_split: Sequence[str] | None = None,
     force: bool = False,
     **extra: Any,
-) -> Path:
+) -> NativeOutput:
     """Write the manifest of output ``out`` (see :func:`manifest_path`).
 
     Args:
@@ -198,33 +218,37 @@ def write_manifest(
         building: the generated building.
         format_name: ``--format`` name (``ensta-rosbag``, ``washington-v1``, ...).
         frames: one :func:`frame_record` per frame, in output order.
-        eval_split: eval-split frame names as a converter will name them
-            (default: the building's own names).
         force: overwrite an existing manifest.
         **extra: format-specific top-level fields (must be JSON-serialisable).
 
+    The manifest's ``eval_split`` is the building's, under the names a
+    converter gives the frames (``name`` by ``source_name`` of ``frames``),
+    without the frames the output does not hold.
+
     Returns:
-        The manifest path.
+        The summary of the record: ``out``, the converted name of each
+        generator frame and that eval split.
     """
     path = manifest_path(out)
     if path.exists() and not force:
         msg = f"{path} exists already; pass force=True (--force) to overwrite it"
         raise DatasetError(msg)
+    records = [dict(f) for f in frames]
+    names = {str(r["source_name"]): str(r["name"]) for r in records}
+    split = [names[n] for n in building.eval_split or () if n in names]
     doc: dict[str, Any] = {
         "version": MANIFEST_VERSION,
         "format": format_name,
         "output": Path(out).name,
         "building": building_record(building),
-        "frames": [dict(f) for f in frames],
-        "eval_split": list(
-            (_jsonable(building.eval_split) or []) if eval_split is None else eval_split
-        ),
+        "frames": records,
+        "eval_split": split,
     }
     doc.update({k: _jsonable(v) for k, v in extra.items()})
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n", encoding="utf-8")
     tmp.replace(path)
-    return path
+    return NativeOutput(Path(out), names, tuple(split))
 
 
 def read_manifest(path: Path) -> dict[str, Any]:
@@ -247,6 +271,7 @@ __all__ = [
     "MANIFEST_NAME",
     "MANIFEST_VERSION",
     "BuildingLike",
+    "NativeOutput",
     "array_digest",
     "box_from_json",
     "box_to_json",

@@ -4,8 +4,11 @@ Written with :class:`~rliac_data.mcap.writer.DatasetWriter`: every frame (rgb,
 depth, pose, ground-truth mask and boxes, area), the occupancy grid, the
 static ``base_link -> camera`` transform, the eval split, the area names and,
 for the buildings that have one, the region layout as the metadata record
-``rliac.regions`` (``{"json": RegionLayout.to_json()}``). ``manifest.json``
-beside the file holds the same ground truth (see ``_manifest``).
+``rliac.regions`` (``{"json": RegionLayout.to_json()}``).
+``<file name>.manifest.json`` beside the file holds the same ground truth
+(:mod:`rliac_data.synth.manifest`). The unified schema needs no converter,
+so this writer is the generator's own; ``rliac_data.converters.WRITERS``
+names it ``mcap``.
 """
 
 from __future__ import annotations
@@ -18,10 +21,12 @@ import numpy as np
 from rliac_data import __version__, schema
 from rliac_data.errors import DatasetError
 from rliac_data.progress import progress
-from rliac_data.synth.formats._manifest import frame_record, manifest_path, write_manifest
+from rliac_data.synth.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 
 
-def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any) -> Path:
+def write(
+    building: Any, out: Path, *, force: bool = False, quiet: bool = False, **_: Any
+) -> NativeOutput:
     """Write ``building`` as a unified-schema MCAP file ``out`` plus its manifest.
 
     Args:
@@ -31,7 +36,7 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
         quiet: no progress bar.
 
     Returns:
-        The MCAP path.
+        The MCAP path; frame names and eval split are the generator's own.
     """
     from rliac_data.mcap.writer import DatasetWriter
 
@@ -70,8 +75,7 @@ def write(building: Any, out: Path, *, force: bool = False, quiet: bool = False,
         writer.set_eval_split(building.eval_split or ())
         if building.regions is not None:
             writer.add_metadata(schema.REGIONS_METADATA_NAME, {"json": building.regions.to_json()})
-    write_manifest(out, building, format_name="mcap", frames=records, force=True)
-    return out
+    return write_manifest(out, building, format_name="mcap", frames=records, force=True)
 
 
 __all__ = ["write"]

@@ -83,15 +83,14 @@ def generated_dataset(
     building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
 ) -> Path:
     """The MCAP of an artificial building, generated into ``out_dir`` unless already there."""
+    from rliac_data.converters import write_native
     from rliac_data.synth import generate
-    from rliac_data.synth.formats import mcap
 
     path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}.mcap"
     if not path.exists():
         out_dir.mkdir(parents=True, exist_ok=True)
-        mcap.write(
-            generate(building, frames=frames, seed=seed, size=size), path, force=True, quiet=quiet
-        )
+        b = generate(building, frames=frames, seed=seed, size=size)
+        write_native("mcap", b, path, force=True, quiet=quiet)
     return path
 
 

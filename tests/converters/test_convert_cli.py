@@ -9,14 +9,14 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from rliac_data.cli import main
+from rliac_data.converters import write_native
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.formats import ensta_rosbag
 
 
 def make_bag(tmp_path: Path) -> Path:
     building = generate("office", frames=20, seed=2, size=(80, 60))
-    return ensta_rosbag.write(building, tmp_path / "robot.bag", quiet=True)
+    return write_native("ensta-rosbag", building, tmp_path / "robot.bag", quiet=True).path
 
 
 def test_convert_auto_prints_what_it_found_and_a_summary(tmp_path: Path) -> None:
@@ -99,13 +99,13 @@ def test_help_has_an_example_and_is_fast() -> None:
 
 def test_subsampler_and_options_validation(tmp_path: Path) -> None:
     import pytest
-    from rliac_data.converters._options import (
+
+    from rliac_data.converters import (
         ConversionSummary,
         ConvertOptions,
         Skipped,
         read_eval_split,
     )
-
     from rliac_data.errors import ConversionError
 
     every = ConvertOptions(every=3).subsampler()

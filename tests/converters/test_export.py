@@ -10,10 +10,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-import rliac_data.export as export_module
+import rliac_data.converters.png.write as png_writer
 from rliac_data.cli import main
+from rliac_data.converters import export
+from rliac_data.converters.png.write import safe_relative
+from rliac_data.converters.rliac_folder.files import read_frames_file
+from rliac_data.converters.rliac_folder.write import segmentation_from_gt
 from rliac_data.errors import DatasetError
-from rliac_data.export import export, read_frames_file, safe_relative, segmentation_from_gt
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.regions import read_input_region_map, read_region_map
 
@@ -72,7 +75,7 @@ def test_existing_output_needs_force_and_a_crash_leaves_it_alone(
     with pytest.raises(DatasetError, match="not empty"):
         export(src, out, quiet=True)
     calls = {"n": 0}
-    real = export_module.write_png
+    real = png_writer.write_png
 
     def failing(path: Path, image: np.ndarray) -> None:
         calls["n"] += 1
@@ -80,12 +83,12 @@ def test_existing_output_needs_force_and_a_crash_leaves_it_alone(
             raise KeyboardInterrupt
         real(path, image)
 
-    monkeypatch.setattr(export_module, "write_png", failing)
+    monkeypatch.setattr(png_writer, "write_png", failing)
     with pytest.raises(KeyboardInterrupt):
         export(src, out, force=True, quiet=True)
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frames", "small.mcap"]
-    monkeypatch.setattr(export_module, "write_png", real)
+    monkeypatch.setattr(png_writer, "write_png", real)
     export(src, out, force=True, quiet=True)
     assert not (out / "keep.txt").exists() and (out / "seq" / "seq_2.png").is_file()
 

@@ -5,14 +5,15 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
+from rliac_data.converters import write_native
 from rliac_data.synth import generate
-from rliac_data.synth.formats import mcap
 from rliac_eval.cli import main
 
 
 def test_exploration_cli_end_to_end_resumes_and_imports_logs(tmp_path: Path) -> None:
     data = tmp_path / "short.mcap"
-    mcap.write(generate("short-corridor", frames=50, seed=1, size=(64, 48)), data, quiet=True)
+    building = generate("short-corridor", frames=50, seed=1, size=(64, 48))
+    write_native("mcap", building, data, quiet=True)
     out = tmp_path / "out"
     args = [
         "exploration", str(data), "--strategy", "rliac,random", "-s", "offline",

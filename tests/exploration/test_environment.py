@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rliac_data.converters import write_native
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.formats import mcap
 from rliac_eval.exploration.environment import (
     environment_from_dataset,
     environment_from_region_files,
@@ -19,7 +19,8 @@ from rliac_eval.exploration.render import render_regions
 @pytest.fixture(scope="module")
 def building_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("synth") / "short.mcap"
-    mcap.write(generate("short-corridor", frames=60, seed=3, size=(64, 48)), path, quiet=True)
+    building = generate("short-corridor", frames=60, seed=3, size=(64, 48))
+    write_native("mcap", building, path, quiet=True)
     return path
 
 

@@ -10,13 +10,14 @@ from click.testing import CliRunner
 
 from rliac_data.cli import main
 from rliac_data.cli import synth as synth_cli
+from rliac_data.converters import WRITERS
 from rliac_data.synth import BUILDINGS, generate
-from rliac_data.synth.formats import FORMAT_MODULES
 
 
 def test_cli_choices_match_the_library() -> None:
     assert synth_cli._BUILDINGS == BUILDINGS
-    assert set(synth_cli._FORMATS) == set(FORMAT_MODULES)
+    fmt = next(p for p in synth_cli.synth.params if p.name == "fmt")
+    assert tuple(fmt.type.choices) == WRITERS.names()  # type: ignore[attr-defined]
 
 
 def test_help_has_an_example() -> None:

@@ -12,14 +12,14 @@ from hypothesis import strategies as st
 from rosbags.highlevel import AnyReader
 
 from rliac_data.camera import Camera
+from rliac_data.converters import WRITERS
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.regions import RegionLayout
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats import mcap as mcap_format
-from rliac_data.synth.formats._manifest import (
+from rliac_data.synth import mcap as mcap_format
+from rliac_data.synth.manifest import (
     array_digest,
     box_from_json,
     box_to_json,
@@ -29,10 +29,14 @@ from rliac_data.verify import verify
 
 
 def test_frames_grid_split_and_regions_equal_the_manifest(tmp_path: Path) -> None:
-    assert format_module("mcap") is mcap_format
+    assert WRITERS.get("mcap") is mcap_format.write
     b = generate("short-corridor", frames=None, seed=1, size=(80, 60))
-    out = mcap_format.write(b, tmp_path / "sc.mcap", quiet=True)
+    written = mcap_format.write(b, tmp_path / "sc.mcap", quiet=True)
+    out = written.path
     man = read_manifest(out)
+    # the unified schema keeps the generator's names
+    assert dict(written.frame_names) == {n: n for s in b.sequences for n in s.frame_names}
+    assert written.eval_split == tuple(b.eval_split)
     assert man["format"] == "mcap" and len(man["frames"]) == b.frame_count
     with open_dataset(out) as ds:
         assert len(ds) == b.frame_count
@@ -66,7 +70,7 @@ def test_frames_grid_split_and_regions_equal_the_manifest(tmp_path: Path) -> Non
 
 def test_refuses_to_overwrite(tmp_path: Path) -> None:
     b = generate("room", frames=None, seed=0, size=(64, 48))
-    out = mcap_format.write(b, tmp_path / "room.mcap", quiet=True)
+    out = mcap_format.write(b, tmp_path / "room.mcap", quiet=True).path
     with pytest.raises(DatasetError, match="exists"):
         mcap_format.write(b, out, quiet=True)
     (tmp_path / "other").mkdir()

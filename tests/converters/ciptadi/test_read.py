@@ -9,15 +9,14 @@ from typing import Any
 import cv2
 import numpy as np
 import pytest
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.ciptadi import binarise
-from rliac_data.converters.detect import recognise, run_conversion
 
+from rliac_data.converters import ConvertOptions, write_native
+from rliac_data.converters.ciptadi.read import binarise
+from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.errors import ConversionError
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 
@@ -28,16 +27,14 @@ def building() -> Any:
 
 @pytest.fixture(scope="module")
 def metric(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return format_module("ciptadi").write(
-        building, tmp_path_factory.mktemp("c") / "git", quiet=True
-    )
+    return write_native("ciptadi", building, tmp_path_factory.mktemp("c") / "git", quiet=True).path
 
 
 @pytest.mark.parametrize("normalised", [False, True])
 def test_frames_equal_the_manifest(building: Any, tmp_path: Path, normalised: bool) -> None:
-    src = format_module("ciptadi").write(
-        building, tmp_path / "git", quiet=True, normalised_depth=normalised
-    )
+    src = write_native(
+        "ciptadi", building, tmp_path / "git", quiet=True, normalised_depth=normalised
+    ).path
     found = recognise(src)
     assert found.name == "ciptadi" and "8 RGB frames, 8 GT masks" in found.description
     summary, _ = run_conversion(src, tmp_path / "c.mcap")
@@ -55,6 +52,27 @@ def test_frames_equal_the_manifest(building: Any, tmp_path: Path, normalised: bo
             assert array_digest(frame.depth_mm) == rec["depth_sha256"]
             assert array_digest(frame.gt_saliency) == rec["gt_sha256"]
             assert frame.pose_map_camera is None
+
+
+def test_its_own_profile_sets_camera_and_depth_scale(metric: Path, tmp_path: Path) -> None:
+    from rliac_data.camera import Camera
+
+    run_conversion(metric, tmp_path / "default.mcap")
+    profile = tmp_path / "p.toml"
+    profile.write_text("[camera]\ncx = 300\n[depth]\nscale_m = 0.0005\n")
+    run_conversion(metric, tmp_path / "half.mcap", options=ConvertOptions(profile=profile))
+    with open_dataset(tmp_path / "default.mcap") as a, open_dataset(tmp_path / "half.mcap") as b:
+        kinect = Camera.kinect(160, 120)  # the default profile: Kinect intrinsics, scaled
+        np.testing.assert_allclose(a.camera.k, kinect.k)
+        assert b.camera.fx == pytest.approx(kinect.fx)
+        assert b.camera.cx == pytest.approx((300 + 0.5) / 4 - 0.5)
+        for fa, fb in zip(a, b, strict=True):
+            # counts of 0.5 mm: half the millimetres, rounded half to even
+            expected = np.rint(fa.depth_mm.astype(np.float64) * 0.5).astype(np.uint16)
+            np.testing.assert_array_equal(fb.depth_mm, expected)
+    washington = Path(__file__).parents[3] / "converters/washington/profile.toml"
+    with pytest.raises(ConversionError, match=r"unknown section \[stamps\]"):
+        run_conversion(metric, tmp_path / "w.mcap", options=ConvertOptions(profile=washington))
 
 
 def test_gt_is_binarised_at_128(metric: Path, tmp_path: Path) -> None:

@@ -9,10 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
+from rliac_data.converters import write_native
+from rliac_data.converters.ciptadi.write import binary_gt, normalise_depth
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
-from rliac_data.synth.formats.ciptadi import binary_gt, normalise_depth
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")
@@ -22,9 +22,9 @@ def building() -> Any:
 
 @pytest.mark.parametrize("normalised", [False, True])
 def test_layout_and_manifest(building: Any, tmp_path: Path, normalised: bool) -> None:
-    out = format_module("ciptadi").write(
-        building, tmp_path / "git", quiet=True, normalised_depth=normalised
-    )
+    out = write_native(
+        "ciptadi", building, tmp_path / "git", quiet=True, normalised_depth=normalised
+    ).path
     stems = ["0001", "0002", "0003", "0004", "0005", "0006"]
     for folder in ("RGB", "depth", "GT"):
         assert sorted(p.stem for p in (out / folder).iterdir()) == stems
@@ -60,8 +60,8 @@ def test_normalise_depth_and_binary_gt_by_hand() -> None:
 def test_same_seed_gives_byte_identical_files(building: Any, tmp_path: Path) -> None:
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    first = format_module("ciptadi").write(building, tmp_path / "a" / "git", quiet=True)
-    again = format_module("ciptadi").write(building, tmp_path / "b" / "git", quiet=True)
+    first = write_native("ciptadi", building, tmp_path / "a" / "git", quiet=True).path
+    again = write_native("ciptadi", building, tmp_path / "b" / "git", quiet=True).path
     files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
     assert len(files) == 19
     for rel in files:

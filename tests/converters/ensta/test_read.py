@@ -9,17 +9,16 @@ from typing import Any
 import numpy as np
 import pytest
 from conftest import CachedBuilding
-from rliac_data.converters import converter_module
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.detect import recognise, run_conversion
-from rliac_data.converters.rosbag import BagProfile, load_profile
 from scipy.spatial.transform import Rotation
 
+from rliac_data.converters import CONVERTERS, ConvertOptions, write_native
+from rliac_data.converters.ensta import load_profile
+from rliac_data.converters.ensta.read import BagProfile
+from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.regions import RegionLayout
 from rliac_data.synth import generate
-from rliac_data.synth.formats import ensta_rosbag
-from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.manifest import array_digest, box_from_json, read_manifest
 from rliac_data.verify import verify
 
 FRAMES = 20
@@ -28,6 +27,11 @@ FRAMES = 20
 @cache
 def office() -> CachedBuilding:
     return CachedBuilding(generate("office", frames=FRAMES, seed=5, size=(160, 120)))
+
+
+def write_bag(path: Path, **options: Any) -> Path:
+    """The office as an ENSTA bag at ``path`` (a file, or a folder with ``ros2=True``)."""
+    return write_native("ensta-rosbag", office(), path, **options).path
 
 
 def rotation_error_rad(a: np.ndarray, b: np.ndarray) -> float:
@@ -80,7 +84,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_ros1_variants_equal_manifest(tmp_path: Path, variant: str) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True, **VARIANTS[variant])
+    bag = write_bag(tmp_path / "office.bag", **VARIANTS[variant])
     summary, found = run_conversion(bag, tmp_path / "out.mcap", options=ConvertOptions(quiet=True))
     assert found.name == "ensta" and "ROS 1 bag" in found.description
     assert summary.frames_written == FRAMES and summary.skipped == ()
@@ -89,7 +93,7 @@ def test_ros1_variants_equal_manifest(tmp_path: Path, variant: str) -> None:
 
 @pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
 def test_ros2_bag_equals_manifest(tmp_path: Path, storage: str) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office", quiet=True, ros2=True, storage=storage)
+    bag = write_bag(tmp_path / "office", ros2=True, storage=storage)
     summary, found = run_conversion(bag, tmp_path / "out.mcap", options=ConvertOptions(quiet=True))
     assert found.name == "ensta" and "ROS 2" in found.description
     assert summary.frames_written == FRAMES
@@ -97,7 +101,7 @@ def test_ros2_bag_equals_manifest(tmp_path: Path, storage: str) -> None:
 
 
 def test_jpeg_rgb_is_close_and_depth_exact(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "j.bag", quiet=True, compressed=True, jpeg=True)
+    bag = write_bag(tmp_path / "j.bag", compressed=True, jpeg=True)
     run_conversion(bag, tmp_path / "j.mcap", options=ConvertOptions(quiet=True))
     check_against_manifest(tmp_path / "j.mcap", bag, lossless_rgb=False)
     truth = {v.frame.stamp_ns: v.frame.rgb for v in office().views()}
@@ -108,7 +112,7 @@ def test_jpeg_rgb_is_close_and_depth_exact(tmp_path: Path) -> None:
 
 
 def test_subsampling_keeps_names_and_counts(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    bag = write_bag(tmp_path / "office.bag")
     summary, _ = run_conversion(
         bag, tmp_path / "every.mcap", options=ConvertOptions(every=3, quiet=True)
     )
@@ -128,11 +132,11 @@ def test_subsampling_keeps_names_and_counts(tmp_path: Path) -> None:
     )
     with open_dataset(tmp_path / "split.mcap") as ds:
         assert ds.eval_split == ("office/office_2", "office/office_4")
-    assert any("not written: 1" in n for n in summary.notes)
+    assert "eval split: 1 names match no written frame" in summary.notes
 
 
 def test_pairing_tolerance_skips_and_counts_unmatched(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    bag = write_bag(tmp_path / "office.bag")
     man = read_manifest(bag)
     offsets = [abs(f["depth_stamp_ns"] - f["stamp_ns"]) for f in man["frames"]]
     profile = tmp_path / "tight.toml"
@@ -152,7 +156,7 @@ def test_pairing_tolerance_skips_and_counts_unmatched(tmp_path: Path) -> None:
 def test_map_grids_kept_periodically_and_the_last(
     tmp_path: Path, keep_every_s: float, expected: int | None
 ) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    bag = write_bag(tmp_path / "office.bag")
     profile = tmp_path / "maps.toml"
     profile.write_text(f"[map]\nkeep_every_s = {keep_every_s}\n")
     summary, _ = run_conversion(
@@ -169,7 +173,7 @@ def test_map_grids_kept_periodically_and_the_last(
 
 
 def test_slam_pose_fallback_without_tf(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    bag = write_bag(tmp_path / "office.bag")
     profile = tmp_path / "no_tf.toml"
     profile.write_text('[topics]\ntf = ["/not_recorded"]\n')
     summary, _ = run_conversion(
@@ -189,9 +193,9 @@ def test_profile_defaults_and_recognition(tmp_path: Path) -> None:
 
     with pytest.raises(ConversionError, match="unknown key 'colour'"):
         load_profile(bad)
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True)
+    bag = write_bag(tmp_path / "office.bag")
     assert recognise(bag).name == "ensta"
-    assert converter_module("ensta").detect(tmp_path / "bad.toml") is None
+    assert CONVERTERS.get("ensta").detect(tmp_path / "bad.toml") is None
 
 
 def test_foxglove_typescript_libraries_decode_the_converted_file(tmp_path: Path) -> None:
@@ -199,11 +203,11 @@ def test_foxglove_typescript_libraries_decode_the_converted_file(tmp_path: Path)
     import shutil
     import subprocess
 
-    interop = Path(__file__).resolve().parents[1] / "interop"
+    interop = Path(__file__).resolve().parents[2] / "interop"
     node = shutil.which("node")
     assert node is not None, "node is needed: make test installs the interop packages"
     assert (interop / "node_modules" / "@mcap" / "core").is_dir(), "run scripts/setup.sh"
-    bag = ensta_rosbag.write(office(), tmp_path / "office.bag", quiet=True, compressed=True)
+    bag = write_bag(tmp_path / "office.bag", compressed=True)
     out = tmp_path / "office.mcap"
     run_conversion(bag, out, options=ConvertOptions(quiet=True))
     result = subprocess.run(

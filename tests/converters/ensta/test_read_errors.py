@@ -6,15 +6,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.detect import recognise, run_conversion
 from rosbags.rosbag1 import Writer
 from scipy.spatial.transform import Rotation
 
+from rliac_data.converters import ConvertOptions, write_native
+from rliac_data.converters.ensta.write import BagMessages
+from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.errors import ConversionError
 from rliac_data.geometry import invert, make_transform
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.synth.formats.ensta_rosbag import _Messages
 
 T0 = 1_600_000_000 * 10**9
 
@@ -43,7 +43,7 @@ def craft_bag(
     """A small ROS 1 bag with openni topic names, written with rosbags."""
     from rliac_data.camera import Camera
 
-    m = _Messages(1, "tf2_msgs/msg/TFMessage")
+    m = BagMessages(1, "tf2_msgs/msg/TFMessage")
     image = m.t["sensor_msgs/msg/Image"]
     rng = np.random.default_rng(0)
     with Writer(path) as w:
@@ -267,10 +267,9 @@ def test_empty_or_unknown_source(tmp_path: Path) -> None:
 
 def test_corrupt_ros2_bag_says_how_to_reindex(tmp_path: Path) -> None:
     from rliac_data.synth import generate
-    from rliac_data.synth.formats import ensta_rosbag
 
     building = generate("office", frames=20, seed=0, size=(32, 24))
-    bag = ensta_rosbag.write(building, tmp_path / "r2", ros2=True, quiet=True)
+    bag = write_native("ensta-rosbag", building, tmp_path / "r2", ros2=True, quiet=True).path
     db = bag / "r2.db3"
     db.write_bytes(db.read_bytes()[: db.stat().st_size // 3])
     with pytest.raises(ConversionError, match=r"cannot read the bag .*ros2 bag reindex r2"):

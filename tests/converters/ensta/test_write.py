@@ -12,6 +12,8 @@ import pytest
 from conftest import CachedBuilding
 from rosbags.highlevel import AnyReader
 
+from rliac_data.converters import WRITERS, write_native
+from rliac_data.converters.ensta import write as ensta_write
 from rliac_data.errors import DatasetError
 from rliac_data.geometry import invert
 from rliac_data.mcap.images import (
@@ -22,8 +24,7 @@ from rliac_data.mcap.images import (
 )
 from rliac_data.ros.tf import TfBuffer, stamp_to_ns
 from rliac_data.synth import generate
-from rliac_data.synth.formats import ensta_rosbag, format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 FRAMES = 20
 
@@ -31,6 +32,10 @@ FRAMES = 20
 @cache
 def office() -> CachedBuilding:
     return CachedBuilding(generate("office", frames=FRAMES, seed=3, size=(160, 120)))
+
+
+def write_bag(building: Any, out: Path, **options: Any) -> Path:
+    return write_native("ensta-rosbag", building, out, **options).path
 
 
 def read_bag(path: Path) -> dict[str, list[tuple[str, int, Any]]]:
@@ -45,12 +50,12 @@ def read_bag(path: Path) -> dict[str, list[tuple[str, int, Any]]]:
 
 
 def test_registered_as_a_format() -> None:
-    assert format_module("ensta-rosbag") is ensta_rosbag
+    assert WRITERS.get("ensta-rosbag") is ensta_write.write
 
 
 def test_raw_bag_topics_stamps_images_and_tf_match_the_manifest(tmp_path: Path) -> None:
     b = office()
-    bag = ensta_rosbag.write(b, tmp_path / "office.bag", quiet=True)
+    bag = write_bag(b, tmp_path / "office.bag", quiet=True)
     man = read_manifest(bag)
     assert man["format"] == "ensta-rosbag" and man["output"] == "office.bag"
     msgs = read_bag(bag)
@@ -113,20 +118,20 @@ def test_raw_bag_topics_stamps_images_and_tf_match_the_manifest(tmp_path: Path) 
 
 def test_folder_output_holds_the_sequence_bag_and_its_eval_split(tmp_path: Path) -> None:
     b = office()
-    bag = ensta_rosbag.write(b, tmp_path / "release", quiet=True)
+    bag = write_bag(b, tmp_path / "release", quiet=True)
     assert bag == tmp_path / "release" / "ensta.bag"  # the office's one sequence is "ensta"
     split = (tmp_path / "release" / "eval_split.txt").read_text().split()
     assert split == read_manifest(bag)["eval_split"] == list(b.eval_split)
     # one sequence: the bag's frame names are the generator's own
     assert [f["name"] for f in read_manifest(bag)["frames"]] == [v.frame.name for v in b.views()]
     with pytest.raises(DatasetError, match="exists"):
-        ensta_rosbag.write(b, tmp_path / "release", quiet=True)
+        write_bag(b, tmp_path / "release", quiet=True)
 
 
 def test_stamps_in_time_order_and_latched_topics(tmp_path: Path) -> None:
     from rosbags.rosbag1 import Reader
 
-    bag = ensta_rosbag.write(office(), tmp_path / "o.bag", quiet=True)
+    bag = write_bag(office(), tmp_path / "o.bag", quiet=True)
     with Reader(bag) as reader:
         latched = {c.topic: c.ext.latching for c in reader.connections}
         stamps = [t for _, t, _ in reader.messages()]
@@ -136,7 +141,7 @@ def test_stamps_in_time_order_and_latched_topics(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("compression", ["bz2", "lz4"])
 def test_chunk_compression(tmp_path: Path, compression: str) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "c.bag", quiet=True, compression=compression)
+    bag = write_bag(office(), tmp_path / "c.bag", quiet=True, compression=compression)
     raw = bag.read_bytes()
     # Every chunk record header names its compression.
     assert f"compression={compression}".encode() in raw
@@ -145,7 +150,7 @@ def test_chunk_compression(tmp_path: Path, compression: str) -> None:
 
 
 def test_compressed_png_and_compressed_depth_are_lossless(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "z.bag", quiet=True, compressed=True)
+    bag = write_bag(office(), tmp_path / "z.bag", quiet=True, compressed=True)
     man = read_manifest(bag)
     msgs = read_bag(bag)
     rgb = msgs["/camera/rgb/image_color/compressed"]
@@ -159,7 +164,7 @@ def test_compressed_png_and_compressed_depth_are_lossless(tmp_path: Path) -> Non
 
 
 def test_ros2_bag_folder(tmp_path: Path) -> None:
-    out = ensta_rosbag.write(office(), tmp_path / "office2", quiet=True, ros2=True)
+    out = write_bag(office(), tmp_path / "office2", quiet=True, ros2=True)
     assert (out / "metadata.yaml").is_file() and (out / "manifest.json").is_file()
     assert (out / "office2.db3").is_file()  # named as ros2 bag record names it
     assert "- office2.db3\n" in (out / "metadata.yaml").read_text()
@@ -173,10 +178,10 @@ def test_ros2_bag_folder(tmp_path: Path) -> None:
 
 
 def test_refuses_overwrite_and_leaves_nothing_on_failure(tmp_path: Path) -> None:
-    bag = ensta_rosbag.write(office(), tmp_path / "o.bag", quiet=True)
+    bag = write_bag(office(), tmp_path / "o.bag", quiet=True)
     before = bag.read_bytes()
     with pytest.raises(DatasetError, match="exists"):
-        ensta_rosbag.write(office(), bag, quiet=True)
+        write_bag(office(), bag, quiet=True)
 
     class Broken(CachedBuilding):
         def views(self) -> Any:
@@ -184,17 +189,17 @@ def test_refuses_overwrite_and_leaves_nothing_on_failure(tmp_path: Path) -> None
             raise RuntimeError("renderer crashed")
 
     with pytest.raises(RuntimeError):
-        ensta_rosbag.write(Broken(office()._b), bag, quiet=True, force=True)
+        write_bag(Broken(office()._b), bag, quiet=True, force=True)
     assert bag.read_bytes() == before
     leftovers = [p.name for p in tmp_path.rglob("*") if ".part" in p.name]
     assert leftovers == []
     with pytest.raises(DatasetError, match="bz2, lz4"):
-        ensta_rosbag.write(office(), tmp_path / "x.bag", compression="zip")
+        write_bag(office(), tmp_path / "x.bag", compression="zip")
 
 
 def test_same_seed_gives_identical_bytes(tmp_path: Path) -> None:
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    a = ensta_rosbag.write(office(), tmp_path / "a" / "o.bag", quiet=True, compression="lz4")
-    b = ensta_rosbag.write(office(), tmp_path / "b" / "o.bag", quiet=True, compression="lz4")
+    a = write_bag(office(), tmp_path / "a" / "o.bag", quiet=True, compression="lz4")
+    b = write_bag(office(), tmp_path / "b" / "o.bag", quiet=True, compression="lz4")
     assert a.read_bytes() == b.read_bytes()

@@ -10,15 +10,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.detect import recognise, run_conversion
+from rliac_data.converters import ConvertOptions, export, write_native
+from rliac_data.converters.rliac_folder import load_profile
+from rliac_data.converters.rliac_folder.write import segmentation_from_gt
+from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.errors import ConversionError, DatasetError
-from rliac_data.export import export, segmentation_from_gt
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 # -- the converter and the export round trip --------------------------------------------
@@ -32,7 +32,7 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def source(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("ref") / "dataset"
-    return format_module("rliac-folder").write(building, out, quiet=True)
+    return write_native("rliac-folder", building, out, quiet=True).path
 
 
 def test_frames_segmentation_and_regions_equal_the_manifest(
@@ -82,7 +82,7 @@ def test_export_then_convert_round_trips(source: Path, tmp_path: Path) -> None:
 
 def test_generated_mcap_exports_ground_truth_as_segmentation(tmp_path: Path) -> None:
     building = generate("room", frames=6, seed=0, size=(160, 120))
-    mcap = format_module("mcap").write(building, tmp_path / "room.mcap", quiet=True)
+    mcap = write_native("mcap", building, tmp_path / "room.mcap", quiet=True).path
     export(mcap, tmp_path / "ref", format="rliac-folder", quiet=True)
     run_conversion(tmp_path / "ref", tmp_path / "back.mcap")
     with open_dataset(mcap) as a, open_dataset(tmp_path / "back.mcap") as b:
@@ -103,6 +103,24 @@ def test_plain_reference_folder_gets_default_names_and_stamps(source: Path, tmp_
         assert ds.eval_split == ()
         layout = json.loads(ds.metadata(REGIONS_METADATA_NAME)["json"])
         assert layout["frame_region"]["image_data/img000"] == 0
+
+
+def test_its_own_profile_sets_camera_and_frame_rate(source: Path, tmp_path: Path) -> None:
+    src = Path(shutil.copytree(source, tmp_path / "src"))
+    (src / "rliac_frames.txt").unlink()
+    profile = tmp_path / "p.toml"
+    profile.write_text("[camera]\nfx = 300\n[stamps]\nframe_rate_hz = 2\n")
+    run_conversion(src, tmp_path / "r.mcap", options=ConvertOptions(profile=profile, quiet=True))
+    default = load_profile()
+    with open_dataset(tmp_path / "r.mcap") as ds:
+        assert ds[1].stamp_ns - ds[0].stamp_ns == 500_000_000
+        # 160x120 images: the profile's 640x480 camera scaled by 1/4, unset keys the default's
+        assert ds.camera.fx == pytest.approx(300 / 4)
+        assert ds.camera.fy == pytest.approx(default.fy / 4)
+    # the Washington profile is not this format's: its sections are refused, not half-used
+    washington = Path(__file__).parents[3] / "converters/washington/profile.toml"
+    with pytest.raises(ConversionError, match=r"unknown section \[depth\]"):
+        run_conversion(src, tmp_path / "w.mcap", options=ConvertOptions(profile=washington))
 
 
 def test_bad_reference_folders(source: Path, tmp_path: Path) -> None:

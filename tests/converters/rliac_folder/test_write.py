@@ -10,19 +10,19 @@ import cv2
 import numpy as np
 import pytest
 
+from rliac_data.converters import write_native
 from rliac_data.regions import read_input_region_map, read_region_map
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, Path]:
     building = generate("short-corridor", frames=40, seed=0, size=(160, 120))
     out = tmp_path_factory.mktemp("ref") / "dataset"
-    return building, format_module("rliac-folder").write(
-        building, out, quiet=True, segmentation="depth"
-    )
+    return building, write_native(
+        "rliac-folder", building, out, quiet=True, segmentation="depth"
+    ).path
 
 
 def test_images_masks_and_manifest(written: tuple[Any, Path]) -> None:
@@ -53,9 +53,7 @@ def test_images_masks_and_manifest(written: tuple[Any, Path]) -> None:
 
 def test_gt_mode_re_encodes_the_ground_truth(tmp_path: Path) -> None:
     building = generate("room", frames=6, seed=0, size=(160, 120))
-    out = format_module("rliac-folder").write(
-        building, tmp_path / "d", quiet=True, segmentation="gt"
-    )
+    out = write_native("rliac-folder", building, tmp_path / "d", quiet=True, segmentation="gt").path
     truth = {v.frame.name: v.frame for v in building.views()}
     for rec in read_manifest(out)["frames"]:
         seg = cv2.imread(str(out / rec["files"]["segmentation"]), cv2.IMREAD_UNCHANGED)
@@ -93,8 +91,8 @@ def test_default_is_the_ground_truth_and_byte_identical(tmp_path: Path) -> None:
     building = generate("room", frames=6, seed=0, size=(160, 120))
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    first = format_module("rliac-folder").write(building, tmp_path / "a" / "d", quiet=True)
-    again = format_module("rliac-folder").write(building, tmp_path / "b" / "d", quiet=True)
+    first = write_native("rliac-folder", building, tmp_path / "a" / "d", quiet=True).path
+    again = write_native("rliac-folder", building, tmp_path / "b" / "d", quiet=True).path
     assert read_manifest(first)["segmentation"] == "gt"
     files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
     for rel in files:

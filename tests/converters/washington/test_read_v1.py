@@ -12,31 +12,18 @@ import pytest
 import scipy.io
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.detect import recognise, run_conversion
-from rliac_data.converters.pose_estimation import translation_drift
-from rliac_data.converters.washington import load_profile, read_bboxes
 
+from rliac_data.converters import ConvertOptions, write_native
+from rliac_data.converters.pose_estimation import translation_drift
+from rliac_data.converters.run import recognise, run_conversion
+from rliac_data.converters.washington.read import load_profile, read_bboxes
+from rliac_data.converters.washington.write_v1 import bboxes_cell
 from rliac_data.errors import ConversionError
 from rliac_data.frame import Box
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, box_from_json, read_manifest
-from rliac_data.synth.formats.washington_v1 import bboxes_cell
+from rliac_data.synth.manifest import array_digest, box_from_json, read_manifest
 from rliac_data.verify import verify
-
-
-def profile_for(camera: Any, path: Path) -> Path:
-    """A copy of the Washington profile with the generator's intrinsics."""
-    text = (Path(__file__).parents[2] / "converters/profiles/washington.toml").read_text()
-    _, _, rest = text.partition("[depth]")
-    camera_block = (
-        f"[camera]\nwidth = {camera.width}\nheight = {camera.height}\n"
-        f"fx = {camera.fx}\nfy = {camera.fy}\ncx = {camera.cx}\ncy = {camera.cy}\n\n"
-    )
-    path.write_text(camera_block + "[depth]" + rest)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +34,7 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def source(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("v1src") / "rgbd-scenes"
-    return format_module("washington-v1").write(building, out, quiet=True)
+    return write_native("washington-v1", building, out, quiet=True).path
 
 
 def copy_of(source: Path, tmp_path: Path) -> Path:
@@ -83,11 +70,11 @@ def test_frames_equal_the_manifest(source: Path, tmp_path: Path) -> None:
 
 
 def test_eval_split_option_and_estimated_poses_drift_under_two_percent(
-    tmp_path: Path,
+    tmp_path: Path, profile_for: Any
 ) -> None:
     # A 24-frame room stays one scene: one odometry run along the whole path.
     building = generate("room", frames=24, seed=2, size=(160, 120))
-    source = format_module("washington-v1").write(building, tmp_path / "scenes", quiet=True)
+    source = write_native("washington-v1", building, tmp_path / "scenes", quiet=True).path
     manifest = read_manifest(source)
     split = tuple(manifest["eval_split"])
     assert split
@@ -187,10 +174,18 @@ def test_release_nesting_and_mat_beside_the_scene_are_found(source: Path, tmp_pa
         assert ds["desk_1/desk_1_3"].gt_boxes == tuple(box_from_json(b) for b in rec["boxes"])
 
 
-def test_profile_errors_name_the_file(tmp_path: Path) -> None:
+def test_profile_keys_override_the_default_and_errors_name_the_file(tmp_path: Path) -> None:
+    own = tmp_path / "own.toml"
+    own.write_text("[camera]\nfx = 600\n[stamps]\nframe_rate_hz = 15\n")
+    profile, default = load_profile(own), load_profile()
+    assert profile.fx == 600.0 and profile.frame_rate_hz == 15.0
+    assert (profile.fy, profile.depth_scale_m) == (default.fy, default.depth_scale_m)
     bad = tmp_path / "bad.toml"
-    bad.write_text("[camera]\nwidth = 640\n")
-    with pytest.raises(ConversionError, match=rf"Profile {bad}: expected \[camera\]"):
+    bad.write_text('[camera]\nwidth = "wide"\n')
+    with pytest.raises(ConversionError, match=rf"Profile {bad}: expected \[camera\] width"):
+        load_profile(bad)
+    bad.write_text("[camera]\nfocal = 570\n")
+    with pytest.raises(ConversionError, match=r"unknown key 'focal' in \[camera\]"):
         load_profile(bad)
     bad.write_text("[camera\n")
     with pytest.raises(ConversionError, match="Cannot read the profile"):

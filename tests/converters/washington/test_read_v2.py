@@ -11,30 +11,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from rliac_data.converters._options import ConvertOptions
-from rliac_data.converters.detect import recognise, run_conversion
-from rliac_data.converters.washington import read_pose_file
 from scipy.spatial.transform import Rotation
 
+from rliac_data.converters import ConvertOptions, write_native
+from rliac_data.converters.run import recognise, run_conversion
+from rliac_data.converters.washington.read import read_pose_file
+from rliac_data.converters.washington.write_v2 import pose_line
 from rliac_data.errors import ConversionError
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
-from rliac_data.synth.formats.washington_v2 import pose_line
+from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
-
-
-def profile_for(camera: Any, path: Path) -> Path:
-    """A copy of the Washington profile with the generator's intrinsics."""
-    text = (Path(__file__).parents[2] / "converters/profiles/washington.toml").read_text()
-    _, _, rest = text.partition("[depth]")
-    camera_block = (
-        f"[camera]\nwidth = {camera.width}\nheight = {camera.height}\n"
-        f"fx = {camera.fx}\nfy = {camera.fy}\ncx = {camera.cx}\ncy = {camera.cy}\n\n"
-    )
-    path.write_text(camera_block + "[depth]" + rest)
-    return path
 
 
 def iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
@@ -53,12 +40,12 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def source(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("v2src") / "rgbd-scenes-v2"
-    return format_module("washington-v2").write(building, out, quiet=True, point_spacing_m=0.02)
+    return write_native("washington-v2", building, out, quiet=True, point_spacing_m=0.02).path
 
 
 @pytest.fixture(scope="module")
 def converted(
-    building: Any, source: Path, tmp_path_factory: pytest.TempPathFactory
+    building: Any, source: Path, tmp_path_factory: pytest.TempPathFactory, profile_for: Any
 ) -> tuple[Path, Any]:
     tmp = tmp_path_factory.mktemp("v2out")
     options = ConvertOptions(profile=profile_for(building.camera, tmp / "p.toml"))

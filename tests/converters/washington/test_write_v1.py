@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 import scipy.io
 
+from rliac_data.converters import write_native
+from rliac_data.converters.washington import V1_SCENES
+from rliac_data.converters.washington.write_v1 import ScenePlan, matlab_box
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
-from rliac_data.synth.formats.washington_v1 import SCENES, ScenePlan, matlab_box
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")
@@ -26,12 +27,12 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def written(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("v1") / "rgbd-scenes"
-    return format_module("washington-v1").write(building, out, quiet=True)
+    return write_native("washington-v1", building, out, quiet=True).path
 
 
 def test_room_is_cut_into_the_eight_release_scenes(written: Path) -> None:
-    assert sorted(p.name for p in written.iterdir() if p.is_dir()) == sorted(SCENES)
-    for scene in SCENES:
+    assert sorted(p.name for p in written.iterdir() if p.is_dir()) == sorted(V1_SCENES)
+    for scene in V1_SCENES:
         assert (written / scene / f"{scene}.mat").is_file()
         assert (written / scene / f"{scene}_1.png").is_file()
         assert (written / scene / f"{scene}_1_depth.png").is_file()
@@ -100,20 +101,27 @@ def test_scene_plan_keeps_sequences_when_too_short_to_cut() -> None:
     plan = ScenePlan([("a", 5), ("b", 3)])
     assert plan.scenes == ["a", "b"] and plan.locate("b", 0) == ("b", 1)
     cut = ScenePlan([("room", 33)])
-    assert cut.scenes == list(SCENES)
+    assert cut.scenes == list(V1_SCENES)
     assert cut.locate("room", 0) == ("desk_1", 1)
     assert cut.locate("room", 32)[0] == "table_small_2"
 
 
 def test_refuses_a_non_empty_folder_unless_forced(building: Any, written: Path) -> None:
     with pytest.raises(DatasetError, match="not empty"):
-        format_module("washington-v1").write(building, written, quiet=True)
+        write_native("washington-v1", building, written, quiet=True)
     assert (written / "manifest.json").is_file()  # untouched
 
 
 def test_same_seed_gives_byte_identical_files(building: Any, written: Path, tmp_path: Path) -> None:
-    again = format_module("washington-v1").write(building, tmp_path / written.name, quiet=True)
+    again = write_native("washington-v1", building, tmp_path / written.name, quiet=True).path
     files = sorted(p.relative_to(written) for p in written.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     for rel in files:
         assert (written / rel).read_bytes() == (again / rel).read_bytes(), rel
+
+
+def test_the_generator_names_its_room_sequences_after_the_release_scenes() -> None:
+    # The core keeps its own copy (it imports no converter): the two must not drift apart.
+    from rliac_data.synth.layouts import ROOM_SEQUENCE_NAMES
+
+    assert ROOM_SEQUENCE_NAMES == V1_SCENES

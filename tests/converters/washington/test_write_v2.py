@@ -11,10 +11,10 @@ import open3d as o3d
 import pytest
 from scipy.spatial.transform import Rotation
 
+from rliac_data.converters import write_native
+from rliac_data.converters.washington.write_v2 import categories, pose_line
 from rliac_data.synth import generate
-from rliac_data.synth.formats import format_module
-from rliac_data.synth.formats._manifest import array_digest, read_manifest
-from rliac_data.synth.formats.washington_v2 import categories, pose_line
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def building() -> Any:
 @pytest.fixture(scope="module")
 def written(building: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("v2") / "rgbd-scenes-v2"
-    return format_module("washington-v2").write(building, out, quiet=True, point_spacing_m=0.03)
+    return write_native("washington-v2", building, out, quiet=True, point_spacing_m=0.03).path
 
 
 def test_layout_of_the_release(written: Path) -> None:
@@ -82,9 +82,9 @@ def test_point_cloud_and_labels_agree(written: Path, building: Any) -> None:
 
 
 def test_same_seed_gives_byte_identical_files(building: Any, written: Path, tmp_path: Path) -> None:
-    again = format_module("washington-v2").write(
-        building, tmp_path / written.name, quiet=True, point_spacing_m=0.03
-    )
+    again = write_native(
+        "washington-v2", building, tmp_path / written.name, quiet=True, point_spacing_m=0.03
+    ).path
     files = sorted(p.relative_to(written) for p in written.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     for rel in files:
