@@ -12,15 +12,15 @@ frames wait in a short queue until tf has passed their stamp.
 Frame names are ``<bag stem>/<bag stem>_<n>`` for the n-th rgb message of
 the bag (0-based, before subsampling), so names are stable whatever
 ``--every`` / ``--rate`` keep. ``/map`` grids are kept once per
-``map.keep_every_s`` plus the last one. A ``manifest.json`` beside the bag
-(the labels sidecar the generator writes, see
-:mod:`rliac_data.converters.ensta.write`) provides the eval split, areas,
-ground-truth masks and boxes of the frames it names.
+``map.keep_every_s`` plus the last one.
+
+Only what the bag holds is converted: a robot bag has no ground truth, no
+areas and no eval split (``--eval-split FILE`` gives one); ground truth comes
+from people, through an annotation file and a ground-truth layer.
 """
 
 from __future__ import annotations
 
-import json
 import struct
 from collections import deque
 from collections.abc import Iterator, Sequence
@@ -411,67 +411,6 @@ def _stem(source: Path) -> str:
     return source.stem if source.is_file() else source.name
 
 
-# -- labels sidecar --------------------------------------------------------------------
-
-
-def _sidecar(source: Path) -> dict[str, Any] | None:
-    """The generator's manifest beside the bag, if it describes this bag."""
-    from rliac_data.synth.manifest import manifest_path, read_manifest
-
-    path = manifest_path(source)
-    if not path.is_file():
-        return None
-    try:
-        doc = read_manifest(path)
-    except DatasetError:
-        return None
-    if doc.get("format") != "ensta-rosbag" or doc.get("output") != Path(source).name:
-        return None
-    return doc
-
-
-@dataclass
-class _Labels:
-    root: Path
-    frames: dict[str, dict[str, Any]]
-    eval_split: tuple[str, ...]
-    areas: tuple[str, ...]
-    regions: Any
-
-    @classmethod
-    def of(cls, source: Path) -> _Labels | None:
-        doc = _sidecar(source)
-        if doc is None:
-            return None
-        building = doc.get("building") or {}
-        areas = building.get("areas") or ()
-        return cls(
-            root=Path(source).parent if Path(source).is_file() else Path(source),
-            frames={f["name"]: f for f in doc.get("frames", [])},
-            eval_split=tuple(doc.get("eval_split") or ()),
-            areas=tuple(a if isinstance(a, str) else str(a.get("name", a)) for a in areas),
-            regions=building.get("regions"),
-        )
-
-    def apply(self, frame: Frame) -> Frame:
-        import cv2
-
-        from rliac_data.synth.manifest import box_from_json
-
-        entry = self.frames.get(frame.name)
-        if entry is None:
-            return frame
-        gt = None
-        if entry.get("gt_file"):
-            path = self.root / entry["gt_file"]
-            gt = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-            if gt is None:
-                msg = f"{path}: cannot read the ground-truth mask of frame {frame.name}"
-                raise ConversionError(msg)
-        boxes = tuple(box_from_json(b) for b in entry.get("boxes", ()))
-        return replace(frame, gt_saliency=gt, gt_boxes=boxes, area=entry.get("area"))
-
-
 # -- conversion ------------------------------------------------------------------------
 
 
@@ -661,7 +600,6 @@ class _Converter:
         profile, writer, options, log = self.profile, self.writer, self.options, self.log
         topics = _select(reader, profile, self.source)
         stream = _BagStream(reader, topics, profile)
-        labels = _Labels.of(self.source)
         camera = writer.camera
         has_poses = bool(topics.tf or topics.slam_pose)
         last_stamp: int | None = None
@@ -691,13 +629,11 @@ class _Converter:
             frame = self._decode(name, stamp, pair, reader, topics, pose)
             if frame is None:
                 continue
-            if labels is not None:
-                frame = labels.apply(frame)
             self._write_maps_until(stream.maps, stamp)
             writer.write_frame(frame)
             log.wrote(name)
             last_stamp = self.end_stamp = stamp
-        return self._finish(stream, labels)
+        return self._finish(stream)
 
     def _decode(
         self,
@@ -742,7 +678,7 @@ class _Converter:
             raise ConversionError(msg)
         return Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, pose_map_camera=pose)
 
-    def _finish(self, stream: _BagStream, labels: _Labels | None) -> ConversionSummary:
+    def _finish(self, stream: _BagStream) -> ConversionSummary:
         while stream.maps:
             self._write_map(stream.maps.popleft())
         last = stream.last_map
@@ -753,15 +689,7 @@ class _Converter:
         if unmatched_depth:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
         notes.append(f"/map grids: {stream.maps_seen} in the bag, {self.maps_written} kept")
-        if labels is None:
-            return self.log.finish(self.writer, notes=notes)
-        notes.append("areas and ground truth from the manifest beside the bag")
-        if self.options.eval_split is None:
-            notes.append("eval split from the manifest beside the bag")
-        self.writer.set_areas(labels.areas)
-        if labels.regions is not None:
-            self.writer.add_metadata("rliac.regions", {"json": json.dumps(labels.regions)})
-        return self.log.finish(self.writer, notes=notes, source_split=labels.eval_split)
+        return self.log.finish(self.writer, notes=notes)
 
 
 def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> ConversionSummary:

@@ -25,11 +25,12 @@ floor plan. ``map -> odom`` is a fixed small offset (hector's drift
 correction), so ``map -> camera`` at every rgb stamp is exactly the
 generator's pose.
 
-Beside the bag: ``<bag name>.manifest.json`` (frame names as the converter gives them,
-``<bag stem>/<bag stem>_<n>`` for the n-th rgb message, stamps, poses,
-digests, boxes, areas, eval split) and ``ground_truth/<bag stem>/<bag
-stem>_<n>_gt.png``: the saliency mask of each frame (mono8 255/0/128), as the
-hand-labelled frames of the real release sit beside its bag.
+A bag holds no ground truth, as a real recording does not. Beside it the
+writer puts the generator's record, ``<bag name>.manifest.json`` (frame names
+as the converter gives them, ``<bag stem>/<bag stem>_<n>`` for the n-th rgb
+message, stamps, poses, digests, boxes, areas, eval split), which tests read
+and no converter does, and the eval split as a list of frame names that
+``rliac-data convert --eval-split`` reads.
 """
 
 from __future__ import annotations
@@ -276,7 +277,6 @@ def _events(
     msgs: BagMessages,
     *,
     stem: str,
-    gt_dir: Path,
     compressed: bool,
     jpeg: bool,
     rgb_encoding: str,
@@ -363,13 +363,6 @@ def _events(
         else:
             depth_msg = msgs.image(frame.depth_mm, "16UC1", td, fid, "depth")
             yield td, DEPTH_TOPIC, "sensor_msgs/msg/Image", False, depth_msg
-        gt_file = None
-        if frame.gt_saliency is not None:
-            gt_path = gt_dir / f"{stem}_{n}_gt.png"
-            if not cv2.imwrite(str(gt_path), frame.gt_saliency):
-                msg = f"Cannot write the ground-truth mask {gt_path}"
-                raise DatasetError(msg)
-            gt_file = f"ground_truth/{stem}/{gt_path.name}"  # relative to the manifest
         records.append(
             frame_record(
                 frame,
@@ -378,7 +371,6 @@ def _events(
                 index=view.index,
                 rgb_stamp_ns=t,
                 depth_stamp_ns=td,
-                gt_file=gt_file,
             )
         )
     if records:
@@ -409,7 +401,7 @@ def write(
         out: the ``.bag`` file (ROS 1); a folder (any other name), which then
             holds ``<sequence>.bag`` (``ensta.bag`` for the office) and
             ``eval_split.txt``; or the bag folder with ``ros2=True``.
-        force: replace an existing bag, manifest and ground-truth folder.
+        force: replace an existing bag and its manifest.
         quiet: no progress bar.
         compressed: rgb as CompressedImage (png, or jpeg with ``jpeg``) and
             depth as compressedDepth, on the ``.../compressed`` topics.
@@ -462,23 +454,16 @@ def write(
         raise DatasetError(msg)
     stem = out.stem if not ros2 else out.name
     tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
-    root = out if ros2 else out.parent  # where manifest.json and ground_truth/ go
-    stage = tmp if ros2 else root  # ground truth of a ROS 2 bag moves in with its folder
-    gt_tmp = stage / "ground_truth" / f".{stem}.part" if not ros2 else None
     msgs = BagMessages(2 if ros2 else 1, tf_type)
     records: list[dict[str, Any]] = []
     try:
         sink = _BagSink(tmp, 2 if ros2 else 1, compression, storage)
-        gt_dir = (stage / "ground_truth" / stem) if ros2 else gt_tmp
-        assert gt_dir is not None
-        gt_dir.mkdir(parents=True, exist_ok=True)
         try:
             pending: list[tuple[int, int, str, str, bool, Any]] = []
             events = _events(
                 building,
                 msgs,
                 stem=stem,
-                gt_dir=gt_dir,
                 compressed=compressed,
                 jpeg=jpeg,
                 rgb_encoding=rgb_encoding,
@@ -503,20 +488,12 @@ def write(
             _name_storage_after_folder(tmp, out.name)
             if out.exists():
                 shutil.rmtree(out)
-            os.replace(tmp, out)
-        else:
-            final_gt = root / "ground_truth" / stem
-            if final_gt.exists():
-                shutil.rmtree(final_gt)
-            os.replace(gt_dir, final_gt)
-            os.replace(tmp, out)
+        os.replace(tmp, out)
     except BaseException:
         if tmp.is_dir():
             shutil.rmtree(tmp, ignore_errors=True)
         else:
             tmp.unlink(missing_ok=True)
-        if gt_tmp is not None and gt_tmp.exists():
-            shutil.rmtree(gt_tmp, ignore_errors=True)
         raise
     written = write_manifest(
         out,
@@ -533,7 +510,6 @@ def write(
             "depth_encoding": "compressedDepth" if compressed else depth_encoding,
             "tf_type": tf_type,
             "map_to_odom": map_to_odom().tolist(),
-            "ground_truth_dir": f"ground_truth/{stem}",
         },
     )
     split_tmp = split_file.with_name(f".{split_file.name}.part")

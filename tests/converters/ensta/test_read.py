@@ -1,4 +1,10 @@
-"""Every ENSTA bag variant converts to an MCAP whose frames equal the manifest."""
+"""Every ENSTA bag variant converts to an MCAP whose frames equal the manifest.
+
+The manifest is the generator's record, read here as the oracle; the
+converter never reads it, so a converted bag carries what the bag holds and
+nothing more: no ground truth, no areas, no regions, and an eval split only
+from ``--eval-split``.
+"""
 
 from __future__ import annotations
 
@@ -11,14 +17,14 @@ import pytest
 from conftest import CachedBuilding
 from scipy.spatial.transform import Rotation
 
-from rliac_data.converters import CONVERTERS, ConvertOptions, write_native
+from rliac_data.converters import CONVERTERS, ConvertOptions, read_eval_split, write_native
 from rliac_data.converters.ensta import load_profile
 from rliac_data.converters.ensta.read import BagProfile
 from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.mcap.reader import open_dataset
-from rliac_data.regions import RegionLayout
+from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 FRAMES = 20
@@ -44,7 +50,10 @@ def check_against_manifest(out: Path, bag: Path, *, lossless_rgb: bool = True) -
     with open_dataset(out) as ds:
         assert len(ds) == len(entries)
         assert ds.info.source_format == "ensta-rosbag" and ds.info.poses == "measured"
-        assert list(ds.eval_split) == man["eval_split"]
+        # what the bag does not hold stays out: no side file of the generator is read
+        assert ds.eval_split == () and man["eval_split"]
+        assert set(ds.info.areas) == set()
+        assert ds.metadata(REGIONS_METADATA_NAME) is None
         for frame in ds:
             entry = entries[frame.name]
             assert frame.stamp_ns == entry["stamp_ns"]
@@ -55,19 +64,14 @@ def check_against_manifest(out: Path, bag: Path, *, lossless_rgb: bool = True) -
             assert frame.pose_map_camera is not None
             assert np.abs(frame.pose_map_camera[:3, 3] - truth[:3, 3]).max() < 1e-6
             assert rotation_error_rad(frame.pose_map_camera, truth) < 1e-6
-            assert frame.gt_saliency is not None
-            assert array_digest(frame.gt_saliency) == entry["gt_sha256"]
-            assert frame.gt_boxes == tuple(box_from_json(b) for b in entry["boxes"])
-            assert frame.area == entry["area"]
+            assert frame.gt_saliency is None and frame.gt_boxes is None and frame.area is None
+        # ... although the generator had ground truth to give
+        assert all(e["gt_sha256"] and e["area"] for e in man["frames"])
+        assert any(e["boxes"] for e in man["frames"])
         grid = ds.occupancy_grid()
         assert grid is not None
         assert array_digest(grid.data) == man["building"]["grid"]["data_sha256"]
         np.testing.assert_allclose(ds.camera.k, office().camera.k)
-        assert set(ds.info.areas) == set(office().areas)
-        regions = office().regions
-        assert regions is not None
-        layout = RegionLayout.from_json(ds.metadata("rliac.regions")["json"])
-        assert layout.to_json() == regions.to_json()
     report = verify(out)
     assert report.problems == [], report.problems
 
@@ -119,8 +123,7 @@ def test_subsampling_keeps_names_and_counts(tmp_path: Path) -> None:
     assert summary.frames_written == 7 and summary.subsampled == 13
     with open_dataset(tmp_path / "every.mcap") as ds:
         assert ds.names[:3] == ("office/office_0", "office/office_3", "office/office_6")
-        # the manifest's eval split is cut to the frames written
-        assert set(ds.eval_split) <= set(ds.names)
+        assert ds.eval_split == ()  # the bag holds none
     summary, _ = run_conversion(
         bag, tmp_path / "rate.mcap", options=ConvertOptions(rate_hz=1.0, quiet=True)
     )
@@ -133,6 +136,22 @@ def test_subsampling_keeps_names_and_counts(tmp_path: Path) -> None:
     with open_dataset(tmp_path / "split.mcap") as ds:
         assert ds.eval_split == ("office/office_2", "office/office_4")
     assert "eval split: 1 names match no written frame" in summary.notes
+
+
+def test_the_eval_split_beside_the_bag_comes_in_through_the_eval_split_option(
+    tmp_path: Path,
+) -> None:
+    # The writer lays the labelled-frame list beside the bag as the release does; a user
+    # hands it to --eval-split, the only door for it.
+    bag = write_bag(tmp_path / "office.bag")
+    split_file = tmp_path / "office_eval_split.txt"
+    split = read_eval_split(split_file)
+    assert split and list(split) == read_manifest(bag)["eval_split"]
+    options = ConvertOptions(eval_split=split, quiet=True)
+    summary, _ = run_conversion(bag, tmp_path / "split.mcap", options=options)
+    with open_dataset(tmp_path / "split.mcap") as ds:
+        assert ds.eval_split == split
+    assert f"eval split: {len(split)} frames" in summary.notes
 
 
 def test_pairing_tolerance_skips_and_counts_unmatched(tmp_path: Path) -> None:

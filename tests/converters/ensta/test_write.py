@@ -1,4 +1,4 @@
-"""The ENSTA-style bag reads back with rosbags and matches its manifest."""
+"""The ENSTA-style bag reads back with rosbags and matches its manifest; it holds no ground truth."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 import pytest
 from conftest import CachedBuilding
@@ -55,8 +54,19 @@ def test_registered_as_a_format() -> None:
 
 def test_raw_bag_topics_stamps_images_and_tf_match_the_manifest(tmp_path: Path) -> None:
     b = office()
-    bag = write_bag(b, tmp_path / "office.bag", quiet=True)
+    written = ensta_write.write(b, tmp_path / "office.bag", quiet=True)
+    bag = written.path
+    assert bag == tmp_path / "office.bag"
     man = read_manifest(bag)
+    # what the converter will call each frame, and the eval split under those names
+    assert dict(written.frame_names) == {f["source_name"]: f["name"] for f in man["frames"]}
+    assert list(written.eval_split) == man["eval_split"]
+    # the bag is all there is: no ground-truth files beside it for a converter to find
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "office.bag",
+        "office.bag.manifest.json",
+        "office_eval_split.txt",
+    ]
     assert man["format"] == "ensta-rosbag" and man["output"] == "office.bag"
     msgs = read_bag(bag)
     assert {t: len(v) for t, v in msgs.items() if t != "/map"} == {
@@ -90,8 +100,6 @@ def test_raw_bag_topics_stamps_images_and_tf_match_the_manifest(tmp_path: Path) 
         assert 1_000_000 <= abs(entry["depth_stamp_ns"] - entry["stamp_ns"]) <= 8_000_000
         assert array_digest(rgb_array(rgb_msg)) == entry["rgb_sha256"]
         assert array_digest(depth_mm_array(depth_msg)) == entry["depth_sha256"]
-        gt = cv2.imread(str(tmp_path / entry["gt_file"]), cv2.IMREAD_UNCHANGED)
-        assert array_digest(gt) == entry["gt_sha256"]
     # tf chain map -> odom -> base_link -> camera_link -> optical equals the manifest pose.
     tf = TfBuffer()
     tf.add_message(msgs["/tf_static"][0][2], static=True)
@@ -121,6 +129,8 @@ def test_folder_output_holds_the_sequence_bag_and_its_eval_split(tmp_path: Path)
     bag = write_bag(b, tmp_path / "release", quiet=True)
     assert bag == tmp_path / "release" / "ensta.bag"  # the office's one sequence is "ensta"
     split = (tmp_path / "release" / "eval_split.txt").read_text().split()
+    names = sorted(p.name for p in (tmp_path / "release").iterdir())
+    assert names == ["ensta.bag", "ensta.bag.manifest.json", "eval_split.txt"]
     assert split == read_manifest(bag)["eval_split"] == list(b.eval_split)
     # one sequence: the bag's frame names are the generator's own
     assert [f["name"] for f in read_manifest(bag)["frames"]] == [v.frame.name for v in b.views()]
@@ -165,7 +175,8 @@ def test_compressed_png_and_compressed_depth_are_lossless(tmp_path: Path) -> Non
 
 def test_ros2_bag_folder(tmp_path: Path) -> None:
     out = write_bag(office(), tmp_path / "office2", quiet=True, ros2=True)
-    assert (out / "metadata.yaml").is_file() and (out / "manifest.json").is_file()
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["eval_split.txt", "manifest.json", "metadata.yaml", "office2.db3"]
     assert (out / "office2.db3").is_file()  # named as ros2 bag record names it
     assert "- office2.db3\n" in (out / "metadata.yaml").read_text()
     msgs = read_bag(out)
