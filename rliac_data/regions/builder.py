@@ -88,7 +88,9 @@ class RegionBuilder:
         if rows.size == 0:
             return
         p = self.proto_cells
-        for pr, pc in np.unique(np.stack([rows // p, cols // p], axis=1), axis=0):
+        per_row = -(-v.shape[1] // p)  # proto-regions per row of the grid
+        for key in np.unique((rows // p) * per_row + cols // p):  # row-major proto order
+            pr, pc = divmod(int(key), per_row)
             window = (slice(pr * p, (pr + 1) * p), slice(pc * p, (pc + 1) * p))
             self._update_proto(v[window], self.labels_[window])
 
@@ -97,6 +99,10 @@ class RegionBuilder:
         from scipy import ndimage
 
         components, count = ndimage.label(v, structure=_CROSS)
+        if not (labels >= 0).any():  # nothing to meet: every component is a new region
+            labels[components > 0] = components[components > 0] - 1 + self._next_id
+            self._next_id += count
+            return
         for k in range(1, count + 1):
             comp = components == k
             near = ndimage.binary_dilation(comp, structure=_CROSS)
