@@ -34,7 +34,8 @@ COMMANDS: tuple[click.Command, ...] = (
     verify.verify,
     segment.segment,
     export.export,
-    annotating.annotations,
+    annotating.annotate,
+    annotating.annotations_group,
 )
 for _command in COMMANDS:
     main.add_command(_command)
