@@ -140,22 +140,27 @@ class ConversionLog:
 
 def load_frame_images(
     name: str,
-    rgb_path: Path,
+    rgb_path: Path | None,
     depth_path: Path | None,
     log: ConversionLog,
     *,
     size: tuple[int, int] | None,
     depth_bits: tuple[int, ...] = (16,),
+    mm_per_count: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """(rgb HxWx3 uint8, depth HxW as stored) of one frame, or None after logging why not.
+    """(rgb HxWx3 uint8, depth HxW uint16) of one frame, or None after logging why not.
 
     Args:
         name: frame name, for messages.
-        rgb_path, depth_path: the image files (depth None = missing).
+        rgb_path, depth_path: the image files (None = missing).
         log: where skipped frames go.
         size: (width, height) (px) every frame must have, None = any.
         depth_bits: accepted depth PNG bit depths.
+        mm_per_count: millimetres per stored depth count (:func:`scale_depth_mm`).
     """
+    if rgb_path is None:
+        log.skip(name, "missing rgb", f"{depth_path} has no RGB image")
+        return None
     if depth_path is None or not depth_path.is_file():
         log.skip(name, "missing depth", f"no depth image for {rgb_path}")
         return None
@@ -180,7 +185,7 @@ def load_frame_images(
         detail = f"{rgb.shape[1]}x{rgb.shape[0]}, expected {size[0]}x{size[1]} like the first frame"
         log.skip(name, "frame size differs", detail)
         return None
-    return rgb, depth
+    return rgb, scale_depth_mm(depth.astype(np.uint16, copy=False), mm_per_count)
 
 
 def first_rgb_size(paths: Sequence[Path]) -> tuple[int, int] | None:

@@ -35,7 +35,6 @@ from rliac_data.converters._common import (
     ProfileKeys,
     load_frame_images,
     read_png,
-    scale_depth_mm,
 )
 from rliac_data.converters._common import load_profile as _load_profile
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
@@ -177,16 +176,14 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
         stamp = index * FRAME_STEP_NS
         if not log.keep(stamp):
             continue
-        if stem not in rgb_files:
-            log.skip(stem, "missing rgb", f"{depth_files[stem]} has no RGB image")
-            continue
         images = load_frame_images(
             stem,
-            rgb_files[stem],
+            rgb_files.get(stem),
             depth_files.get(stem),
             log,
             size=(width, height),
             depth_bits=(depth_bits,),
+            mm_per_count=mm_per_count,
         )
         if images is None:
             continue
@@ -209,7 +206,7 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
                 name=stem,
                 stamp_ns=stamp,
                 rgb=rgb,
-                depth_mm=scale_depth_mm(depth.astype(np.uint16), mm_per_count),
+                depth_mm=depth,
                 gt_saliency=gt,
             )
         )

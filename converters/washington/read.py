@@ -48,7 +48,6 @@ from rliac_data.converters._common import (
     ProfileKeys,
     first_rgb_size,
     load_frame_images,
-    scale_depth_mm,
 )
 from rliac_data.converters._common import load_profile as _load_profile
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
@@ -560,7 +559,7 @@ def _convert_v1(
 
     log = ConversionLog(source, NAME, options)
     out, camera = writer, writer.camera
-    size = camera.size
+    size, mm = camera.size, profile.depth_scale_m * 1000.0
     total = sum(len(s.numbers) for s in scenes)
     bar = progress_bar(total, desc="washington v1", quiet=options.quiet)
     last_written = 0
@@ -585,14 +584,12 @@ def _convert_v1(
             last_stamp = stamp
             if not log.keep(stamp):
                 continue
-            if n not in scene.rgb:
-                log.skip(name, "missing rgb", f"{scene.depth[n]} has no RGB image")
-                continue
-            images = load_frame_images(name, scene.rgb[n], scene.depth.get(n), log, size=size)
+            images = load_frame_images(
+                name, scene.rgb.get(n), scene.depth.get(n), log, size=size, mm_per_count=mm
+            )
             if images is None:
                 continue
             rgb, depth = images
-            depth = scale_depth_mm(depth, profile.depth_scale_m * 1000.0)
             pose = estimator.update(rgb, depth) if estimator is not None else None
             frame_boxes: tuple[Box, ...] = ()
             if boxes is not None:
@@ -640,7 +637,7 @@ def _convert_v2(
 ) -> ConversionSummary:
     log = ConversionLog(source, NAME, options)
     out, camera = writer, writer.camera
-    size = camera.size
+    size, mm = camera.size, profile.depth_scale_m * 1000.0
     total = sum(len(set(s.color) | set(s.depth)) for s in scenes)
     bar = progress_bar(total, desc="washington v2", quiet=options.quiet)
     notes: list[str] = []
@@ -674,16 +671,17 @@ def _convert_v2(
             last_stamp = stamp
             if not log.keep(stamp):
                 continue
-            if index not in scene.color:
-                log.skip(name, "missing rgb", f"{scene.depth[index]} has no colour image")
-                continue
             images = load_frame_images(
-                name, scene.color[index], scene.depth.get(index), log, size=size
+                name,
+                scene.color.get(index),
+                scene.depth.get(index),
+                log,
+                size=size,
+                mm_per_count=mm,
             )
             if images is None:
                 continue
             rgb, depth = images
-            depth = scale_depth_mm(depth, profile.depth_scale_m * 1000.0)
             pose = poses[index]
             mask: np.ndarray | None = None
             boxes: tuple[Box, ...] = ()
