@@ -318,3 +318,44 @@ def agree_command(first: str, second: str, as_json: bool) -> None:
             f"with a mask in one file only: {len(result.only_a)} in {first}, "
             f"{len(result.only_b)} in {second}"
         )
+
+
+@annotations_group.command(name="truth")
+@click.argument("datasets", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option(
+    "--out", required=True, type=click.Path(dir_okay=False), help="Annotation file to write."
+)
+@click.option(
+    "--like",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Only the frames of this annotation file (to compare with it).",
+)
+@click.option("--force", is_flag=True, help="Overwrite OUT if it exists.")
+def truth_command(datasets: tuple[str, ...], out: str, like: str | None, force: bool) -> None:
+    """Write the ground truth DATASETS already hold as an annotation file OUT.
+
+    For agreement with a bootstrap or an annotator, or to correct that truth
+    in another tool (annotations export).
+
+    \b
+    Example:
+      rliac-data annotate office.mcap --out boot.json --select 50 --no-serve
+      rliac-data annotations truth office.mcap --out truth.json --like boot.json
+      rliac-data annotations agree boot.json truth.json
+    """
+    from pathlib import Path
+
+    from rliac_data.annotations.campaign import truth_file
+    from rliac_data.annotations.file import AnnotationFile
+    from rliac_data.errors import DatasetError
+    from rliac_data.mcap.reader import open_dataset
+
+    if Path(out).exists() and not force:
+        msg = f"{out}: exists; pass --force to overwrite it"
+        raise DatasetError(msg)
+    names = None if like is None else list(AnnotationFile.load(like).frames)
+    with open_dataset(list(datasets)) as ds:
+        ann = truth_file(ds, names=names)
+    ann.save(out)
+    click.echo(f"{out}: the ground truth of {len(ann)} frames")

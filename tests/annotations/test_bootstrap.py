@@ -105,3 +105,19 @@ def test_bootstrap_file_saves_each_frame_and_resumes(bare_room: Path, tmp_path: 
         assert frame.history[-1].action == "bootstrap seg+grabcut" and frame.boxes is not None
         assert bootstrap_file(back, ds, "seg+grabcut") == 0  # nothing left to do
         assert bootstrap_file(AnnotationFile.new(ds, ds.names[:2]), ds, "none", save=False) == 0
+
+
+def test_a_stored_segmentation_layer_is_used_and_recorded(bare_room: Path, tmp_path: Path) -> None:
+    from rliac_data.segmentation.dataset import segment_dataset
+
+    layer = tmp_path / "bare.seg.mcap"
+    segment_dataset(bare_room, layer, quiet=True)
+    with open_dataset([bare_room, layer]) as ds:
+        ann = AnnotationFile.new(ds, ds.names[10:12])
+        assert ann.dataset.segmentation_hash == ds.files[1].meta["content_hash"] != ""
+        bootstrap_file(ann, ds, "seg", save=False)
+        for name in ann.frames:
+            stored = ds.read(name, fields=("segmentation",)).segmentation
+            assert np.array_equal(ann[name].mask() == 255, stored == 255)
+    with open_dataset(bare_room) as alone:
+        assert AnnotationFile.new(alone, alone.names[:1]).dataset.segmentation_hash == ""

@@ -111,6 +111,21 @@ def test_export_import_agree_commit_through_the_cli(bare_room: Path, tmp_path: P
     assert code == 1 and "truncated" in text and len(text.strip().splitlines()) == 1
 
 
+def test_bootstrap_against_the_datasets_truth(room: Path, tmp_path: Path) -> None:
+    boot, truth = tmp_path / "boot.json", tmp_path / "truth.json"
+    assert (
+        _run("annotate", str(room), "--out", str(boot), "--select", "5", "--no-serve", "-q")[0] == 0
+    )
+    code, text = _run("annotations", "truth", str(room), "--out", str(truth), "--like", str(boot))
+    assert code == 0 and "the ground truth of 5 frames" in text
+    assert set(AnnotationFile.load(truth).frames) == set(AnnotationFile.load(boot).frames)
+    code, text = _run("annotations", "agree", str(boot), str(truth), "--json")
+    overall = json.loads(text)["overall"]
+    assert code == 0 and 0.7 < overall["iou"] < 1.0 and overall["kappa"] > 0.7
+    code, text = _run("annotations", "truth", str(room), "--out", str(truth))
+    assert code == 1 and "--force" in text
+
+
 def _start(*args: str) -> tuple[subprocess.Popen[str], str]:
     proc = subprocess.Popen(
         [*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True

@@ -97,8 +97,21 @@ def test_writes_must_be_same_origin_bounded_and_json(served: AnnotationServer) -
     assert _ask(served, "POST", "/api/frames/0", body, token=False)[0] == 403
     wrong_type = {"Content-Type": "text/plain"}
     assert _ask(served, "POST", "/api/frames/0", body, headers=wrong_type)[0] == 415
-    too_big = b"{" + b" " * (served.max_body + 10) + b"}"
-    assert _ask(served, "POST", "/api/frames/0", too_big)[0] == 413
+    # a declared length over the bound is refused before any of the body is read
+    conn = http.client.HTTPConnection("127.0.0.1", served.port, timeout=10)
+    conn.putrequest("POST", "/api/frames/0", skip_host=True)
+    for key, value in {
+        "Host": f"127.0.0.1:{served.port}",
+        "X-Rliac-Token": served.token,
+        "Content-Type": "application/json",
+        "Content-Length": str(served.max_body + 1),
+    }.items():
+        conn.putheader(key, value)
+    conn.endheaders(b"{}")
+    assert conn.getresponse().status == 413
+    conn.close()
+    no_length = {"Transfer-Encoding": "chunked"}
+    assert _ask(served, "POST", "/api/frames/0", b"{}", headers=no_length)[0] == 411
     assert _ask(served, "POST", "/api/frames/0", b"{not json")[0] == 400
     small = {"salient": _mask_body(np.zeros((10, 10), bool))}
     status, answer, _ = _ask(served, "POST", "/api/frames/0", small)
