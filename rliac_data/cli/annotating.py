@@ -11,6 +11,15 @@ from rliac_data.cli.base import RliacGroup, quiet_option
 
 _FORMATS = ("coco", "cvat", "labelme", "labelstudio", "png")
 
+_dataset_option = click.option(
+    "--dataset",
+    "datasets",
+    multiple=True,
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="Dataset file the annotations belong to (repeat for several base files).",
+)
+
 
 def _who() -> str:
     try:
@@ -140,14 +149,7 @@ def annotations_group() -> None:
 
 @annotations_group.command()
 @click.argument("annotation_file", type=click.Path(dir_okay=False))
-@click.option(
-    "--dataset",
-    "datasets",
-    multiple=True,
-    required=True,
-    type=click.Path(dir_okay=False),
-    help="Dataset file the annotations belong to (repeat for several base files).",
-)
+@_dataset_option
 @click.option(
     "-o",
     "--output",
@@ -244,14 +246,7 @@ def export_command(annotation_file: str, out: str, fmt: str, force: bool) -> Non
 
 @annotations_group.command(name="import")
 @click.argument("source", type=click.Path())
-@click.option(
-    "--dataset",
-    "datasets",
-    multiple=True,
-    required=True,
-    type=click.Path(dir_okay=False),
-    help="Dataset file the annotations belong to (repeat for several base files).",
-)
+@_dataset_option
 @click.option(
     "--into",
     required=True,
