@@ -124,11 +124,65 @@ def write_native(
         Where the output is, the name each generated frame gets once converted,
         and the eval split under those names.
 
+    Beside a native format (all but ``mcap``, where the generator is the
+    source and writes its truth into the file itself), the building's exact
+    ground truth goes into an annotation file
+    (:func:`rliac_data.annotations.truth.sidecar_path`, e.g.
+    ``ensta.bag.annotations.json``) under the converted frame names, with the
+    eval split: the same door a person's annotations take
+    (``rliac-data annotations commit``). No converter reads it.
+
     Raises:
         DatasetError: unknown format, existing output without ``force``, bad option.
     """
     writer = WRITERS.get(format)
-    return writer(building, Path(out), force=force, quiet=quiet, **options)
+    if format == "mcap":
+        return writer(building, Path(out), force=force, quiet=quiet, **options)
+    recorder = _TruthRecorder(building)
+    output = writer(recorder, Path(out), force=force, quiet=quiet, **options)
+    recorder.save(output)
+    return output
+
+
+class _TruthRecorder:
+    """A building whose views leave their exact ground truth behind as they are written.
+
+    Native writers render each view once; the recorder keeps the view's
+    ground truth (as RLE, a few hundred bytes a frame) on the way, so the
+    annotation file costs no second rendering.
+    """
+
+    def __init__(self, building: Any) -> None:
+        self._building = building
+        self._frames: dict[str, Any] = {}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._building, name)
+
+    def views(self) -> Any:
+        from rliac_data.annotations.truth import truth_frame
+
+        for view in self._building.views():
+            self._frames[view.frame.name] = truth_frame(view.frame)
+            yield view
+
+    def save(self, output: NativeOutput) -> None:
+        from dataclasses import replace
+
+        from rliac_data.annotations.truth import sidecar_path, truth_file
+
+        names = output.frame_names
+        frames = [replace(f, name=names.get(f.name, f.name)) for f in self._frames.values()]
+        eval_split = [n for n in output.eval_split if n in {f.name for f in frames}]
+        camera = self._building.camera
+        ann = truth_file(
+            self._building.name,
+            (camera.width, camera.height),
+            frames,
+            eval_split=eval_split,
+            selection={"method": "generator", "frames": "all", "eval_split": "building"},
+        )
+        ann.save(sidecar_path(output.path))
 
 
 def export(

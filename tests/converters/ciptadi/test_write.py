@@ -63,6 +63,6 @@ def test_same_seed_gives_byte_identical_files(building: Any, tmp_path: Path) -> 
     first = write_native("ciptadi", building, tmp_path / "a" / "git", quiet=True).path
     again = write_native("ciptadi", building, tmp_path / "b" / "git", quiet=True).path
     files = sorted(p.relative_to(first) for p in first.rglob("*") if p.is_file())
-    assert len(files) == 19
+    assert len(files) == 20  # 6 frames x 3 images, the manifest and the annotation file
     for rel in files:
         assert (first / rel).read_bytes() == (again / rel).read_bytes(), rel

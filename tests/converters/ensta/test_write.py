@@ -130,7 +130,13 @@ def test_folder_output_holds_the_sequence_bag_and_its_eval_split(tmp_path: Path)
     assert bag == tmp_path / "release" / "ensta.bag"  # the office's one sequence is "ensta"
     split = (tmp_path / "release" / "eval_split.txt").read_text().split()
     names = sorted(p.name for p in (tmp_path / "release").iterdir())
-    assert names == ["ensta.bag", "ensta.bag.manifest.json", "eval_split.txt"]
+    # the truth beside it is an annotation file, for `annotations commit`, not for a converter
+    assert names == [
+        "ensta.bag",
+        "ensta.bag.annotations.json",
+        "ensta.bag.manifest.json",
+        "eval_split.txt",
+    ]
     assert split == read_manifest(bag)["eval_split"] == list(b.eval_split)
     # one sequence: the bag's frame names are the generator's own
     assert [f["name"] for f in read_manifest(bag)["frames"]] == [v.frame.name for v in b.views()]
@@ -176,7 +182,13 @@ def test_compressed_png_and_compressed_depth_are_lossless(tmp_path: Path) -> Non
 def test_ros2_bag_folder(tmp_path: Path) -> None:
     out = write_bag(office(), tmp_path / "office2", quiet=True, ros2=True)
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["eval_split.txt", "manifest.json", "metadata.yaml", "office2.db3"]
+    assert names == [
+        "annotations.json",
+        "eval_split.txt",
+        "manifest.json",
+        "metadata.yaml",
+        "office2.db3",
+    ]
     assert (out / "office2.db3").is_file()  # named as ros2 bag record names it
     assert "- office2.db3\n" in (out / "metadata.yaml").read_text()
     msgs = read_bag(out)

@@ -1,0 +1,113 @@
+"""Exact ground truth of a recording as an annotation file: how the generator's truth
+reaches a dataset through the same door as a person's.
+
+A synthetic building knows its ground truth exactly. It does not hide it in
+a side file that converters would have to read: beside every native format
+it writes (a ROS bag, a Washington folder, ...), it writes an annotation file
+(:func:`truth_file`, saved at :func:`sidecar_path`) whose frames are
+``done`` by ``generator``, under the names the converter will give them. A
+user then commits it as a ground-truth layer, exactly as they would commit
+their own annotations::
+
+    rliac-data convert bag/office.bag office.mcap
+    rliac-data annotations commit bag/office.bag.annotations.json \\
+        --dataset office.mcap -o office.gt.mcap
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from datetime import UTC, datetime
+from pathlib import Path
+
+from rliac_data.annotations.file import (
+    AnnotationFile,
+    DatasetRef,
+    FrameAnnotation,
+    HistoryEntry,
+    split_mask,
+)
+from rliac_data.errors import DatasetError
+from rliac_data.frame import Frame
+
+#: File name suffix of the annotation file beside a recording.
+SIDECAR_SUFFIX = ".annotations.json"
+
+
+def sidecar_path(output: Path) -> Path:
+    """The annotation file beside recording ``output`` (``ensta.bag`` -> ``ensta.bag.annotations.json``;
+    a folder holds ``annotations.json``)."""
+    output = Path(output)
+    if output.is_dir():
+        return output / SIDECAR_SUFFIX.lstrip(".")
+    return output.with_name(output.name + SIDECAR_SUFFIX)
+
+
+def truth_frame(
+    frame: Frame, *, name: str | None = None, who: str = "generator"
+) -> FrameAnnotation:
+    """The ``done`` annotation of a frame that carries its exact ground truth.
+
+    Args:
+        frame: a frame with ``gt_saliency`` (and ``gt_boxes``, ``area`` where known).
+        name: the frame's name in the converted dataset (default ``frame.name``).
+        who: the author recorded in the history.
+
+    The history's time is the frame's own stamp (the truth is known when the
+    frame is made), so the same recording gives a byte-identical file.
+
+    Raises:
+        DatasetError: the frame has no ground-truth mask.
+    """
+    mask = frame.need("gt_saliency")
+    salient, ignore = split_mask(mask, where=f"frame {frame.name}")
+    return FrameAnnotation(
+        name=name or frame.name,
+        stamp_ns=int(frame.stamp_ns),
+        status="done",
+        salient=salient,
+        ignore=ignore,
+        boxes=frame.gt_boxes,
+        area=frame.area,
+        history=(HistoryEntry(who, _stamp_iso(frame.stamp_ns), 0.0, "exact ground truth"),),
+    )
+
+
+def _stamp_iso(stamp_ns: int) -> str:
+    when = datetime.fromtimestamp(stamp_ns // 1_000_000_000, UTC)
+    return when.isoformat().replace("+00:00", "Z")
+
+
+def truth_file(
+    dataset_name: str,
+    size: tuple[int, int],
+    frames: Iterable[FrameAnnotation],
+    *,
+    eval_split: Iterable[str] = (),
+    selection: Mapping[str, object] | None = None,
+) -> AnnotationFile:
+    """An annotation file of exact ground truth, not yet bound to one dataset version.
+
+    Args:
+        dataset_name: name of the dataset the frames belong to.
+        size: (width, height) of the images (px).
+        frames: the frames' annotations (:func:`truth_frame`).
+        eval_split: frames held out for evaluation (names as in ``frames``).
+        selection: how the frames and the split were chosen.
+    """
+    width, height = size
+    out = AnnotationFile(
+        DatasetRef(dataset_name, int(width), int(height)),
+        eval_split=tuple(eval_split),
+        selection=dict(selection or {"method": "generator", "frames": "all"}),
+    )
+    for frame in frames:
+        out.put(frame)
+    unknown = [n for n in out.eval_split if n not in out]
+    if unknown:
+        msg = f"eval-split frame {unknown[0]} has no ground truth in the annotation file"
+        raise DatasetError(msg)
+    return out
+
+
+__all__ = ["SIDECAR_SUFFIX", "sidecar_path", "truth_file", "truth_frame"]
