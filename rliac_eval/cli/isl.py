@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import click
 
-import rliac_eval.isl  # noqa: F401  (registers the "isl" and "cam" methods)
 from rliac_data.cli.base import quiet_option
 from rliac_data.errors import EvaluationError
 
