@@ -75,6 +75,8 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
     )
     assert "rliac_data/mcap/msgdefs/vision_msgs/Detection2D.msg" in names
     assert "rliac_data/py.typed" in names
+    for page in ("annotator.html", "annotator.js", "annotator.css"):  # the annotator's page
+        assert f"rliac_data/annotations/{page}" in names
 
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=False)
