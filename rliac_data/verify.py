@@ -82,6 +82,7 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
     index: list[Any] | None = None
     last_time = -1
     frame: _FrameCheck | None = None
+    frames: list[_FrameCheck] = []  # checked at the end: the metadata (kind) comes last
     names: set[str] = set()
     with open(p, "rb") as stream:
         try:
@@ -125,14 +126,13 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                             f"{messages.stamp_ns(hdr.stamp)} ns differs from log time"
                         )
                     if channel.topic == schema.FRAME.name:
-                        if frame is not None:
-                            _check_frame(frame, meta_kind(meta), report)
                         name = str(msg.data)
                         if name in names:
                             report.problems.append(f"frame name {name!r} appears twice")
                         names.add(name)
                         report.frames += 1
                         frame = _FrameCheck(name, record.log_time)
+                        frames.append(frame)
                     elif frame is not None and record.log_time == frame.stamp:
                         if channel.topic in _IMAGE_TOPICS or channel.topic.startswith(
                             schema.SALIENCY_PREFIX
@@ -149,8 +149,8 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                             frame.sizes[channel.topic] = (int(msg.width), int(msg.height))
         except Exception as err:  # a corrupt record, a CRC mismatch, a truncated file
             report.problems.append(f"unreadable MCAP data: {type(err).__name__}: {err}")
-    if frame is not None:
-        _check_frame(frame, meta_kind(meta), report)
+    for each in frames:
+        _check_frame(each, meta_kind(meta), report)
     if meta is None:
         report.problems.append("no 'rliac' metadata record")
     elif int(meta.get("frame_count", "-1")) != report.frames:

@@ -19,22 +19,29 @@ $BIN/rliac-data synth "$OUT/bag" --building office --frames "$FRAMES" --size "$S
 bag=$(ls "$OUT"/bag/*.bag | head -n 1)
 
 step "2/8 convert the bag into the unified MCAP schema"
-# the eval split, areas and ground truth of the hand-labelled frames come from the
-# manifest the generator wrote beside the bag (as the real dataset's label files)
+# a robot bag holds images, depth, poses and the map: no ground truth, no eval split
 $BIN/rliac-data convert "$bag" "$OUT/office.mcap" --force
 
-step "3/8 inspect and verify"
-$BIN/rliac-data info "$OUT/office.mcap"
+step "3/8 ground truth through the annotation door, then inspect and verify"
+# The generator wrote its exact truth beside the bag as an annotation file (what
+# `rliac-data annotate` produces for a person); committed, it is a ground-truth
+# layer holding the masks, boxes, areas and the eval split.
+$BIN/rliac-data annotations commit "$bag.annotations.json" --dataset "$OUT/office.mcap" \
+  -o "$OUT/office.gt.mcap" --force
+$BIN/rliac-data info "$OUT/office.mcap" "$OUT/office.gt.mcap"
 $BIN/rliac-data verify "$OUT/office.mcap"
+$BIN/rliac-data verify "$OUT/office.gt.mcap"
 
 step "4/8 depth segmentation (the learning signal) as a layer"
 $BIN/rliac-data segment "$OUT/office.mcap" -o "$OUT/office.seg.mcap" --force
 
 step "5/8 ISL: learn saliency online from the segmentation, predict the eval frames"
-$BIN/rliac-eval isl "$OUT/office.mcap" "$OUT/office.seg.mcap" --out "$OUT/maps/isl" --seed 0
+$BIN/rliac-eval isl "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.mcap" \
+  --out "$OUT/maps/isl" --seed 0
 
 step "6/8 saliency ROC: ISL against the built-in baselines"
-$BIN/rliac-eval saliency "$OUT/office.mcap" "$OUT/office.seg.mcap" --method "isl=$OUT/maps/isl" \
+$BIN/rliac-eval saliency "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.mcap" \
+  --method "isl=$OUT/maps/isl" \
   --builtin bms,spectral,finegrained,segmentation --out "$OUT/results/saliency"
 
 step "7/8 exploration: RL-IAC against its baselines on the synthetic long corridor"

@@ -17,6 +17,7 @@ from rliac_data.annotations.file import AnnotationFile, DatasetRef, FrameAnnotat
 from rliac_data.cli import main
 from rliac_data.errors import DatasetError, RliacWarning
 from rliac_data.frame import Box
+from rliac_data.verify import verify
 
 
 def _bare(path: Path, n: int = 5, *, seed: int = 0) -> Path:
@@ -52,6 +53,9 @@ def test_commit_gives_masks_boxes_areas_and_split(tmp_path: Path) -> None:
     summary = commit(tmp_path / "ANN.json", base, tmp_path / "gt.mcap")
     assert (summary.frames, summary.with_boxes, summary.eval_split) == (3, 3, 2)
     assert summary.skipped["todo"] == 1
+    # a layer has no images of its own: verify knows it from the metadata, which comes last
+    report = verify(tmp_path / "gt.mcap")
+    assert report.ok and report.frames == 3, report.problems
     with open_dataset(base) as alone:
         assert alone.info.ground_truth == "" and alone[1].gt_saliency is None
     with open_dataset([base, tmp_path / "gt.mcap"]) as ds:
