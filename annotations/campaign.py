@@ -9,12 +9,13 @@ first two, and compares with the truth a dataset already holds::
     from rliac_data import open_dataset
     from rliac_data.annotations.agree import agree
     from rliac_data.annotations.bootstrap import bootstrap_file
-    from rliac_data.annotations.campaign import prepare, truth_file
+    from rliac_data.annotations.campaign import prepare
+    from rliac_data.annotations.truth import dataset_truth
 
     with open_dataset("office.mcap") as ds:
         ann, note = prepare(ds, "ANN.json", count=100, seed=0)
         bootstrap_file(ann, ds, "seg+grabcut")
-        truth = truth_file(ds, names=ann.frames)
+        truth = dataset_truth(ds, names=ann.frames)
     print(agree(ann, truth).iou)
 """
 
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rliac_data.annotations.file import CHECKED, AnnotationFile, DatasetRef, FrameAnnotation
+from rliac_data.annotations.file import CHECKED, AnnotationFile
 from rliac_data.annotations.select import select_frames
 from rliac_data.errors import DatasetError
 
@@ -132,52 +133,4 @@ def status(ann: AnnotationFile | str | os.PathLike[str]) -> Status:
     )
 
 
-def truth_file(
-    dataset: Any,
-    *,
-    names: Any = None,
-    status: str = "reviewed",
-    who: str = "dataset",
-) -> AnnotationFile:
-    """The ground truth a dataset already holds, as an annotation file (not saved).
-
-    For comparing a bootstrap or a person with it (``annotations agree``), or
-    for correcting it in another tool (``annotations export``). Frames
-    without a ground-truth mask are left out.
-
-    Args:
-        dataset: the open :class:`~rliac_data.mcap.reader.Dataset` (its
-            ground truth from the base file or a ground-truth layer).
-        names: only these frames (e.g. those of another annotation file);
-            default every frame.
-        status: the status given to the frames.
-        who: the history entry's author.
-
-    Raises:
-        DatasetError: no frame (of ``names``) has a ground-truth mask.
-    """
-    ann = AnnotationFile(DatasetRef.of(dataset), selection={"method": "dataset truth"})
-    wanted = None if names is None else set(names)
-    fields = ("gt_saliency", "gt_boxes", "area")
-    for frame in dataset.iter_frames(fields=fields, names=wanted):
-        if frame.gt_saliency is None:
-            continue
-        blank = FrameAnnotation(frame.name, frame.stamp_ns)
-        ann.put(
-            blank.with_mask(
-                frame.gt_saliency,
-                status=status,
-                who=who,
-                action="dataset truth",
-                boxes=frame.gt_boxes,
-                area=frame.area,
-            )
-        )
-    if not ann.frames:
-        msg = f"{dataset.info.files[0]}: no frame has a ground-truth mask (/ground_truth/saliency)"
-        raise DatasetError(msg)
-    ann.eval_split = tuple(n for n in dataset.eval_split if n in ann.frames)
-    return ann
-
-
-__all__ = ["Status", "prepare", "status", "truth_file"]
+__all__ = ["Status", "prepare", "status"]

@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 from rliac_data.annotations.file import (
     AnnotationFile,
@@ -110,4 +111,47 @@ def truth_file(
     return out
 
 
-__all__ = ["SIDECAR_SUFFIX", "sidecar_path", "truth_file", "truth_frame"]
+def dataset_truth(
+    dataset: Any, *, names: Iterable[str] | None = None, who: str = "dataset"
+) -> AnnotationFile:
+    """The ground truth an open dataset already holds, as an annotation file bound to it.
+
+    For measuring a bootstrap or a person against it (``annotations agree``),
+    or for correcting it in another tool (``annotations export``). Frames
+    without a ground-truth mask are left out; the eval split is the
+    dataset's, restricted to them.
+
+    Args:
+        dataset: the open :class:`~rliac_data.mcap.reader.Dataset` (truth
+            from its base file or a ground-truth layer).
+        names: only these frames (e.g. those of another annotation file).
+        who: the author recorded in the history.
+
+    Raises:
+        DatasetError: no frame (of ``names``) has a ground-truth mask.
+    """
+    wanted = None if names is None else set(names)
+    fields = ("gt_saliency", "gt_boxes", "area")
+    frames = [
+        truth_frame(f, who=who)
+        for f in dataset.iter_frames(fields=fields, names=wanted)
+        if f.gt_saliency is not None
+    ]
+    if not frames:
+        msg = f"{dataset.info.files[0]}: no frame has a ground-truth mask (/ground_truth/saliency)"
+        raise DatasetError(msg)
+    have = {f.name for f in frames}
+    size = (dataset.camera.width, dataset.camera.height)
+    split = [n for n in dataset.eval_split if n in have]
+    out = truth_file(
+        dataset.info.dataset_name,
+        size,
+        frames,
+        eval_split=split,
+        selection={"method": "dataset truth"},
+    )
+    out.dataset = DatasetRef.of(dataset)
+    return out
+
+
+__all__ = ["SIDECAR_SUFFIX", "dataset_truth", "sidecar_path", "truth_file", "truth_frame"]

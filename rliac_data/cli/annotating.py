@@ -341,8 +341,8 @@ def truth_command(datasets: tuple[str, ...], out: str, like: str | None, force: 
     """
     from pathlib import Path
 
-    from rliac_data.annotations.campaign import truth_file
     from rliac_data.annotations.file import AnnotationFile
+    from rliac_data.annotations.truth import dataset_truth
     from rliac_data.errors import DatasetError
     from rliac_data.mcap.reader import open_dataset
 
@@ -351,6 +351,6 @@ def truth_command(datasets: tuple[str, ...], out: str, like: str | None, force: 
         raise DatasetError(msg)
     names = None if like is None else list(AnnotationFile.load(like).frames)
     with open_dataset(list(datasets)) as ds:
-        ann = truth_file(ds, names=names)
+        ann = dataset_truth(ds, names=names)
     ann.save(out)
     click.echo(f"{out}: the ground truth of {len(ann)} frames")

@@ -10,9 +10,11 @@ import sys
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from rliac_data import open_dataset
 from rliac_data.annotations.file import AnnotationFile
 from rliac_data.cli import main
 
@@ -118,7 +120,13 @@ def test_bootstrap_against_the_datasets_truth(room: Path, tmp_path: Path) -> Non
     )
     code, text = _run("annotations", "truth", str(room), "--out", str(truth), "--like", str(boot))
     assert code == 0 and "the ground truth of 5 frames" in text
-    assert set(AnnotationFile.load(truth).frames) == set(AnnotationFile.load(boot).frames)
+    got = AnnotationFile.load(truth)
+    assert set(got.frames) == set(AnnotationFile.load(boot).frames)
+    with open_dataset(room) as ds:
+        got.check_dataset(ds)  # bound to this version of the room
+        for name, frame in got.frames.items():
+            exact = ds.read(name, fields=("gt_saliency", "gt_boxes"))
+            assert np.array_equal(frame.mask(), exact.gt_saliency) and frame.boxes == exact.gt_boxes
     code, text = _run("annotations", "agree", str(boot), str(truth), "--json")
     overall = json.loads(text)["overall"]
     assert code == 0 and 0.7 < overall["iou"] < 1.0 and overall["kappa"] > 0.7
