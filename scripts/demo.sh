@@ -10,19 +10,20 @@ BIN=.venv/bin
 FRAMES=${DEMO_FRAMES:-400}
 SIZE=${DEMO_SIZE:-640x480}
 mkdir -p "$OUT"
-step() { printf '\n== %s\n' "$*"; }
+n=0
+step() { n=$((n + 1)); printf '\n== %s. %s\n' "$n" "$*"; }
 t0=$(date +%s)
 
-step "1/8 generate a synthetic office building as an ENSTA-style ROS 1 bag"
+step "generate a synthetic office building as an ENSTA-style ROS 1 bag"
 $BIN/rliac-data synth "$OUT/bag" --building office --frames "$FRAMES" --size "$SIZE" \
   --format ensta-rosbag --seed 0 --force
 bag=$(ls "$OUT"/bag/*.bag | head -n 1)
 
-step "2/8 convert the bag into the unified MCAP schema"
+step "convert the bag into the unified MCAP schema"
 # a robot bag holds images, depth, poses and the map: no ground truth, no eval split
 $BIN/rliac-data convert "$bag" "$OUT/office.mcap" --force
 
-step "3/8 ground truth through the annotation door, then inspect and verify"
+step "ground truth through the annotation door, then inspect and verify"
 # The generator wrote its exact truth beside the bag as an annotation file (what
 # `rliac-data annotate` produces for a person); committed, it is a ground-truth
 # layer holding the masks, boxes, areas and the eval split.
@@ -32,19 +33,36 @@ $BIN/rliac-data info "$OUT/office.mcap" "$OUT/office.gt.mcap"
 $BIN/rliac-data verify "$OUT/office.mcap"
 $BIN/rliac-data verify "$OUT/office.gt.mcap"
 
-step "4/8 depth segmentation (the learning signal) as a layer"
+step "depth segmentation (the learning signal) as a layer"
 $BIN/rliac-data segment "$OUT/office.mcap" -o "$OUT/office.seg.mcap" --force
 
-step "5/8 ISL: learn saliency online from the segmentation, predict the eval frames"
+step "annotation as a person starts it: select, bootstrap, agreement with the truth"
+# What `rliac-data annotate` does on the bare recording before it opens the browser
+# annotator: select 20 frames (stratified by sequence, seeded), bootstrap each from the
+# depth segmentation (no boxes yet: a person draws them); then how far that bootstrap
+# is from the truth, i.e. how much a person would have to correct.
+mkdir -p "$OUT/annotations" && rm -f "$OUT/annotations/bootstrap.json"  # a fresh campaign
+$BIN/rliac-data annotate "$OUT/office.mcap" "$OUT/office.seg.mcap" \
+  --out "$OUT/annotations/bootstrap.json" --select 20 --seed 0 --no-serve --who demo -q
+$BIN/rliac-data annotations truth "$OUT/office.mcap" "$OUT/office.gt.mcap" \
+  --out "$OUT/annotations/truth.json" --like "$OUT/annotations/bootstrap.json" --force
+$BIN/rliac-data annotations agree "$OUT/annotations/bootstrap.json" "$OUT/annotations/truth.json"
+
+step "ISL: learn saliency online from the segmentation, predict the eval frames"
 $BIN/rliac-eval isl "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.mcap" \
   --out "$OUT/maps/isl" --seed 0
 
-step "6/8 saliency ROC: ISL against the built-in baselines"
+step "saliency ROC: ISL against the built-in baselines"
 $BIN/rliac-eval saliency "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.mcap" \
   --method "isl=$OUT/maps/isl" \
   --builtin bms,spectral,finegrained,segmentation --out "$OUT/results/saliency"
 
-step "7/8 exploration: RL-IAC against its baselines on the synthetic long corridor"
+step "box proposals: EdgeBoxes re-ranked by ISL and BMS, SegBoxes (detection rate)"
+$BIN/rliac-eval boxes "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.mcap" \
+  --method "isl=$OUT/maps/isl" --proposals eb,eb+isl,eb+bms,segboxes,eb+isl+sb \
+  --cache "$OUT/cache/proposals" --out "$OUT/results/boxes"
+
+step "exploration: RL-IAC against its baselines on the synthetic long corridor"
 # a lighter forest than the paper's (10 trees, 1 retrained a step, 5,000 samples) keeps
 # this step under a minute; drop the --learner-param flags for the paper's settings
 $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,random \
@@ -52,7 +70,7 @@ $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,r
   --learner-param n_trees=10 --learner-param trees_per_update=1 --learner-param max_samples=5000 \
   --out "$OUT/results/exploration"
 
-step "8/8 leaderboard"
+step "leaderboard"
 $BIN/rliac-eval leaderboard "$OUT/results" --format md --out "$OUT/leaderboard.md"
 cat "$OUT/leaderboard.md"
 printf '\ndemo finished in %ss; outputs in %s/\n' "$(( $(date +%s) - t0 ))" "$OUT"
