@@ -8,7 +8,12 @@ confusion histograms.
 
 from __future__ import annotations
 
-from rliac_eval.metrics.detection import DetectionRate, box_iou, detection_rate
+from rliac_eval.metrics.detection import (
+    ProposalMetrics,
+    ProposalScores,
+    box_iou,
+    detection_rate,
+)
 from rliac_eval.metrics.f1 import f1_error
 from rliac_eval.metrics.mae import MAE, mae
 from rliac_eval.metrics.pr import (
@@ -24,11 +29,12 @@ from rliac_eval.metrics.summary import SaliencyMetrics, SaliencyScores
 __all__ = [
     "MAE",
     "ROC",
-    "DetectionRate",
     "FMeasure",
     "FrameAUC",
     "PrCurve",
     "PrecisionRecall",
+    "ProposalMetrics",
+    "ProposalScores",
     "RocCurve",
     "SaliencyMetrics",
     "SaliencyScores",
