@@ -194,6 +194,13 @@ class Results:
         return target
 
 
+def results_filename(results: Results) -> str:
+    """``<task>_<dataset>_<method>.json`` with unsafe characters replaced."""
+    raw = f"{results.task}_{results.dataset}_{results.method}"
+    safe = "".join(c if c.isalnum() or c in "-_." else "-" for c in raw)
+    return f"{safe}.json"
+
+
 def load_results(path: str | os.PathLike[str]) -> Results:
     """Read a results JSON file.
 
@@ -245,5 +252,6 @@ __all__ = [
     "TaskSpec",
     "load_results",
     "register_task",
+    "results_filename",
     "task_spec",
 ]

@@ -12,7 +12,6 @@ of frames.
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import warnings
@@ -28,78 +27,33 @@ from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.parallel import run_tasks
 from rliac_data.progress import progress_bar
+from rliac_eval.maps import (
+    SHOW_MISSING,
+    MapSource,
+    builtin_methods,
+    builtin_sources,
+    check_folders,
+    check_layer_topics,
+    check_unique,
+    fields_of,
+    fit_to,
+    layer_files,
+    load_map,
+    map_path,
+    missing_message,
+    parse_method_spec,
+    read_map_png,
+)
 from rliac_eval.methods import METHODS, SaliencyMethod
 from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
 from rliac_eval.metrics.counts import histogram, to_codes
 from rliac_eval.metrics.pr import DEFAULT_BETA2
-from rliac_eval.results import Provenance, Results
-
-#: Relative tolerance on the aspect ratio of a map against its ground truth.
-ASPECT_TOLERANCE = 0.02
-#: How many missing frame names an error message lists.
-SHOW_MISSING = 5
+from rliac_eval.results import Provenance, Results, results_filename
+from rliac_eval.shards import close_worker_datasets, shard_names, split_names, worker_dataset
 
 
 class SaliencyWarning(RliacWarning):
     """A suspicious map (constant) or ground truth; the evaluation goes on."""
-
-
-@dataclass(frozen=True)
-class MapSource:
-    """Where the maps of one method come from.
-
-    Attributes:
-        name: method name in the results.
-        kind: ``folder`` (PNG files), ``layer`` (``/saliency/<name>`` topic)
-            or ``builtin`` (a registered method run on each frame).
-        path: the folder for ``folder``; the layer file (added to the
-            dataset) or None (already in the dataset) for ``layer``.
-        params: method parameters for ``builtin``.
-    """
-
-    name: str
-    kind: str
-    path: Path | None = None
-    params: Mapping[str, Any] = field(default_factory=dict)
-
-    def describe(self) -> dict[str, Any]:
-        """JSON-ready description for provenance."""
-        return {
-            "kind": self.kind,
-            "path": None if self.path is None else str(self.path),
-            "params": dict(self.params),
-        }
-
-
-def parse_method_spec(spec: str) -> MapSource:
-    """``NAME=PATH`` (folder of PNGs or layer ``.mcap``) or ``NAME`` (a layer already open).
-
-    Raises:
-        EvaluationError: empty name or a path that does not exist.
-    """
-    name, sep, path = spec.partition("=")
-    name = name.strip()
-    if not name:
-        msg = f"Expected --method NAME=PATH or NAME, but got {spec!r}"
-        raise EvaluationError(msg)
-    if not sep:
-        return MapSource(name, "layer")
-    p = Path(path)
-    if p.is_dir():
-        return MapSource(name, "folder", p)
-    if p.suffix == ".mcap" and p.is_file():
-        return MapSource(name, "layer", p)
-    msg = f"--method {spec}: {p} is neither a folder of PNG maps nor an .mcap layer file"
-    raise EvaluationError(msg)
-
-
-def builtin_sources(names: Iterable[str]) -> list[MapSource]:
-    """Sources of registered methods, checking each name exists."""
-    out = []
-    for name in names:
-        METHODS.get(name)
-        out.append(MapSource(name, "builtin"))
-    return out
 
 
 # -- ground truth ----------------------------------------------------------------------
@@ -140,68 +94,6 @@ def load_annotations(path: str | os.PathLike[str]) -> dict[str, Path]:
         msg = f'{p}: expected {{"masks": {{"<frame name>": "<png>"}}}}, but got no "masks" object'
         raise EvaluationError(msg)
     return {str(k): (p.parent / str(v)) for k, v in masks.items()}
-
-
-# -- reading maps ----------------------------------------------------------------------
-
-
-def map_path(folder: Path, frame_name: str) -> Path:
-    """``folder/<frame name>.png``; names with ``/`` map to subfolders.
-
-    Raises:
-        EvaluationError: a name that would leave the folder (absolute, ``..``).
-    """
-    parts = frame_name.split("/")
-    if frame_name.startswith("/") or any(part in ("", ".", "..") for part in parts):
-        msg = f"frame name {frame_name!r} cannot be a file name under {folder}"
-        raise EvaluationError(msg)
-    return folder.joinpath(*parts[:-1], parts[-1] + ".png")
-
-
-def read_map_png(path: Path) -> np.ndarray:
-    """An 8- or 16-bit PNG map as HxW uint8 / uint16 (colour converted to grey)."""
-    import cv2
-
-    smap = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if smap is None:
-        msg = f"{path}: not a readable image"
-        raise EvaluationError(msg)
-    if smap.ndim == 3:
-        code = cv2.COLOR_BGRA2GRAY if smap.shape[2] == 4 else cv2.COLOR_BGR2GRAY
-        smap = cv2.cvtColor(smap, code)
-    if smap.dtype not in (np.uint8, np.uint16):
-        msg = f"{path}: expected an 8- or 16-bit map, but got {smap.dtype}"
-        raise EvaluationError(msg)
-    return np.asarray(smap)
-
-
-def fit_to(smap: np.ndarray, shape: tuple[int, int], *, where: str) -> np.ndarray:
-    """``smap`` resized (INTER_LINEAR, dtype kept) to ``shape`` = (H, W) of the ground truth.
-
-    Raises:
-        EvaluationError: NaN values or another aspect ratio (naming ``where`` and both sizes).
-    """
-    import cv2
-
-    smap = np.asarray(smap)
-    if smap.ndim == 3 and smap.shape[2] == 1:
-        smap = smap[:, :, 0]
-    if smap.ndim != 2 or smap.size == 0:
-        msg = f"{where}: expected an HxW map, but got shape {smap.shape}"
-        raise EvaluationError(msg)
-    if np.issubdtype(smap.dtype, np.floating) and np.isnan(smap).any():
-        msg = f"{where}: the map has NaN values"
-        raise EvaluationError(msg)
-    h, w = smap.shape
-    gh, gw = shape
-    if (h, w) == (gh, gw):
-        return smap
-    if abs((w / h) / (gw / gh) - 1.0) > ASPECT_TOLERANCE:
-        msg = f"{where}: map of {w}x{h} has another aspect ratio than the ground truth of {gw}x{gh}"
-        raise EvaluationError(msg)
-    if smap.dtype == np.float64 or smap.dtype not in (np.uint8, np.uint16, np.float32):
-        smap = smap.astype(np.float32)
-    return np.asarray(cv2.resize(smap, (gw, gh), interpolation=cv2.INTER_LINEAR))
 
 
 # -- shards ----------------------------------------------------------------------------
@@ -249,39 +141,9 @@ class ShardResult:
     no_gt_names: list[str] = field(default_factory=list)
 
 
-_OPEN: dict[tuple[int, tuple[str, ...]], Any] = {}
-
-
-def _dataset(paths: tuple[str, ...]) -> Any:
-    """The dataset of ``paths``, opened once per process.
-
-    Keyed by process id: a forked worker must not share the parent's file
-    offsets, so it opens its own.
-    """
-    from rliac_data.mcap.reader import open_dataset
-
-    key = (os.getpid(), paths)
-    ds = _OPEN.get(key)
-    if ds is None:
-        ds = open_dataset(list(paths))
-        _OPEN[key] = ds
-    return ds
-
-
-def _close_datasets() -> None:
-    """Close the datasets this process opened through :func:`_dataset`."""
-    pid = os.getpid()
-    for key in [k for k in _OPEN if k[0] == pid]:
-        _OPEN.pop(key).close()
-
-
 def _fields(task: ShardTask) -> tuple[str, ...]:
     wanted = set() if task.annotations is not None else {"gt_saliency"}
-    for source in task.sources:
-        if source.kind == "layer":
-            wanted.add("saliency")
-        elif source.kind == "builtin":
-            wanted.update(task.methods[source.name].fields)
+    wanted |= fields_of(task.sources, task.methods)
     return tuple(sorted(wanted))
 
 
@@ -289,11 +151,11 @@ def _frames(task: ShardTask) -> Iterator[Frame]:
     fields = _fields(task)
     if not fields:
         # Maps from folders, ground truth from annotations: only the names are needed.
-        size = _dataset(task.dataset_paths).camera.size
+        size = worker_dataset(task.dataset_paths).camera.size
         for name in task.names:
             yield Frame(name=name, stamp_ns=0, width=size[0], height=size[1])
         return
-    ds = _dataset(task.dataset_paths)
+    ds = worker_dataset(task.dataset_paths)
     if task.sequential:
         yield from ds.iter_frames(fields, names=task.names)
     else:
@@ -313,16 +175,6 @@ def _ground_truth(task: ShardTask, frame: Frame) -> np.ndarray | None:
         msg = f"{path}: expected an 8-bit ground-truth mask, but got {gt.dtype}"
         raise EvaluationError(msg)
     return gt
-
-
-def _load_map(task: ShardTask, source: MapSource, frame: Frame) -> np.ndarray | None:
-    if source.kind == "folder":
-        assert source.path is not None
-        path = map_path(source.path, frame.name)
-        return read_map_png(path) if path.is_file() else None
-    if source.kind == "layer":
-        return frame.saliency.get(source.name)
-    return task.methods[source.name].predict(frame)
 
 
 def _is_constant(smap: np.ndarray) -> bool:
@@ -353,7 +205,7 @@ def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = Non
         labels = gt_labels(gt)
         for source in task.sources:
             state = result.states[source.name]
-            smap = _load_map(task, source, frame)
+            smap = load_map(source, frame, task.methods)
             if smap is None:
                 state.missing += 1
                 if len(state.missing_names) < SHOW_MISSING:
@@ -371,13 +223,6 @@ def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = Non
                 raise EvaluationError(f"{where}: {err}") from err
             state.metrics.update_counts(histogram(codes, labels, n_bins))
     return result
-
-
-def shard_names(names: Sequence[str], shards: int) -> list[tuple[str, ...]]:
-    """``names`` cut into at most ``shards`` contiguous, near-equal parts."""
-    shards = max(1, min(shards, len(names)))
-    bounds = np.linspace(0, len(names), shards + 1).round().astype(int)
-    return [tuple(names[a:b]) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 # -- the job ---------------------------------------------------------------------------
@@ -402,28 +247,6 @@ class MethodEvaluation:
     frames_missing: int
     frames_constant: int
     results: Results
-
-
-def split_names(dataset: Any, split: str) -> tuple[str, ...]:
-    """Frame names of ``split`` (``eval``: the dataset's eval split; ``all``: every frame)."""
-    if split == "all":
-        return tuple(dataset.names)
-    if split != "eval":
-        msg = f"Expected split 'eval' or 'all', but got {split!r}"
-        raise EvaluationError(msg)
-    names = tuple(n for n in dataset.names if n in set(dataset.eval_split))
-    if not names:
-        msg = f"{dataset.info.files[0]}: the dataset has no eval split; use --split all"
-        raise EvaluationError(msg)
-    return names
-
-
-def _missing_message(name: str, count: int, total: int, first: Sequence[str]) -> str:
-    shown = ", ".join(first)
-    return (
-        f"method {name}: no map for {count} of {total} eval frames (first: {shown}); "
-        "pass --allow-missing to score the others"
-    )
 
 
 def evaluate_saliency(
@@ -461,33 +284,17 @@ def evaluate_saliency(
     if not sources:
         msg = "Expected at least one method (--method or --builtin), but got none"
         raise EvaluationError(msg)
-    seen: set[str] = set()
-    for source in sources:
-        if source.name in seen:
-            msg = f"method name {source.name!r} given twice"
-            raise EvaluationError(msg)
-        seen.add(source.name)
-    paths = [str(p) for p in dataset_paths]
-    paths += [str(s.path) for s in sources if s.kind == "layer" and s.path is not None]
-    paths = list(dict.fromkeys(paths))
+    check_unique(sources)
+    paths = layer_files(dataset_paths, sources)
     with open_dataset(paths) as ds:
         names = split_names(ds, split)
         info = ds.info
-        methods = {
-            s.name: METHODS.get(s.name).for_dataset(ds, **s.params)
-            for s in sources
-            if s.kind == "builtin"
-        }
+        methods = builtin_methods(ds, sources)
         layer_topics = set(ds.topic_types())
-    for source in sources:
-        if source.kind == "layer":
-            topic = schema.SALIENCY_PREFIX + source.name
-            if topic not in layer_topics:
-                msg = f"method {source.name}: no topic {topic} in {', '.join(paths)}"
-                raise EvaluationError(msg)
+    check_layer_topics(sources, layer_topics, ", ".join(paths))
     gt_files = None if annotations is None else load_annotations(annotations)
     if not allow_missing:
-        _check_folders(sources, names)
+        check_folders(sources, names)
     parallel = jobs > 1 or bool(scheduler)
     workers = jobs if jobs > 1 else 2
     chunks = shard_names(names, workers * 4) if parallel else [names]
@@ -513,7 +320,7 @@ def evaluate_saliency(
             try:
                 parts = [evaluate_shard(tasks[0], bar.update)]
             finally:
-                _close_datasets()
+                close_worker_datasets()
         for part in parts:
             total = _add_shard(total, part)
             bar.update(part.frames if parallel else min(part.frames, 1))
@@ -535,7 +342,7 @@ def evaluate_saliency(
         state = total.states[source.name]
         if state.missing and not allow_missing:
             raise EvaluationError(
-                _missing_message(source.name, state.missing, scored, state.missing_names)
+                missing_message(source.name, state.missing, scored, state.missing_names)
             )
         if state.metrics.frames == 0:
             msg = f"method {source.name}: no map for any of the {scored} frames with ground truth"
@@ -590,18 +397,6 @@ def _add_shard(total: ShardResult | None, part: ShardResult) -> ShardResult:
     for key, state in part.states.items():
         total.states[key].merge(state)
     return total
-
-
-def _check_folders(sources: Sequence[MapSource], names: Sequence[str]) -> None:
-    """Fail early when a folder lacks maps of some frames."""
-    for source in sources:
-        if source.kind != "folder" or source.path is None:
-            continue
-        missing = [n for n in names if not map_path(source.path, n).is_file()]
-        if missing:
-            raise EvaluationError(
-                _missing_message(source.name, len(missing), len(names), missing[:SHOW_MISSING])
-            )
 
 
 def thin_curve(*columns: np.ndarray) -> np.ndarray:
@@ -672,13 +467,6 @@ def scores_to_results(
 
 
 # -- outputs ---------------------------------------------------------------------------
-
-
-def results_filename(results: Results) -> str:
-    """``<task>_<dataset>_<method>.json`` with unsafe characters replaced."""
-    raw = f"{results.task}_{results.dataset}_{results.method}"
-    safe = "".join(c if c.isalnum() or c in "-_." else "-" for c in raw)
-    return f"{safe}.json"
 
 
 def write_roc_csv(evaluations: Sequence[MethodEvaluation], path: Path) -> Path:
@@ -795,7 +583,7 @@ def predict_shard(task: PredictTask) -> int:
     """Predict and write the maps of ``task``; returns how many frames were written."""
     import cv2
 
-    ds = _dataset(task.dataset_paths)
+    ds = worker_dataset(task.dataset_paths)
     fields = tuple(task.method.fields)
     frames = (
         ds.iter_frames(fields, names=task.names)
@@ -855,7 +643,7 @@ def predict_maps(
                 total += count
                 bar.update(count)
     finally:
-        _close_datasets()
+        close_worker_datasets()
     return total
 
 
