@@ -7,6 +7,7 @@ strings from here.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 #: Version of the unified schema written into every file's metadata.
@@ -137,6 +138,53 @@ def saliency_topic(method: str) -> Topic:
     return Topic(SALIENCY_PREFIX + method, SALIENCY_MSGTYPE, f"saliency map of {method}, 0..255")
 
 
+PROPOSALS_PREFIX = "/proposals/"
+BOXES_MSGTYPE = "vision_msgs/msg/Detection2DArray"
+ANNOTATIONS_SUFFIX = "/annotations"
+ANNOTATIONS_MSGTYPE = "foxglove_msgs/msg/ImageAnnotations"
+
+
+def proposals_topic(set_name: str) -> Topic:
+    """The topic of proposal set ``set_name`` (``eb+isl+sb`` -> ``/proposals/eb_isl_sb``).
+
+    ROS names allow only letters, digits and single underscores in a token
+    that does not start with a digit: ``+`` and every other character are
+    written ``_``, repeated underscores collapse.
+
+    Raises:
+        ValueError: nothing left of the name, or it starts with a digit.
+    """
+    token = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", set_name)).strip("_")
+    if not token or token[0].isdigit():
+        msg = f"Expected a proposal set name starting with a letter, but got {set_name!r}"
+        raise ValueError(msg)
+    return Topic(PROPOSALS_PREFIX + token, BOXES_MSGTYPE, f"proposals of {set_name}, best first")
+
+
+def annotations_topic(boxes: Topic) -> Topic:
+    """The Foxglove display mirror of a boxes topic (``<topic>/annotations``)."""
+    return Topic(
+        boxes.name + ANNOTATIONS_SUFFIX, ANNOTATIONS_MSGTYPE, f"display mirror of {boxes.name}"
+    )
+
+
+#: Topics named by a pattern, in the order of docs/schema.md.
+TOPIC_PATTERNS: tuple[Topic, ...] = (
+    Topic(SALIENCY_PREFIX + "<method>", SALIENCY_MSGTYPE, "a method's saliency map, mono8 0..255"),
+    Topic(
+        PROPOSALS_PREFIX + "<set>",
+        BOXES_MSGTYPE,
+        "box proposals of a set (`rliac-eval boxes`), best first, the score in each "
+        "hypothesis; `+` in the set name written `_`",
+    ),
+    Topic(
+        PROPOSALS_PREFIX + "<set>" + ANNOTATIONS_SUFFIX,
+        ANNOTATIONS_MSGTYPE,
+        "display mirror of `/proposals/<set>`",
+    ),
+)
+
+
 # Metadata record.
 METADATA_NAME = "rliac"
 INDEX_METADATA_NAME = "rliac.index"
@@ -177,8 +225,11 @@ METADATA_KEYS: tuple[MetadataKey, ...] = (
 
 
 __all__ = [
+    "ANNOTATIONS_MSGTYPE",
+    "ANNOTATIONS_SUFFIX",
     "AREA",
     "BASE_FRAME",
+    "BOXES_MSGTYPE",
     "CAMERA_FRAME",
     "CAMERA_INFO",
     "CHUNK_SIZE_BYTES",
@@ -206,6 +257,7 @@ __all__ = [
     "ODOM_FRAME",
     "POSE",
     "PROFILE",
+    "PROPOSALS_PREFIX",
     "REGIONS_METADATA_NAME",
     "RGB",
     "RGB_ENCODING",
@@ -220,9 +272,12 @@ __all__ = [
     "TF",
     "TF_STATIC",
     "TOPICS",
+    "TOPIC_PATTERNS",
     "UNAVAILABLE",
     "UNDETERMINED",
     "MetadataKey",
     "Topic",
+    "annotations_topic",
+    "proposals_topic",
     "saliency_topic",
 ]

@@ -27,14 +27,10 @@ _BLOCK = re.compile(r"(<!-- generated: (\S+) -->\n)(.*?)(<!-- end generated -->)
 
 
 def topics_table() -> str:
-    """Markdown table of every fixed topic."""
+    """Markdown table of every fixed topic, then the topics named by a pattern."""
     rows = ["| topic | type | content | latched |", "|---|---|---|---|"]
-    for t in schema.TOPICS:
+    for t in (*schema.TOPICS, *schema.TOPIC_PATTERNS):
         rows.append(f"| `{t.name}` | `{t.msgtype}` | {t.content} | {'yes' if t.latched else ''} |")
-    rows.append(
-        f"| `{schema.SALIENCY_PREFIX}<method>` | `{schema.SALIENCY_MSGTYPE}` | "
-        "a method's saliency map, mono8 0..255 | |"
-    )
     return "\n".join(rows) + "\n"
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -336,6 +337,7 @@ class DatasetWriter:
         gt_saliency: np.ndarray | None = None,
         gt_boxes: Sequence[Box] | None = None,
         area: str | None = None,
+        boxes: Mapping[str, Sequence[Box]] | None = None,
     ) -> None:
         """Write derived topics of source frame ``name`` (at the source's stamp, ns).
 
@@ -348,14 +350,24 @@ class DatasetWriter:
             gt_saliency: HxW uint8 ground truth (255 / 0 / 128 ignore).
             gt_boxes: ground-truth boxes (``()`` = annotated, no object).
             area: area label of the frame.
+            boxes: more box topics (``/proposals/eb``, ...) -> their boxes, best
+                first; each is written as vision_msgs/Detection2DArray with its
+                Foxglove ImageAnnotations mirror on ``<topic>/annotations``.
+
+        Raises:
+            DatasetError: a box topic that is not a valid ROS name or that the
+                schema fixes (ground truth and SegBoxes have their own arguments).
         """
         stamp = int(stamp_ns)
+        extra = [(_boxes_topic(self.path, topic), tuple(b)) for topic, b in (boxes or {}).items()]
         self._register_frame(name, stamp)
         if area is not None:
             self._write(schema.AREA, messages.string_msg(area), stamp)
             self.set_areas([area])
         self._write_truth(stamp, gt_saliency, gt_boxes)
         self._write_derived(stamp, segmentation, seg_boxes, saliency or {})
+        for topic, topic_boxes in sorted(extra, key=lambda e: e[0].name):
+            self._write_boxes(topic, schema.annotations_topic(topic), topic_boxes, stamp)
 
     def _write_truth(
         self, stamp: int, gt_saliency: np.ndarray | None, gt_boxes: Sequence[Box] | None
@@ -464,6 +476,21 @@ class DatasetWriter:
                 raise
         else:
             self.abort()
+
+
+_ROS_NAME = re.compile(r"(/[A-Za-z][A-Za-z0-9_]*)+")
+
+
+def _boxes_topic(path: Path, name: str) -> schema.Topic:
+    """The Detection2DArray topic ``name`` of :meth:`DatasetWriter.write_layer`'s ``boxes``."""
+    fixed = {t.name for t in schema.TOPICS}
+    if not _ROS_NAME.fullmatch(name) or "__" in name or name.endswith(schema.ANNOTATIONS_SUFFIX):
+        msg = f"{path}: {name!r} is not a boxes topic name (/token/... of letters, digits, _)"
+        raise DatasetError(msg)
+    if name in fixed:
+        msg = f"{path}: {name} is a fixed topic of the schema; write it through its own argument"
+        raise DatasetError(msg)
+    return schema.Topic(name, schema.BOXES_MSGTYPE, "boxes")
 
 
 __all__ = ["DatasetWriter", "qos_profiles"]

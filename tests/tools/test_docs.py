@@ -14,7 +14,7 @@ def test_generated_docs_are_current(docs_tool: ModuleType) -> None:
 
 def test_schema_doc_lists_every_topic_and_key(docs_tool: ModuleType) -> None:
     text = (docs_tool.DOCS / "schema.md").read_text()
-    for topic in schema.TOPICS:
+    for topic in (*schema.TOPICS, *schema.TOPIC_PATTERNS):
         assert f"| `{topic.name}` | `{topic.msgtype}` |" in text
     for key in schema.METADATA_KEYS:
         assert f"| `{key.name}` |" in text
