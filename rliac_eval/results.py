@@ -79,6 +79,23 @@ register_task(
 )
 
 
+register_task(
+    "boxes",
+    TaskSpec(
+        main_metric="dr_100",
+        columns=(
+            "dr_100",
+            "dr_auc",
+            "recall_0.7",
+            "average_recall",
+            "mean_proposals",
+            "frames_used",
+            "frames_missing",
+        ),
+    ),
+)
+
+
 @dataclass(frozen=True)
 class Provenance:
     """Where a result comes from.

@@ -11,7 +11,7 @@ import click
 
 from rliac_data.cli.base import RliacGroup
 from rliac_eval import __version__
-from rliac_eval.cli import exploration, isl, leaderboard, predict, saliency
+from rliac_eval.cli import boxes, exploration, isl, leaderboard, predict, saliency
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -30,6 +30,7 @@ def main() -> None:
 COMMANDS: tuple[click.Command, ...] = (
     saliency.saliency,
     predict.predict,
+    boxes.boxes,
     leaderboard.leaderboard,
     isl.isl,
     exploration.exploration,
