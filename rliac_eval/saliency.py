@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import os
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,7 +49,14 @@ from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
 from rliac_eval.metrics.counts import histogram, to_codes
 from rliac_eval.metrics.pr import DEFAULT_BETA2
 from rliac_eval.results import Provenance, Results, results_filename
-from rliac_eval.shards import close_worker_datasets, shard_names, split_names, worker_dataset
+from rliac_eval.shards import (
+    close_worker_datasets,
+    plan_shards,
+    run_shards,
+    shard_names,
+    split_names,
+    worker_dataset,
+)
 
 
 class SaliencyWarning(RliacWarning):
@@ -295,9 +302,7 @@ def evaluate_saliency(
     gt_files = None if annotations is None else load_annotations(annotations)
     if not allow_missing:
         check_folders(sources, names)
-    parallel = jobs > 1 or bool(scheduler)
-    workers = jobs if jobs > 1 else 2
-    chunks = shard_names(names, workers * 4) if parallel else [names]
+    parallel, chunks = plan_shards(names, jobs=jobs, scheduler=scheduler)
     tasks = [
         ShardTask(
             dataset_paths=tuple(paths),
@@ -311,19 +316,18 @@ def evaluate_saliency(
         for chunk in chunks
     ]
     total: ShardResult | None = None
-    with progress_bar(len(names), desc="saliency", quiet=quiet) as bar:
-        if parallel:
-            parts: Iterable[ShardResult] = run_tasks(
-                evaluate_shard, tasks, jobs=jobs, scheduler=scheduler, error=EvaluationError
-            )
-        else:
-            try:
-                parts = [evaluate_shard(tasks[0], bar.update)]
-            finally:
-                close_worker_datasets()
-        for part in parts:
-            total = _add_shard(total, part)
-            bar.update(part.frames if parallel else min(part.frames, 1))
+    for part in run_shards(
+        evaluate_shard,
+        tasks,
+        parallel=parallel,
+        frames=len(names),
+        frames_of=lambda r: r.frames,
+        desc="saliency",
+        jobs=jobs,
+        scheduler=scheduler,
+        quiet=quiet,
+    ):
+        total = _add_shard(total, part)
     assert total is not None
     scored = total.frames - total.no_gt
     if scored == 0:

@@ -9,12 +9,17 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar
 
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.parallel import run_tasks
+from rliac_data.progress import progress_bar
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 _OPEN: dict[tuple[int, tuple[str, ...]], Any] = {}
 
@@ -40,6 +45,58 @@ def shard_names(names: Sequence[str], shards: int) -> list[tuple[str, ...]]:
     return [tuple(names[a:b]) for a, b in itertools.pairwise(bounds) if b > a]
 
 
+def plan_shards(
+    names: Sequence[str], *, jobs: int, scheduler: str | None
+) -> tuple[bool, list[tuple[str, ...]]]:
+    """(parallel, shards): one shard read in order in this process, or 4 a worker."""
+    parallel = jobs > 1 or bool(scheduler)
+    workers = jobs if jobs > 1 else 2
+    return parallel, shard_names(names, workers * 4) if parallel else [tuple(names)]
+
+
+def run_shards(
+    func: Callable[..., R],
+    tasks: Sequence[T],
+    *,
+    parallel: bool,
+    frames: int,
+    frames_of: Callable[[R], int],
+    desc: str,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    quiet: bool = True,
+) -> Iterator[R]:
+    """Results of ``func(task)`` for each shard (as they complete), with a progress bar.
+
+    In this process ``func(task, on_frame)`` advances the bar frame by frame
+    and the datasets it opened are closed at the end; in a pool or on a Dask
+    cluster (:func:`rliac_data.parallel.run_tasks`) the bar advances by shard.
+
+    Args:
+        func: the shard function, ``func(task, on_frame=None) -> result``.
+        tasks: the shards.
+        parallel: run on the executor (else in this process).
+        frames: frames over all shards (the bar's total).
+        frames_of: frames a result covers.
+        desc: the bar's label.
+    """
+    with progress_bar(frames, desc=desc, quiet=quiet) as bar:
+        if parallel:
+            for part in run_tasks(
+                func, tasks, jobs=jobs, scheduler=scheduler, error=EvaluationError
+            ):
+                bar.update(frames_of(part))
+                yield part
+            return
+        try:
+            for task in tasks:
+                part = func(task, bar.update)
+                bar.update(min(frames_of(part), 1))  # on_frame ran after all frames but the last
+                yield part
+        finally:
+            close_worker_datasets()
+
+
 def worker_dataset(paths: tuple[str, ...]) -> Any:
     """The dataset of ``paths``, opened once per process.
 
@@ -63,4 +120,11 @@ def close_worker_datasets() -> None:
         _OPEN.pop(key).close()
 
 
-__all__ = ["close_worker_datasets", "shard_names", "split_names", "worker_dataset"]
+__all__ = [
+    "close_worker_datasets",
+    "plan_shards",
+    "run_shards",
+    "shard_names",
+    "split_names",
+    "worker_dataset",
+]

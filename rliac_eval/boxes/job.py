@@ -27,8 +27,6 @@ import numpy as np
 from rliac_data import __version__, schema
 from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_data.frame import Frame
-from rliac_data.parallel import run_tasks
-from rliac_data.progress import progress_bar
 from rliac_eval.boxes.cache import ProposalCache, key_material
 from rliac_eval.boxes.generators import GENERATORS, ProposalGenerator, Proposals
 from rliac_eval.boxes.rerank import IntegralMap, Reranker
@@ -50,7 +48,7 @@ from rliac_eval.maps import (
 from rliac_eval.methods import BUILTIN_METHODS, SaliencyMethod
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics, ProposalScores
 from rliac_eval.results import Provenance, Results
-from rliac_eval.shards import close_worker_datasets, shard_names, split_names, worker_dataset
+from rliac_eval.shards import plan_shards, run_shards, split_names, worker_dataset
 
 #: Number of proposals of the paper's headline figure (detection rate at 100).
 HEADLINE_N = 100
@@ -441,27 +439,24 @@ def evaluate_boxes(
         inputs=inputs,
         keep=keep,
     )
-    parallel = jobs > 1 or bool(scheduler)
-    workers = jobs if jobs > 1 else 2
-    chunks = shard_names(names, workers * 4) if parallel else [names]
+    parallel, chunks = plan_shards(names, jobs=jobs, scheduler=scheduler)
     shards = [BoxShard(job, chunk, sequential=not parallel) for chunk in chunks]
     total: BoxShardResult | None = None
-    with progress_bar(len(names), desc="boxes", quiet=quiet) as bar:
-        if parallel:
-            parts: Iterable[BoxShardResult] = run_tasks(
-                evaluate_box_shard, shards, jobs=jobs, scheduler=scheduler, error=EvaluationError
-            )
+    for part in run_shards(
+        evaluate_box_shard,
+        shards,
+        parallel=parallel,
+        frames=len(names),
+        frames_of=lambda r: r.frames,
+        desc="boxes",
+        jobs=jobs,
+        scheduler=scheduler,
+        quiet=quiet,
+    ):
+        if total is None:
+            total = part
         else:
-            try:
-                parts = [evaluate_box_shard(shards[0], bar.update)]
-            finally:
-                close_worker_datasets()
-        for part in parts:
-            if total is None:
-                total = part
-            else:
-                total.merge(part)
-            bar.update(part.frames if parallel else min(part.frames, 1))
+            total.merge(part)
     assert total is not None
     return _finish(job, total, names, info, split, allow_missing, candidates)
 

@@ -56,13 +56,18 @@ def test_table_results_and_leaderboard(outputs: tuple[Path, str]) -> None:
     assert oracle["dr_auc"] > eb["dr_auc"]  # the map lifts EdgeBoxes on real clutter
     assert results["segboxes"].metrics["mean_proposals"] < 100
     assert len(results["eb"].curves["detection_rate"]["n"]) == 100
-    board = CliRunner().invoke(eval_main, ["leaderboard", str(out), "--format", "csv"])
+    board = CliRunner().invoke(eval_main, ["leaderboard", str(out), "--format", "md"])
     assert board.exit_code == 0, board.output
-    table = pd.read_csv(pd.io.common.StringIO(board.output))
-    assert list(table["task"].unique()) == ["boxes"]
-    ranked = sorted(results, key=lambda m: -float(results[m].metrics["dr_100"]))  # type: ignore[arg-type]
-    assert table["method"].tolist()[0] == ranked[0]
-    assert table["dr_100"].is_monotonic_decreasing
+    # The boxes table lists every set, best detection rate at 100 first.
+    rows = [
+        line.split("|")[1].strip(" *")
+        for line in board.output.splitlines()
+        if line.startswith("| ")
+    ]
+    order = [m for m in rows if m in results]
+    assert sorted(order) == sorted(results)
+    top = [float(results[m].metrics["dr_100"]) for m in order]  # type: ignore[arg-type]
+    assert top == sorted(top, reverse=True)
 
 
 def test_curve_files_and_mosaic(outputs: tuple[Path, str]) -> None:
