@@ -30,10 +30,14 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from rliac_data import schema
 from rliac_data.camera import Camera
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, Skipped
 from rliac_data.errors import ConversionError, DatasetError, RliacError
 from rliac_data.mcap.writer import DatasetWriter
+
+if typing.TYPE_CHECKING:
+    from rliac_data.mcap.reader import Dataset
 
 P = TypeVar("P")
 
@@ -210,15 +214,62 @@ def scale_depth_mm(depth: np.ndarray, mm_per_count: float) -> np.ndarray:
     return np.clip(mm, 0, 65535).astype(np.uint16)
 
 
+# -- exports ----------------------------------------------------------------------------
+
+#: What each topic of the unified schema holds, in the words of an export's summary.
+_HOLDS = {
+    schema.RGB.name: "rgb",
+    schema.DEPTH.name: "depth",
+    schema.CAMERA_INFO.name: "intrinsics",
+    schema.POSE.name: "poses",
+    schema.MAP.name: "occupancy grids",
+    schema.AREA.name: "areas",
+    schema.GT_SALIENCY.name: "ground-truth masks",
+    schema.GT_BOXES.name: "ground-truth boxes",
+    schema.SEG_MASK.name: "segmentation masks",
+    schema.SEG_BOXES.name: "segmentation boxes",
+}
+
+
+def left_out(dataset: Dataset, keeps: frozenset[str]) -> tuple[str, ...]:
+    """What ``dataset`` holds on topics outside ``keeps`` (a format's topics), in words.
+
+    Display mirrors (``.../annotations``), /tf and /tf_static follow the boxes
+    and poses they mirror; saliency and proposal topics are summed up.
+    """
+    counts = dataset.message_counts()
+    order = list(_HOLDS)
+    out: list[str] = []
+    present = [t for t, n in counts.items() if n and t not in keeps]
+    for topic in sorted(present, key=lambda t: (order.index(t) if t in order else len(order), t)):
+        if topic in _HOLDS:
+            what = _HOLDS[topic]
+        elif topic.startswith(schema.SALIENCY_PREFIX):
+            what = "saliency maps"
+        elif topic.endswith("/annotations") or topic in (
+            schema.TF.name,
+            schema.TF_STATIC.name,
+        ):
+            continue
+        else:
+            what = topic
+        if what not in out:
+            out.append(what)
+    return tuple(out)
+
+
 # -- image files and output folders -----------------------------------------------------
 
 
 def check_output(out: Path, *, force: bool) -> None:
     """Refuse an output folder that exists with content unless ``force``.
 
+    A missing parent folder is created (as every output of the toolkit does,
+    ``predict -o`` included).
+
     Raises:
         DatasetError: ``out`` is a file, or a non-empty folder without ``force``,
-            or its parent folder does not exist.
+            or its parent cannot be created.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -227,9 +278,11 @@ def check_output(out: Path, *, force: bool) -> None:
     if out.is_dir() and any(out.iterdir()) and not force:
         msg = f"{out}: exists and is not empty; pass force=True (--force) to replace it"
         raise DatasetError(msg)
-    if not out.parent.is_dir():
-        msg = f"{out}: the folder {out.parent} does not exist"
-        raise DatasetError(msg)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        msg = f"{out}: cannot create the folder {out.parent} ({err.strerror or err})"
+        raise DatasetError(msg) from err
 
 
 @contextmanager
@@ -345,9 +398,13 @@ class CameraProfile:
         )
 
     def camera_for(self, width: int, height: int) -> Camera:
-        """The profile's camera scaled to images of ``width`` x ``height`` pixels."""
-        camera = self.camera
-        return camera if (width, height) == camera.size else camera.scaled(width, height)
+        """The profile's camera for images of ``width`` x ``height`` pixels.
+
+        Scaled for another size of the same aspect ratio; for another aspect
+        ratio the horizontal field of view and square pixels are kept
+        (:meth:`rliac_data.camera.Camera.for_image`).
+        """
+        return self.camera.for_image(width, height)
 
 
 #: Keys of the ``[camera]`` section, by attribute of :class:`CameraProfile`.
@@ -400,6 +457,20 @@ def load_profile(
     return cls(**values)
 
 
+def profile_sets(path: Path | None, section: str) -> bool:
+    """Whether the user's profile ``path`` holds a ``[section]`` (None: no profile, False).
+
+    The folder formats call intrinsics ``assumed`` unless the user's profile
+    gives a ``[camera]``. Read errors surface in :func:`load_profile`.
+    """
+    if path is None:
+        return False
+    try:
+        return section in tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError):
+        return False
+
+
 def _profile_values(
     text: str, where: str, keys: ProfileKeys, hints: Mapping[str, Any]
 ) -> dict[str, Any]:
@@ -450,8 +521,10 @@ __all__ = [
     "atomic_folder",
     "check_output",
     "first_rgb_size",
+    "left_out",
     "load_frame_images",
     "load_profile",
+    "profile_sets",
     "read_png",
     "scale_depth_mm",
     "write_png",

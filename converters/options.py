@@ -88,6 +88,8 @@ class SourceInfo:
         depth_metric: False when depth is normalised, not millimetres.
         base_to_camera: 4x4 ``T_base_link_camera`` (m), None = identity.
         segmentation_profile: segmentation profile suiting the data, or None.
+        intrinsics: ``calibrated`` (the source's own) or ``assumed`` (defaults:
+            square pixels, the Kinect 1 field of view).
         description: one line for ``--from auto`` ("ROS 1 bag, 4000 rgb frames").
     """
 
@@ -99,6 +101,7 @@ class SourceInfo:
     depth_metric: bool = True
     base_to_camera: np.ndarray | None = None
     segmentation_profile: str | None = None
+    intrinsics: str = "calibrated"
     description: str = ""
 
     def writer_kwargs(self) -> dict[str, Any]:
@@ -112,6 +115,7 @@ class SourceInfo:
             "depth_metric": self.depth_metric,
             "base_to_camera": self.base_to_camera,
             "segmentation_profile": self.segmentation_profile,
+            "intrinsics": self.intrinsics,
         }
 
 
@@ -222,6 +226,7 @@ class ExportSummary:
         frames: frames written.
         segmentation_masks: ``imgNNN_GT.png`` masks written (rliac-folder).
         regions: regions of ``input_region_map.dat`` (rliac-folder).
+        not_kept: what the dataset holds that the format cannot (``"poses"``, ...).
     """
 
     out: Path
@@ -229,6 +234,7 @@ class ExportSummary:
     frames: int
     segmentation_masks: int = 0
     regions: int = 0
+    not_kept: tuple[str, ...] = ()
 
 
 __all__ = [

@@ -56,6 +56,12 @@ def recognise(source: Path) -> Recognised:
             description = None
         if description:
             found.append(Recognised(name, description))
+    if not found and _is_dataset(source):
+        msg = (
+            f"{source}: already a unified rliac dataset (it has the 'rliac' metadata record); "
+            "nothing to convert: open it as it is"
+        )
+        raise ConversionError(msg)
     if not found:
         known = ", ".join(CONVERTERS)
         msg = (
@@ -68,6 +74,18 @@ def recognise(source: Path) -> Recognised:
         msg = f"{source}: several converters recognise it ({names}); name the format with --from"
         raise ConversionError(msg)
     return found[0]
+
+
+def _is_dataset(source: Path) -> bool:
+    from rliac_data.mcap.reader import McapFile
+
+    if not source.is_file() or source.suffix != ".mcap":
+        return False
+    try:
+        McapFile(source).close()
+    except RliacError:
+        return False
+    return True
 
 
 def run_conversion(

@@ -51,16 +51,15 @@ class Camera:
 
     @classmethod
     def kinect(cls, width: int = 640, height: int = 480) -> Camera:
-        """Kinect 1 intrinsics scaled to ``width`` x ``height`` pixels."""
-        sx, sy = width / 640.0, height / 480.0
-        return cls(
-            width=width,
-            height=height,
-            fx=KINECT_FX * sx,
-            fy=KINECT_FY * sy,
-            cx=(KINECT_CX + 0.5) * sx - 0.5,
-            cy=(KINECT_CY + 0.5) * sy - 0.5,
-        )
+        """Kinect 1 intrinsics for ``width`` x ``height`` pixels (see :meth:`for_image`).
+
+        The Kinect's horizontal field of view with square pixels: for a 4:3
+        image the Kinect's own intrinsics scaled, for any other shape one
+        focal length ``525 * width / 640`` px and the principal point at the
+        image centre (``960x1080`` gives fx = fy = 787.5 px).
+        """
+        kinect = cls(width=640, height=480, fx=KINECT_FX, fy=KINECT_FY, cx=KINECT_CX, cy=KINECT_CY)
+        return kinect.for_image(width, height)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of the intrinsics (px); :meth:`from_dict` inverts it."""
@@ -113,6 +112,33 @@ class Camera:
             fy=self.fy * sy,
             cx=(self.cx + 0.5) * sx - 0.5,
             cy=(self.cy + 0.5) * sy - 0.5,
+            distortion=self.distortion,
+            frame_id=self.frame_id,
+            distortion_model=self.distortion_model,
+        )
+
+    def for_image(self, width: int, height: int) -> Camera:
+        """This camera for images of ``width`` x ``height`` pixels, without calibration.
+
+        Of the same aspect ratio: :meth:`scaled` (a resize). Of another one
+        (a crop, another sensor mode: which one is unknown) the horizontal
+        field of view is kept and the pixel aspect too: fx and fy both scale
+        with the width, and the principal point keeps its relative position
+        (the centre stays the centre). Scaling each axis on its own would
+        give anisotropic pixels (fx 787.5, fy 1181.25 for a Kinect at 960x1080).
+        """
+        if (width, height) == self.size:
+            return self
+        if width * self.height == height * self.width:
+            return self.scaled(width, height)
+        s = width / self.width
+        return Camera(
+            width=width,
+            height=height,
+            fx=self.fx * s,
+            fy=self.fy * s,
+            cx=(self.cx + 0.5) * width / self.width - 0.5,
+            cy=(self.cy + 0.5) * height / self.height - 0.5,
             distortion=self.distortion,
             frame_id=self.frame_id,
             distortion_model=self.distortion_model,

@@ -217,6 +217,10 @@ METADATA_KEYS: tuple[MetadataKey, ...] = (
     MetadataKey("eval_split", "JSON list of the frame names held out for evaluation"),
     MetadataKey("areas", "JSON list of the area names"),
     MetadataKey("camera", "JSON object of the intrinsics (px)"),
+    MetadataKey(
+        "intrinsics",
+        "`calibrated` (from the source), or `assumed` (defaults: square pixels, Kinect 1 field of view)",
+    ),
     MetadataKey("segmentation_profile", "segmentation profile that fits (floor, tabletop) or ``"),
     MetadataKey("source_content_hash", "layers: content hash of the dataset they derive from"),
     MetadataKey("layer_name", "layers: what they hold (`segmentation`, `ground-truth`, ...)"),

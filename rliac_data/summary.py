@@ -9,17 +9,19 @@ from rliac_data.mcap.reader import Dataset
 
 
 def dataset_summary(ds: Dataset) -> dict[str, Any]:
-    """Frames, duration (s), topics with counts and types, camera, poses, grid, GT coverage."""
-    counts: dict[str, int] = {}
+    """Frames, duration (s), topics with counts and types, camera, poses, grid, GT coverage.
+
+    ``gt_box_frames`` counts the frames annotated with boxes (a box array,
+    empty when the frame has no object), ``gt_frames_with_boxes`` those with
+    at least one box.
+    """
+    counts = ds.message_counts()
     types = ds.topic_types()
     start, end = None, None
     for f in ds.files:
         stats = f.summary.statistics
         if stats is None:
             continue
-        for channel_id, n in stats.channel_message_counts.items():
-            topic = f.summary.channels[channel_id].topic
-            counts[topic] = counts.get(topic, 0) + n
         if stats.message_count:
             start = (
                 stats.message_start_time if start is None else min(start, stats.message_start_time)
@@ -38,6 +40,7 @@ def dataset_summary(ds: Dataset) -> dict[str, Any]:
         "topics": {t: {"type": types[t], "count": counts.get(t, 0)} for t in sorted(types)},
         "image_size": [cam.width, cam.height],
         "intrinsics": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy},
+        "intrinsics_source": ds.info.intrinsics,
         "poses": ds.info.poses,
         "depth_metric": ds.info.depth_metric,
         "grid": None
@@ -50,10 +53,19 @@ def dataset_summary(ds: Dataset) -> dict[str, Any]:
         "gt_saliency_frames": gt,
         "gt_coverage": gt / n if n else 0.0,
         "gt_box_frames": counts.get(schema.GT_BOXES.name, 0),
+        "gt_frames_with_boxes": _frames_with_boxes(ds, counts),
         "eval_split": len(ds.eval_split),
         "areas": list(ds.info.areas),
         "content_hash": ds.info.content_hash,
     }
+
+
+def _frames_with_boxes(ds: Dataset, counts: dict[str, int]) -> int:
+    """Frames whose ground-truth box array holds a box (an empty array = annotated, no object)."""
+    if not counts.get(schema.GT_BOXES.name):
+        return 0
+    frames = ds.iter_frames(fields=("gt_boxes",))
+    return sum(1 for f in frames if f.gt_boxes)
 
 
 def format_summary(s: dict[str, Any]) -> str:
@@ -63,7 +75,12 @@ def format_summary(s: dict[str, Any]) -> str:
         f"files        {', '.join(s['files'])}",
         f"frames       {s['frames']} over {s['duration_s']:.1f} s",
         f"image        {s['image_size'][0]}x{s['image_size'][1]} px, fx {s['intrinsics']['fx']:.1f} "
-        f"fy {s['intrinsics']['fy']:.1f} cx {s['intrinsics']['cx']:.1f} cy {s['intrinsics']['cy']:.1f}",
+        f"fy {s['intrinsics']['fy']:.1f} cx {s['intrinsics']['cx']:.1f} cy {s['intrinsics']['cy']:.1f}"
+        + (
+            " (assumed: no calibration in the source; square pixels, Kinect 1 field of view)"
+            if s["intrinsics_source"] == "assumed"
+            else ""
+        ),
         f"depth        {'mm' if s['depth_metric'] else 'not metric'}",
         f"poses        {s['poses']}",
     ]
@@ -76,7 +93,7 @@ def format_summary(s: dict[str, Any]) -> str:
     )
     lines += [
         f"ground truth saliency on {s['gt_saliency_frames']} frames ({100 * s['gt_coverage']:.0f}%), "
-        f"boxes on {s['gt_box_frames']}",
+        f"boxes annotated on {s['gt_box_frames']} ({s['gt_frames_with_boxes']} with at least one box)",
         f"eval split   {s['eval_split']} frames",
         f"areas        {', '.join(s['areas']) or '-'}",
         "topics",

@@ -15,7 +15,6 @@ from rliac_data import schema
 from rliac_data.errors import DatasetError
 from rliac_data.mcap import messages
 from rliac_data.mcap.images import image_array
-from rliac_data.mcap.typestore import deserialize
 
 _IMAGE_TOPICS = (schema.RGB.name, schema.DEPTH.name, schema.GT_SALIENCY.name, schema.SEG_MASK.name)
 
@@ -61,12 +60,61 @@ def _check_frame(frame: _FrameCheck, kind: str, report: VerifyReport) -> None:
         report.problems.append(f"{where}: inconsistent image sizes: {detail}")
 
 
+class _Decoders:
+    """Message decoders built from the schemas the file itself holds.
+
+    A ``ros2msg`` schema is parsed with rosbags into a type store of the
+    file's own, so a message is decoded as the writer defined it (a foreign
+    file's types need not be ours). A schema that cannot be parsed, or a
+    channel in another encoding, is one problem, not one per message.
+    """
+
+    def __init__(self, report: VerifyReport) -> None:
+        from rosbags.typesys import Stores, get_typestore
+
+        self.report = report
+        self.store = get_typestore(Stores.EMPTY)
+        self.ok: dict[int, str] = {}  # schema id -> type name
+        self.refused: set[int] = set()  # channel ids already reported
+
+    def add_schema(self, sch: Schema) -> None:
+        from rosbags.typesys import get_types_from_msg
+
+        if sch.encoding != schema.SCHEMA_ENCODING:
+            return  # reported once per channel that uses it
+        try:
+            typs = get_types_from_msg(sch.data.decode(), sch.name)
+            self.store.register({k: v for k, v in typs.items() if k not in self.store.fielddefs})
+        except Exception as err:  # rosbags raises several kinds on a bad definition
+            first = (str(err).splitlines() or [type(err).__name__])[0]
+            self.report.problems.append(
+                f"schema {sch.name}: its definition cannot be parsed ({first})"
+            )
+            return
+        self.ok[sch.id] = sch.name
+
+    def decode(self, channel: Channel, sch: Schema, data: bytes) -> Any | None:
+        """The message, or None when its channel cannot be decoded (reported once)."""
+        if channel.message_encoding != schema.MESSAGE_ENCODING or sch.id not in self.ok:
+            if channel.id not in self.refused:
+                self.refused.add(channel.id)
+                if channel.message_encoding != schema.MESSAGE_ENCODING:
+                    self.report.problems.append(
+                        f"{channel.topic}: messages in {channel.message_encoding or 'no encoding'} "
+                        f"({sch.encoding or 'no'} schema {sch.name}), expected ROS 2 cdr"
+                    )
+            return None
+        return self.store.deserialize_cdr(data, sch.name)
+
+
 def verify(path: str | os.PathLike[str]) -> VerifyReport:
     """Read every record of ``path`` with CRC checks and decode every message.
 
     Checks that each frame has rgb, depth and camera_info at the frame's
     stamp with consistent sizes, that header stamps equal log times, that
-    stamps never decrease and that the ``rliac`` metadata is present.
+    stamps never decrease and that the ``rliac`` metadata is present. Messages
+    are decoded with the schemas the file holds. A file without the ``rliac``
+    metadata record is no unified dataset: that comes first in the problems.
 
     Raises:
         DatasetError: when the file does not exist.
@@ -84,10 +132,13 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
     frame: _FrameCheck | None = None
     frames: list[_FrameCheck] = []  # checked at the end: the metadata (kind) comes last
     names: set[str] = set()
+    decoders = _Decoders(report)
     with open(p, "rb") as stream:
         try:
             for record in StreamReader(stream, validate_crcs=True).records:
                 if isinstance(record, Schema):
+                    if record.id not in schemas:
+                        decoders.add_schema(record)
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
                     channels[record.id] = record
@@ -112,21 +163,23 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                         report.problems.append(f"{channel.topic}: channel without schema")
                         continue
                     try:
-                        msg = deserialize(record.data, sch.name)
+                        message: Any = decoders.decode(channel, sch, record.data)
                     except Exception as err:
                         report.problems.append(
                             f"{channel.topic} at {record.log_time} ns: does not decode as "
                             f"{sch.name} ({err})"
                         )
                         continue
-                    hdr = getattr(msg, "header", None)
+                    if message is None:
+                        continue
+                    hdr = getattr(message, "header", None)
                     if hdr is not None and messages.stamp_ns(hdr.stamp) != record.log_time:
                         report.problems.append(
                             f"{channel.topic} at {record.log_time} ns: header stamp "
                             f"{messages.stamp_ns(hdr.stamp)} ns differs from log time"
                         )
                     if channel.topic == schema.FRAME.name:
-                        name = str(msg.data)
+                        name = str(message.data)
                         if name in names:
                             report.problems.append(f"frame name {name!r} appears twice")
                         names.add(name)
@@ -138,7 +191,7 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                             schema.SALIENCY_PREFIX
                         ):
                             try:
-                                arr = image_array(msg)
+                                arr = image_array(message)
                             except DatasetError as err:
                                 report.problems.append(
                                     f"frame {frame.name}: {channel.topic}: {err}"
@@ -146,13 +199,16 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
                                 continue
                             frame.sizes[channel.topic] = (arr.shape[1], arr.shape[0])
                         elif channel.topic == schema.CAMERA_INFO.name:
-                            frame.sizes[channel.topic] = (int(msg.width), int(msg.height))
+                            frame.sizes[channel.topic] = (int(message.width), int(message.height))
         except Exception as err:  # a corrupt record, a CRC mismatch, a truncated file
             report.problems.append(f"unreadable MCAP data: {type(err).__name__}: {err}")
     for each in frames:
         _check_frame(each, meta_kind(meta), report)
-    if meta is None:
-        report.problems.append("no 'rliac' metadata record")
+    if meta is None:  # first: it says why the rest does not look like a dataset
+        report.problems.insert(
+            0,
+            "no 'rliac' metadata record: not a unified dataset (rliac-data convert makes one)",
+        )
     elif int(meta.get("frame_count", "-1")) != report.frames:
         report.problems.append(
             f"metadata frame_count {meta.get('frame_count')} but {report.frames} frames found"

@@ -3,7 +3,8 @@
 Layout: ``RGB/``, ``depth/`` and ``GT/`` folders (names matched without
 regard to case) whose files pair by stem; RGB and GT may be PNG, JPEG or BMP,
 depth is PNG. Frames are named by their stem, in natural order, 1 s apart
-(the set is 80 separate frames, not a sequence).
+(the set is 80 separate frames, not a sequence). Depth in another file type
+(JPEG, BMP) is named in the skip reasons, never silently left out.
 
 - 16-bit depth is metric: counts of ``[depth] scale_m`` metres (default 1 mm).
 - 8-bit depth is normalised (not metric): it is stored as is (0..255) in the
@@ -34,6 +35,7 @@ from rliac_data.converters._common import (
     ConversionLog,
     ProfileKeys,
     load_frame_images,
+    profile_sets,
     read_png,
 )
 from rliac_data.converters._common import load_profile as _load_profile
@@ -46,7 +48,9 @@ from rliac_data.progress import progress
 NAME = "ciptadi"
 #: Stamp step between frames (ns): the set is not a sequence.
 FRAME_STEP_NS = 1_000_000_000
-_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
+_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+#: Depth must be lossless and may be 16-bit: PNG or TIFF (JPEG is lossy, BMP 8-bit only).
+_DEPTH_SUFFIXES = (".png", ".tif", ".tiff")
 
 
 @dataclass(frozen=True)
@@ -111,6 +115,7 @@ def binarise(gt: np.ndarray) -> np.ndarray:
 class _Layout:
     rgb: dict[str, Path]
     depth: dict[str, Path]
+    unsupported_depth: dict[str, Path]
     gt: dict[str, Path]
     stems: list[str]
     size: tuple[int, int]
@@ -124,17 +129,24 @@ def _layout(source: Path) -> _Layout:
         msg = f"{source}: expected RGB/, depth/ and GT/ folders of images with matching stems"
         raise ConversionError(msg)
     rgb_files = _by_stem(rgb_dir, _IMAGE_SUFFIXES)
-    depth_files = _by_stem(depth_dir, (".png",))
+    depth_files = _by_stem(depth_dir, _DEPTH_SUFFIXES)
+    unsupported = _by_stem(depth_dir, tuple(s for s in _IMAGE_SUFFIXES if s not in _DEPTH_SUFFIXES))
     gt_files = _by_stem(_subfolder(source, "GT"), _IMAGE_SUFFIXES)
-    stems = sorted(set(rgb_files) | set(depth_files), key=_natural_key)
+    stems = sorted(set(rgb_files) | set(depth_files) | set(unsupported), key=_natural_key)
     if not stems:
         msg = f"{source}: RGB/ and depth/ hold no images"
         raise ConversionError(msg)
     first = _first_frame(stems, rgb_files, depth_files)
     if first is None:
         msg = f"{source}: no frame has a readable RGB image and depth"
+        if unsupported:
+            kinds = ", ".join(sorted({p.suffix.lower() for p in unsupported.values()}))
+            msg += (
+                f" (depth/ holds {len(unsupported)} {kinds} files: depth must be PNG "
+                "or TIFF, 16-bit counts or 8-bit normalised)"
+            )
         raise ConversionError(msg)
-    return _Layout(rgb_files, depth_files, gt_files, stems, first[0], first[1])
+    return _Layout(rgb_files, depth_files, unsupported, gt_files, stems, first[0], first[1])
 
 
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
@@ -150,6 +162,7 @@ def probe(source: Path, options: ConvertOptions) -> SourceInfo:
         poses="none",
         depth_metric=metric,
         segmentation_profile="tabletop" if metric else None,
+        intrinsics="calibrated" if profile_sets(options.profile, "camera") else "assumed",
         description=detect(source) or "",
     )
 
@@ -175,6 +188,11 @@ def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> Con
     for index, stem in enumerate(progress(stems, desc="ciptadi", quiet=options.quiet)):
         stamp = index * FRAME_STEP_NS
         if not log.keep(stamp):
+            continue
+        if stem not in depth_files and stem in layout.unsupported_depth:
+            path = layout.unsupported_depth[stem]
+            detail = f"{path.name}: depth must be PNG or TIFF (16-bit counts or 8-bit normalised)"
+            log.skip(stem, f"unsupported depth file type {path.suffix.lower()}", detail)
             continue
         images = load_frame_images(
             stem,

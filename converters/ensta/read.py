@@ -34,6 +34,14 @@ import numpy as np
 from rliac_data.camera import Camera
 from rliac_data.converters._common import ConversionLog, ProfileKeys, scale_depth_mm
 from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters.ensta.bag import (
+    ROS1_MAGIC,
+    bag_error,
+    bag_paths,
+    mcap_encodings,
+    open_bag,
+    reader_errors,
+)
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.frame import Frame
@@ -56,12 +64,6 @@ DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 
 #: Frames waiting for tf beyond this many are decided with what tf has.
 MAX_PENDING_FRAMES = 64
-
-_REINDEX_HINT = (
-    "it is corrupt, truncated or was not closed properly (unindexed). Reindex a ROS 1 "
-    "bag with `rosbag reindex {name}` (it writes the fixed bag and keeps a .orig.bag "
-    "backup), a ROS 2 bag with `ros2 bag reindex {name}`, then convert again"
-)
 
 
 @dataclass(frozen=True)
@@ -137,78 +139,23 @@ def load_profile(path: Path | None = None) -> BagProfile:
 # -- opening ---------------------------------------------------------------------------
 
 
-def bag_paths(source: Path) -> list[Path]:
-    """The rosbags paths of ``source``: a ``.bag`` file, ROS 1 split bags in a
-    folder, or a ROS 2 bag folder (with ``metadata.yaml``)."""
-    source = Path(source)
-    if source.is_file():
-        return [source]
-    if source.is_dir():
-        if (source / "metadata.yaml").is_file():
-            return [source]
-        bags = sorted(source.glob("*.bag"))
-        if bags:
-            return bags
-    if not source.exists():
-        msg = f"{source}: no such file or folder"
-        raise ConversionError(msg)
-    msg = f"{source}: expected a ROS 1 .bag file or a ROS 2 bag folder (with metadata.yaml)"
-    raise ConversionError(msg)
-
-
-def _bag_error(source: Path, err: BaseException) -> ConversionError:
-    detail = " ".join(str(a) for a in err.args) or type(err).__name__
-    msg = f"{source}: cannot read the bag ({detail}); " + _REINDEX_HINT.format(name=source.name)
-    return ConversionError(msg)
-
-
-def _reader_errors() -> tuple[type[BaseException], ...]:
-    """What a damaged bag raises: rosbags' errors, and decompressors' / sqlite's on garbage."""
-    import sqlite3
-
-    from rosbags.highlevel import AnyReaderError
-    from rosbags.rosbag1 import ReaderError as Reader1Error
-    from rosbags.rosbag2 import ReaderError as Reader2Error
-
-    return (
-        AnyReaderError,
-        Reader1Error,
-        Reader2Error,
-        OSError,  # bz2 on corrupt data
-        EOFError,
-        struct.error,
-        sqlite3.DatabaseError,
-    )
-
-
-def open_bag(source: Path) -> Any:
-    """An open rosbags ``AnyReader`` of ``source`` (close it), with clear errors."""
-    from rosbags.highlevel import AnyReader
-
-    paths = bag_paths(source)
-    if paths[0].suffix == ".bag":
-        for p in paths:
-            with p.open("rb") as f:
-                if f.read(13) != b"#ROSBAG V2.0\n":
-                    msg = f"{p}: not a ROS 1 bag (it does not start with '#ROSBAG V2.0')"
-                    raise ConversionError(msg)
-    try:
-        reader = AnyReader(paths)
-        reader.open()
-    except _reader_errors() as err:
-        raise _bag_error(source, err) from err
-    return reader
-
-
 def detect(source: Path) -> str | None:
-    """One line saying what bag ``source`` is, or None if it is no bag."""
+    """One line saying what recording ``source`` is, or None if it is none."""
     source = Path(source)
     if source.is_file() and source.suffix == ".bag":
         with source.open("rb") as f:
-            if f.read(13) == b"#ROSBAG V2.0\n":
+            if f.read(13) == ROS1_MAGIC:
                 return f"ROS 1 bag {source.name} ({source.stat().st_size / 2**20:.1f} MiB)"
         # Claimed by name, so that converting it says what is wrong with it.
         return f"{source.name}, named as a ROS 1 bag but without the '#ROSBAG V2.0' header"
+    if source.is_file() and source.suffix == ".mcap":
+        encodings = mcap_encodings(source)
+        if encodings is None:
+            return None  # a unified dataset, or no readable MCAP
+        kinds = ", ".join(sorted(set(encodings.values()))) or "no channels"
+        return f"ROS 2 bag file {source.name} (MCAP storage, {kinds} messages)"
+    if source.is_file() and source.suffix == ".db3":
+        return f"ROS 2 bag file {source.name} (sqlite3 storage)"
     if source.is_dir():
         if (source / "metadata.yaml").is_file():
             return f"ROS 2 bag folder {source.name}"
@@ -282,12 +229,25 @@ def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
     for role in ("rgb", "depth"):
         if role not in chosen.names:
             looked = ", ".join(getattr(profile, role))
+            unreadable = [t for t in getattr(profile, role) if t in reader.unparsed]
+            why = "".join(f"; {t} cannot be read: {reader.unparsed[t]}" for t in unreadable)
             msg = (
-                f"{source}: no {role} topic (looked for {looked}); the bag has: "
+                f"{source}: no {role} topic (looked for {looked}){why}; the bag has: "
                 f"{_bag_topics(reader) or 'no topics'}. Name the right topic in a profile "
                 "(copy converters/ensta/profile.toml) and pass --profile"
             )
             raise ConversionError(msg)
+    roles: dict[str, list[str]] = {}
+    for role, topic in chosen.names.items():
+        roles.setdefault(topic, []).append(role)
+    shared = {t: r for t, r in roles.items() if len(r) > 1}
+    if shared:
+        detail = "; ".join(f"{t} is both {' and '.join(r)}" for t, r in shared.items())
+        msg = (
+            f"{source}: one topic for two roles ({detail}); each role needs its own topic "
+            "(rgb and depth are separate images): name them in a profile (--profile)"
+        )
+        raise ConversionError(msg)
     return chosen
 
 
@@ -317,10 +277,17 @@ def _static_buffer(reader: Any, topics: _Topics) -> TfBuffer:
     return buffer
 
 
-def _camera(reader: Any, topics: _Topics, profile: BagProfile, source: Path) -> Camera:
+def _camera(reader: Any, topics: _Topics, profile: BagProfile, source: Path) -> tuple[Camera, str]:
+    """The rgb camera and whether its intrinsics are ``calibrated`` or ``assumed``."""
     info = _first(reader, topics.camera_info) if topics.camera_info else None
+    given = all(v > 0 for v in (profile.fx, profile.fy, profile.cx, profile.cy))
     if info is not None:
-        camera = camera_from_info(info)
+        try:
+            camera = camera_from_info(info)
+        except DatasetError as err:  # an uncalibrated driver's zero K, a zero size
+            msg = f"{source}: {topics.names['camera_info']}: {err}; give [camera] in a profile"
+            raise ConversionError(msg) from err
+        given = True
     else:
         image = _first(reader, topics.rgb)
         if image is None:
@@ -338,7 +305,8 @@ def _camera(reader: Any, topics: _Topics, profile: BagProfile, source: Path) -> 
             frame_id=image.header.frame_id or "camera_rgb_optical_frame",
         )
     frame_id = normalize_frame(profile.camera_frame or camera.frame_id)
-    return replace(camera, frame_id=frame_id or "camera_rgb_optical_frame")
+    camera = replace(camera, frame_id=frame_id or "camera_rgb_optical_frame")
+    return camera, "calibrated" if given else "assumed"
 
 
 def _image_size(msg: Any) -> tuple[int, int]:
@@ -383,13 +351,13 @@ def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     reader = open_bag(source)
     try:
         topics = _select(reader, profile, source)
-        camera = _camera(reader, topics, profile, source)
+        camera, intrinsics = _camera(reader, topics, profile, source)
         base_to_camera = _base_to_camera(reader, topics, profile, camera.frame_id)
         has_poses = bool(topics.tf or topics.slam_pose)
         count = sum(c.msgcount for c in topics.rgb)
         kind = "ROS 2 bag" if reader.is2 else "ROS 1 bag"
-    except _reader_errors() as err:
-        raise _bag_error(source, err) from err
+    except reader_errors() as err:
+        raise bag_error(source, err, ros2=reader.is2) from err
     finally:
         reader.close()
     return SourceInfo(
@@ -399,6 +367,7 @@ def probe(source: Path, options: ConvertOptions) -> SourceInfo:
         converter=CONVERTER_NAME,
         poses="measured" if has_poses else "none",
         base_to_camera=base_to_camera,
+        intrinsics=intrinsics,
         description=(
             f"{kind} with {count} rgb frames on {topics.names['rgb']}, depth on "
             f"{topics.names['depth']}, {camera.width}x{camera.height}"
@@ -425,8 +394,12 @@ class _Candidate:
 class _BagStream:
     """Reads the bag once: tf, poses and maps into buffers; rgb/depth pairs out."""
 
-    def __init__(self, reader: Any, topics: _Topics, profile: BagProfile) -> None:
+    def __init__(
+        self, reader: Any, topics: _Topics, profile: BagProfile, *, strict: bool = False
+    ) -> None:
         self.reader, self.topics, self.profile = reader, topics, profile
+        self.strict = strict
+        self.bad_maps: list[str] = []  # grids that are no grid (topic, stamp, why)
         extrapolation = round(profile.tf_extrapolation_ms * 1e6)
         self.tf = TfBuffer(max_extrapolation_ns=extrapolation)
         self.fallback = TfBuffer(max_extrapolation_ns=extrapolation)
@@ -496,7 +469,16 @@ class _BagStream:
                 parent = normalize_frame(msg.header.frame_id) or map_frame
                 self.fallback.add_transform(parent, base, stamp, pose_matrix(msg.pose))
             elif role == "map":
-                self._keep_map(grid_from_msg(reader.deserialize(raw, conn.msgtype)))
+                try:
+                    grid = grid_from_msg(reader.deserialize(raw, conn.msgtype))
+                except DatasetError as err:
+                    stamp = _header_stamp_ns(raw, is2) or log_ns
+                    self.bad_maps.append(f"{conn.topic} at {stamp} ns: {err}")
+                    if self.strict:
+                        msg = f"{conn.topic} at {stamp} ns: {err}; without --strict bad grids are skipped"
+                        raise ConversionError(msg) from err
+                    continue
+                self._keep_map(grid)
             for pair in decided:
                 pending.append(_Candidate(indices.popleft(), pair))
             horizon = self._pose_horizon(camera_frame)
@@ -568,6 +550,7 @@ class _Converter:
         self.maps_written = 0
         self.last_written_map: OccupancyGrid | None = None
         self.end_stamp = 0  # newest stamp given to the writer (ns)
+        self.unparsed: dict[str, str] = {}  # topics of the bag that cannot be decoded
 
     def _write_map(self, grid: OccupancyGrid) -> None:
         # The writer needs stamps in order: a grid older than the last frame moves up.
@@ -590,16 +573,17 @@ class _Converter:
                 where = err.filename or self.source
                 msg = f"{where}: {err.strerror or err} while converting {self.source}"
                 raise ConversionError(msg) from err
-            raise _bag_error(self.source, err) from err
-        except _reader_errors() as err:
-            raise _bag_error(self.source, err) from err
+            raise bag_error(self.source, err, ros2=reader.is2) from err
+        except reader_errors() as err:
+            raise bag_error(self.source, err, ros2=reader.is2) from err
         finally:
             reader.close()
 
     def _run(self, reader: Any) -> ConversionSummary:
         profile, writer, options, log = self.profile, self.writer, self.options, self.log
         topics = _select(reader, profile, self.source)
-        stream = _BagStream(reader, topics, profile)
+        self.unparsed = dict(reader.unparsed)
+        stream = _BagStream(reader, topics, profile, strict=options.strict)
         camera = writer.camera
         has_poses = bool(topics.tf or topics.slam_pose)
         last_stamp: int | None = None
@@ -653,7 +637,7 @@ class _Converter:
         except DatasetError as err:
             self.log.skip(name, "unreadable rgb", str(err))
             return None
-        except _reader_errors() as err:
+        except reader_errors() as err:
             self.log.skip(name, "unreadable rgb", f"{type(err).__name__}: {err}")
             return None
         try:
@@ -664,7 +648,7 @@ class _Converter:
         except DatasetError as err:
             self.log.skip(name, "unreadable depth", str(err))
             return None
-        except _reader_errors() as err:
+        except reader_errors() as err:
             self.log.skip(name, "unreadable depth", f"{type(err).__name__}: {err}")
             return None
         camera = self.writer.camera
@@ -689,6 +673,13 @@ class _Converter:
         if unmatched_depth:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
         notes.append(f"/map grids: {stream.maps_seen} in the bag, {self.maps_written} kept")
+        if stream.bad_maps:
+            notes.append(
+                f"warning: {len(stream.bad_maps)} grids skipped as unreadable "
+                f"(first: {stream.bad_maps[0]})"
+            )
+        for topic, why in sorted(self.unparsed.items()):
+            notes.append(f"warning: topic {topic} left out: {why}")
         return self.log.finish(self.writer, notes=notes)
 
 

@@ -437,10 +437,7 @@ def write(
         if out.exists() and not out.is_dir():
             msg = f"{out}: expected a .bag file name or a folder, but it is a file"
             raise DatasetError(msg)
-        if not out.parent.is_dir():
-            msg = f"{out}: the folder {out.parent} does not exist"
-            raise DatasetError(msg)
-        out.mkdir(exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
         split_file = out / EVAL_SPLIT_NAME
         out = out / f"{bag_stem(building)}.bag"
     if out.exists() and not force:
@@ -449,9 +446,7 @@ def write(
     if not ros2 and manifest_path(out).exists() and not force:
         msg = f"{manifest_path(out)} exists already; pass force=True (--force) to overwrite it"
         raise DatasetError(msg)
-    if not out.parent.is_dir():
-        msg = f"{out}: the folder {out.parent} does not exist"
-        raise DatasetError(msg)
+    out.parent.mkdir(parents=True, exist_ok=True)
     stem = out.stem if not ros2 else out.name
     tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
     msgs = BagMessages(2 if ros2 else 1, tf_type)

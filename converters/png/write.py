@@ -10,13 +10,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rliac_data.converters._common import atomic_folder, write_png
+from rliac_data import schema
+from rliac_data.converters._common import atomic_folder, left_out, write_png
 from rliac_data.converters.options import ExportSummary
 from rliac_data.errors import DatasetError
 from rliac_data.mcap.reader import Dataset
 from rliac_data.progress import progress
 
 FORMAT = "png"
+#: Topics the format holds: the frame names (as paths) and the rgb images.
+KEEPS = frozenset({schema.FRAME.name, schema.RGB.name})
 
 
 def safe_relative(name: str) -> str:
@@ -44,7 +47,14 @@ def export(
         for frame in frames:
             write_png(tmp / f"{safe_relative(frame.name)}.png", frame.need("rgb"))
             count += 1
-    return ExportSummary(Path(out), FORMAT, count)
+    lost = left_out(dataset, KEEPS)
+    facts = [
+        ("stamps", True),
+        ("eval split", bool(dataset.eval_split)),
+        ("regions", dataset.metadata(schema.REGIONS_METADATA_NAME) is not None),
+    ]
+    lost = (*lost, *(what for what, has in facts if has))
+    return ExportSummary(Path(out), FORMAT, count, not_kept=lost)
 
 
-__all__ = ["FORMAT", "export", "safe_relative"]
+__all__ = ["FORMAT", "KEEPS", "export", "safe_relative"]

@@ -14,9 +14,11 @@ and the original ``region_map.dat`` text (key ``region_map``).
 Frames are named ``image_data/imgNNN`` and stamped ``1 / stamps.frame_rate_hz``
 apart (default 0.2 s: 5 Hz, the robot's rate), unless ``rliac_frames.txt``
 (written by ``rliac-data export`` and ``synth``) gives their names, stamps and
-eval split. The format has no poses. Intrinsics and frame rate come from the
-profile ``rliac_folder/profile.toml`` (the Kinect defaults, scaled to the
-image size), or from ``--profile``.
+eval split, and ``rliac_dataset.json`` (also written by ``export``) their
+dataset's name, source format, intrinsics and depth kind. The format has no
+poses. Otherwise intrinsics and frame rate come from the profile
+``rliac_folder/profile.toml`` (the Kinect defaults for the image size,
+``intrinsics = assumed``), or from ``--profile``.
 """
 
 from __future__ import annotations
@@ -36,16 +38,19 @@ from rliac_data.converters._common import (
     ProfileKeys,
     first_rgb_size,
     load_frame_images,
+    profile_sets,
     read_png,
 )
 from rliac_data.converters._common import load_profile as _load_profile
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
 from rliac_data.converters.rliac_folder.files import (
+    DATASET_FILE,
     FRAMES_FILE,
     IMAGE_DIR,
     INPUT_REGION_MAP,
     REGION_MAP,
     FolderFrame,
+    read_dataset_file,
     read_frames_file,
 )
 from rliac_data.errors import ConversionError, DatasetError
@@ -123,19 +128,47 @@ def _check(source: Path) -> dict[int, Path]:
 
 
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
-    """Camera (Kinect defaults or the profile's) of a reference folder."""
+    """Camera and depth kind of a reference folder.
+
+    ``rliac_dataset.json`` (written by ``rliac-data export``) gives the
+    dataset's name, intrinsics and depth kind; a ``[camera]`` in the user's
+    profile overrides its intrinsics. Without either, the profile's Kinect
+    defaults (``intrinsics = assumed``).
+    """
     images = _check(source)
     size = first_rgb_size(list(images.values()))
     if size is None:
         msg = f"{Path(source) / IMAGE_DIR}: none of the {len(images)} imgNNN.png images can be read"
         raise ConversionError(msg)
     camera = load_profile(options.profile).camera_for(*size)
+    given = profile_sets(options.profile, "camera")
+    record = Path(source) / DATASET_FILE
+    if not record.is_file():
+        return SourceInfo(
+            dataset_name=Path(source).name,
+            camera=camera,
+            source_format="rliac-folder",
+            converter="rliac rliac-folder",
+            poses="none",
+            intrinsics="calibrated" if given else "assumed",
+            description=detect(source) or "",
+        )
+    saved = read_dataset_file(record)
+    if not given and saved.camera.size != size:
+        msg = (
+            f"{record}: its camera is {saved.camera.width}x{saved.camera.height} but the images "
+            f"are {size[0]}x{size[1]}; give the intrinsics in a profile's [camera]"
+        )
+        raise ConversionError(msg)
     return SourceInfo(
-        dataset_name=Path(source).name,
-        camera=camera,
-        source_format="rliac-folder",
+        dataset_name=saved.name,
+        camera=camera if given else saved.camera,
+        source_format=saved.source_format,
         converter="rliac rliac-folder",
         poses="none",
+        depth_metric=saved.depth_metric,
+        segmentation_profile=saved.segmentation_profile or None,
+        intrinsics="calibrated" if given else saved.intrinsics,
         description=detect(source) or "",
     )
 

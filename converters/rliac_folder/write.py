@@ -9,6 +9,7 @@
     OUT/input_region_map.dat           "[image_data/imgNNN.png] = k" a frame
     OUT/region_map.dat                 "n = [up,down,left,right,stay],[costs],[model];"
     OUT/rliac_frames.txt               frame names, stamps, eval flags (ours)
+    OUT/rliac_dataset.json             name, intrinsics, depth kind (ours)
 
 Two callers use it:
 
@@ -41,15 +42,19 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data.converters._common import atomic_folder, write_png
+from rliac_data import schema
+from rliac_data.converters._common import atomic_folder, left_out, write_png
 from rliac_data.converters.options import ExportSummary
 from rliac_data.converters.rliac_folder.files import (
+    DATASET_FILE,
     FRAMES_FILE,
     IMAGE_DIR,
     INPUT_REGION_MAP,
     REGION_MAP,
+    FolderDataset,
     FolderFrame,
     image_stem,
+    write_dataset_file,
     write_frames_file,
 )
 from rliac_data.errors import DatasetError
@@ -75,6 +80,19 @@ from rliac_data.segmentation.sequence import sequence_of
 from rliac_data.synth.manifest import NativeOutput, array_digest, frame_record, write_manifest
 
 FORMAT = "rliac-folder"
+#: Topics of the unified schema the format holds (the ground truth as ``_GT``
+#: only when a frame has no segmentation; an exporter names what it leaves out).
+KEEPS = frozenset(
+    {
+        schema.FRAME.name,
+        schema.RGB.name,
+        schema.DEPTH.name,
+        schema.CAMERA_INFO.name,
+        schema.TF_STATIC.name,
+        schema.SEG_MASK.name,
+        schema.GT_SALIENCY.name,
+    }
+)
 
 
 def segmentation_from_gt(gt: np.ndarray) -> np.ndarray:
@@ -123,6 +141,7 @@ def write_folder(
     region_map_text: str | None = None,
     eval_split: Iterable[str] = (),
     segmentation: str = "auto",
+    dataset: FolderDataset | None = None,
     force: bool = False,
 ) -> FolderContents:
     """Write frames into folder ``out`` in the reference layout, atomically.
@@ -142,6 +161,7 @@ def write_folder(
             segmentation, else from its ground truth (:func:`segmentation_from_gt`),
             else none; ``segmentation`` / ``gt`` use only that source; ``none``
             writes no ``_GT`` files.
+        dataset: name, camera and depth kind for ``rliac_dataset.json`` (None = no file).
         force: replace an existing non-empty folder.
 
     Raises:
@@ -186,6 +206,8 @@ def write_folder(
         image_regions = {f"{IMAGE_DIR}/{stem}.png": region for stem, region in regions.items()}
         write_input_region_map(tmp / INPUT_REGION_MAP, image_regions)
         write_frames_file(tmp / FRAMES_FILE, lines)
+        if dataset is not None:
+            write_dataset_file(tmp / DATASET_FILE, dataset)
     return FolderContents(tuple(lines), regions, masks)
 
 
@@ -221,9 +243,10 @@ def export(
 ) -> ExportSummary:
     """Write an open unified dataset (or base + layers) as a reference folder ``out``.
 
-    ``rliac_frames.txt`` keeps frame names, stamps and the eval split, so that
-    export -> convert gives them back. Poses, boxes and areas are not part of
-    the format.
+    ``rliac_frames.txt`` keeps frame names, stamps and the eval split and
+    ``rliac_dataset.json`` the name, intrinsics and depth kind, so that export
+    -> convert gives them back. Poses, boxes and areas are not part of the
+    format (:data:`KEEPS`; ``export`` names what was left out).
     """
     fields = ("rgb", "depth_mm", "gt_saliency", "segmentation")
     frames = progress(
@@ -237,10 +260,21 @@ def export(
         layout=layout,
         region_map_text=text,
         eval_split=dataset.eval_split,
+        dataset=FolderDataset(
+            name=dataset.info.dataset_name,
+            source_format=dataset.info.source_format,
+            camera=dataset.camera,
+            intrinsics=dataset.info.intrinsics,
+            depth_metric=dataset.info.depth_metric,
+            segmentation_profile=dataset.info.segmentation_profile,
+        ),
         force=force,
     )
     regions = len(set(written.regions.values()))
-    return ExportSummary(Path(out), FORMAT, len(written.frames), written.masks, regions)
+    lost = left_out(dataset, KEEPS)
+    if {schema.SEG_MASK.name, schema.GT_SALIENCY.name} <= set(dataset.message_counts()):
+        lost = (*lost, "ground-truth masks (the _GT files hold the segmentation)")
+    return ExportSummary(Path(out), FORMAT, len(written.frames), written.masks, regions, lost)
 
 
 def write(
@@ -331,6 +365,7 @@ def _depth_segmenter(building: Any) -> Any:
 
 __all__ = [
     "FORMAT",
+    "KEEPS",
     "FolderContents",
     "chain_region_map",
     "export",

@@ -591,7 +591,7 @@ def _convert_v1(
                 continue
             rgb, depth = images
             pose = estimator.update(rgb, depth) if estimator is not None else None
-            frame_boxes: tuple[Box, ...] = ()
+            frame_boxes: tuple[Box, ...] | None = None  # no .mat: not annotated
             if boxes is not None:
                 if n - 1 >= len(boxes):
                     msg = f"{scene.mat}: 'bboxes' has {len(boxes)} entries, but frame {name} is number {n}"
@@ -684,7 +684,7 @@ def _convert_v2(
             rgb, depth = images
             pose = poses[index]
             mask: np.ndarray | None = None
-            boxes: tuple[Box, ...] = ()
+            boxes: tuple[Box, ...] | None = None  # no labelled cloud: not annotated
             if projector is not None:
                 mask, boxes = projector.frame(depth, pose, camera)
             out.write_frame(

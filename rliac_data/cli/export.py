@@ -45,3 +45,5 @@ def export(files: tuple[str, ...], out_dir: str, fmt: str, force: bool, quiet: b
     click.echo(f"wrote {summary.frames} frames to {summary.out} ({summary.format})")
     if fmt == "rliac-folder":
         click.echo(f"  {summary.segmentation_masks} _GT masks, {summary.regions} regions")
+    if summary.not_kept:
+        click.echo(f"  not kept by the {fmt} format: {', '.join(summary.not_kept)}")

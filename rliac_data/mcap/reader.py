@@ -24,7 +24,7 @@ from mcap.reader import SeekingReader
 
 from rliac_data import schema
 from rliac_data.camera import Camera
-from rliac_data.errors import DatasetError, RliacWarning
+from rliac_data.errors import DatasetError, RliacError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import messages
@@ -64,6 +64,7 @@ class DatasetInfo:
         areas: area names of the building.
         content_hash: sha256 of the messages (joined with ``+`` over files).
         segmentation_profile: profile hint or "".
+        intrinsics: ``calibrated`` or ``assumed`` (defaults, no calibration in the source).
         files: the files, base files first.
         layers: topics provided by layer files.
         ground_truth: where the ground truth comes from: ``""`` (none),
@@ -85,6 +86,7 @@ class DatasetInfo:
     areas: tuple[str, ...]
     content_hash: str
     segmentation_profile: str = ""
+    intrinsics: str = "calibrated"
     files: tuple[str, ...] = ()
     layers: tuple[str, ...] = ()
     ground_truth: str = ""
@@ -106,6 +108,7 @@ class DatasetInfo:
             "areas": list(self.areas),
             "content_hash": self.content_hash,
             "segmentation_profile": self.segmentation_profile,
+            "intrinsics": self.intrinsics,
             "files": list(self.files),
             "layers": list(self.layers),
             "ground_truth": self.ground_truth,
@@ -314,6 +317,8 @@ class Dataset:
             paths = ", ".join(str(f.path) for f in files)
             msg = f"{paths}: only layer files given; add the dataset file they derive from"
             raise DatasetError(msg)
+        self.camera: Camera = self._base[0].camera()
+        self._check_bases()
         entries = sorted(
             (stamp, i, name)
             for i, f in enumerate(self._base)
@@ -328,9 +333,24 @@ class Dataset:
             self._file_of[name] = i
         self.names: tuple[str, ...] = tuple(name for _, _, name in entries)
         self._position = {name: k for k, name in enumerate(self.names)}
-        self.camera: Camera = self._base[0].camera()
         self._check_layers()
         self.info = self._make_info()
+
+    def _check_bases(self) -> None:
+        """Refuse base files of different datasets: one name, one camera, one depth kind."""
+        first = self._base[0]
+        facts = ("dataset_name", "depth_metric")
+        for other in self._base[1:]:
+            differ = [k for k in facts if other.meta.get(k, "") != first.meta.get(k, "")]
+            if other.camera() != self.camera:
+                differ.append("camera")
+            if differ:
+                detail = "; ".join(f"{k} {_fact(first, k)} vs {_fact(other, k)}" for k in differ)
+                msg = (
+                    f"{first.path} and {other.path} are not one dataset ({detail}); "
+                    "open each on its own (several base files must share name, camera and depth)"
+                )
+                raise DatasetError(msg)
 
     def _check_layers(self) -> None:
         """Refuse a layer made from another version of the dataset (no base file in common)."""
@@ -398,6 +418,7 @@ class Dataset:
             areas=tuple(areas),
             content_hash="+".join(f.meta.get("content_hash", "") for f in self._base),
             segmentation_profile=first.get("segmentation_profile", ""),
+            intrinsics=first.get("intrinsics", "calibrated"),
             files=tuple(str(f.path) for f in [*self._base, *self._layers]),
             layers=tuple(layer_topics),
             ground_truth=truth,
@@ -447,6 +468,53 @@ class Dataset:
             if name in f.metadata:
                 return dict(f.metadata[name])
         return None
+
+    def message_counts(self) -> dict[str, int]:
+        """Topic -> messages over all files (from the MCAP summaries; nothing is decoded)."""
+        counts: dict[str, int] = {}
+        for f in self.files:
+            stats = f.summary.statistics
+            if stats is None:
+                continue
+            for channel_id, n in stats.channel_message_counts.items():
+                topic = f.summary.channels[channel_id].topic
+                counts[topic] = counts.get(topic, 0) + n
+        return counts
+
+    def need_metric_depth(
+        self,
+        user: str,
+        *,
+        unless_topic: str | None = None,
+        error: type[RliacError] = DatasetError,
+    ) -> None:
+        """Refuse to hand non-metric depth to code that takes it for millimetres.
+
+        Every consumer of depth asks here (the depth segmentation, the
+        ``segmentation`` method, ISL's on-the-fly segmentation, the
+        exploration's ray casting), so they all refuse alike.
+
+        Args:
+            user: what needs the depth, for the message ("the depth segmentation").
+            unless_topic: no error when every frame has a message on this topic
+                (e.g. a stored ``/segmentation/mask`` makes depth unnecessary).
+            error: the exception class to raise (the caller's layer).
+
+        Raises:
+            error: the metadata says ``depth_metric = false`` (normalised depth,
+                e.g. 8-bit saliency sets) and ``unless_topic`` does not cover the frames.
+        """
+        if self.info.depth_metric:
+            return
+        if unless_topic is not None and self.message_counts().get(unless_topic, 0) >= len(self):
+            return
+        msg = (
+            f"{self.info.files[0]}: depth is not metric (depth_metric is false in its metadata: "
+            f"normalised depth, not millimetres); {user} needs metric depth"
+        )
+        if unless_topic is not None:
+            msg += f" or {unless_topic} on every frame"
+        raise error(msg)
 
     def topic_types(self) -> dict[str, str]:
         """Topic -> message type over all files."""
@@ -545,6 +613,13 @@ class Dataset:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _fact(f: McapFile, key: str) -> str:
+    if key == "camera":
+        c = f.camera()
+        return f"{c.width}x{c.height} fx {c.fx:g}"
+    return repr(f.meta.get(key, ""))
 
 
 def _check_fields(fields: Sequence[str]) -> None:

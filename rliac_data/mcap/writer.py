@@ -59,6 +59,7 @@ class DatasetWriter:
         depth_metric: False when depth is normalised rather than millimetres.
         base_to_camera: 4x4 ``T_base_link_camera`` (m); None = identity.
         segmentation_profile: segmentation profile that suits the data, or None.
+        intrinsics: ``calibrated`` (the source's) or ``assumed`` (defaults).
         force: overwrite an existing file.
         kind: ``dataset`` or ``layer`` (use :meth:`layer`).
         source_content_hash: for layers, the content hash of their dataset.
@@ -82,6 +83,7 @@ class DatasetWriter:
         depth_metric: bool = True,
         base_to_camera: np.ndarray | None = None,
         segmentation_profile: str | None = None,
+        intrinsics: str = "calibrated",
         force: bool = False,
         kind: str = "dataset",
         source_content_hash: str = "",
@@ -94,12 +96,19 @@ class DatasetWriter:
         if poses not in ("measured", "estimated", "none"):
             msg = f"Expected poses to be measured, estimated or none, but got {poses!r}"
             raise DatasetError(msg)
+        if intrinsics not in ("calibrated", "assumed"):
+            msg = f"Expected intrinsics to be calibrated or assumed, but got {intrinsics!r}"
+            raise DatasetError(msg)
         if self.path.exists() and not force:
             msg = f"{self.path}: exists; pass force=True (--force) to overwrite it"
             raise DatasetError(msg)
-        if not self.path.parent.is_dir():
-            msg = f"{self.path}: the folder {self.path.parent} does not exist"
-            raise DatasetError(msg)
+        try:  # a missing output folder is created, as for every output of the toolkit
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            msg = (
+                f"{self.path}: cannot create the folder {self.path.parent} ({err.strerror or err})"
+            )
+            raise DatasetError(msg) from err
         self.camera = camera
         self._meta: dict[str, str] = {
             "schema_version": schema.SCHEMA_VERSION,
@@ -112,6 +121,7 @@ class DatasetWriter:
             "depth_metric": "true" if depth_metric else "false",
             "poses": poses,
             "camera": json.dumps(camera.to_dict()),
+            "intrinsics": intrinsics,
             "segmentation_profile": segmentation_profile or "",
             "source_content_hash": source_content_hash,
             "layer_name": layer_name,
@@ -165,6 +175,7 @@ class DatasetWriter:
             converter=f"rliac {layer_name}",
             poses="none",
             depth_metric=info.depth_metric,
+            intrinsics=info.intrinsics,
             force=force,
             kind="layer",
             source_content_hash=info.content_hash,

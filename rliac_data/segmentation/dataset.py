@@ -194,12 +194,7 @@ def segment_dataset(
         msg = f"Expected --jobs >= 1, but got {jobs}"
         raise SegmentationError(msg)
     with open_dataset(paths) as ds:
-        if not ds.info.depth_metric:
-            msg = (
-                f"{paths[0]}: depth is not metric (depth_metric is false in its metadata); "
-                "the segmentation needs depth in millimetres"
-            )
-            raise SegmentationError(msg)
+        ds.need_metric_depth("the depth segmentation", error=SegmentationError)
         chosen = choose_profile(profile, ds.info.segmentation_profile)
         used = params if params is not None else SegmentationParams.profile(chosen)
         chunks = plan_chunks(ds.names, jobs)

@@ -317,6 +317,7 @@ def environment_from_dataset(
     layout_record = ds.metadata(REGIONS_METADATA_NAME) if use_layout else None
     fields: tuple[str, ...] = ("pose_map_camera", "area")
     if layout_record is None and views == "depth":
+        ds.need_metric_depth("the exploration's depth rays", error=EvaluationError)
         fields = (*fields, "depth_mm")
     positions: list[tuple[float, float]] = []
     areas: list[str | None] = []

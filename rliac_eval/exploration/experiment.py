@@ -21,6 +21,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.schema import SEG_MASK
 from rliac_eval.exploration.environment import Environment, environment_from_dataset
 from rliac_eval.exploration.learners import LearnerSpec
 from rliac_eval.exploration.logs import read_reference_log
@@ -159,6 +160,11 @@ def pixel_cache(
     if path.exists() and stamp.exists() and stamp.read_text() == key:
         return PixelCache.load(path)
     ds = open_dataset([str(p) for p in paths])
+    ds.need_metric_depth(
+        "the exploration's on-the-fly segmentation",
+        unless_topic=SEG_MASK.name,
+        error=EvaluationError,
+    )
     fields = ("rgb", "depth_mm", "pose_map_camera", "gt_saliency", "segmentation")
 
     def frames() -> Iterator[Frame]:

@@ -19,6 +19,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.progress import progress
+from rliac_data.schema import SEG_MASK
 from rliac_eval.isl.features import get_features
 from rliac_eval.isl.forest import OnlineForest
 from rliac_eval.isl.learner import IncrementalSaliencyLearner
@@ -153,6 +154,9 @@ def learn_and_export(
     out = Path(out_dir)
     do_train = (model is None) if train is None else train
     with open_dataset([str(p) for p in dataset_paths]) as ds:
+        ds.need_metric_depth(
+            "ISL's on-the-fly segmentation", unless_topic=SEG_MASK.name, error=EvaluationError
+        )
         eval_names = [n for n in ds.names if n in set(ds.eval_split)]
         if not eval_names:
             msg = f"{dataset_paths[0]}: the dataset has no eval split to write maps for"

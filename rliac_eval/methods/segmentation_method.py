@@ -50,7 +50,16 @@ class DepthSegmentation(SaliencyMethod):
 
     @classmethod
     def for_dataset(cls, dataset: Any, **params: Any) -> SaliencyMethod:
-        """An instance with the dataset's camera and segmentation profile."""
+        """An instance with the dataset's camera and segmentation profile.
+
+        Raises:
+            EvaluationError: the dataset's depth is not metric and not every
+                frame has a stored segmentation to use instead.
+        """
+        stored = schema.SEG_MASK.name if params.get("use_stored", True) else None
+        dataset.need_metric_depth(
+            "the segmentation method", unless_topic=stored, error=EvaluationError
+        )
         params.setdefault("camera", dataset.camera)
         if params.get("profile") is None:
             params["profile"] = dataset.info.segmentation_profile or "floor"

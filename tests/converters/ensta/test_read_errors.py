@@ -196,14 +196,14 @@ def test_truncated_and_unindexed_bags_say_how_to_reindex(tmp_path: Path) -> None
     cut = tmp_path / "cut.bag"
     cut.write_bytes(data[: int(len(data) * 0.6)])
     with pytest.raises(
-        ConversionError, match=r"cut.bag: cannot read the bag .*rosbag reindex cut.bag"
+        ConversionError, match=rf"cut.bag: cannot read the bag .*rosbag reindex {cut.resolve()}"
     ):
         convert(cut, tmp_path / "o.mcap")
     # A recorder killed before closing leaves index_pos = 0 in the bag header.
     pos = data.index(b"index_pos=") + len(b"index_pos=")
     unindexed = tmp_path / "unindexed.bag"
     unindexed.write_bytes(data[:pos] + bytes(8) + data[pos + 8 :])
-    with pytest.raises(ConversionError, match=r"not indexed.*rosbag reindex unindexed.bag"):
+    with pytest.raises(ConversionError, match=rf"not indexed.*rosbag reindex {unindexed.resolve()}"):
         convert(unindexed, tmp_path / "o.mcap")
     junk = tmp_path / "junk.bag"
     junk.write_bytes(b"not a bag at all")
@@ -272,6 +272,8 @@ def test_corrupt_ros2_bag_says_how_to_reindex(tmp_path: Path) -> None:
     bag = write_native("ensta-rosbag", building, tmp_path / "r2", ros2=True, quiet=True).path
     db = bag / "r2.db3"
     db.write_bytes(db.read_bytes()[: db.stat().st_size // 3])
-    with pytest.raises(ConversionError, match=r"cannot read the bag .*ros2 bag reindex r2"):
+    hint = rf"cannot read the bag .*ros2 bag reindex {bag.resolve()}"
+    with pytest.raises(ConversionError, match=hint) as err:
         convert(bag, tmp_path / "o.mcap")
+    assert "rosbag reindex" not in str(err.value)  # the ROS 1 command would not help
     assert not (tmp_path / "o.mcap").exists()
