@@ -78,7 +78,8 @@ def our_eval(
     dataset: Path, maps: Path, annotations: Path, jobs: int = 1
 ) -> tuple[float, float, float]:
     """(wall s, CPU s of this process, AUC) of the full evaluation job."""
-    from rliac_eval.saliency import MapSource, evaluate_saliency
+    from rliac_eval.maps import MapSource
+    from rliac_eval.saliency import evaluate_saliency
 
     t0, c0 = time.perf_counter(), time.process_time()
     [ev] = evaluate_saliency(

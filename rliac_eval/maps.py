@@ -20,6 +20,7 @@ from rliac_data import schema
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_eval.methods import METHODS, SaliencyMethod
+from rliac_eval.metrics.counts import to_codes
 
 #: Relative tolerance on the aspect ratio of a map against its frame.
 ASPECT_TOLERANCE = 0.02
@@ -235,6 +236,17 @@ def fit_to(smap: np.ndarray, shape: tuple[int, int], *, where: str) -> np.ndarra
     return np.asarray(cv2.resize(smap, (gw, gh), interpolation=cv2.INTER_LINEAR))
 
 
+def to_png_array(smap: np.ndarray, bits: int = 8) -> np.ndarray:
+    """A map as uint8 (``bits=8``) or uint16 (16) for a PNG file; floats in [0, 1] scaled."""
+    smap = np.asarray(smap)
+    top = 255 if bits == 8 else 65535
+    dtype = np.uint8 if bits == 8 else np.uint16
+    codes, n_bins = to_codes(smap)
+    if n_bins - 1 == top:
+        return codes.astype(dtype)
+    return np.rint(codes.astype(np.float64) * (top / (n_bins - 1))).astype(dtype)
+
+
 __all__ = [
     "ASPECT_TOLERANCE",
     "SHOW_MISSING",
@@ -252,4 +264,5 @@ __all__ = [
     "missing_message",
     "parse_method_spec",
     "read_map_png",
+    "to_png_array",
 ]

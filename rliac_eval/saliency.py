@@ -31,7 +31,6 @@ from rliac_eval.maps import (
     SHOW_MISSING,
     MapSource,
     builtin_methods,
-    builtin_sources,
     check_folders,
     check_layer_topics,
     check_unique,
@@ -41,8 +40,8 @@ from rliac_eval.maps import (
     load_map,
     map_path,
     missing_message,
-    parse_method_spec,
     read_map_png,
+    to_png_array,
 )
 from rliac_eval.methods import METHODS, SaliencyMethod
 from rliac_eval.metrics import SaliencyMetrics, SaliencyScores
@@ -572,17 +571,6 @@ class PredictTask:
     sequential: bool = False
 
 
-def to_png_array(smap: np.ndarray, bits: int = 8) -> np.ndarray:
-    """A map as uint8 (``bits=8``) or uint16 (16) for a PNG file; floats in [0, 1] scaled."""
-    smap = np.asarray(smap)
-    top = 255 if bits == 8 else 65535
-    dtype = np.uint8 if bits == 8 else np.uint16
-    codes, n_bins = to_codes(smap)
-    if n_bins - 1 == top:
-        return codes.astype(dtype)
-    return np.rint(codes.astype(np.float64) * (top / (n_bins - 1))).astype(dtype)
-
-
 def predict_shard(task: PredictTask) -> int:
     """Predict and write the maps of ``task``; returns how many frames were written."""
     import cv2
@@ -652,22 +640,14 @@ def predict_maps(
 
 
 __all__ = [
-    "MapSource",
     "MethodEvaluation",
     "SaliencyWarning",
-    "builtin_sources",
     "evaluate_saliency",
-    "fit_to",
     "gt_labels",
     "load_annotations",
-    "map_path",
-    "parse_method_spec",
     "plot_roc",
     "predict_maps",
-    "read_map_png",
     "scores_to_results",
-    "shard_names",
-    "split_names",
     "summary_table",
     "thin_curve",
     "write_outputs",

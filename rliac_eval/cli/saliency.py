@@ -79,14 +79,9 @@ def saliency(
       rliac-eval saliency office.mcap office.seg.mcap -m isl=maps/isl/ \\
           --builtin segmentation --jobs 2 --out results/
     """
+    from rliac_eval.maps import builtin_sources, parse_method_spec
     from rliac_eval.methods import BUILTIN_METHODS
-    from rliac_eval.saliency import (
-        builtin_sources,
-        evaluate_saliency,
-        parse_method_spec,
-        summary_table,
-        write_outputs,
-    )
+    from rliac_eval.saliency import evaluate_saliency, summary_table, write_outputs
 
     names = [n.strip() for n in builtin.split(",") if n.strip()]
     if names == ["all"]:

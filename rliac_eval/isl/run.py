@@ -20,6 +20,7 @@ import numpy as np
 from rliac_data.errors import EvaluationError
 from rliac_data.progress import progress
 from rliac_data.schema import SEG_MASK
+from rliac_data.segmentation.dataset import choose_profile
 from rliac_eval.isl.features import get_features
 from rliac_eval.isl.forest import OnlineForest
 from rliac_eval.isl.learner import IncrementalSaliencyLearner
@@ -38,6 +39,7 @@ class IslRun:
         model: path of the saved model, or None.
         mean_error: mean ``1 - F1`` of the eval frames against their segmentation
             (None when no eval frame has one).
+        profile: segmentation profile of the frames segmented on the fly.
     """
 
     n_train: int
@@ -45,6 +47,7 @@ class IslRun:
     checkpoints: tuple[int, ...]
     model: Path | None
     mean_error: float | None
+    profile: str = ""
 
 
 def training_order(
@@ -62,6 +65,23 @@ def training_order(
     return train
 
 
+def check_weights(features: str, weights: str | None) -> None:
+    """The one rule of the commands: ``cnn`` features need a weights file, others take none.
+
+    Raises:
+        EvaluationError: ``cnn`` without ``weights``, or ``weights`` with other features.
+    """
+    if features == "cnn" and weights is None:
+        msg = (
+            "--features cnn needs --weights PATH (a local GoogLeNet-CAM state_dict; "
+            "weights are never downloaded, and random ones give meaningless features)"
+        )
+        raise EvaluationError(msg)
+    if features != "cnn" and weights is not None:
+        msg = f"--weights applies to cnn features, not {features!r}"
+        raise EvaluationError(msg)
+
+
 def build_learner(
     features: str = "make3d",
     *,
@@ -72,18 +92,8 @@ def build_learner(
     camera: Any = None,
 ) -> IncrementalSaliencyLearner:
     """A new learner with the named features and forest variant."""
-    params: dict[str, Any] = {}
-    if features == "cnn":
-        if weights is None:
-            msg = (
-                "--features cnn needs --weights PATH (a local GoogLeNet-CAM state_dict; "
-                "weights are never downloaded)"
-            )
-            raise EvaluationError(msg)
-        params["weights"] = weights
-    elif weights is not None:
-        msg = f"--weights applies to cnn features, not {features!r}"
-        raise EvaluationError(msg)
+    check_weights(features, weights)
+    params: dict[str, Any] = {} if weights is None else {"weights": weights}
     extractor = get_features(features, **params)
     forest = OnlineForest(variant=variant, random_state=seed)  # type: ignore[arg-type]
     return IncrementalSaliencyLearner(extractor, forest, seed=seed, profile=profile, camera=camera)
@@ -101,7 +111,7 @@ def write_maps(
     """Predict ``names`` of ``dataset`` and write them as PNGs; returns their mean error."""
     import cv2
 
-    from rliac_eval.saliency import map_path, to_png_array
+    from rliac_eval.maps import map_path, to_png_array
 
     errors = []
     for name in progress(names, total=len(names), desc=desc, quiet=quiet):
@@ -130,7 +140,7 @@ def learn_and_export(
     save: str | os.PathLike[str] | None = None,
     model: str | os.PathLike[str] | None = None,
     train: bool | None = None,
-    profile: str = "floor",
+    profile: str | None = None,
     quiet: bool = True,
 ) -> IslRun:
     """Learn online over the training frames, then write the eval frames' maps.
@@ -139,7 +149,10 @@ def learn_and_export(
         dataset_paths: the dataset file(s) (base and layer files, e.g. a
             precomputed segmentation layer).
         out_dir: folder of the maps (created).
-        features, weights, variant, seed, profile: of a new learner.
+        features, weights, variant, seed: of a new learner.
+        profile: segmentation profile of frames without a segmentation layer;
+            None takes the dataset's hint, else floor (the rule of
+            ``rliac-data segment``: :func:`rliac_data.segmentation.dataset.choose_profile`).
         order: "recorded" or "shuffled" training order.
         checkpoints: training-frame counts after which the eval maps are also
             written to ``checkpoint_<n>/``.
@@ -161,12 +174,14 @@ def learn_and_export(
         if not eval_names:
             msg = f"{dataset_paths[0]}: the dataset has no eval split to write maps for"
             raise EvaluationError(msg)
+        chosen = choose_profile(profile, ds.info.segmentation_profile)
         if model is not None:
             learner = IncrementalSaliencyLearner.load(Path(model))
             learner.camera = ds.camera
+            learner.profile = chosen
         else:
             learner = build_learner(
-                features, weights=weights, variant=variant, seed=seed, profile=profile,
+                features, weights=weights, variant=variant, seed=seed, profile=chosen,
                 camera=ds.camera,
             )  # fmt: skip
         train_names = training_order(ds.names, ds.eval_split, order, seed) if do_train else []
@@ -186,13 +201,14 @@ def learn_and_export(
                 done.append(wanted.pop(0))
         mean_error = write_maps(learner, ds, eval_names, out, quiet=quiet, desc="eval maps")
         saved = learner.save(Path(save)) if save is not None else None
-    return IslRun(len(train_names), len(eval_names), tuple(done), saved, mean_error)
+    return IslRun(len(train_names), len(eval_names), tuple(done), saved, mean_error, chosen)
 
 
 __all__ = [
     "TRAIN_FIELDS",
     "IslRun",
     "build_learner",
+    "check_weights",
     "learn_and_export",
     "training_order",
     "write_maps",

@@ -16,21 +16,17 @@ from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.mcap.writer import DatasetWriter
+from rliac_eval.maps import MapSource, builtin_sources, fit_to, map_path, parse_method_spec
 from rliac_eval.results import load_results
 from rliac_eval.saliency import (
-    MapSource,
     SaliencyWarning,
-    builtin_sources,
     evaluate_saliency,
-    fit_to,
     gt_labels,
-    map_path,
-    parse_method_spec,
     predict_maps,
-    shard_names,
     thin_curve,
     write_outputs,
 )
+from rliac_eval.shards import shard_names
 
 
 def _reference_auc(frames: list[Frame], folder: Path, names: tuple[str, ...]) -> float:
