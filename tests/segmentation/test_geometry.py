@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.sparse.csgraph import connected_components
@@ -115,6 +115,10 @@ def test_surface_normals_of_a_tilted_plane() -> None:
 )
 def test_euclidean_clusters_are_the_components_of_the_distance_graph(points: np.ndarray) -> None:
     eps = 0.15
+    gaps = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    # a gap of exactly eps is on the boundary of both definitions (open3d and scipy
+    # round differently there): not what this property is about
+    assume(not np.any(np.abs(gaps - eps) < 1e-9))
     labels = euclidean_clusters(points, eps)
     pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
     graph = np.zeros((len(points), len(points)), dtype=bool)
