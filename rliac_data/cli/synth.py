@@ -11,6 +11,9 @@ from rliac_data.cli.base import quiet_option
 from rliac_data.converters import WRITERS
 
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
+# The generator's STYLES and DEFAULT_STYLE (a test keeps them equal; importing it here is slow).
+_STYLES = ("plain", "lab")
+_DEFAULT_STYLE = "plain"
 
 
 def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
@@ -43,6 +46,14 @@ def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tup
     "office 4000, room 300, short-corridor ~1050, long-corridor ~2780].",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Same seed, same bytes.")
+@click.option(
+    "--style",
+    type=click.Choice(_STYLES),
+    default=_DEFAULT_STYLE,
+    show_default=True,
+    help="Look: 'lab' (textures, photographs, lamps with shadows, clutter, camera model) "
+    "or 'plain' (flat colours, the look of the earlier figures); recorded in the output.",
+)
 @click.option(
     "--size",
     default="640x480",
@@ -80,6 +91,7 @@ def synth(
     building: str,
     frames: int | None,
     seed: int,
+    style: str,
     size: tuple[int, int],
     fmt: str,
     compressed: bool,
@@ -99,6 +111,7 @@ def synth(
     \b
     Example:
       rliac-data synth demo.mcap --building office --frames 200
+      rliac-data synth old.mcap --building office --frames 200 --style plain
       rliac-data synth scenes/ --building short-corridor --format washington-v1
       rliac-data synth robot.bag --format ensta-rosbag --compression lz4
     """
@@ -108,7 +121,7 @@ def synth(
 
     keep_freed_memory()
     start = time.perf_counter()
-    b = generate(building, frames=frames, seed=seed, size=size)
+    b = generate(building, frames=frames, seed=seed, size=size, style=style)
     written = write_native(
         fmt,
         b,
@@ -122,5 +135,5 @@ def synth(
     seconds = time.perf_counter() - start
     click.echo(
         f"{written.path}: {b.frame_count} frames in {len(b.sequences)} sequences of {building} "
-        f"(seed {seed}, {size[0]}x{size[1]}, {fmt}) in {seconds:.1f} s"
+        f"(seed {seed}, {style} style, {size[0]}x{size[1]}, {fmt}) in {seconds:.1f} s"
     )

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 from rliac_data.synth.building import (
     BUILDINGS,
+    DEFAULT_STYLE,
     FRAME_PERIOD_NS,
     GENERATOR_VERSION,
     START_NS,
+    STYLES,
     SyntheticBuilding,
     SyntheticSequence,
     SyntheticView,
@@ -39,6 +41,7 @@ from rliac_data.synth.scene import SceneObject
 __all__ = [
     "BUILDINGS",
     "CEILING",
+    "DEFAULT_STYLE",
     "DISTRACTOR",
     "FLOOR",
     "FRAME_PERIOD_NS",
@@ -49,6 +52,7 @@ __all__ = [
     "OBJECT",
     "SEMANTIC_NAMES",
     "START_NS",
+    "STYLES",
     "SUPPORT",
     "TABLE",
     "WALL",

@@ -40,12 +40,18 @@ from rliac_data.synth.layouts import (
     SequenceSpec,
 )
 from rliac_data.synth.plans import Rect
-from rliac_data.synth.render import Renderer
+from rliac_data.synth.render import LabRenderer, Renderer
 from rliac_data.synth.scene import SceneGeometry, SceneObject, box_mesh
+from rliac_data.synth.sensor import SensorModel, Shot
 from rliac_data.synth.trajectory import base_transforms, handheld_poses, robot_base_poses
 
 #: Building names, in the order of the docs.
 BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
+#: Looks: ``plain`` (flat colours, the look of generator version 1's figures) and
+#: ``lab`` (textures, photographs, lamps with shadows, clutter, a camera model).
+STYLES = ("plain", "lab")
+#: The look :func:`generate` and ``rliac-data synth`` use unless told.
+DEFAULT_STYLE = "plain"
 #: Bumped whenever the same seed would give different arrays.
 GENERATOR_VERSION = 1
 #: Stamp of the first frame (ns): 2017-07-14, about when the paper's data was recorded.
@@ -134,11 +140,20 @@ class SyntheticBuilding:
     """
 
     def __init__(
-        self, layout: Layout, seed: int, frames: int | None, size: tuple[int, int], threads: int
+        self,
+        layout: Layout,
+        seed: int,
+        frames: int | None,
+        size: tuple[int, int],
+        threads: int,
+        style: str = "plain",
     ) -> None:
         self.building = layout.building
         self.seed = seed
-        self.name = f"synthetic-{layout.building}"
+        self.style = style
+        # The plain look keeps its old name, so regenerated old figures name the same dataset.
+        suffix = "" if style == "plain" else f"-{style}"
+        self.name = f"synthetic-{layout.building}{suffix}"
         self.layout = layout
         self.profile = layout.profile
         self.camera = Camera.kinect(*size)
@@ -325,6 +340,17 @@ class SyntheticBuilding:
     @functools.cached_property
     def renderer(self) -> Renderer:
         """The renderer of this building (built on first use)."""
+        if self.layout.lights is not None:
+            return LabRenderer(
+                self.geometry,
+                self.camera,
+                self.layout.lighting,
+                self.kinect,
+                self.layout.lights,
+                SensorModel(),
+                threads=self.threads,
+                seed=self._seed_list(4),
+            )
         return Renderer(
             self.geometry,
             self.camera,
@@ -340,7 +366,11 @@ class SyntheticBuilding:
         # Auto-exposure drifts slowly (+-6 %, period 30 s) with a phase per sequence.
         phase = 2 * np.pi * ((self.seed * 0.618 + seq.number * 0.371) % 1.0)
         exposure = 1.0 + 0.06 * np.sin(2 * np.pi * index / 150.0 + phase)
-        out = self.renderer.render(pose, rng, float(exposure))
+        renderer = self.renderer
+        if isinstance(renderer, LabRenderer):
+            out = renderer.render(pose, rng, shot=self._shot(seq, index, float(exposure), phase))
+        else:
+            out = renderer.render(pose, rng, float(exposure))
         name = seq.frame_names[index]
         frame = Frame(
             name=name,
@@ -355,6 +385,33 @@ class SyntheticBuilding:
         region = None if self.regions is None else self.regions.frame_region.get(name)
         return SyntheticView(
             frame, seq.name, index, out.instance_id, out.semantic, out.depth_true_m, region
+        )
+
+    def _shot(self, seq: SyntheticSequence, index: int, exposure: float, phase: float) -> Shot:
+        """Exposure drift, white balance drift and camera motion of one frame (lab look).
+
+        The motion is that of the trajectory at its default sampling (the
+        robot's 0.5 m/s in the office): with fewer frames the same path is
+        sampled more sparsely, but the camera still moves at the real speed.
+        """
+        t = index * FRAME_PERIOD_NS * 1e-9
+        wb = 1.0 + 0.035 * np.sin(2 * np.pi * t / 45.0 + phase + np.array([0.0, 2.1, 4.2]))
+        n = len(seq)
+        if n < 2:
+            return Shot(exposure, (float(wb[0]), float(wb[1]), float(wb[2])))
+        a, c = max(index - 1, 0), min(index + 1, n - 1)
+        dt = (c - a) * FRAME_PERIOD_NS * 1e-9 * max(seq.spec.default_frames, 1) / n
+        pa, pc, pose = seq.poses[a], seq.poses[c], seq.poses[index]
+        from scipy.spatial.transform import Rotation
+
+        rotvec = Rotation.from_matrix(pa[:3, :3].T @ pc[:3, :3]).as_rotvec()
+        omega = rotvec / dt  # camera frame of the previous pose ~ this one
+        velocity = pose[:3, :3].T @ (pc[:3, 3] - pa[:3, 3]) / dt
+        return Shot(
+            exposure,
+            (float(wb[0]), float(wb[1]), float(wb[2])),
+            (float(omega[0]), float(omega[1]), float(omega[2])),
+            (float(velocity[0]), float(velocity[1]), float(velocity[2])),
         )
 
     def _boxes(self, instance_id: np.ndarray) -> tuple[Box, ...]:
@@ -531,6 +588,7 @@ def generate(
     size: tuple[int, int] = (640, 480),
     *,
     threads: int = 1,
+    style: str = DEFAULT_STYLE,
 ) -> SyntheticBuilding:
     """Build a synthetic building (scene, trajectories, ground truth); renders nothing yet.
 
@@ -542,6 +600,9 @@ def generate(
         seed: the same seed and generator version give identical arrays.
         size: image (width, height) in pixels.
         threads: Embree threads for rendering (1 = one core, 0 = all).
+        style: the look, one of :data:`STYLES`; ``plain`` gives the arrays of
+            the earlier generator, ``lab`` dresses the same plan, trajectories
+            and plain objects (docs/synth.md).
     """
     if building not in TEMPLATES:
         msg = f"Unknown building {building!r}; expected one of: {', '.join(BUILDINGS)}"
@@ -552,16 +613,25 @@ def generate(
     if frames is not None and frames < 1:
         msg = f"Expected a positive frame count, but got {frames}"
         raise DatasetError(msg)
-    rng = np.random.default_rng([seed, BUILDINGS.index(building), GENERATOR_VERSION, 0])
-    layout = TEMPLATES[building](rng)
-    return SyntheticBuilding(layout, seed, frames, (int(size[0]), int(size[1])), threads)
+    if style not in STYLES:
+        msg = f"Unknown style {style!r}; expected one of: {', '.join(STYLES)}"
+        raise DatasetError(msg)
+    index = BUILDINGS.index(building)
+    rng = np.random.default_rng([seed, index, GENERATOR_VERSION, 0])
+    decor = None
+    if style != "plain":
+        decor = np.random.default_rng([seed, index, GENERATOR_VERSION, 6, STYLES.index(style)])
+    layout = TEMPLATES[building](rng, decor)
+    return SyntheticBuilding(layout, seed, frames, (int(size[0]), int(size[1])), threads, style)
 
 
 __all__ = [
     "BUILDINGS",
+    "DEFAULT_STYLE",
     "FRAME_PERIOD_NS",
     "GENERATOR_VERSION",
     "START_NS",
+    "STYLES",
     "SyntheticBuilding",
     "SyntheticSequence",
     "SyntheticView",

@@ -358,18 +358,33 @@ def wall_item(
     ``side``: 0 west, 1 east, 2 south, 3 north; ``along`` is its centre
     coordinate along the wall (m).
     """
-    t = 0.01
-    lo_a, hi_a = along - width / 2, along + width / 2
-    if side == 0:
-        lo, hi = (rect.x0, lo_a, z0), (rect.x0 + t, hi_a, z0 + height)
-    elif side == 1:
-        lo, hi = (rect.x1 - t, lo_a, z0), (rect.x1, hi_a, z0 + height)
-    elif side == 2:
-        lo, hi = (lo_a, rect.y0, z0), (hi_a, rect.y0 + t, z0 + height)
-    else:
-        lo, hi = (lo_a, rect.y1 - t, z0), (hi_a, rect.y1, z0 + height)
+    lo, hi = wall_box(rect, side, along, z0, width, height)
     inst = b.new_instance(label, DISTRACTOR, room, lo, hi)
     b.add_box(lo, hi, semantic=DISTRACTOR, material=material, room=room, instance=inst)
+
+
+def wall_box(
+    rect: Rect,
+    side: int,
+    along: float,
+    z0: float,
+    width: float,
+    height: float,
+    thickness: float = 0.01,
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Corners (lo, hi) (m) of a flat box on the inner face of wall ``side`` of ``rect``.
+
+    ``side``: 0 west, 1 east, 2 south, 3 north; ``along``: centre along the wall (m).
+    """
+    t = thickness
+    lo_a, hi_a = along - width / 2, along + width / 2
+    if side == 0:
+        return (rect.x0, lo_a, z0), (rect.x0 + t, hi_a, z0 + height)
+    if side == 1:
+        return (rect.x1 - t, lo_a, z0), (rect.x1, hi_a, z0 + height)
+    if side == 2:
+        return (lo_a, rect.y0, z0), (hi_a, rect.y0 + t, z0 + height)
+    return (lo_a, rect.y1 - t, z0), (hi_a, rect.y1, z0 + height)
 
 
 def poster_material(rng: np.random.Generator) -> Material:
@@ -395,5 +410,6 @@ __all__ = [
     "plant",
     "poster_material",
     "table",
+    "wall_box",
     "wall_item",
 ]

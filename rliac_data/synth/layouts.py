@@ -13,7 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rliac_data.synth import furniture as fu
+from rliac_data.synth import lab
 from rliac_data.synth.labels import CEILING, FLOOR, WALL
+from rliac_data.synth.lights import Lights, ceiling_lights
+from rliac_data.synth.placement import place_floor_objects
 from rliac_data.synth.plans import FloorPlan, Rect, Room, snap
 from rliac_data.synth.render import Lighting
 from rliac_data.synth.scene import CHECKER, GRAIN, PLAIN, Material, SceneBuilder
@@ -92,21 +95,33 @@ class Layout:
     profile: str
     lighting: Lighting
     obstacles: list[Rect] = field(default_factory=list)
+    #: Lamps of the lab look (None in the plain look).
+    lights: Lights | None = None
+
+
+def _dress(
+    decor: np.random.Generator | None,
+    b: SceneBuilder,
+    plan: FloorPlan,
+    taken: list[Rect],
+    **where: object,
+) -> Lights | None:
+    """The lab look (:func:`rliac_data.synth.lab.dress`) and its lamps; nothing when ``decor`` is None."""
+    if decor is None:
+        return None
+    lab.dress(b, plan, decor, taken, **where)  # type: ignore[arg-type]
+    return ceiling_lights(plan, taken, decor)
+
+
+def _orbit_path(o: Orbit) -> np.ndarray:
+    """The hand-held camera's arc as a 64-point polyline (m)."""
+    a = o.start_rad + np.linspace(0.0, o.arc_rad, 64)
+    return np.column_stack(
+        [o.center_xy[0] + o.radius_m * np.cos(a), o.center_xy[1] + o.radius_m * np.sin(a)]
+    )
 
 
 # -- helpers -----------------------------------------------------------------
-
-
-def _dist_to_polyline(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance (m) of Nx2 points to an Mx2 polyline."""
-    if poly is None or len(poly) < 2:
-        return np.full(len(pts), np.inf)
-    a, b = poly[:-1], poly[1:]
-    ab = b - a
-    denom = np.maximum((ab**2).sum(1), 1e-12)
-    t = np.clip(((pts[:, None, :] - a[None]) * ab[None]).sum(2) / denom[None], 0, 1)
-    proj = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(2)).min(1)
 
 
 def _loop(
@@ -256,80 +271,14 @@ def _distractors(
                 break
 
 
-def _place_floor_objects(
-    b: SceneBuilder,
-    plan: FloorPlan,
-    room: int,
-    rng: np.random.Generator,
-    count: int,
-    path: np.ndarray,
-    taken: list[Rect],
-    *,
-    path_clear_m: float = 0.45,
-    max_path_m: float = 1.7,
-) -> None:
-    """Stand ``count`` floor objects in ``room``, off the path and the walls."""
-    rect = plan.rooms[room].rect
-    doors = [np.array(d.inside_xy) for d in plan.doors if d.room == room]
-    makers = [m for m, _ in fu.FLOOR_OBJECTS]
-    weights = np.array([w for _, w in fu.FLOOR_OBJECTS])
-    weights /= weights.sum()
-    placed = 0
-    for _ in range(count * 40):
-        if placed >= count:
-            break
-        x = rng.uniform(rect.x0 + 0.5, rect.x1 - 0.5)
-        y = rng.uniform(rect.y0 + 0.5, rect.y1 - 0.5)
-        pt = np.array([[x, y]])
-        d_path = float(_dist_to_polyline(pt, path)[0])
-        if d_path < path_clear_m + 0.1 or d_path > max_path_m:
-            continue
-        if any(np.linalg.norm(pt[0] - d) < 1.4 for d in doors):
-            continue
-        # Build on a scratch builder first to learn the footprint.
-        scratch = SceneBuilder()
-        k = int(rng.choice(len(makers), p=weights))
-        state = rng.bit_generator.state
-        fp = makers[k](scratch, rng, room, x, y)
-        grown = Rect(fp.x0 - 0.25, fp.y0 - 0.25, fp.x1 + 0.25, fp.y1 + 0.25)
-        ok = (
-            fp.x0 >= rect.x0 + 0.2
-            and fp.x1 <= rect.x1 - 0.2
-            and fp.y0 >= rect.y0 + 0.2
-            and fp.y1 <= rect.y1 - 0.2
-            and not any(
-                grown.x0 < t.x1 and t.x0 < grown.x1 and grown.y0 < t.y1 and t.y0 < grown.y1
-                for t in taken
-            )
-        )
-        cx, cy = fp.center
-        corners = np.array(
-            [
-                [fp.x0, fp.y0],
-                [fp.x1, fp.y0],
-                [fp.x1, fp.y1],
-                [fp.x0, fp.y1],
-                [cx, fp.y0],
-                [cx, fp.y1],
-                [fp.x0, cy],
-                [fp.x1, cy],
-            ]
-        )
-        if ok and _dist_to_polyline(corners, path).min() < path_clear_m:
-            ok = False
-        if not ok:
-            continue
-        rng.bit_generator.state = state
-        makers[k](b, rng, room, x, y)
-        taken.append(fp)
-        placed += 1
-
-
 # -- office (ENSTA-like) -----------------------------------------------------
 
 
-def office(rng: np.random.Generator) -> Layout:
-    """Labs, offices and a hall along a long empty corridor; one robot tour."""
+def office(rng: np.random.Generator, decor: np.random.Generator | None = None) -> Layout:
+    """Labs, offices and a hall along a long empty corridor; one robot tour.
+
+    ``decor``: the lab look's generator (None: the plain look), as for every template.
+    """
     cw = snap(rng.uniform(1.9, 2.3))
     rooms: list[Room] = []
     corridor_idx = 0
@@ -408,7 +357,7 @@ def office(rng: np.random.Generator) -> Layout:
         if room.area == "corridor":
             _distractors(b, plan, i, rng, posters=0, sockets=8, windows=1)
             continue
-        _place_floor_objects(b, plan, i, rng, counts[room.area], tour, taken)
+        place_floor_objects(b, plan, i, rng, counts[room.area], tour, taken)
         if room.area == "hall":
             _distractors(b, plan, i, rng, posters=9, sockets=6, windows=5)
         elif room.area == "lab":
@@ -416,7 +365,9 @@ def office(rng: np.random.Generator) -> Layout:
         else:
             _distractors(b, plan, i, rng, posters=1, sockets=2, windows=1)
     seq = SequenceSpec("ensta", "robot", -1, 4000, 20, waypoints=tour)
-    return Layout("office", plan, b, [seq], "floor", _lighting(rng, len(rooms)), taken)
+    lighting = _lighting(rng, len(rooms))
+    lights = _dress(decor, b, plan, taken, path=tour)
+    return Layout("office", plan, b, [seq], "floor", lighting, taken, lights)
 
 
 # -- table rooms and artificial buildings -----------------------------------
@@ -523,7 +474,7 @@ def _room_spec(
     )
 
 
-def room(rng: np.random.Generator) -> Layout:
+def room(rng: np.random.Generator, decor: np.random.Generator | None = None) -> Layout:
     """One room with a tabletop scene, filmed hand-held."""
     w, d = snap(rng.uniform(4.6, 5.4)), snap(rng.uniform(4.2, 5.0))
     plan = FloorPlan([Room("desk_1", "desk_1", Rect(0.0, 0.0, w, d), "table")], height_m=2.5)
@@ -531,7 +482,10 @@ def room(rng: np.random.Generator) -> Layout:
     _structure(b, plan, rng)
     taken: list[Rect] = []
     spec = _room_spec(plan, 0, b, rng, taken, 300)
-    return Layout("room", plan, b, [spec], "tabletop", _lighting(rng, 1), taken)
+    lighting = _lighting(rng, 1)
+    assert spec.orbit is not None
+    lights = _dress(decor, b, plan, taken, orbits={0: _orbit_path(spec.orbit)})
+    return Layout("room", plan, b, [spec], "tabletop", lighting, taken, lights)
 
 
 def _corridor_walk(plan: FloorPlan, idx: int, default_frames: int) -> SequenceSpec:
@@ -559,6 +513,7 @@ def _artificial(
     building: str,
     corridors: list[Rect],
     rooms_at: list[tuple[int, int, str]],
+    decor: np.random.Generator | None = None,
 ) -> Layout:
     """Table rooms attached to corridors.
 
@@ -609,18 +564,21 @@ def _artificial(
                 subsequences=walk.subsequences,
             )
         )
-    return Layout(building, plan, b, specs, "tabletop", _lighting(rng, len(rooms)), taken)
+    lighting = _lighting(rng, len(rooms))
+    orbits = {s.room: _orbit_path(s.orbit) for s in specs if s.orbit is not None}
+    lights = _dress(decor, b, plan, taken, orbits=orbits, corridor_objects=False)
+    return Layout(building, plan, b, specs, "tabletop", lighting, taken, lights)
 
 
-def short_corridor(rng: np.random.Generator) -> Layout:
+def short_corridor(rng: np.random.Generator, decor: np.random.Generator | None = None) -> Layout:
     """Five table rooms on a 15 m corridor (3 regions)."""
     cw = snap(rng.uniform(1.8, 2.2))
     corridor = Rect(0.0, 0.0, 15.0, cw)
     rooms_at = [(0, 0, "n"), (0, 1, "n"), (0, 2, "n"), (0, 0, "s"), (0, 2, "s")]
-    return _artificial(rng, "short-corridor", [corridor], rooms_at)
+    return _artificial(rng, "short-corridor", [corridor], rooms_at, decor)
 
 
-def long_corridor(rng: np.random.Generator) -> Layout:
+def long_corridor(rng: np.random.Generator, decor: np.random.Generator | None = None) -> Layout:
     """Eight table rooms on three 60 m corridors (about half the regions)."""
     cw = snap(rng.uniform(1.8, 2.2))
     a = Rect(0.0, 0.0, 60.0, cw)
@@ -636,11 +594,11 @@ def long_corridor(rng: np.random.Generator) -> Layout:
         (2, 6, "n"),
         (2, 10, "n"),
     ]
-    return _artificial(rng, "long-corridor", [a, bb, c], rooms_at)
+    return _artificial(rng, "long-corridor", [a, bb, c], rooms_at, decor)
 
 
 #: Building name -> template.
-TEMPLATES: dict[str, Callable[[np.random.Generator], Layout]] = {
+TEMPLATES: dict[str, Callable[[np.random.Generator, np.random.Generator | None], Layout]] = {
     "room": room,
     "office": office,
     "short-corridor": short_corridor,

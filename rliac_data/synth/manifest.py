@@ -15,7 +15,7 @@ poses are 4x4 lists (m, camera optical frame in map); boxes are pixel boxes.
 Layout (``version`` 1)::
 
     {"version": 1, "format": "ensta-rosbag", "output": "office.bag",
-     "building": {"name", "profile", "frame_count", "camera", "base_to_camera",
+     "building": {"name", "style", "profile", "frame_count", "camera", "base_to_camera",
                   "areas", "eval_split", "regions", "grid"},
      "frames": [{"name", "source_name", "sequence", "index", "stamp_ns",
                  "pose_map_camera", "area", "boxes", "rgb_sha256",
@@ -191,6 +191,7 @@ def building_record(building: BuildingLike) -> dict[str, Any]:
     """Building-wide ground truth: camera, mounting, areas, eval split, regions, grid."""
     return {
         "name": building.name,
+        "style": str(getattr(building, "style", "plain")),
         "profile": _jsonable(building.profile),
         "frame_count": int(building.frame_count),
         "camera": building.camera.to_dict(),

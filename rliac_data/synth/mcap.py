@@ -4,7 +4,8 @@ Written with :class:`~rliac_data.mcap.writer.DatasetWriter`: every frame (rgb,
 depth, pose, ground-truth mask and boxes, area), the occupancy grid, the
 static ``base_link -> camera`` transform, the eval split, the area names and,
 for the buildings that have one, the region layout as the metadata record
-``rliac.regions`` (``{"json": RegionLayout.to_json()}``).
+``rliac.regions`` (``{"json": RegionLayout.to_json()}``), and the generator's
+settings as ``rliac.synth`` (building, seed, style, generator version).
 ``<file name>.manifest.json`` beside the file holds the same ground truth
 (:mod:`rliac_data.synth.manifest`). The unified schema needs no converter,
 so this writer is the generator's own; ``rliac_data.converters.WRITERS``
@@ -22,6 +23,21 @@ from rliac_data import __version__, schema
 from rliac_data.errors import DatasetError
 from rliac_data.progress import progress
 from rliac_data.synth.manifest import NativeOutput, frame_record, manifest_path, write_manifest
+
+#: Metadata record of the generator's settings (building, seed, style, version).
+SYNTH_METADATA_NAME = "rliac.synth"
+
+
+def synth_metadata(building: Any) -> dict[str, str]:
+    """The ``rliac.synth`` record: which building, seed, look and generator version made a file."""
+    from rliac_data.synth.building import GENERATOR_VERSION
+
+    return {
+        "building": str(building.building),
+        "seed": str(building.seed),
+        "style": str(getattr(building, "style", "plain")),
+        "generator_version": str(GENERATOR_VERSION),
+    }
 
 
 def write(
@@ -75,7 +91,8 @@ def write(
         writer.set_eval_split(building.eval_split or ())
         if building.regions is not None:
             writer.add_metadata(schema.REGIONS_METADATA_NAME, {"json": building.regions.to_json()})
+        writer.add_metadata(SYNTH_METADATA_NAME, synth_metadata(building))
     return write_manifest(out, building, format_name="mcap", frames=records, force=True)
 
 
-__all__ = ["write"]
+__all__ = ["SYNTH_METADATA_NAME", "synth_metadata", "write"]

@@ -12,14 +12,16 @@ offset every frame, which costs a slice instead of drawing 300k numbers.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from rliac_data.camera import Camera
 from rliac_data.synth.kinect import KinectModel
 from rliac_data.synth.labels import GT_OF_SEMANTIC
+from rliac_data.synth.lights import Lights
 from rliac_data.synth.scene import SceneGeometry
+from rliac_data.synth.sensor import Sensor, SensorModel, Shot
 
 _NOISE_PAD = 32
 
@@ -137,6 +139,15 @@ class Renderer:
 
     def trace(self, pose_map_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per pixel (flat): global triangle (int64), depth along the optical axis
+        (float32 m, 0 = miss) and the dot product of triangle normal and ray
+        (see :meth:`trace_sparse`)."""
+        tri, z, ndot, _ = self.trace_sparse(pose_map_camera)
+        return tri, z, ndot
+
+    def trace_sparse(
+        self, pose_map_camera: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Per pixel (flat): global triangle (int64), depth along the optical axis
         (float32 m, 0 = miss) and the dot product of triangle normal and ray.
 
         Sparse mode: a ray is cast through every other pixel of every other
@@ -145,12 +156,17 @@ class Renderer:
         image (a convex polygon), so it gets the triangle and the depth where
         its ray meets the triangle's plane; every other pixel is cast. Only
         something thinner than 2 px between agreeing samples can be missed.
+
+        Returns:
+            (triangle, depth, normal . ray, the flat indices of the pixels
+            that were cast on their own or None when every pixel was).
         """
         if not self.sparse:
             tri, t = self.cast(pose_map_camera)
             normals = np.take(self.geometry.tri_normal, tri, axis=0)
             ndot = np.einsum("ij,ij->i", normals, self._dirs_world)
-            return tri, np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32), ndot
+            depth = np.where(np.isfinite(t), t, np.float32(0.0)).astype(np.float32)
+            return tri, depth, ndot, None
         geo = self.geometry
         rot = pose_map_camera[:3, :3].astype(np.float32)
         np.matmul(self._dirs_cam, rot.T, out=self._dirs_world)
@@ -184,7 +200,7 @@ class Renderer:
         if cast.size:
             z[cast] = t_c
         z[(tri == geo.miss_triangle) | ~np.isfinite(z)] = 0.0
-        return tri, z.astype(np.float32, copy=False), ndot
+        return tri, z.astype(np.float32, copy=False), ndot, cast
 
     def render(
         self, pose_map_camera: np.ndarray, rng: np.random.Generator, exposure: float = 1.0
@@ -240,6 +256,149 @@ class Renderer:
         )
 
 
+class LabRenderer(Renderer):
+    """Renders the ``lab`` look: lamps with cast shadows and a camera model.
+
+    Radiance = textured albedo x the room light's colour x the irradiance
+    of :meth:`Lights.irradiance` (ambient with falloff + the nearest lamps,
+    shadow rays toward them); emissive parts (windows, screens) give their
+    albedo x emission instead. The irradiance is computed where rays were
+    cast (every other pixel of every other row, and every pixel cast on its
+    own) and interpolated between samples that hit one triangle, like the
+    depth. :class:`~rliac_data.synth.sensor.Sensor` develops the radiance
+    into the RGB frame. Depth and ground truth are the plain renderer's.
+
+    Args:
+        geometry, camera, lighting, kinect, threads, seed, sparse: as :class:`Renderer`.
+        lights: the building's lamps and shading tables.
+        sensor: the colour camera's parameters.
+    """
+
+    def __init__(
+        self,
+        geometry: SceneGeometry,
+        camera: Camera,
+        lighting: Lighting,
+        kinect: KinectModel,
+        lights: Lights,
+        sensor: SensorModel,
+        *,
+        threads: int = 1,
+        seed: Sequence[int] = (0,),
+        sparse: bool = True,
+    ) -> None:
+        super().__init__(
+            geometry, camera, lighting, kinect, threads=threads, seed=seed, sparse=sparse
+        )
+        self.lights = lights
+        self.sensor = Sensor(sensor, camera.width, camera.height, camera.fx, [*seed, 17])
+        part = geometry.tri_part
+        emissive = geometry.emissive[part]
+        tint = lights.room_color[np.minimum(geometry.room[part], len(lights.room_color) - 1)]
+        gain = np.where(emissive[:, None], geometry.emission[part][:, None], tint)
+        self._tri_gain = gain.astype(np.float32)
+        self._tri_lab = (geometry.color[part] * gain).astype(np.float32)
+        self._tri_emissive = emissive
+        h, w = camera.height, camera.width
+        self._grid = np.arange(h * w).reshape(h, w)[0::2, 0::2].ravel()
+
+    def render(
+        self,
+        pose_map_camera: np.ndarray,
+        rng: np.random.Generator,
+        exposure: float = 1.0,
+        shot: Shot | None = None,
+    ) -> Rendered:
+        """Render the view of the camera at ``pose_map_camera`` (4x4, optical frame in map).
+
+        ``shot`` carries the frame's exposure drift, white balance and motion
+        (default: none); ``exposure`` multiplies its exposure.
+        """
+        geo = self.geometry
+        h, w = self.camera.height, self.camera.width
+        tri, z, ndot, cast = self.trace_sparse(pose_map_camera)
+        gid = np.take(geo.tri_part, tri)
+        dirs = self._dirs_world
+        origin = pose_map_camera[:3, 3].astype(np.float32)
+        where = np.arange(h * w) if cast is None else np.concatenate([self._grid, cast])
+        t_e = np.take(tri, where)
+        p_e = np.take(dirs, where, axis=0) * np.take(z, where)[:, None] + origin
+        n_e = np.take(geo.tri_normal, t_e, axis=0)
+        n_e *= np.where(np.take(ndot, where) > 0, np.float32(-1), np.float32(1))[:, None]
+        part_e = np.take(geo.tri_part, t_e)
+        irr = self.lights.irradiance(
+            geo.raycasting,
+            p_e,
+            n_e,
+            np.take(geo.room, part_e),
+            np.take(geo.semantic, part_e),
+            self.threads,
+        )
+        if cast is None:
+            light = irr
+        else:
+            h2, w2 = (h + 1) // 2, (w + 1) // 2
+            light = _fill_between_samples(irr[: h2 * w2].reshape(h2, w2), h, w)
+            light[cast] = irr[h2 * w2 :]
+        light[np.take(self._tri_emissive, tri)] = 1.0
+
+        color = np.take(self._tri_lab, tri, axis=0, mode="clip")
+        textured = np.flatnonzero(np.take(geo.tri_textured, tri, mode="clip"))
+        if textured.size:
+            sub = np.take(tri, textured)
+            pts = np.take(dirs, textured, axis=0)
+            pts *= np.take(z, textured)[:, None]
+            pts += origin
+            color[textured] = geo.texel(pts, sub) * np.take(self._tri_gain, sub, axis=0)
+        color *= light[:, None]
+        hit = z[::16]
+        median = float(np.median(hit[hit > 0])) if (hit > 0).any() else 2.0
+        if shot is None:
+            shot = Shot()
+        if exposure != 1.0:
+            shot = replace(shot, exposure=shot.exposure * exposure)
+        rgb8 = self.sensor.develop(color.reshape(h, w, 3), shot, median, rng)
+
+        semantic = np.take(geo.semantic, gid, mode="clip").reshape(h, w)
+        instance = np.take(geo.instance, gid, mode="clip").reshape(h, w)
+        z2 = z.reshape(h, w)
+        dy, dx = rng.integers(0, _NOISE_PAD, 2)
+        depth_mm = self.kinect.apply(
+            z2,
+            (np.abs(ndot) * self._inv_norm).reshape(h, w),
+            np.take(geo.no_depth, gid, mode="clip").reshape(h, w),
+            self._depth_noise[dy : dy + h, dx : dx + w],
+            self.camera.fx,
+        )
+        return Rendered(
+            rgb=rgb8,
+            depth_mm=depth_mm,
+            depth_true_m=z2,
+            instance_id=instance,
+            semantic=semantic,
+            gt_saliency=GT_OF_SEMANTIC[semantic],
+        )
+
+
+def _fill_between_samples(grid: np.ndarray, h: int, w: int) -> np.ndarray:
+    """Flat HxW values from samples at every other pixel of every other row (bilinear).
+
+    Pixels without two (or four) neighbouring samples take edge-replicated
+    values; the renderer overwrites them, they were cast on their own.
+    """
+    h2, w2 = grid.shape
+    ho, wo = h // 2, w // 2
+    g = np.pad(grid, ((0, 1), (0, 1)), mode="edge")
+    out = np.empty((h, w), np.float32)
+    out[0::2, 0::2] = grid
+    out[0::2, 1::2] = 0.5 * (g[:h2, :wo] + g[:h2, 1 : wo + 1])
+    out[1::2, 0::2] = 0.5 * (g[:ho, :w2] + g[1 : ho + 1, :w2])
+    out[1::2, 1::2] = 0.25 * (
+        g[:ho, :wo] + g[:ho, 1 : wo + 1] + g[1 : ho + 1, :wo] + g[1 : ho + 1, 1 : wo + 1]
+    )
+    return out.reshape(-1)
+
+
 def _rays(origin: np.ndarray, directions: np.ndarray) -> np.ndarray:
     """Mx6 float32 rays (origin, direction) for open3d."""
     rays = np.empty((len(directions), 6), dtype=np.float32)
@@ -275,4 +434,4 @@ def keep_freed_memory() -> bool:
     return bool(ok and mallopt(m_trim_threshold, 1024 * 1024 * 1024) == 1)
 
 
-__all__ = ["Lighting", "Rendered", "Renderer", "keep_freed_memory"]
+__all__ = ["LabRenderer", "Lighting", "Rendered", "Renderer", "keep_freed_memory"]

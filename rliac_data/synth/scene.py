@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from rliac_data.synth import textures
 from rliac_data.synth.labels import OBJECT
 
 #: Texture codes of :class:`Material` (procedural, from surface coordinates in m).
@@ -47,10 +48,18 @@ class Material:
 
     Attributes:
         color: base albedo, linear RGB in [0, 1].
-        texture: one of PLAIN, STRIPES, CHECKER, GRAIN, POSTER, WINDOW.
+        texture: one of PLAIN, STRIPES, CHECKER, GRAIN, POSTER, WINDOW (the
+            plain look) or a code of :mod:`rliac_data.synth.textures` (the lab look).
         scale_m: texture period (m).
         no_depth: the Kinect returns no reading on it (black / reflective).
-        emissive: lit independently of the room light (windows).
+        emissive: lit independently of the room light (windows, screens).
+        variant: seed of a lab texture's own tile (per-instance variation).
+        emission: radiance of an emissive lab part, relative to a white
+            surface under the room's light (> 1 blows out).
+        image: ``skimage.data`` photograph of a PHOTO texture.
+        uv_rect: (a0, b0, a1, b1), the face coordinates (m, the two map axes
+            the face's normal selects, see SceneGeometry) that the tile spans
+            exactly once; None repeats the tile every ``scale_m``.
     """
 
     color: tuple[float, float, float]
@@ -58,6 +67,10 @@ class Material:
     scale_m: float = 0.1
     no_depth: bool = False
     emissive: bool = False
+    variant: int = 0
+    emission: float = 1.0
+    image: str = ""
+    uv_rect: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -236,25 +249,63 @@ class SceneGeometry:
         self.tri_axis = np.where(
             an[:, 0] >= np.maximum(an[:, 1], an[:, 2]), 0, np.where(an[:, 2] >= an[:, 1], 2, 1)
         ).astype(np.uint8)
-        rng = np.random.default_rng([*noise_seed, 7])
-        self.atlas, self.tile_of_part, self.inv_span = self._atlas(rng)
-        # Per-triangle copies for one-gather lookups when rendering.
-        t = self.TILE
-        self.tri_textured = self.tile_of_part[self.tri_part] >= 0
-        self.tri_texel_scale = (self.inv_span[self.tri_part] * np.float32(t)).astype(np.float32)
-        self.tri_tile_base = np.maximum(self.tile_of_part[self.tri_part], 0) * (t * t)
+        self.emission = np.array([p.material.emission for p in parts] + [0.0], dtype=np.float32)
+        self._noise_seed = tuple(int(v) for v in noise_seed)
+        #: Whether any part has a lab texture (variable tile sizes, uv rectangles).
+        self.lab_textures = bool((self.texture >= textures.FIRST_CODE).any())
+        self._build_textures()
 
-    def _atlas(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _build_textures(self) -> None:
+        rng = np.random.default_rng([*self._noise_seed, 7])
+        tiles, tile_of_part, sizes, uv = self._atlas(rng)
+        self.atlas = np.concatenate(tiles).reshape(-1, 3) if tiles else np.zeros((0, 3), np.float32)
+        self.tile_of_part = tile_of_part
+        # Per-triangle copies for one-gather lookups when rendering.
+        part = self.tri_part
+        self.tri_textured = tile_of_part[part] >= 0
+        offsets = np.concatenate([[0], np.cumsum([len(t) for t in tiles])]).astype(np.int64)
+        tile = np.maximum(tile_of_part, 0)
+        self.tri_tile_base = offsets[tile][part] if tiles else np.zeros(len(part), np.int64)
+        self.tri_tile_size = sizes[part]
+        self.tri_uv = uv[part]  # (origin u, origin v, texels per m along u, along v)
+        self.tri_texel_scale = self.tri_uv[:, 2].copy()
+
+    def _atlas(
+        self, rng: np.random.Generator
+    ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+        """Tiles (flattened), tile per part (-1 = plain colour), tile side per part, uv per part.
+
+        Plain textures are 32-texel tiles drawn in part order from ``rng``;
+        a lab texture gets one tile per distinct material, drawn from that
+        material's own generator, so adding a part never changes another's.
+        """
         from scipy.ndimage import gaussian_filter
 
         t = self.TILE
         tiles: list[np.ndarray] = []
-        tile_of_part = np.full(len(self.parts) + 1, -1, dtype=np.int64)
-        inv_span = np.ones(len(self.parts) + 1, dtype=np.float32)
+        n = len(self.parts) + 1
+        tile_of_part = np.full(n, -1, dtype=np.int64)
+        sizes = np.full(n, t, dtype=np.int64)
+        uv = np.zeros((n, 4), dtype=np.float32)
+        uv[:, 2:] = t
         half = (np.arange(t) >= t // 2).astype(np.float32)
+        known: dict[Material, int] = {}
         for i, part in enumerate(self.parts):
             mat = part.material
             if mat.texture == PLAIN:
+                continue
+            if mat.texture >= textures.FIRST_CODE:
+                size = textures.TILE_SIZE[mat.texture]
+                if mat not in known:
+                    known[mat] = len(tiles)
+                    tiles.append(self._lab_tile(mat, part).reshape(-1, 3))
+                tile_of_part[i] = known[mat]
+                sizes[i] = size
+                if mat.uv_rect is None:
+                    uv[i] = (0.0, 0.0, size / mat.scale_m, size / mat.scale_m)
+                else:
+                    a0, b0, a1, b1 = mat.uv_rect
+                    uv[i] = (a0, b0, size / (a1 - a0), size / (b1 - b0))
                 continue
             base = np.array(mat.color, dtype=np.float32)
             if mat.texture == STRIPES:  # two horizontal bands per tile
@@ -278,10 +329,25 @@ class SceneGeometry:
                 tile = np.where(bar[..., None], np.float32(0.15), tile)
                 span = 1.0
             tile_of_part[i] = len(tiles)
-            inv_span[i] = 1.0 / (mat.scale_m * span)
-            tiles.append(np.ascontiguousarray(tile, dtype=np.float32))
-        atlas = np.concatenate(tiles).reshape(-1, 3) if tiles else np.zeros((0, 3), np.float32)
-        return atlas, tile_of_part, inv_span
+            # texels per metre, as float32 like the lookup
+            k32 = np.float32(1.0 / (mat.scale_m * span)) * np.float32(t)
+            uv[i, 2:] = k32
+            tiles.append(np.ascontiguousarray(tile, dtype=np.float32).reshape(-1, 3))
+        return tiles, tile_of_part, sizes, uv
+
+    def _lab_tile(self, mat: Material, part: Part) -> np.ndarray:
+        aspect = 1.0
+        if mat.uv_rect is not None:
+            a0, b0, a1, b1 = mat.uv_rect
+            aspect = abs(a1 - a0) / max(abs(b1 - b0), 1e-6)
+        seed = [*self._noise_seed, 8, mat.texture, mat.variant]
+        return textures.make_tile(
+            mat.texture,
+            mat.color,
+            np.random.default_rng(seed),
+            image=mat.image,
+            aspect=aspect,
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         # The Embree scene cannot be pickled; it is rebuilt on first use.
@@ -309,13 +375,21 @@ class SceneGeometry:
     def texel(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
         """Albedo (Nx3 float32) of textured triangles ``tri`` at ``points`` (Nx3, m)."""
         axis = np.take(self.tri_axis, tri, mode="clip")
-        k = np.take(self.tri_texel_scale, tri, mode="clip")
-        a = np.where(axis == 0, points[:, 1], points[:, 0]) * k
-        b = np.where(axis == 2, points[:, 1], points[:, 2]) * k
-        t = self.TILE
-        u = np.floor(a).astype(np.int64) & (t - 1)
-        v = np.floor(b).astype(np.int64) & (t - 1)
-        flat = np.take(self.tri_tile_base, tri, mode="clip") + v * t + u
+        a = np.where(axis == 0, points[:, 1], points[:, 0])
+        b = np.where(axis == 2, points[:, 1], points[:, 2])
+        if not self.lab_textures:  # one tile size, no offsets: the plain look's lookup
+            k = np.take(self.tri_texel_scale, tri, mode="clip")
+            t = self.TILE
+            u = np.floor(a * k).astype(np.int64) & (t - 1)
+            v = np.floor(b * k).astype(np.int64) & (t - 1)
+            flat = np.take(self.tri_tile_base, tri, mode="clip") + v * t + u
+            return np.take(self.atlas, flat, axis=0, mode="clip")
+        uv = np.take(self.tri_uv, tri, axis=0, mode="clip")
+        size = np.take(self.tri_tile_size, tri, mode="clip")
+        mask = size - 1
+        u = np.floor((a - uv[:, 0]) * uv[:, 2]).astype(np.int64) & mask
+        v = np.floor((b - uv[:, 1]) * uv[:, 3]).astype(np.int64) & mask
+        flat = np.take(self.tri_tile_base, tri, mode="clip") + v * size + u
         return np.take(self.atlas, flat, axis=0, mode="clip")
 
     def albedo(self, points: np.ndarray, tri: np.ndarray) -> np.ndarray:
