@@ -37,6 +37,7 @@ from rliac_data import schema
 from rliac_data.annotations.file import AnnotationFile
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
+from rliac_data.opencv import seeds_labels
 from rliac_data.progress import progress
 from rliac_data.segmentation import SegmentationParams, SequenceSegmenter
 
@@ -79,15 +80,7 @@ def superpixel_counts(width: int, height: int) -> tuple[int, int]:
 
 def superpixels(rgb: np.ndarray, count: int, *, iterations: int = 4) -> np.ndarray:
     """SEEDS superpixels of ``rgb``: HxW uint16 labels 0..n-1 (deterministic)."""
-    rgb = np.asarray(rgb)
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-        msg = f"Expected an HxWx3 uint8 RGB image, but got {rgb.dtype} {rgb.shape}"
-        raise DatasetError(msg)
-    h, w = rgb.shape[:2]
-    lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
-    seeds = cv2.ximgproc.createSuperpixelSEEDS(w, h, 3, int(count), 4, 2, 5, False)
-    seeds.iterate(lab, iterations)
-    return np.asarray(seeds.getLabels(), dtype=np.uint16)
+    return seeds_labels(np.asarray(rgb), count, iterations=iterations).astype(np.uint16)
 
 
 def superpixel_scales(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,6 @@ proposals layer. See docs/boxes.md.
 from __future__ import annotations
 
 from rliac_eval.boxes.cache import ProposalCache, default_cache_dir
-from rliac_eval.boxes.contrib import contrib
 from rliac_eval.boxes.edges import EDGE_SOURCES, EdgeDetector, EdgeSettings
 from rliac_eval.boxes.generators import (
     GENERATORS,
@@ -48,7 +47,6 @@ __all__ = [
     "SegBoxes",
     "SelectiveSearch",
     "SetEvaluation",
-    "contrib",
     "default_cache_dir",
     "evaluate_boxes",
     "parse_set",

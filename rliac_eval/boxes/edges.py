@@ -35,7 +35,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
-from rliac_eval.boxes.contrib import contrib
+from rliac_data.opencv import contrib
 
 #: Edge sources, in --help order.
 EDGE_SOURCES = ("gradient", "rgbd", "canny", "sed")
@@ -154,7 +154,7 @@ def options_only_detector(orientation_radius: int = 4) -> Any:
     Built from a temporary file holding only the ``options:`` block (removed
     once loaded); calling its ``detectEdges`` would be meaningless.
     """
-    ximgproc = contrib("ximgproc")
+    ximgproc = contrib("ximgproc", error=EvaluationError)
     fd, name = tempfile.mkstemp(prefix="rliac-sed-options-", suffix=".yml")
     try:
         with os.fdopen(fd, "w") as f:
@@ -173,7 +173,7 @@ def forest_detector(model: str | os.PathLike[str]) -> Any:
     """
     import cv2
 
-    ximgproc = contrib("ximgproc")
+    ximgproc = contrib("ximgproc", error=EvaluationError)
     path = Path(model)
     if not path.is_file():
         msg = f"--sed-model {path}: no such file (the structured-edge model.yml.gz)"

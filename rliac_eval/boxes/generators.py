@@ -29,8 +29,8 @@ import numpy as np
 from rliac_data import schema
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.opencv import contrib
 from rliac_data.registry import Registry
-from rliac_eval.boxes.contrib import contrib
 from rliac_eval.boxes.edges import EdgeDetector, EdgeSettings
 
 
@@ -161,7 +161,7 @@ def _edge_boxes(params: tuple[float, ...]) -> Any:
     (alpha, beta, eta, min_score, max_boxes, e_min, e_merge, c_min, aspect, area, gamma, kappa) = (
         params
     )
-    return contrib("ximgproc").createEdgeBoxes(
+    return contrib("ximgproc", error=EvaluationError).createEdgeBoxes(
         alpha=alpha,
         beta=beta,
         eta=eta,
@@ -239,7 +239,7 @@ class EdgeBoxes(ProposalGenerator):
         return () if self.edges.sed_model is None else (Path(self.edges.sed_model),)
 
     def check(self, topics: set[str], files: str) -> None:
-        contrib("ximgproc")
+        contrib("ximgproc", error=EvaluationError)
         super().check(topics, files)
         self.edges.check()
         if self.max_boxes < 1:
@@ -310,7 +310,9 @@ class SegBoxes(ProposalGenerator):
 
 @functools.lru_cache(maxsize=2)
 def _selective_search() -> Any:
-    return contrib("ximgproc").segmentation.createSelectiveSearchSegmentation()
+    return contrib(
+        "ximgproc", error=EvaluationError
+    ).segmentation.createSelectiveSearchSegmentation()
 
 
 @functools.lru_cache(maxsize=1)
@@ -348,7 +350,7 @@ class SelectiveSearch(ProposalGenerator):
     seed: int = 0
 
     def check(self, topics: set[str], files: str) -> None:
-        contrib("ximgproc")
+        contrib("ximgproc", error=EvaluationError)
         super().check(topics, files)
         if self.mode not in ("fast", "quality"):
             msg = f"Expected selective-search mode fast or quality, but got {self.mode!r}"
@@ -389,7 +391,7 @@ BING_FILES = (
 
 @functools.lru_cache(maxsize=2)
 def _bing(model: str) -> Any:
-    bing = contrib("saliency").ObjectnessBING_create()
+    bing = contrib("saliency", error=EvaluationError).ObjectnessBING_create()
     bing.setTrainingPath(model)
     return bing
 
@@ -415,7 +417,7 @@ class Bing(ProposalGenerator):
         return tuple(Path(self.model) / f for f in BING_FILES)
 
     def check(self, topics: set[str], files: str) -> None:
-        contrib("saliency")
+        contrib("saliency", error=EvaluationError)
         super().check(topics, files)
         folder = Path(self.model) if self.model else None
         if folder is None or not folder.is_dir():

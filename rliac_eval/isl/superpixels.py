@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.opencv import seeds_labels
 
 Rule = Literal["centroid", "mean"]
 
@@ -118,8 +119,6 @@ class Superpixels:
         self.prior = prior
         self.histogram_bins = histogram_bins
         self.iterations = iterations
-        self._seeds: Any = None
-        self._seeds_key: tuple[int, int, int] | None = None
 
     def get_params(self) -> dict[str, Any]:
         """Hyperparameters by name."""
@@ -134,19 +133,15 @@ class Superpixels:
 
     def segment(self, rgb: np.ndarray) -> np.ndarray:
         """HxW int32 SEEDS labels of an HxWx3 uint8 RGB image (computed in Lab)."""
-        import cv2
-
         h, w = rgb.shape[:2]
-        n = superpixel_count(w, h, self.n_superpixels)
-        key = (w, h, n)
-        if self._seeds_key != key:
-            self._seeds = cv2.ximgproc.createSuperpixelSEEDS(
-                w, h, 3, n, self.num_levels, self.prior, self.histogram_bins, False
-            )
-            self._seeds_key = key
-        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
-        self._seeds.iterate(lab, self.iterations)
-        return np.asarray(self._seeds.getLabels(), dtype=np.int32)
+        return seeds_labels(
+            rgb,
+            superpixel_count(w, h, self.n_superpixels),
+            levels=self.num_levels,
+            prior=self.prior,
+            histogram_bins=self.histogram_bins,
+            iterations=self.iterations,
+        )
 
     def upsample(self, lowres: np.ndarray, labels: np.ndarray, stride: int) -> np.ndarray:
         """HxW float32 map from ``lowres`` by this object's rule."""

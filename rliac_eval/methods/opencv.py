@@ -8,6 +8,7 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.opencv import contrib
 from rliac_eval.methods.registry import METHODS, SaliencyMethod, as_unit_float
 
 
@@ -17,7 +18,7 @@ def _compute(factory_name: str, rgb: np.ndarray) -> np.ndarray:
     if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
         msg = f"Expected an HxWx3 uint8 RGB image, but got {rgb.shape} {rgb.dtype}"
         raise EvaluationError(msg)
-    factory: Any = getattr(cv2.saliency, factory_name)
+    factory: Any = getattr(contrib("saliency", error=EvaluationError), factory_name)
     ok, smap = factory().computeSaliency(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
     if not ok:
         msg = f"OpenCV {factory_name} failed on an image of {rgb.shape[1]}x{rgb.shape[0]}"
