@@ -9,7 +9,8 @@ One file per task x dataset x method::
      "curves": {"roc": {"fpr": [...], "tpr": [...], "thresholds": [...]}},
      "provenance": {"dataset_content_hash": "...", "tool": "rliac",
                     "tool_version": "0.1.0", "parameters": {...}, "seed": null,
-                    "created": "2026-01-01T00:00:00Z"}}
+                    "created": "2026-01-01T00:00:00Z",
+                    "ground_truth_hash": "...", "ground_truth": "layer"}}
 
 NaN and infinities are written as ``null`` (strict JSON).
 """
@@ -42,11 +43,21 @@ class TaskSpec:
         main_metric: key of ``metrics`` the leaderboard sorts by.
         higher_is_better: sort direction.
         columns: metrics shown in leaderboard tables, in order.
+        directions: other metrics that rank methods, with their direction
+            (True = higher is better); a metric in neither is not ranked
+            (counts, thresholds), so no best is marked for it.
     """
 
     main_metric: str
     higher_is_better: bool = True
     columns: tuple[str, ...] = ()
+    directions: Mapping[str, bool] = field(default_factory=dict)
+
+    def higher_is_better_for(self, metric: str) -> bool | None:
+        """Direction of ``metric``: the main metric's, else ``directions``, else None (unranked)."""
+        if metric == self.main_metric:
+            return self.higher_is_better
+        return self.directions.get(metric)
 
 
 _TASKS: dict[str, TaskSpec] = {}
@@ -75,6 +86,7 @@ register_task(
             "frames_used",
             "frames_missing",
         ),
+        directions={"mean_frame_auc": True, "max_f": True, "mae": False},
     ),
 )
 
@@ -107,6 +119,14 @@ class Provenance:
         seed: random seed, None when nothing was random.
         created: UTC time of computation, ISO 8601.
         tool: program name.
+        ground_truth_hash: ``ds.info.ground_truth_hash``, the content hash of
+            the file(s) holding the ground truth scored against ("" = none or
+            not recorded).
+        ground_truth: where that ground truth came from: ``layer`` (a
+            ground-truth layer), ``dataset`` (the base files), ``annotations``
+            (an annotations file given to the task) or "".
+        command: the command line that computed it; "" = the running
+            ``rliac-*`` program's own (``sys.argv``), filled when saved.
     """
 
     dataset_content_hash: str
@@ -115,6 +135,22 @@ class Provenance:
     seed: int | None = None
     created: str = ""
     tool: str = "rliac"
+    ground_truth_hash: str = ""
+    ground_truth: str = ""
+    command: str = ""
+
+    @classmethod
+    def of_dataset(cls, info: Any, **fields: Any) -> Provenance:
+        """Provenance of a result computed on the open dataset of ``info`` (a ``DatasetInfo``).
+
+        Fills the dataset and ground-truth hashes; ``fields`` sets the rest.
+        """
+        return cls(
+            dataset_content_hash=info.content_hash,
+            ground_truth_hash=info.ground_truth_hash,
+            ground_truth=info.ground_truth,
+            **fields,
+        )
 
 
 @dataclass(frozen=True)
@@ -165,6 +201,9 @@ class Results:
                 "parameters": _clean_tree(prov.parameters),
                 "seed": prov.seed,
                 "created": prov.created or _now(),
+                "ground_truth_hash": prov.ground_truth_hash,
+                "ground_truth": prov.ground_truth,
+                "command": prov.command or _command_line(),
             },
         }
 
@@ -199,6 +238,9 @@ class Results:
                 parameters=dict(prov.get("parameters", {})),
                 seed=prov.get("seed"),
                 created=str(prov.get("created", "")),
+                ground_truth_hash=str(prov.get("ground_truth_hash", "")),
+                ground_truth=str(prov.get("ground_truth", "")),
+                command=str(prov.get("command", "")),
             ),
         )
 
@@ -237,6 +279,16 @@ def load_results(path: str | os.PathLike[str]) -> Results:
         msg = f"{p}: expected a JSON object, but got {type(data).__name__}"
         raise EvaluationError(msg)
     return Results.from_dict(data, str(p))
+
+
+def _command_line() -> str:
+    """The running command line when it is an ``rliac-*`` program, else ""."""
+    import shlex
+    import sys
+
+    if not sys.argv or not Path(sys.argv[0]).name.startswith("rliac-"):
+        return ""
+    return shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]])
 
 
 def _now() -> str:

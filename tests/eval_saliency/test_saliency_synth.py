@@ -36,8 +36,7 @@ def test_builtins_on_a_synthetic_room(room: tuple[Path, Path], tmp_path: Path) -
     result = runner.invoke(eval_main, ["leaderboard", str(out), "--format", "csv"])
     assert result.exit_code == 0, result.output
     rows = result.stdout.strip().splitlines()
-    assert rows[0].startswith("task,dataset,method,auc")
-    assert len(rows) == 5
-    aucs = [float(r.split(",")[3]) for r in rows[1:]]
-    assert aucs == sorted(aucs, reverse=True)
-    assert all(0.0 <= a <= 1.0 for a in aucs)
+    assert rows[0].startswith("task,dataset,method,metric,value,std,n")
+    aucs = {r.split(",")[2]: float(r.split(",")[4]) for r in rows[1:] if r.split(",")[3] == "auc"}
+    assert set(aucs) == {"bms", "spectral", "finegrained", "segmentation"}
+    assert all(0.0 <= a <= 1.0 for a in aucs.values())
