@@ -2,12 +2,15 @@
 
 Figures (each printed with its ratio to the target):
 
-1. frames/s of ``rliac-data convert BAG OUT.mcap`` (decode, pair, tf lookup,
-   re-encode, zstd chunks) against ``rosbags-convert --src BAG --dst DIR
-   --dst-storage mcap`` (rosbag1 -> rosbag2 MCAP, a copy with ros1_to_cdr) on
-   the same bag; target ratio >= 0.8. Also shown against rosbags-convert
-   writing zstd-compressed MCAP (like ours), and both on CPU time (user + sys
-   of the process), which is steadier than wall time on a shared machine.
+1. wall time of ``rliac-data convert BAG OUT.mcap`` (decode, pair, tf lookup,
+   re-encode, zstd chunks compressed on a worker thread) against
+   ``rosbags-convert --src BAG --dst DIR --dst-storage mcap --compress zstd
+   --compress-mode storage`` (rosbag1 -> rosbag2 MCAP with zstd chunks) on
+   the same bag; target ratio >= 1.0 (issue 17). The two run interleaved,
+   ``--runs`` times each (default 3), and the median and spread (min-max) of
+   each are printed, so that a shared machine's load hits both alike. Also
+   shown: CPU time (user + sys of the process), our ``--compression lz4`` and
+   ``none``, and rosbags-convert writing plain MCAP (the old anchor).
 2. peak RSS of converting the N-frame bag against the N/10-frame bag; target
    ratio <= 1.3 (memory bounded, not growing with the bag).
 
@@ -17,7 +20,7 @@ would dominate the run); stamps advance at 5 Hz throughout.
 
 Usage::
 
-    .venv/bin/python benchmarks/convert.py            # 2000 vs 200 frames, 320x240
+    .venv/bin/python benchmarks/convert.py            # 2000 vs 200 frames, 320x240, 3 runs
     .venv/bin/python benchmarks/convert.py --quick    # 400 vs 40 frames, 160x120
 """
 
@@ -26,7 +29,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -95,11 +100,17 @@ def make_bags(work: Path, *, frames: int, small: int, render: int, size: tuple[i
     print(f"made the bags ({frames} and {small} frames) in {time.perf_counter() - t:.0f} s")
 
 
+def _median_spread(values: list[float]) -> tuple[float, float, float]:
+    ordered = sorted(values)
+    return statistics.median(ordered), ordered[0], ordered[-1]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=2000, help="frames of the big bag")
     parser.add_argument("--size", default="320x240", help="image size WxH")
     parser.add_argument("--render", type=int, default=50, help="distinct rendered frames")
+    parser.add_argument("--runs", type=int, default=3, help="interleaved runs of each command")
     parser.add_argument("--quick", action="store_true", help="400 vs 40 frames at 160x120")
     parser.add_argument("--keep", type=Path, help="work in this folder and keep it")
     args = parser.parse_args()
@@ -109,25 +120,45 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
     work = args.keep or Path(tempfile.mkdtemp(prefix="rliac-bench-convert-"))
     work.mkdir(parents=True, exist_ok=True)
+    big, little = work / "big" / "ensta.bag", work / "small" / "ensta.bag"
+    rliac = [str(VENV_BIN / "rliac-data"), "convert", "--quiet", "--force"]
+    rosbags = [str(VENV_BIN / "rosbags-convert"), "--src", str(big), "--dst-storage", "mcap"]
+    commands = {
+        "rliac-data convert (zstd)": [*rliac, str(big), str(work / "big.mcap")],
+        "rosbags-convert (mcap, zstd)": [
+            *rosbags, "--dst", str(work / "r2z"), "--compress", "zstd", "--compress-mode", "storage"
+        ],
+        "rliac-data convert --compression lz4": [
+            *rliac, str(big), str(work / "lz4.mcap"), "--compression", "lz4"
+        ],
+        "rliac-data convert --compression none": [
+            *rliac, str(big), str(work / "none.mcap"), "--compression", "none"
+        ],
+        "rosbags-convert (mcap)": [*rosbags, "--dst", str(work / "r2")],
+    }  # fmt: skip
+    results: dict[str, list[dict[str, Any]]] = {label: [] for label in commands}
     try:
-        make_bags(work, frames=args.frames, small=small, render=args.render, size=(width, height))
-        big, little = work / "big" / "ensta.bag", work / "small" / "ensta.bag"
-        rliac = [str(VENV_BIN / "rliac-data"), "convert", "--quiet", "--force"]
-        ours = measure([*rliac, str(big), str(work / "big.mcap")])
+        if not (big.is_file() and little.is_file()):
+            make_bags(
+                work, frames=args.frames, small=small, render=args.render, size=(width, height)
+            )
+        for run in range(args.runs):
+            for label, cmd in commands.items():
+                for out in (work / "r2", work / "r2z"):
+                    shutil.rmtree(out, ignore_errors=True)
+                results[label].append(measure(cmd))
+            print(f"run {run + 1}/{args.runs} done")
         ours_small = measure([*rliac, str(little), str(work / "small.mcap")])
-        anchor = measure(
-            [str(VENV_BIN / "rosbags-convert"), "--src", str(big), "--dst", str(work / "r2"),
-             "--dst-storage", "mcap"]
-        )  # fmt: skip
-        anchor_zstd = measure(
-            [str(VENV_BIN / "rosbags-convert"), "--src", str(big), "--dst", str(work / "r2z"),
-             "--dst-storage", "mcap", "--compress", "zstd", "--compress-mode", "storage"]
-        )  # fmt: skip
         bag_mib = big.stat().st_size / 2**20
+        sizes = {
+            "zstd": (work / "big.mcap").stat().st_size / 2**20,
+            "lz4": (work / "lz4.mcap").stat().st_size / 2**20,
+            "none": (work / "none.mcap").stat().st_size / 2**20,
+        }
     finally:
         if args.keep is None:
             shutil.rmtree(work, ignore_errors=True)
-    report(args.frames, small, (width, height), bag_mib, ours, ours_small, anchor, anchor_zstd)
+    report(args.frames, small, (width, height), bag_mib, results, ours_small, sizes)
 
 
 def _verdict(ok: bool) -> str:
@@ -139,33 +170,47 @@ def report(
     small: int,
     size: tuple[int, int],
     bag_mib: float,
-    ours: dict[str, Any],
+    results: dict[str, list[dict[str, Any]]],
     ours_small: dict[str, Any],
-    anchor: dict[str, Any],
-    anchor_zstd: dict[str, Any],
+    sizes: dict[str, float],
 ) -> None:
-    """Print every figure with its ratio to the target."""
-    print(f"bag: {n} frames of {size[0]}x{size[1]}, {bag_mib:.0f} MiB")
-    rows = (
-        ("rliac-data convert", ours),
-        ("rosbags-convert (mcap)", anchor),
-        ("rosbags-convert (mcap, zstd)", anchor_zstd),
-    )
-    for label, m in rows:
+    """Print every figure (median and spread over the runs) with its ratio to the target."""
+    runs = len(next(iter(results.values())))
+    print(f"bag: {n} frames of {size[0]}x{size[1]}, {bag_mib:.0f} MiB; {runs} interleaved runs")
+    print(f"load average before the report: {os.getloadavg()[0]:.1f} (2 cores)")
+    for label, ms in results.items():
+        wall = _median_spread([m["wall_s"] for m in ms])
+        cpu = _median_spread([m["cpu_s"] for m in ms])
         print(
-            f"{label:30s} {n / m['wall_s']:7.1f} frames/s wall "
-            f"{n / m['cpu_s']:7.1f} frames/s CPU  ({m['wall_s']:.1f} s)"
+            f"{label:38s} wall {wall[0]:6.2f} s ({wall[1]:.2f}-{wall[2]:.2f}), "
+            f"{n / wall[0]:6.1f} frames/s; CPU {cpu[0]:6.2f} s ({cpu[1]:.2f}-{cpu[2]:.2f})"
         )
-    wall = anchor["wall_s"] / ours["wall_s"]
-    cpu = anchor["cpu_s"] / ours["cpu_s"]
+    ours, anchor = results["rliac-data convert (zstd)"], results["rosbags-convert (mcap, zstd)"]
+    ratios = [a["wall_s"] / o["wall_s"] for o, a in zip(ours, anchor, strict=True)]
+    cpu_ratios = [a["cpu_s"] / o["cpu_s"] for o, a in zip(ours, anchor, strict=True)]
+    wall_r, cpu_r = _median_spread(ratios), _median_spread(cpu_ratios)
     print(
-        f"speed ratio vs rosbags-convert, wall: {wall:.2f} (target >= 0.8: {_verdict(wall >= 0.8)})"
+        f"speed ratio vs rosbags-convert zstd, wall: {wall_r[0]:.2f} "
+        f"({wall_r[1]:.2f}-{wall_r[2]:.2f}; target >= 1.0: {_verdict(wall_r[0] >= 1.0)})"
     )
-    print(f"speed ratio vs rosbags-convert, CPU:  {cpu:.2f}")
-    zwall = anchor_zstd["wall_s"] / ours["wall_s"]
-    zcpu = anchor_zstd["cpu_s"] / ours["cpu_s"]
-    print(f"speed ratio vs rosbags-convert zstd, wall: {zwall:.2f}, CPU: {zcpu:.2f}")
-    big_mib, small_mib = ours["maxrss_mib"], ours_small["maxrss_mib"]
+    print(
+        f"speed ratio vs rosbags-convert zstd, CPU:  {cpu_r[0]:.2f} ({cpu_r[1]:.2f}-{cpu_r[2]:.2f})"
+    )
+    plain = _median_spread(
+        [
+            a["wall_s"] / o["wall_s"]
+            for o, a in zip(ours, results["rosbags-convert (mcap)"], strict=True)
+        ]
+    )
+    print(f"speed ratio vs rosbags-convert plain mcap, wall: {plain[0]:.2f}")
+    print(
+        "output size: "
+        + ", ".join(
+            f"{k} {v:.0f} MiB ({bag_mib / v:.2f}x smaller than the bag)" for k, v in sizes.items()
+        )
+    )
+    big_mib = statistics.median(m["maxrss_mib"] for m in ours)
+    small_mib = ours_small["maxrss_mib"]
     mem = big_mib / small_mib
     print(f"peak RSS: {big_mib:.0f} MiB for {n} frames, {small_mib:.0f} MiB for {small} frames")
     print(f"memory ratio: {mem:.2f} (target <= 1.3: {_verdict(mem <= 1.3)})")

@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 
 from rliac_data.camera import Camera
-from rliac_data.errors import ConversionError
+from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.mcap.chunked import check_chunking
+from rliac_data.schema import CHUNK_SIZE_BYTES
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,8 @@ class ConvertOptions:
         estimate_poses: compute poses where the source has none (Washington v1).
         strict: fail on the first unreadable frame instead of skipping it.
         quiet: no progress bar.
+        compression: chunk compression of the output, ``zstd`` (level 1), ``lz4`` or ``none``.
+        chunk_size: bytes of messages per output chunk.
     """
 
     profile: Path | None = None
@@ -47,8 +51,14 @@ class ConvertOptions:
     estimate_poses: bool = False
     strict: bool = False
     quiet: bool = False
+    compression: str = "zstd"
+    chunk_size: int = CHUNK_SIZE_BYTES
 
     def __post_init__(self) -> None:
+        try:
+            check_chunking(self.compression, self.chunk_size)
+        except DatasetError as err:
+            raise ConversionError(str(err)) from err
         if self.every < 1:
             msg = f"Expected --every to be a positive integer, but got {self.every}"
             raise ConversionError(msg)

@@ -126,7 +126,8 @@ def run_conversion(
         found = Recognised(source_format, description or str(source))
     start = time.perf_counter()
     info = converter.probe(source, options)
-    with DatasetWriter(out, force=force, **info.writer_kwargs()) as writer:
+    chunking = {"compression": options.compression, "chunk_size": options.chunk_size}
+    with DatasetWriter(out, force=force, **info.writer_kwargs(), **chunking) as writer:
         # The converter raises when no frame could be written: the writer then aborts.
         summary = converter.convert(source, writer, options)
     duration = time.perf_counter() - start

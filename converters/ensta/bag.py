@@ -17,7 +17,9 @@ its ROS version.
 from __future__ import annotations
 
 import heapq
+import queue
 import struct
+import threading
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -240,8 +242,17 @@ class BagReader:
         distro = str(getattr(self._readers[0], "ros_distro", "") or "humble").lower()
         return getattr(stores, f"ROS2_{distro.upper()}", stores.ROS2_HUMBLE)
 
-    def messages(self, connections: Iterable[Any]) -> Iterator[tuple[Any, int, bytes]]:
-        """(connection, log time ns, raw bytes) of ``connections``, in log-time order."""
+    def messages(
+        self, connections: Iterable[Any], *, read_ahead: int = 0
+    ) -> Iterator[tuple[Any, int, bytes]]:
+        """(connection, log time ns, raw bytes) of ``connections``, in log-time order.
+
+        Args:
+            connections: the connections to read.
+            read_ahead: messages a reader thread may read ahead of the caller
+                (0 = none): the file reads and decompression of the bag's
+                chunks release the GIL and overlap the caller's decoding.
+        """
         wanted = list(connections)
         if not wanted:
             return
@@ -249,7 +260,8 @@ class BagReader:
         for conn in wanted:  # rosbags: a connection's owner is the reader that yields it
             owners.setdefault(id(conn.owner), (conn.owner, []))[1].append(conn)
         streams = [owner.messages(connections=conns) for owner, conns in owners.values()]
-        yield from heapq.merge(*streams, key=lambda m: m[1])
+        merged = heapq.merge(*streams, key=lambda m: m[1])
+        yield from (_read_ahead(merged, read_ahead) if read_ahead > 0 else merged)
 
     def deserialize(self, raw: bytes | memoryview, msgtype: str) -> Any:
         """The message of type ``msgtype`` in ``raw`` (CDR for ROS 2, ROS 1 serialisation)."""
@@ -276,6 +288,48 @@ class BagReader:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+_END = object()
+
+
+def _read_ahead(items: Iterator[Any], depth: int) -> Iterator[Any]:
+    """``items``, produced by a thread up to ``depth`` ahead; its errors re-raised here."""
+    buffer: queue.Queue[Any] = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+
+    def produce() -> None:
+        try:
+            for item in items:
+                while not stop.is_set():
+                    try:
+                        buffer.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    return
+            buffer.put(_END)
+        except BaseException as err:  # handed to the consumer, which raises it
+            buffer.put(err)
+
+    thread = threading.Thread(target=produce, name="bag-read-ahead", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = buffer.get()
+            if item is _END:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while thread.is_alive():  # let a blocked put finish
+            try:
+                buffer.get_nowait()
+            except queue.Empty:
+                thread.join(timeout=0.05)
 
 
 def _definition_types(conn: Any) -> dict[str, Any]:

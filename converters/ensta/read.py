@@ -64,6 +64,8 @@ DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 
 #: Frames waiting for tf beyond this many are decided with what tf has.
 MAX_PENDING_FRAMES = 64
+#: Messages the bag reader thread reads ahead of the decoding (a few frames' worth).
+READ_AHEAD = 32
 
 
 @dataclass(frozen=True)
@@ -447,7 +449,8 @@ class _BagStream:
         indices: deque[int] = deque()
         base = normalize_frame(self.profile.base_frame)
         map_frame = normalize_frame(self.profile.map_frame)
-        for conn, log_ns, raw in reader.messages(connections=self.topics.all()):
+        horizon: int | None = None  # changes only when a tf or slam pose comes in
+        for conn, log_ns, raw in reader.messages(self.topics.all(), read_ahead=READ_AHEAD):
             role = self.roles[id(conn)]
             decided: list[Pair[tuple[Any, bytes], tuple[Any, bytes]]] = []
             if role == "rgb":
@@ -481,7 +484,8 @@ class _BagStream:
                 self._keep_map(grid)
             for pair in decided:
                 pending.append(_Candidate(indices.popleft(), pair))
-            horizon = self._pose_horizon(camera_frame)
+            if role in ("tf", "tf_static", "slam_pose"):
+                horizon = self._pose_horizon(camera_frame)
             while pending and (
                 len(pending) > MAX_PENDING_FRAMES
                 or (horizon is not None and pending[0].pair.left_ns <= horizon)

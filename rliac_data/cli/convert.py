@@ -38,6 +38,21 @@ from rliac_data.converters import CONVERTERS
     is_flag=True,
     help="Compute poses where the source has none (RGB-D odometry).",
 )
+@click.option(
+    "--compression",
+    type=click.Choice(("zstd", "lz4", "none")),
+    default="zstd",
+    show_default=True,
+    help="Chunk compression of OUT (zstd at level 1; lz4 is faster and larger).",
+)
+@click.option(
+    "--chunk-size",
+    "chunk_mib",
+    type=click.FloatRange(min=0.001),
+    default=4.0,
+    show_default=True,
+    help="Chunk size of OUT (MiB): larger compresses better, smaller reads a frame faster.",
+)
 @click.option("--force", is_flag=True, help="Overwrite OUT if it exists.")
 @click.option(
     "--strict", is_flag=True, help="Fail on the first unreadable frame instead of skipping it."
@@ -52,6 +67,8 @@ def convert(
     rate_hz: float | None,
     eval_split: Path | None,
     estimate_poses: bool,
+    compression: str,
+    chunk_mib: float,
     force: bool,
     strict: bool,
     quiet: bool,
@@ -79,6 +96,8 @@ def convert(
         estimate_poses=estimate_poses,
         strict=strict,
         quiet=quiet,
+        compression=compression,
+        chunk_size=round(chunk_mib * 2**20),
     )
     summary, found = run_conversion(
         source, out, source_format=source_format, options=options, force=force

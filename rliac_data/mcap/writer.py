@@ -7,7 +7,6 @@ a truncated file at the target path.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -17,7 +16,6 @@ from types import TracebackType
 from typing import IO, Any
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from rliac_data import geometry, schema
 from rliac_data.camera import Camera
@@ -25,6 +23,7 @@ from rliac_data.errors import DatasetError
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import messages
+from rliac_data.mcap.chunked import ChunkedWriter, check_chunking
 from rliac_data.mcap.typestore import schema_text, serialize, type_hash
 from rliac_data.version import __version__
 
@@ -64,6 +63,11 @@ class DatasetWriter:
         kind: ``dataset`` or ``layer`` (use :meth:`layer`).
         source_content_hash: for layers, the content hash of their dataset.
         layer_name: for layers, what they hold (``segmentation``, ``ground-truth``, ...).
+        compression: chunk compression, ``zstd`` (level 1), ``lz4`` or ``none``.
+        chunk_size: bytes of messages per chunk (default :data:`rliac_data.schema.CHUNK_SIZE_BYTES`).
+
+    Chunks are compressed, checksummed and hashed on a worker thread
+    (:class:`rliac_data.mcap.chunked.ChunkedWriter`) while frames keep coming.
 
     Example:
         >>> with DatasetWriter("out.mcap", dataset_name="demo", camera=cam) as w:
@@ -88,6 +92,8 @@ class DatasetWriter:
         kind: str = "dataset",
         source_content_hash: str = "",
         layer_name: str = "",
+        compression: str = "zstd",
+        chunk_size: int = schema.CHUNK_SIZE_BYTES,
     ) -> None:
         self.path = Path(path)
         if self.path.suffix != ".mcap":
@@ -136,15 +142,13 @@ class DatasetWriter:
         self._names: set[str] = set()
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
-        self._hash = hashlib.sha256()
         self._last_stamp: int | None = None
         self._started_frames = False
         self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.part")
+        check_chunking(compression, chunk_size)  # before the file is opened
         self._stream: IO[bytes] | None = open(self._tmp, "wb")  # noqa: SIM115
-        self._writer = Writer(
-            self._stream,
-            chunk_size=schema.CHUNK_SIZE_BYTES,
-            compression=CompressionType.ZSTD,
+        self._writer = ChunkedWriter(
+            self._stream, compression=compression, chunk_size=chunk_size, content_hash=True
         )
         self._writer.start(profile=schema.PROFILE, library=f"rliac {__version__}")
         self._closed = False
@@ -217,9 +221,6 @@ class DatasetWriter:
             raise DatasetError(msg)
         self._last_stamp = stamp
         data = serialize(message, topic.msgtype)
-        self._hash.update(topic.name.encode())
-        self._hash.update(stamp.to_bytes(8, "little", signed=True))
-        self._hash.update(data)
         self._writer.add_message(
             self._channel(topic), log_time=stamp, data=data, publish_time=stamp
         )
@@ -446,7 +447,8 @@ class DatasetWriter:
         meta["frame_count"] = str(len(self._index))
         meta["eval_split"] = json.dumps(self._eval_split)
         meta["areas"] = json.dumps(self._areas)
-        meta["content_hash"] = self._hash.hexdigest()
+        self._writer.flush()  # every chunk hashed
+        meta["content_hash"] = self._writer.content_hash
         self._writer.add_metadata(schema.METADATA_NAME, meta)
         self._writer.add_metadata(
             schema.INDEX_METADATA_NAME, {"frames": json.dumps(self._index, separators=(",", ":"))}
@@ -465,6 +467,7 @@ class DatasetWriter:
         if self._closed:
             return
         self._closed = True
+        self._writer.abort()
         if self._stream is not None:
             self._stream.close()
             self._stream = None

@@ -32,7 +32,7 @@ from rliac_data.mcap.reader import open_dataset
 def run(*args: object) -> Result:
     result = CliRunner().invoke(main, [str(a) for a in args])
     assert "Traceback" not in result.output
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code in (0, 1, 2), result.output  # 2: click usage errors
     if result.exit_code == 1 and args[0] != "verify":  # verify lists its problems
         errors = [line for line in result.output.splitlines() if line.startswith("error:")]
         assert len(errors) == 1, result.output
@@ -163,3 +163,25 @@ def test_unparsable_schema_is_one_problem_not_one_per_message(tmp_path: Path) ->
         w.finish()
     lines = run("verify", path).output.splitlines()
     assert sum("x_msgs/msg/Bad" in line for line in lines) == 1
+
+
+@pytest.mark.parametrize("compression", ["lz4", "none"])
+def test_compression_and_chunk_size_options(tmp_path: Path, compression: str) -> None:
+    from mcap.reader import make_reader
+
+    rec = rosbag_record(tmp_path / "robot.bag", frames=6)
+    out = tmp_path / "o.mcap"
+    res = run("convert", rec.path, out, "--compression", compression, "--chunk-size", "0.01")
+    assert res.exit_code == 0, res.output
+    check_converted(out, rec)
+    with out.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    assert {c.compression for c in summary.chunk_indexes} == {
+        "" if compression == "none" else compression
+    }
+    assert all(c.uncompressed_size < 0.01 * 2**20 + 12_000 for c in summary.chunk_indexes)
+    assert len(summary.chunk_indexes) > 3
+    assert run("verify", out).exit_code == 0
+    bad = run("convert", rec.path, tmp_path / "b.mcap", "--compression", "gzip")
+    assert bad.exit_code == 2 and "gzip" in bad.output  # click refuses it before anything runs
