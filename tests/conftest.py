@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap.writer import DatasetWriter
+from rliac_eval.report import CHROMIUM_FLAGS
 
 
 def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> list[Frame]:
@@ -38,6 +39,22 @@ def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> 
             )
         )
     return frames
+
+
+#: Debian's chromium, driven by Playwright (its own browser download does not work here).
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[Any]:
+    """One headless chromium for the session (skips when Playwright or chromium is missing)."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"{CHROMIUM} missing (scripts/setup.sh installs chromium)")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=list(CHROMIUM_FLAGS))
+        yield b
+        b.close()
 
 
 class CachedBuilding:

@@ -11,7 +11,16 @@ import click
 
 from rliac_data.cli.base import RliacGroup
 from rliac_eval import __version__
-from rliac_eval.cli import boxes, exploration, isl, leaderboard, predict, saliency
+from rliac_eval.cli import (
+    boxes,
+    exploration,
+    isl,
+    leaderboard,
+    predict,
+    report,
+    reproduce,
+    saliency,
+)
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -32,8 +41,10 @@ COMMANDS: tuple[click.Command, ...] = (
     predict.predict,
     boxes.boxes,
     leaderboard.leaderboard,
+    report.report,
     isl.isl,
     exploration.exploration,
+    reproduce.reproduce,
 )
 for _command in COMMANDS:
     main.add_command(_command)

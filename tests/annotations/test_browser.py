@@ -24,30 +24,9 @@ from rliac_data.annotations.bootstrap import bootstrap_file
 from rliac_data.annotations.file import AnnotationFile
 from rliac_data.annotations.server import AnnotationServer
 
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 W, H = 320, 240
 #: Where the screenshot of the docs is copied when set (docs/annotator.png).
 SCREENSHOT_ENV = "RLIAC_DOCS_SCREENSHOT"
-
-sync_api = pytest.importorskip("playwright.sync_api")
-if not Path(CHROMIUM).exists():
-    pytest.skip(f"{CHROMIUM} missing (scripts/setup.sh installs chromium)", allow_module_level=True)
-
-
-@pytest.fixture(scope="session")
-def browser() -> Iterator[Any]:
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        yield b
-        b.close()
 
 
 @pytest.fixture

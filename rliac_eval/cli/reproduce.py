@@ -1,0 +1,74 @@
+"""``rliac-eval reproduce``: the paper's evaluation on the synthetic buildings, end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import click
+
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+
+
+@click.command()
+@click.option(
+    "--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder."
+)
+@click.option("--quick", is_flag=True, help="Small sizes (minutes) instead of the full run.")
+@click.option(
+    "--seeds",
+    default=5,
+    show_default=True,
+    help="Seeds of ISL and runs of each exploration strategy.",
+)
+@jobs_option()
+@scheduler_option()
+@quiet_option
+def reproduce(
+    out: Path, quick: bool, seeds: int, jobs: int, scheduler: str | None, quiet: bool
+) -> None:
+    """Regenerate every figure of the paper's evaluation on the synthetic buildings.
+
+    Generates the stand-ins of ENSTA, RGB-D scenes and Ciptadi, segments them,
+    learns ISL (one model per seed; Ciptadi's comes from RGB-D scenes), scores
+    saliency (ROC), box proposals (detection rate) and the saliency
+    evolution, runs the exploration strategies on the short and the long
+    corridor, then writes OUT/report.html and the claims table (OUT/claims.md:
+    each finding of the paper, its figure, ours with its spread, whether it
+    holds). Finished parts whose inputs are unchanged are reused, so a
+    stopped run resumes.
+
+    \b
+    Example:
+      rliac-eval reproduce --out repro --quick --seeds 2 --jobs 2
+      rliac-eval reproduce --out repro --seeds 5 --scheduler tcp://host:8786
+    """
+    import time
+
+    from rliac_data.progress import progress
+    from rliac_eval.reproduce import CLAIMS_FILE, ReproduceOptions
+    from rliac_eval.reproduce import reproduce as run
+    from rliac_eval.reproduce.claims import claims_markdown
+    from rliac_eval.reproduce.plan import plan
+
+    options = ReproduceOptions(out=out, quick=quick, seeds=seeds, jobs=jobs, scheduler=scheduler)
+    total = sum(len(v) for v in plan(options.sizes, seeds).values())
+    ticks = iter(progress(range(total), total=total, desc="parts", unit="part", quiet=quiet))
+
+    def tick(_summary: dict[str, Any]) -> None:
+        next(ticks, None)
+
+    def stage(text: str) -> None:
+        if not quiet:
+            click.echo(f"[{text}]", err=True)
+
+    t0 = time.perf_counter()
+    summary = run(options, on_stage=stage, on_part=tick)
+    click.echo(claims_markdown(summary.claims), nl=False)
+    held = sum(1 for c in summary.claims if c.holds)
+    click.echo(
+        f"{held} of {len(summary.claims)} claims hold; {summary.reused} of {len(summary.parts)} parts reused; "
+        f"{time.perf_counter() - t0:.0f} s"
+    )
+    click.echo(f"claims: {out / CLAIMS_FILE}")
+    click.echo(f"report: {summary.report}")
