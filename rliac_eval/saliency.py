@@ -102,6 +102,17 @@ def load_annotations(path: str | os.PathLike[str]) -> dict[str, Path]:
     return {str(k): (p.parent / str(v)) for k, v in masks.items()}
 
 
+def annotations_hash(path: str | os.PathLike[str], masks: Mapping[str, Path]) -> str:
+    """SHA-256 of an annotations file and of its masks (by frame name), the truth's identity."""
+    import hashlib
+
+    h = hashlib.sha256(Path(path).read_bytes())
+    for name in sorted(masks):
+        h.update(name.encode())
+        h.update(masks[name].read_bytes() if masks[name].is_file() else b"")
+    return h.hexdigest()
+
+
 # -- shards ----------------------------------------------------------------------------
 
 
@@ -299,6 +310,9 @@ def evaluate_saliency(
         layer_topics = set(ds.topic_types())
     check_layer_topics(sources, layer_topics, ", ".join(paths))
     gt_files = None if annotations is None else load_annotations(annotations)
+    truth = (info.ground_truth, info.ground_truth_hash)
+    if annotations is not None and gt_files is not None:
+        truth = ("annotations", annotations_hash(annotations, gt_files))
     if not allow_missing:
         check_folders(sources, names)
     parallel, chunks = plan_shards(names, jobs=jobs, scheduler=scheduler)
@@ -377,6 +391,7 @@ def evaluate_saliency(
             parameters=params,
             frames_missing=state.missing,
             frames_constant=state.constant,
+            ground_truth=truth,
         )
         out.append(
             MethodEvaluation(
@@ -427,8 +442,14 @@ def scores_to_results(
     parameters: Mapping[str, Any],
     frames_missing: int = 0,
     frames_constant: int = 0,
+    ground_truth: tuple[str, str] = ("", ""),
 ) -> Results:
-    """The results record of a saliency evaluation."""
+    """The results record of a saliency evaluation.
+
+    ``ground_truth`` is (source, content hash) of the truth scored against:
+    ``DatasetInfo.ground_truth`` / ``ground_truth_hash``, or ``annotations`` and
+    the hash of the annotations file and its masks.
+    """
     roc, pr = scores.roc, scores.pr
     r = thin_curve(roc.fpr, roc.tpr)
     p = thin_curve(pr.recall, pr.precision)
@@ -464,7 +485,11 @@ def scores_to_results(
             },
         },
         provenance=Provenance(
-            dataset_content_hash=content_hash, tool_version=__version__, parameters=parameters
+            dataset_content_hash=content_hash,
+            tool_version=__version__,
+            parameters=parameters,
+            ground_truth=ground_truth[0],
+            ground_truth_hash=ground_truth[1],
         ),
     )
 

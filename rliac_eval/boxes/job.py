@@ -523,6 +523,7 @@ def _finish(
             content_hash=info.content_hash,
             parameters=params,
             frames_missing=state.missing,
+            ground_truth=(info.ground_truth, info.ground_truth_hash),
         )
         out.append(SetEvaluation(s, scores, state.missing, results))
     clipped = max((e.scores.gt_clipped for e in out), default=0)
@@ -553,8 +554,12 @@ def scores_to_results(
     content_hash: str,
     parameters: Mapping[str, Any],
     frames_missing: int = 0,
+    ground_truth: tuple[str, str] = ("", ""),
 ) -> Results:
-    """The results record of a proposal set (main metric: detection rate at 100)."""
+    """The results record of a proposal set (main metric: detection rate at 100).
+
+    ``ground_truth``: (``DatasetInfo.ground_truth``, ``ground_truth_hash``) of the boxes scored against.
+    """
     n = HEADLINE_N
     metrics: dict[str, Any] = {
         "dr_100": float(scores.detection_rate[n - 1]),
@@ -592,7 +597,11 @@ def scores_to_results(
             }
         },
         provenance=Provenance(
-            dataset_content_hash=content_hash, tool_version=__version__, parameters=parameters
+            dataset_content_hash=content_hash,
+            tool_version=__version__,
+            parameters=parameters,
+            ground_truth=ground_truth[0],
+            ground_truth_hash=ground_truth[1],
         ),
     )
 

@@ -198,3 +198,18 @@ def test_pdf(pipeline: Pipeline, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     data = pdf.read_bytes()
     assert data.startswith(b"%PDF") and len(data) > 20_000
+
+
+def test_tasks_record_the_ground_truth_they_read(pipeline: Pipeline) -> None:
+    """Saliency and boxes results carry the dataset's ground-truth source and hash."""
+    from rliac_data import open_dataset
+
+    with open_dataset([pipeline.base, pipeline.seg]) as ds:
+        source, digest = ds.info.ground_truth, ds.info.ground_truth_hash
+    assert source == "dataset" and len(digest) == 64
+    tasks = set()
+    for _, r in load_all([pipeline.results]):
+        if r.task in ("saliency", "boxes"):
+            tasks.add(r.task)
+            assert (r.provenance.ground_truth, r.provenance.ground_truth_hash) == (source, digest)
+    assert tasks == {"saliency", "boxes"}

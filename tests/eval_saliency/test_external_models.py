@@ -110,7 +110,9 @@ def test_dss_and_salgan_round_trip(room: Path, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     for method, folder in (("dss", dss), ("salgan", salgan)):
         [path] = out.glob(f"saliency_*_{method}.json")
-        auc = load_results(path).metrics["auc"]
+        results = load_results(path)
+        assert results.provenance.ground_truth == "dataset" and results.provenance.ground_truth_hash
+        auc = results.metrics["auc"]
         assert isinstance(auc, float) and 0.9 < auc < 1.0
         # 16-bit maps are scored exactly; the 8-bit DSS maps in 256 bins, as sklearn sees them
         assert auc == pytest.approx(_reference_auc(folder, eval_names, truth), abs=2e-3)

@@ -167,6 +167,13 @@ def test_annotations_file_replaces_ground_truth(
     [ev] = evaluate_saliency([path], [source], split="all", annotations=ann)
     assert ev.frames_used == 3
     assert ev.scores.auc < 0.2
+    # the truth scored against is the annotations file: its hash changes with any mask
+    prov = ev.results.provenance
+    assert prov.ground_truth == "annotations" and len(prov.ground_truth_hash) == 64
+    png = tmp_path / "gt" / f"{frames[0].name.replace('/', '_')}.png"
+    cv2.imwrite(str(png), frames[0].gt_saliency)
+    [again] = evaluate_saliency([path], [source], split="all", annotations=ann)
+    assert again.results.provenance.ground_truth_hash != prov.ground_truth_hash
 
 
 def test_outputs_on_disk(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> None:
