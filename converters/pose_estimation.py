@@ -48,7 +48,9 @@ class OdometryParams:
         grid_stride_px: one pixel in ``stride`` x ``stride`` of the odometry
             image feeds the grid.
         odometry_width_px: wider images are scaled down to this width (px)
-            for odometry and the grid (area for colour, nearest for depth).
+            for odometry and the grid (area for colour, nearest for depth);
+            0 = full resolution, the default: on 640x480 frames the 320-px
+            downscale doubled the error per step (``benchmarks/pose_estimation.py``).
         min_obstacle_hits: points needed to mark a cell occupied.
         max_step_m, max_step_deg: largest motion a registration may find (m, deg).
         min_inlier_ratio: share of points a registration must bring onto the
@@ -64,7 +66,7 @@ class OdometryParams:
     obstacle_max_m: float = 2.0
     grid_resolution_m: float = 0.05
     grid_stride_px: int = 2
-    odometry_width_px: int = 320
+    odometry_width_px: int = 0
     min_obstacle_hits: int = 2
     max_step_m: float = 0.5
     max_step_deg: float = 30.0
@@ -112,7 +114,8 @@ class PoseEstimator:
     def __post_init__(self) -> None:
         import open3d as o3d
 
-        width = min(self.camera.width, self.params.odometry_width_px)
+        limit = self.params.odometry_width_px or self.camera.width
+        width = min(self.camera.width, limit)
         height = max(1, round(self.camera.height * width / self.camera.width))
         self._cam = self.camera if width == self.camera.width else self.camera.scaled(width, height)
         c = self._cam

@@ -1,16 +1,17 @@
-"""An MCAP writer whose chunks are compressed, checksummed and hashed on a worker thread.
+"""An MCAP writer whose chunks are compressed, checksummed and hashed on worker threads.
 
 The mcap library's ``Writer`` compresses each chunk where the messages are
 added, at zstd's default level 3, and copies every record twice; on a
 conversion that is most of the time. :class:`ChunkedWriter` writes the same
 records (MCAP 0, chunked, with message indexes, a summary of schemas,
 channels, statistics, chunk and metadata indexes, summary offsets and a
-footer CRC) but hands each finished chunk to one worker thread, which
-feeds its messages to the content hash, joins, checksums and compresses it
-(zstd level :data:`ZSTD_LEVEL`, lz4, or none) and writes it with its message
-indexes, while the caller goes on decoding the next frames: zstandard, lz4,
-zlib, hashlib and file writes release the GIL. One worker keeps the chunks in
-file order; at most :data:`MAX_PENDING` chunks wait, so memory stays flat.
+footer CRC) but hands each finished chunk to worker threads while the
+caller goes on decoding the next frames: :data:`WORKERS` threads join,
+checksum and compress chunks (zstd level :data:`ZSTD_LEVEL`, lz4, or none),
+one more feeds their messages to the content hash in file order, and the
+caller writes the finished chunks in order with their message indexes.
+zstandard, lz4, zlib, hashlib and file writes release the GIL. At most
+:data:`MAX_PENDING` chunks wait, so memory stays flat.
 
 The data section CRC of the DataEnd record is 0 ("not computed", as the MCAP
 specification allows): every chunk carries the CRC of its content and the
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import struct
+import threading
 import zlib
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -52,8 +54,10 @@ COMPRESSIONS = ("zstd", "lz4", "none")
 #: zstd level of the chunks: 1 compresses these images 2.5x faster than the default 3
 #: for 5% larger chunks (ratio 1.92 against 2.02 on 320x240 rgb + depth).
 ZSTD_LEVEL = 1
-#: Finished chunks that may wait for the worker before ``add_message`` blocks.
-MAX_PENDING = 2
+#: Threads compressing chunks (each joins, checksums and compresses one chunk).
+WORKERS = 2
+#: Finished chunks that may wait for the workers before ``add_message`` blocks.
+MAX_PENDING = 3
 
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
 _CHUNK = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
@@ -74,10 +78,19 @@ def check_chunking(compression: str, chunk_size: int) -> None:
 
 
 def _compressor(compression: str) -> Callable[[bytes], bytes]:
+    """The chunk compression; one zstd context per thread (a context is not thread-safe)."""
     if compression == "zstd":
         import zstandard
 
-        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
+        local = threading.local()
+
+        def zstd(data: bytes) -> bytes:
+            context = getattr(local, "context", None)
+            if context is None:
+                context = local.context = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+            return bytes(context.compress(data))
+
+        return zstd
     if compression == "lz4":
         import lz4.frame
 
@@ -126,8 +139,10 @@ class ChunkedWriter:
         self._compress = _compressor(compression)
         self._chunk_size = chunk_size
         self._hash = hashlib.sha256() if content_hash else None
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mcap-chunks")
-        self._pending: deque[Future[None]] = deque()
+        self._pool = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="mcap-chunks")
+        self._hasher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mcap-hash")
+        self._pending: deque[tuple[_Chunk, Future[tuple[bytes, bytes, int]]]] = deque()
+        self._hashing: deque[Future[None]] = deque()
         self._chunk = _Chunk()
         self._schemas: dict[int, Schema] = {}
         self._channels: dict[int, Channel] = {}
@@ -220,26 +235,38 @@ class ChunkedWriter:
 
     # -- chunks --------------------------------------------------------------------
 
-    def _work(self, chunk: _Chunk) -> None:
-        """On the worker, chunk after chunk in file order: hash, join, CRC, compress, write."""
-        if self._hash is not None:
-            update = self._hash.update
-            for channel_id, log_time, payload in chunk.hashed:
-                update(self._topics[channel_id])
-                update(log_time.to_bytes(8, "little", signed=True))
-                update(payload)
-        data = b"".join(chunk.pieces)
-        chunk.pieces = []
-        self._write_chunk(chunk, data, self._compress(data), zlib.crc32(data))
+    def _hash_chunk(self, chunk: _Chunk) -> None:
+        """On the hashing thread, chunk after chunk in file order."""
+        assert self._hash is not None
+        update = self._hash.update
+        for channel_id, log_time, payload in chunk.hashed:
+            update(self._topics[channel_id])
+            update(log_time.to_bytes(8, "little", signed=True))
+            update(payload)
+
+    def _pack(self, pieces: list[bytes]) -> tuple[bytes, bytes, int]:
+        """On a compression thread: (records, compressed records, CRC of the records)."""
+        data = b"".join(pieces)
+        return data, self._compress(data), zlib.crc32(data)
 
     def _finish_chunk(self) -> None:
         chunk = self._chunk
         if not chunk.pieces:
             return
         self._chunk = _Chunk()
-        self._pending.append(self._pool.submit(self._work, chunk))
-        while self._pending and (len(self._pending) > MAX_PENDING or self._pending[0].done()):
-            self._pending.popleft().result()  # re-raises the worker's error (disk full, ...)
+        if self._hash is not None:
+            self._hashing.append(self._hasher.submit(self._hash_chunk, chunk))
+        self._pending.append((chunk, self._pool.submit(self._pack, chunk.pieces)))
+        chunk.pieces = []
+        while self._pending and (len(self._pending) > MAX_PENDING or self._pending[0][1].done()):
+            self._write_next()
+        while self._hashing and self._hashing[0].done():
+            self._hashing.popleft().result()
+
+    def _write_next(self) -> None:
+        chunk, future = self._pending.popleft()
+        data, compressed, crc = future.result()  # re-raises a worker's error
+        self._write_chunk(chunk, data, compressed, crc)
 
     def _write_chunk(self, chunk: _Chunk, data: bytes, compressed: bytes, crc: int) -> None:
         name = "" if self._compression == "none" else self._compression
@@ -280,14 +307,16 @@ class ChunkedWriter:
         """Finish the current chunk and write every chunk waiting for the worker."""
         self._finish_chunk()
         while self._pending:
-            self._pending.popleft().result()
+            self._write_next()
+        while self._hashing:
+            self._hashing.popleft().result()
 
     @property
     def content_hash(self) -> str:
         """Hex SHA-256 of the messages so far (after :meth:`flush`; "" without hashing)."""
         if self._hash is None:
             return ""
-        if self._pending or self._chunk.hashed:
+        if self._pending or self._hashing or self._chunk.hashed:
             msg = "content_hash needs flush() first: chunks are still being hashed"
             raise DatasetError(msg)
         return self._hash.hexdigest()
@@ -300,6 +329,7 @@ class ChunkedWriter:
             return
         self.flush()
         self._pool.shutdown()
+        self._hasher.shutdown()
         self._finished = True
         builder = RecordBuilder()
         DataEnd(data_section_crc=0).write(builder)
@@ -352,8 +382,17 @@ class ChunkedWriter:
     def abort(self) -> None:
         """Stop the worker without writing more (the caller drops the file)."""
         self._pending.clear()
+        self._hashing.clear()
         self._pool.shutdown(wait=True, cancel_futures=True)
+        self._hasher.shutdown(wait=True, cancel_futures=True)
         self._finished = True
 
 
-__all__ = ["COMPRESSIONS", "MAX_PENDING", "ZSTD_LEVEL", "ChunkedWriter", "check_chunking"]
+__all__ = [
+    "COMPRESSIONS",
+    "MAX_PENDING",
+    "WORKERS",
+    "ZSTD_LEVEL",
+    "ChunkedWriter",
+    "check_chunking",
+]
