@@ -211,6 +211,103 @@ def predict_speed(learner: object, seed: int) -> None:
            PREDICT_TARGET_S * 1000, higher_is_better=False)  # fmt: skip
 
 
+#: Frames per building for the difficulty table (about a tenth are the eval split).
+DIFFICULTY_FRAMES = {"office": 220, "room": 120, "short-corridor": 200, "long-corridor": 300}
+DIFFICULTY_METHODS = ("isl", "bms", "spectral", "finegrained", "segmentation")
+
+
+def difficulty(
+    buildings: list[str], styles: list[str], size: tuple[int, int], seed: int, scale: float
+) -> list[dict[str, object]]:
+    """The difficulty table (issue 18): every building in every look.
+
+    ISL (make3d, paper scheme, the building's segmentation profile) learns
+    online over the training frames; on the eval split it and the built-in
+    methods (BMS, spectral, fine-grained, the depth segmentation with unknown
+    counted as not salient) get a pooled ROC AUC against the ground truth and
+    their mean saliency (0..1) on distractor pixels (posters, plates, signs,
+    windows, screens, rugs, floor tape). The segmentation's precision and
+    recall follow issue 5 (benchmarks/segmentation.py): precision of its
+    salient pixels where the truth is salient or not; recall over truly
+    salient pixels with valid depth within the profile's range, of objects
+    that do not touch the image border band.
+    """
+    from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT
+    from rliac_data.segmentation import SegmentationParams
+    from rliac_data.segmentation.mask import border_band
+    from rliac_data.synth import DISTRACTOR, generate
+    from rliac_eval.isl import IncrementalSaliencyLearner
+    from rliac_eval.methods import get_method
+    from rliac_eval.methods.registry import as_unit_float
+    from rliac_eval.metrics import ROC
+
+    rows = []
+    for building in buildings:
+        for style in styles:
+            t0 = time.perf_counter()
+            frames = max(30, round(DIFFICULTY_FRAMES[building] * scale))
+            b = generate(building, frames=frames, seed=seed, size=size, style=style)
+            profile = str(b.profile)
+            learner = IncrementalSaliencyLearner(
+                "make3d", seed=seed, camera=b.camera, profile=profile
+            )
+            held_out = set(b.eval_split)
+            eval_views = []
+            for view in b.views():
+                if view.frame.name in held_out:
+                    eval_views.append(view)
+                    continue
+                learner.observe(view.frame)
+                learner.update()
+            methods = {"isl": learner.predict}
+            for name in DIFFICULTY_METHODS[1:]:
+                params = {"camera": b.camera, "profile": profile} if name == "segmentation" else {}
+                methods[name] = get_method(name, **params).predict
+            params = SegmentationParams.profile(profile)
+            band = border_band(size[1], size[0], params.border_px)
+            row: dict[str, object] = {"building": building, "style": style, "eval": len(eval_views)}
+            tp = fp = eligible = found = 0
+            for name, predict in methods.items():
+                roc = ROC()
+                on_distractor = []
+                for view in eval_views:
+                    smap = np.asarray(predict(view.frame))
+                    gt = view.frame.gt_saliency
+                    assert gt is not None
+                    roc.update(smap, gt == GT_SALIENT, gt != 128)
+                    unit = as_unit_float(smap)
+                    on_distractor.append(unit[view.semantic == DISTRACTOR])
+                    if name == "segmentation":  # its map is 255 where the mask is salient
+                        salient = smap == 255
+                        tp += int(np.count_nonzero(salient & (gt == GT_SALIENT)))
+                        fp += int(np.count_nonzero(salient & (gt == GT_NOT_SALIENT)))
+                        depth = view.frame.depth_mm
+                        valid = (depth > 0) & (depth <= params.max_range_m * 1000.0)
+                        objects = gt == GT_SALIENT
+                        touching = np.unique(view.instance_id[band & objects])
+                        ok = objects & valid & ~np.isin(view.instance_id, touching)
+                        eligible += int(np.count_nonzero(ok))
+                        found += int(np.count_nonzero(ok & salient))
+                pixels = np.concatenate(on_distractor)
+                row[f"{name}_auc"] = roc.compute().auc
+                row[f"{name}_distractor"] = float(pixels.mean()) if pixels.size else float("nan")
+            row["seg_precision"] = tp / max(tp + fp, 1)
+            row["seg_recall"] = found / max(eligible, 1)
+            row["seconds"] = time.perf_counter() - t0
+            rows.append(row)
+            print(_difficulty_line(row), flush=True)
+    return rows
+
+
+def _difficulty_line(row: dict[str, object]) -> str:
+    cells = [f"{row['building']:<15} {row['style']:<6} eval {row['eval']:>3}"]
+    for name in DIFFICULTY_METHODS:
+        cells.append(f"{name} {row[f'{name}_auc']:.3f}/{row[f'{name}_distractor']:.3f}")
+    cells.append(f"seg P {row['seg_precision']:.3f} R {row['seg_recall']:.3f}")
+    cells.append(f"{row['seconds']:.0f} s")
+    return "  ".join(cells)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames, fewer repeats")
@@ -218,7 +315,22 @@ def main() -> None:
         "--frames", type=int, default=None, help="office frames (default 220; quick 110)"
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--difficulty",
+        action="store_true",
+        help="only the difficulty table: pooled AUC (eval split) / mean saliency on distractors "
+        "of every method, per building and look (issue 18)",
+    )
+    parser.add_argument("--buildings", default="office,room,short-corridor,long-corridor")
+    parser.add_argument("--styles", default="plain,lab")
     args = parser.parse_args()
+    if args.difficulty:
+        print("difficulty: method pooled AUC / mean saliency on distractor pixels, 320x240")
+        difficulty(
+            args.buildings.split(","), args.styles.split(","), (320, 240), args.seed,
+            0.5 if args.quick else 1.0,
+        )  # fmt: skip
+        return
     frames = args.frames or (110 if args.quick else 220)
     learner = quality(frames, (320, 240), args.seed)
     predict_speed(learner, args.seed)

@@ -33,6 +33,18 @@ _BRIGHT = [
     (0.1, 0.1, 0.12),
 ]
 _DARK = (0.035, 0.035, 0.04)
+#: Colours of most real furniture and equipment: black, greys, off-white, beige, navy.
+NEUTRAL = [
+    (0.035, 0.035, 0.04),
+    (0.11, 0.11, 0.12),
+    (0.3, 0.3, 0.31),
+    (0.55, 0.55, 0.54),
+    (0.78, 0.77, 0.73),
+    (0.5, 0.41, 0.3),
+    (0.12, 0.16, 0.28),
+]
+#: Share of objects in a neutral colour (the others are saturated).
+NEUTRAL_SHARE = 0.55
 
 
 def lab_material(
@@ -51,7 +63,9 @@ def lab_material(
 
 
 def bright(rng: np.random.Generator) -> tuple[float, float, float]:
-    """One of the saturated colours of packaging, plastics and fabrics."""
+    """A colour of packaging, plastics and fabrics: neutral (55 %) or saturated."""
+    if rng.random() < NEUTRAL_SHARE:
+        return NEUTRAL[int(rng.integers(len(NEUTRAL)))]
     return _BRIGHT[int(rng.integers(len(_BRIGHT)))]
 
 
@@ -484,6 +498,8 @@ def floor_patch(
 
 __all__ = [
     "FLOOR_CLUTTER",
+    "NEUTRAL",
+    "NEUTRAL_SHARE",
     "TABLE_CLUTTER",
     "WALL_NORMAL",
     "backpack",

@@ -9,7 +9,7 @@ stay where the plain look puts them). It
    the Washington classes), chairs pulled up to desks (they hide part of
    them), and floor objects (bags, stools, printers, fire extinguishers,
    tool boxes, traffic cones) off the robot's path or the hand-held orbit;
-2. adds flat distractors: safety signs, notices (scanned text), socket
+2. adds flat distractors: posters, safety signs, notices (scanned text), socket
    plates, whiteboards and wall screens showing photographs, rugs and floor
    tape (never in a corridor of the artificial buildings: their corridors
    hold nothing to learn, and no object at all);
@@ -38,6 +38,7 @@ from rliac_data.synth.plans import FloorPlan, Rect
 from rliac_data.synth.scene import (
     CHECKER,
     GRAIN,
+    PLAIN,
     POSTER,
     STRIPES,
     WINDOW,
@@ -48,14 +49,25 @@ from rliac_data.synth.scene import (
 
 #: Extra floor objects per area of the office.
 FLOOR_COUNTS = {"lab": 6, "office": 2, "hall": 10}
-#: Wall and floor distractors per area: signs, notices, plates, whiteboards, screens, rugs, tape.
-DISTRACTOR_COUNTS: dict[str, tuple[int, int, int, int, int, int, int]] = {
-    "corridor": (3, 3, 4, 0, 0, 0, 2),
-    "lab": (2, 3, 3, 1, 1, 0, 2),
-    "office": (1, 2, 2, 0, 0, 1, 0),
-    "hall": (3, 4, 4, 1, 2, 2, 3),
-    "table": (1, 2, 2, 1, 1, 1, 1),
-}
+#: Wall and floor distractors per area (corridors: per 10 m).
+DISTRACTOR_COUNTS: dict[str, dict[str, int]] = {
+    "corridor": {"poster": 2, "sign": 3, "notice": 3, "plate": 4, "tape": 2, "cable": 1},
+    "lab": {
+        "poster": 2, "sign": 2, "notice": 3, "plate": 3, "whiteboard": 1, "screen": 1,
+        "rug": 1, "tape": 3, "cable": 3,
+    },
+    "office": {"poster": 1, "sign": 1, "notice": 2, "plate": 2, "rug": 1, "cable": 2},
+    "hall": {
+        "poster": 4, "sign": 3, "notice": 4, "plate": 4, "whiteboard": 1, "screen": 2,
+        "rug": 3, "tape": 3, "cable": 2,
+    },
+    "table": {
+        "poster": 1, "sign": 1, "notice": 2, "plate": 2, "whiteboard": 1, "screen": 1,
+        "rug": 1, "tape": 1, "cable": 1,
+    },
+}  # fmt: skip
+#: Wall items, in the order they are placed.
+WALL_KINDS = ("poster", "sign", "notice", "plate", "whiteboard", "screen")
 
 
 def dress(
@@ -102,12 +114,11 @@ def dress(
                 path_clear_m=0.6, max_path_m=1.6, makers=cl.FLOOR_CLUTTER,
             )  # fmt: skip
     for i, room in enumerate(plan.rooms):
-        key = room.area if room.area in DISTRACTOR_COUNTS else "table"
-        counts = DISTRACTOR_COUNTS[key]
+        counts = dict(DISTRACTOR_COUNTS.get(room.area, DISTRACTOR_COUNTS["table"]))
         if room.kind == "corridor" and not corridor_objects:
-            counts = (*counts[:6], 0)
-        _wall_items(b, plan, i, rng, counts[:5])
-        _floor_items(b, plan, i, rng, counts[5], counts[6])
+            counts["tape"] = counts["cable"] = 0
+        _wall_items(b, plan, i, rng, counts)
+        _floor_items(b, plan, i, rng, counts)
     restyle(b, plan, rng, 0, plain_parts)
 
 
@@ -207,18 +218,23 @@ def _wall_items(
     plan: FloorPlan,
     room: int,
     rng: np.random.Generator,
-    counts: tuple[int, ...],
+    counts: dict[str, int],
 ) -> None:
-    """Signs, notices, socket plates, whiteboards and screens on the walls of ``room``."""
+    """Posters, signs, notices, socket plates, whiteboards and screens on the walls of ``room``."""
     rect = plan.rooms[room].rect
-    scale = (
-        max(1.0, max(rect.width, rect.depth) / 10.0) if plan.rooms[room].kind == "corridor" else 1.0
-    )
-    signs, notices, plates, boards, screens = (round(c * scale) for c in counts)
-    kinds = ["sign"] * signs + ["notice"] * notices + ["plate"] * plates
-    kinds += ["whiteboard"] * boards + ["screen"] * screens
+    scale = _per_10m(plan, room)
+    kinds = [k for k in WALL_KINDS for _ in range(round(counts.get(k, 0) * scale))]
     for kind in kinds:
-        if kind == "sign":
+        if kind == "poster":  # a photograph in its own proportions
+            w = float(rng.uniform(0.5, 1.0))
+            h = w * float(rng.uniform(0.7, 1.4))
+            z0 = float(rng.uniform(0.9, 1.3))
+            mat = Material(
+                (1.0, 1.0, 1.0), tx.PHOTO, 1.0, variant=int(rng.integers(1, 2**31)),
+                image=tx.PHOTOS[int(rng.integers(len(tx.PHOTOS)))],
+            )  # fmt: skip
+            picture = True
+        elif kind == "sign":
             w = h = float(rng.uniform(0.2, 0.34))
             z0 = float(rng.uniform(1.5, 1.85))
             mat = cl.lab_material(rng, (1, 1, 1), tx.SIGN, 1.0, jitter=0.0)
@@ -298,12 +314,21 @@ def _wall_spot(
     return None
 
 
-def _floor_items(
-    b: SceneBuilder, plan: FloorPlan, room: int, rng: np.random.Generator, rugs: int, tapes: int
-) -> None:
-    """Rugs and floor tape in ``room`` (flat distractors, 2-6 mm high)."""
+def _per_10m(plan: FloorPlan, room: int) -> float:
+    """Corridor counts are per 10 m of corridor; room counts per room."""
     rect = plan.rooms[room].rect
-    for _ in range(rugs):
+    if plan.rooms[room].kind != "corridor":
+        return 1.0
+    return max(1.0, max(rect.width, rect.depth) / 10.0)
+
+
+def _floor_items(
+    b: SceneBuilder, plan: FloorPlan, room: int, rng: np.random.Generator, counts: dict[str, int]
+) -> None:
+    """Rugs, floor tape and cables in ``room`` (flat distractors, 2-8 mm high)."""
+    rect = plan.rooms[room].rect
+    scale = _per_10m(plan, room)
+    for _ in range(round(counts.get("rug", 0) * scale)):
         w, d = float(rng.uniform(1.0, 2.0)), float(rng.uniform(0.7, 1.4))
         if rect.width < w + 0.8 or rect.depth < d + 0.8:
             continue
@@ -312,7 +337,25 @@ def _floor_items(
         mat = cl.lab_material(rng, cl.bright(rng), tx.RUG, float(max(w, d)))
         mat = replace(mat, uv_rect=(x, y, x + w, y + d))
         cl.floor_patch(b, room, (x, y), (x + w, y + d), "rug", mat, 0.006)
-    for _ in range(tapes):
+    for _ in range(round(counts.get("cable", 0) * scale)):
+        # a cable across the floor: dark, 1.5 cm wide, 8 mm high
+        length = float(rng.uniform(1.0, 3.0))
+        along_x = bool(rng.random() < 0.5)
+        span = rect.width if along_x else rect.depth
+        if span < length + 0.6:
+            continue
+        if along_x:
+            x = float(rng.uniform(rect.x0 + 0.3, rect.x1 - 0.3 - length))
+            y = float(rng.uniform(rect.y0 + 0.3, rect.y1 - 0.3))
+            lo, hi = (x, y), (x + length, y + 0.015)
+        else:
+            x = float(rng.uniform(rect.x0 + 0.3, rect.x1 - 0.3))
+            y = float(rng.uniform(rect.y0 + 0.3, rect.y1 - 0.3 - length))
+            lo, hi = (x, y), (x + 0.015, y + length)
+        color = cl.NEUTRAL[int(rng.integers(2))] if rng.random() < 0.8 else cl.bright(rng)
+        mat = cl.lab_material(rng, color, tx.PLASTIC, 0.1, jitter=0.1)
+        cl.floor_patch(b, room, lo, hi, "cable", mat, 0.008)
+    for _ in range(round(counts.get("tape", 0) * scale)):
         along_x = rect.width >= rect.depth if rng.random() < 0.7 else rect.width < rect.depth
         length = float(rng.uniform(1.5, 4.0))
         span = rect.width if along_x else rect.depth
@@ -348,6 +391,8 @@ def _restyle_range(
     cache: dict[tuple[int, int, Material], Material],
 ) -> None:
     labels = {o.instance: o.label for o in b.objects}
+    # Most real furniture is black, grey, white or beige: a neutral colour per instance.
+    neutral: dict[int, tuple[float, float, float] | None] = {}
     for i in range(start, stop):
         part = b.parts[i]
         mat = part.material
@@ -355,7 +400,18 @@ def _restyle_range(
             continue  # already a lab material
         key = (part.instance, part.room if part.instance == 0 else -1, mat)
         if key not in cache:
-            cache[key] = _lab_material(part, labels.get(part.instance, ""), rng, plan)
+            label = labels.get(part.instance, "")
+            if part.semantic == OBJECT and part.instance not in neutral:
+                pick = rng.random() < cl.NEUTRAL_SHARE
+                neutral[part.instance] = (
+                    cl.NEUTRAL[int(rng.integers(len(cl.NEUTRAL)))] if pick else None
+                )
+            colour = neutral.get(part.instance) if label not in _KEEP_COLOUR else None
+            frame = mat.texture == PLAIN and max(mat.color) < 0.35  # legs and frames stay metal
+            natural = tuple(mat.color) in _WOOD_COLORS or tuple(mat.color) == fu._CARDBOARD
+            if colour is not None and not (frame or natural or mat.no_depth):
+                part = replace(part, material=replace(mat, color=colour))
+            cache[key] = _lab_material(part, label, rng, plan)
         new = cache[key]
         if new.uv_rect is None and mat.texture in (POSTER, WINDOW):
             new = replace(new, uv_rect=_picture_uv(part.vertices, plan, part.room))
@@ -378,6 +434,8 @@ def _picture_uv(
 
 
 _WOOD_COLORS = {tuple(c) for c in fu._WOOD}
+#: Objects whose plain colour stays (plants are green, cardboard is brown, wood is wood).
+_KEEP_COLOUR = ("plant", "desk", "table")
 
 
 def _lab_material(

@@ -9,7 +9,8 @@ lamps are off. A surface point receives
 
 where visibility comes from open3d shadow rays (``test_occlusions``) from
 the point toward each lamp, so objects cast shadows on floors, tables and
-walls. ``ao`` darkens the ambient term in corners, along the foot of walls
+walls; glossy surfaces (tiles, metal, plastic) also show the lamps'
+highlights. ``ao`` darkens the ambient term in corners, along the foot of walls
 and under furniture: a Gaussian blur (0.3 m) of the occupancy grid, read
 10 cm off the surface along its normal, weighted by the nearness of floor
 and ceiling. The other lamps of the room are part of the fill.
@@ -30,6 +31,8 @@ NEAREST = 2
 SPACING_M = 3.2
 #: Blur of the occupancy grid for the ambient falloff (m).
 AO_SIGMA_M = 0.3
+#: Blinn-Phong exponent of the highlights on glossy surfaces.
+SHININESS = 40
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,7 +81,27 @@ class Lights:
         semantic: np.ndarray,
         threads: int = 1,
     ) -> np.ndarray:
+        """Light reaching Nx3 surface points (m): :meth:`shade` without highlights."""
+        return self.shade(scene, points, normals, room, semantic, threads)[0]
+
+    def shade(
+        self,
+        scene: object,
+        points: np.ndarray,
+        normals: np.ndarray,
+        room: np.ndarray,
+        semantic: np.ndarray,
+        threads: int = 1,
+        *,
+        eye: np.ndarray | None = None,
+        gloss: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Light reaching Nx3 surface points (m) with unit normals facing the camera.
+
+        With ``eye`` (the camera position, m) and ``gloss`` (N specular
+        reflectances), also the lamps' highlights seen from the eye
+        (Blinn-Phong, exponent :data:`SHININESS`, from the nearest lamp where the
+        point sees it).
 
         Args:
             scene: the open3d RaycastingScene of the building (shadow rays).
@@ -90,7 +113,8 @@ class Lights:
             threads: Embree threads.
 
         Returns:
-            N float32 irradiance (relative units; a white floor under a lamp is about 1).
+            (N float32 irradiance, relative units: a white floor under a lamp
+            is about 1; N float32 highlight radiance or None without ``eye``).
         """
         import open3d as o3d
 
@@ -107,6 +131,7 @@ class Lights:
         )
         ao = 1.0 - 0.6 * occ * (0.4 + 0.6 * np.minimum(near, 1.0))
         light = (np.take(self.room_fill, room) * ao).astype(np.float32)
+        highlight = None if eye is None or gloss is None else np.zeros(len(points), np.float32)
         own = self.cells(points[:, :2])
         origin = points + np.float32(0.004) * normals
         for k in range(self.nearest.shape[0]):
@@ -125,10 +150,21 @@ class Lights:
                 o3d.core.Tensor.from_numpy(rays), tnear=0.0, tfar=0.999, nthreads=threads
             ).numpy()
             keep = lit[~occluded]
-            light[keep] += (
-                np.take(power, keep) * np.take(cos, keep) / (np.take(d2, keep) + np.float32(0.3))
-            )
-        return light
+            falloff = np.take(power, keep) / (np.take(d2, keep) + np.float32(0.3))
+            light[keep] += falloff * np.take(cos, keep)
+            if k == 0 and highlight is not None and gloss is not None and eye is not None:
+                shiny = np.flatnonzero(np.take(gloss, keep) > 0)
+                if shiny.size:
+                    at = keep[shiny]
+                    p = np.take(points, at, axis=0)
+                    to_eye = eye.astype(np.float32) - p
+                    to_eye /= np.linalg.norm(to_eye, axis=1, keepdims=True)
+                    half = np.take(vec, at, axis=0) / np.sqrt(np.take(d2, at))[:, None] + to_eye
+                    half /= np.maximum(np.linalg.norm(half, axis=1, keepdims=True), 1e-6)
+                    nh = np.maximum(np.einsum("ij,ij->i", half, np.take(normals, at, axis=0)), 0)
+                    norm = np.float32((SHININESS + 8) / (8 * np.pi))
+                    highlight[at] += np.take(gloss, at) * norm * nh**SHININESS * falloff[shiny]
+        return light, highlight
 
 
 def ceiling_lights(
@@ -207,4 +243,4 @@ def ceiling_lights(
     )
 
 
-__all__ = ["AO_SIGMA_M", "NEAREST", "SPACING_M", "Lights", "ceiling_lights"]
+__all__ = ["AO_SIGMA_M", "NEAREST", "SHININESS", "SPACING_M", "Lights", "ceiling_lights"]

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rliac_data.camera import Camera
+from rliac_data.synth import textures
 from rliac_data.synth.kinect import KinectModel
 from rliac_data.synth.labels import GT_OF_SEMANTIC
 from rliac_data.synth.lights import Lights
@@ -256,6 +257,15 @@ class Renderer:
         )
 
 
+#: Specular reflectance of glossy lab materials (texture code -> share).
+_GLOSS = {
+    textures.TILES: 0.3,
+    textures.METAL: 0.35,
+    textures.PLASTIC: 0.15,
+    textures.WHITEBOARD: 0.3,
+}
+
+
 class LabRenderer(Renderer):
     """Renders the ``lab`` look: lamps with cast shadows and a camera model.
 
@@ -265,7 +275,8 @@ class LabRenderer(Renderer):
     albedo x emission instead. The irradiance is computed where rays were
     cast (every other pixel of every other row, and every pixel cast on its
     own) and interpolated between samples that hit one triangle, like the
-    depth. :class:`~rliac_data.synth.sensor.Sensor` develops the radiance
+    depth; glossy materials (tiles, metal, plastic, whiteboards) add the
+    lamps' highlights. :class:`~rliac_data.synth.sensor.Sensor` develops the radiance
     into the RGB frame. Depth and ground truth are the plain renderer's.
 
     Args:
@@ -301,6 +312,18 @@ class LabRenderer(Renderer):
         self._tri_emissive = emissive
         h, w = camera.height, camera.width
         self._grid = np.arange(h * w).reshape(h, w)[0::2, 0::2].ravel()
+        gloss = np.array([_GLOSS.get(p.material.texture, 0.0) for p in geometry.parts] + [0.0])
+        self._part_gloss = gloss.astype(np.float32)
+
+    def _full(self, values: np.ndarray, cast: np.ndarray | None) -> np.ndarray:
+        """Flat HxW values from those at the sample grid then the cast pixels."""
+        if cast is None:
+            return values
+        h, w = self.camera.height, self.camera.width
+        h2, w2 = (h + 1) // 2, (w + 1) // 2
+        full = _fill_between_samples(values[: h2 * w2].reshape(h2, w2), h, w)
+        full[cast] = values[h2 * w2 :]
+        return full
 
     def render(
         self,
@@ -326,31 +349,33 @@ class LabRenderer(Renderer):
         n_e = np.take(geo.tri_normal, t_e, axis=0)
         n_e *= np.where(np.take(ndot, where) > 0, np.float32(-1), np.float32(1))[:, None]
         part_e = np.take(geo.tri_part, t_e)
-        irr = self.lights.irradiance(
+        irr, shine = self.lights.shade(
             geo.raycasting,
             p_e,
             n_e,
             np.take(geo.room, part_e),
             np.take(geo.semantic, part_e),
             self.threads,
+            eye=origin,
+            gloss=np.take(self._part_gloss, part_e),
         )
-        if cast is None:
-            light = irr
-        else:
-            h2, w2 = (h + 1) // 2, (w + 1) // 2
-            light = _fill_between_samples(irr[: h2 * w2].reshape(h2, w2), h, w)
-            light[cast] = irr[h2 * w2 :]
-        light[np.take(self._tri_emissive, tri)] = 1.0
+        light = self._full(irr, cast)
+        highlight = None if shine is None or not shine.any() else self._full(shine, cast)
+        emissive = np.take(self._tri_emissive, tri)
+        light[emissive] = 1.0
 
-        color = np.take(self._tri_lab, tri, axis=0, mode="clip")
-        textured = np.flatnonzero(np.take(geo.tri_textured, tri, mode="clip"))
-        if textured.size:
-            sub = np.take(tri, textured)
-            pts = np.take(dirs, textured, axis=0)
-            pts *= np.take(z, textured)[:, None]
-            pts += origin
-            color[textured] = geo.texel(pts, sub) * np.take(self._tri_gain, sub, axis=0)
+        # Nearly every lab part is textured: look every pixel up, then fix the plain ones.
+        pts = dirs * z[:, None]
+        pts += origin
+        color = geo.texel(pts, tri)
+        color *= np.take(self._tri_gain, tri, axis=0, mode="clip")
+        plain = np.flatnonzero(~np.take(geo.tri_textured, tri, mode="clip"))
+        if plain.size:
+            color[plain] = np.take(self._tri_lab, np.take(tri, plain), axis=0, mode="clip")
         color *= light[:, None]
+        if highlight is not None:
+            highlight[emissive] = 0.0
+            color += highlight[:, None]  # the lamp's own colour, near white
         hit = z[::16]
         median = float(np.median(hit[hit > 0])) if (hit > 0).any() else 2.0
         if shot is None:
