@@ -293,36 +293,49 @@ class BagReader:
 _END = object()
 
 
-def _read_ahead(items: Iterator[Any], depth: int) -> Iterator[Any]:
-    """``items``, produced by a thread up to ``depth`` ahead; its errors re-raised here."""
+def _read_ahead(items: Iterator[Any], depth: int, batch: int = 16) -> Iterator[Any]:
+    """``items``, produced by a thread up to ``depth`` batches ahead; its errors re-raised here.
+
+    Items travel in lists of ``batch``: every hand-over between the threads
+    costs a GIL switch, one a batch instead of one an item.
+    """
     buffer: queue.Queue[Any] = queue.Queue(maxsize=depth)
     stop = threading.Event()
 
+    def put(value: Any) -> bool:
+        while not stop.is_set():
+            try:
+                buffer.put(value, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
     def produce() -> None:
         try:
+            chunk: list[Any] = []
             for item in items:
-                while not stop.is_set():
-                    try:
-                        buffer.put(item, timeout=0.1)
-                        break
-                    except queue.Full:
-                        continue
-                if stop.is_set():
-                    return
-            buffer.put(_END)
+                chunk.append(item)
+                if len(chunk) >= batch:
+                    if not put(chunk):
+                        return
+                    chunk = []
+            if chunk and not put(chunk):
+                return
+            put(_END)
         except BaseException as err:  # handed to the consumer, which raises it
-            buffer.put(err)
+            put(err)
 
     thread = threading.Thread(target=produce, name="bag-read-ahead", daemon=True)
     thread.start()
     try:
         while True:
-            item = buffer.get()
-            if item is _END:
+            got = buffer.get()
+            if got is _END:
                 return
-            if isinstance(item, BaseException):
-                raise item
-            yield item
+            if isinstance(got, BaseException):
+                raise got
+            yield from got
     finally:
         stop.set()
         while thread.is_alive():  # let a blocked put finish

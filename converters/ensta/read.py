@@ -64,8 +64,8 @@ DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 
 #: Frames waiting for tf beyond this many are decided with what tf has.
 MAX_PENDING_FRAMES = 64
-#: Messages the bag reader thread reads ahead of the decoding (a few frames' worth).
-READ_AHEAD = 32
+#: Batches of 16 messages the bag reader thread reads ahead of the decoding.
+READ_AHEAD = 4
 
 
 @dataclass(frozen=True)

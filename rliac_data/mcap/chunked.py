@@ -107,7 +107,7 @@ class _Chunk:
     start: int | None = None
     end: int = 0
     index: dict[int, list[tuple[int, int]]] = field(default_factory=dict)
-    hashed: list[tuple[int, int, bytes]] = field(default_factory=list)
+    hashed: list[bytes] = field(default_factory=list)  # topic, stamp, data of each message
 
 
 class ChunkedWriter:
@@ -211,8 +211,12 @@ class ChunkedWriter:
         head = _MESSAGE.pack(Opcode.MESSAGE, 22 + len(data), channel_id, 0, log_time, publish_time)
         chunk.pieces += (head, data)
         chunk.size += len(head) + len(data)
-        if self._hash is not None:
-            chunk.hashed.append((channel_id, log_time, data))
+        if self._hash is not None:  # what the content hash takes, in order
+            chunk.hashed += (
+                self._topics[channel_id],
+                log_time.to_bytes(8, "little", signed=True),
+                data,
+            )
         chunk.start = log_time if chunk.start is None else min(chunk.start, log_time)
         chunk.end = max(chunk.end, log_time)
         self._start = log_time if self._start is None else min(self._start, log_time)
@@ -236,13 +240,13 @@ class ChunkedWriter:
     # -- chunks --------------------------------------------------------------------
 
     def _hash_chunk(self, chunk: _Chunk) -> None:
-        """On the hashing thread, chunk after chunk in file order."""
+        """On the hashing thread, chunk after chunk in file order.
+
+        One ``update`` of the joined pieces (the same digest as one update a
+        piece) takes the GIL twice a chunk instead of three times a message.
+        """
         assert self._hash is not None
-        update = self._hash.update
-        for channel_id, log_time, payload in chunk.hashed:
-            update(self._topics[channel_id])
-            update(log_time.to_bytes(8, "little", signed=True))
-            update(payload)
+        self._hash.update(b"".join(chunk.hashed))
 
     def _pack(self, pieces: list[bytes]) -> tuple[bytes, bytes, int]:
         """On a compression thread: (records, compressed records, CRC of the records)."""

@@ -103,6 +103,14 @@ def test_item1_every_consumer_of_depth_refuses_normalised_depth(
 
     with pytest.raises(SegmentationError, match="depth is not metric"):
         segment_dataset(normalised, tmp_path / "seg.mcap", quiet=True)
+    from rliac_eval.isl.run import learn_and_export
+
+    with pytest.raises(EvaluationError, match="ISL's on-the-fly segmentation needs metric"):
+        learn_and_export([normalised], tmp_path / "isl")
+    from rliac_eval.exploration.environment import environment_from_dataset
+
+    with pytest.raises(EvaluationError, match="exploration's depth rays needs metric"):
+        environment_from_dataset(normalised)
 
 
 def test_item2_export_then_convert_keeps_intrinsics_and_depth_kind(
