@@ -2,7 +2,7 @@
 # The main job on the synthetic default, as a user with the real robot bag
 # would run it: generate an ENSTA-style ROS 1 bag, convert it, inspect and
 # verify it, segment it, learn ISL, score saliency maps, run a short
-# exploration benchmark and write the leaderboard. Under 10 minutes here.
+# exploration benchmark, write the leaderboard and the report. Under 10 minutes here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-demo}
@@ -73,4 +73,11 @@ $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,r
 step "leaderboard"
 $BIN/rliac-eval leaderboard "$OUT/results" --format md --out "$OUT/leaderboard.md"
 cat "$OUT/leaderboard.md"
+
+step "report: every figure, the tables, sample frames and provenance in one HTML file"
+$BIN/rliac-eval report "$OUT/results" -o "$OUT/report.html" --title "rliac demo" \
+  --gallery-dataset "$OUT/office.mcap" --gallery-dataset "$OUT/office.gt.mcap" \
+  --gallery-dataset "$OUT/office.seg.mcap" --gallery-dataset "$OUT/results/boxes/proposals.mcap" \
+  --gallery-map "isl=$OUT/maps/isl" --gallery-map bms
 printf '\ndemo finished in %ss; outputs in %s/\n' "$(( $(date +%s) - t0 ))" "$OUT"
+printf 'report: %s (open it in a browser)\n' "$(cd "$OUT" && pwd)/report.html"

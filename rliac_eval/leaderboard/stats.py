@@ -47,11 +47,12 @@ class Summary:
 
 def t_interval(mean: float, std: float, n: int, confidence: float = CONFIDENCE) -> Summary:
     """The summary of ``n`` runs of given sample mean and std, with its t interval."""
-    from scipy import stats
+    # scipy.special's inverse Student t CDF: scipy.stats takes seconds to import
+    from scipy.special import stdtrit
 
     if n < 2 or not math.isfinite(std):
         return Summary(mean, math.nan, n)
-    half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * std / math.sqrt(n)
+    half = float(stdtrit(n - 1, 0.5 + confidence / 2.0)) * std / math.sqrt(n)
     return Summary(mean, std, n, mean - half, mean + half)
 
 
@@ -68,7 +69,9 @@ def summarize(values: Iterable[float]) -> Summary:
     return t_interval(float(arr.mean()), std, int(arr.size))
 
 
-def pool(groups: Sequence[tuple[float, float, int]], *, ddof: int = 0) -> Summary:
+def pool(
+    groups: Sequence[tuple[float, float, int]], *, ddof: int = 0, interval: bool = True
+) -> Summary:
     """Combine groups already summarised as (mean, std, n) into one summary.
 
     Exactly the mean and sample std (ddof=1) of all the groups' runs put
@@ -79,6 +82,7 @@ def pool(groups: Sequence[tuple[float, float, int]], *, ddof: int = 0) -> Summar
     Args:
         groups: (mean, std, n) of each group; a group of one run may have a NaN std.
         ddof: delta degrees of freedom of the groups' stds.
+        interval: compute the t interval (False: mean, std and n only, for curves).
     """
     kept = [(m, s, n) for m, s, n in groups if n > 0 and math.isfinite(m)]
     total = sum(n for _, _, n in kept)
@@ -91,7 +95,8 @@ def pool(groups: Sequence[tuple[float, float, int]], *, ddof: int = 0) -> Summar
         return Summary(mean, math.nan, total)
     within = sum((n - ddof) * s * s for _, s, n in kept if n > 1)
     between = sum(n * (m - mean) ** 2 for m, _, n in kept)
-    return t_interval(mean, math.sqrt((within + between) / (total - 1)), total)
+    std = math.sqrt((within + between) / (total - 1))
+    return t_interval(mean, std, total) if interval else Summary(mean, std, total)
 
 
 __all__ = ["CI_METHOD", "CONFIDENCE", "Summary", "pool", "summarize", "t_interval"]

@@ -209,7 +209,9 @@ def error_series(entry: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]
         parts.append((np.interp(grid, t, m), np.interp(grid, t, s), n))
     if not parts:
         return None
-    pooled = [pool([(m[i], s[i], n) for m, s, n in parts]) for i in range(len(grid))]
+    pooled = [
+        pool([(m[i], s[i], n) for m, s, n in parts], interval=False) for i in range(len(grid))
+    ]
     mean = np.array([p.mean for p in pooled])
     std = np.array([p.std if math.isfinite(p.std) else 0.0 for p in pooled])
     return grid, mean, std, pooled[0].n if pooled else 0
