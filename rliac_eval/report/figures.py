@@ -127,65 +127,57 @@ def _mean(entry: Entry, metric: str) -> float:
     return s.mean if s is not None and math.isfinite(s.mean) else -math.inf
 
 
-def roc_figure(entries: Sequence[Entry], title: str) -> str | None:
-    """Pooled ROC curves of the saliency entries of one dataset, AUC in the legend."""
+def _averaged_figure(
+    entries: Sequence[Entry],
+    curve: tuple[str, str, str],
+    metric: str,
+    *,
+    grid_of: Callable[[Entry], np.ndarray | None],
+    **style: Any,
+) -> str | None:
+    """Curve ``curve`` = (name, x, y) of each entry averaged over seeds on ``grid_of(entry)``."""
 
     def series(e: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
-        avg = averaged(e, "roc", "fpr", "tpr", GRID)
-        return None if avg is None else (GRID, *avg)
+        grid = grid_of(e)
+        avg = None if grid is None else averaged(e, *curve, grid)
+        return None if avg is None or grid is None else (grid, *avg)
 
-    return _line_figure(
-        entries,
-        series,
-        lambda e: _mean(e, "auc"),
-        title=title,
-        xlabel="False positive rate",
-        ylabel="True positive rate",
-        legend="method (AUC)",
-        square=True,
-        diagonal=True,
-    )
+    return _line_figure(entries, series, lambda e: _mean(e, metric), **style)
+
+
+def _unit_grid(_entry: Entry) -> np.ndarray:
+    return GRID
+
+
+def _first_n(entry: Entry) -> np.ndarray | None:
+    first = entry.results[0].curves.get("detection_rate")
+    return _column(first, "n") if first else None
+
+
+def roc_figure(entries: Sequence[Entry], title: str) -> str | None:
+    """Pooled ROC curves of the saliency entries of one dataset, AUC in the legend."""
+    return _averaged_figure(
+        entries, ("roc", "fpr", "tpr"), "auc", grid_of=_unit_grid, title=title,
+        xlabel="False positive rate", ylabel="True positive rate", legend="method (AUC)",
+        square=True, diagonal=True,
+    )  # fmt: skip
 
 
 def pr_figure(entries: Sequence[Entry], title: str) -> str | None:
     """Pooled precision-recall curves, the best F-measure in the legend."""
-
-    def series(e: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
-        avg = averaged(e, "pr", "recall", "precision", GRID)
-        return None if avg is None else (GRID, *avg)
-
-    return _line_figure(
-        entries,
-        series,
-        lambda e: _mean(e, "max_f"),
-        title=title,
-        xlabel="Recall",
-        ylabel="Precision",
-        legend="method (max F)",
-        square=True,
-    )
+    return _averaged_figure(
+        entries, ("pr", "recall", "precision"), "max_f", grid_of=_unit_grid, title=title,
+        xlabel="Recall", ylabel="Precision", legend="method (max F)", square=True,
+    )  # fmt: skip
 
 
 def detection_figure(entries: Sequence[Entry], title: str) -> str | None:
     """Detection rate (IoU > 0.5) against the number of proposals, DR@100 in the legend."""
-
-    def series(e: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
-        first = e.results[0].curves.get("detection_rate")
-        if not first:
-            return None
-        grid = _column(first, "n")
-        avg = averaged(e, "detection_rate", "n", "detection_rate", grid)
-        return None if avg is None else (grid, *avg)
-
-    return _line_figure(
-        entries,
-        series,
-        lambda e: _mean(e, "dr_100"),
-        title=title,
-        xlabel="Number of proposals",
-        ylabel="Detection rate (IoU > 0.5)",
+    return _averaged_figure(
+        entries, ("detection_rate", "n", "detection_rate"), "dr_100", grid_of=_first_n,
+        title=title, xlabel="Number of proposals", ylabel="Detection rate (IoU > 0.5)",
         legend="set (DR@100)",
-    )
+    )  # fmt: skip
 
 
 def error_series(entry: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:

@@ -43,9 +43,13 @@ def page(pipeline: Pipeline, tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_page_holds_every_section_and_no_outside_reference(page: Path, pipeline: Pipeline) -> None:
+    from rliac_data import open_dataset
+
     text = page.read_text()
-    for fig in ("saliency-room-roc", "saliency-room-pr", "boxes-room-dr"):
-        assert f'id="fig-{fig}"' in text.replace("synthetic-", "")
+    with open_dataset(pipeline.base) as ds:
+        name = ds.info.dataset_name  # synthetic-room, with the generator's style
+    for fig in ("saliency-{}-roc", "saliency-{}-pr", "boxes-{}-dr"):
+        assert f'id="fig-{fig.format(name)}"' in text
     assert 'id="fig-exploration-synthetic-short-corridor-error"' in text
     assert 'id="fig-exploration-synthetic-short-corridor-areas"' in text
     assert text.count("<svg") == 5
@@ -53,7 +57,7 @@ def test_page_holds_every_section_and_no_outside_reference(page: Path, pipeline:
     assert text.count('data-figure="gallery"') == 14
     assert "eb+isl+sb top 5" in text and "<th>ground truth</th>" in text
     # tables of item 1 with their spread, and the provenance of each of the 12 files
-    assert "saliency on synthetic-room, sorted by auc" in text
+    assert f"saliency on {name}, sorted by auc" in text
     assert "Mean ± sample std over seeds" in text
     assert text.count("<tr><td>saliency</td>") == 6 and text.count("<tr><td>boxes</td>") == 3
     assert "<td>ground-truth</td>" in text  # the exploration's reference column

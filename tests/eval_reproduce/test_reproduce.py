@@ -71,7 +71,7 @@ def test_parts_resume_and_record_their_ground_truth(tmp_path: Path) -> None:
     results = [load_results(f) for f in summary["results"]]
     assert {r.method for r in results} == {"bms", "spectral", "finegrained", "segmentation"}
     for r in results:
-        assert r.dataset == "ciptadi (synthetic-room)"
+        assert r.dataset.startswith("ciptadi (synthetic-room") and r.dataset.endswith(")")
         assert r.provenance.seed is None and r.provenance.ground_truth == "dataset"
         assert len(r.provenance.ground_truth_hash) == 64
         assert r.provenance.command == "rliac-eval reproduce (part saliency-ciptadi-bottom-up)"
