@@ -11,12 +11,16 @@ left, as in scikit-learn):
 
 - ``tree_method="hist"`` (default): Gini trees grown level by level on
   features quantised into ``n_bins`` quantile bins (uint8 codes), with the
-  split search done by histograms (``numpy.bincount``). Split thresholds are
-  stored as raw feature values (the bin's upper edge), so trees never depend
-  on the current binning and prediction needs no binning.
+  split search done by histograms. Split thresholds are stored as raw
+  feature values (the bin's upper edge), so trees never depend on the
+  current binning and prediction needs no binning.
 - ``tree_method="exact"``: scikit-learn's :class:`~sklearn.tree.DecisionTreeClassifier`
   on the raw float32 features, the reference for accuracy and speed.
-"""
+
+The loops over rows (histograms, partitions, binning, tree traversal) are
+compiled with numba (:mod:`rliac_eval.isl._kernels`); random draws stay in
+numpy, so a seed gives the same forest as the numpy formulation that came
+before (float32 scores, first best split in draw order).
 
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.exceptions import NotFittedError
 
 from rliac_data.errors import EvaluationError
+from rliac_eval.isl import _kernels
 
 Variant = Literal["paper", "reference"]
 Auto = Literal["auto"]
@@ -58,9 +63,6 @@ VARIANT_DEFAULTS: dict[str, dict[str, Any]] = {
         "max_features": None,
     },
 }
-
-_HIST_CHUNK = 1 << 22  # elements of one histogram block: bounds the memory of a level
-_KEY_CHUNK = 1 << 23  # histogram keys (rows x features) computed at once
 
 
 @dataclass(frozen=True)
@@ -95,23 +97,93 @@ class TreeArrays:
 
     def apply(self, X: np.ndarray) -> np.ndarray:
         """Leaf index reached by each row of ``X`` (n x d)."""
-        node = np.zeros(X.shape[0], dtype=np.int64)
-        rows = np.arange(X.shape[0])
-        active = rows
-        while active.size:
-            nd = node[active]
-            feat = self.feature[nd]
-            inner = feat >= 0
-            active, nd, feat = active[inner], nd[inner], feat[inner]
-            if not active.size:
-                break
-            go_left = X[active, feat] <= self.threshold[nd]
-            node[active] = np.where(go_left, self.left[nd], self.right[nd])
-        return node
+        X = np.asarray(X)
+        if X.ndim != 2:
+            msg = f"Expected X of n x d, but got {X.shape}"
+            raise EvaluationError(msg)
+        return _kernels.tree_leaves(
+            np.ascontiguousarray(X), self.feature, self.threshold, self.left, self.right
+        )
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Positive fraction of the leaf reached by each row of ``X``."""
         return self.value[self.apply(X)]
+
+
+def pack_trees(
+    trees: list[TreeArrays],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The trees one after the other: (roots, feature, threshold, left, right, value).
+
+    Child indices are absolute in the packed arrays; ``roots[t]`` is tree t's root.
+    """
+    sizes = np.array([t.node_count for t in trees], dtype=np.int64)
+    roots = np.zeros(len(trees), dtype=np.int64)
+    np.cumsum(sizes[:-1], out=roots[1:])
+
+    def children(side: str) -> np.ndarray:
+        return np.concatenate(
+            [
+                np.where(getattr(t, side) >= 0, getattr(t, side) + r, -1)
+                for t, r in zip(trees, roots, strict=True)
+            ]
+        ).astype(np.int64)
+
+    return (
+        roots,
+        np.concatenate([t.feature for t in trees]),
+        np.concatenate([t.threshold for t in trees]),
+        children("left"),
+        children("right"),
+        np.concatenate([t.value for t in trees]),
+    )
+
+
+class CachedRows:
+    """Salient probability of fixed rows under a changing forest.
+
+    :meth:`predict_salient` equals ``forest.predict_proba(X)[:, 1]`` for the
+    forest as it is at the call, but only runs the trees retrained since the
+    previous call (a retrained tree is a new :class:`TreeArrays` object): the
+    exploration loop predicts the same held-out pixels after every update,
+    and an update retrains 4 of the 50 trees.
+
+    Args:
+        forest: the forest (trained or not yet).
+        X: n x d rows.
+    """
+
+    def __init__(self, forest: OnlineForest, X: np.ndarray) -> None:
+        self.forest = forest
+        self.X = np.ascontiguousarray(X, dtype=np.float32)
+        self._trees: list[TreeArrays | None] = []
+        self._values = np.empty((0, self.X.shape[0]), dtype=np.float32)
+
+    def predict_salient(self) -> np.ndarray:
+        """n float64 probabilities of "salient" (mean over the fitted trees)."""
+        forest = self.forest
+        trees = getattr(forest, "trees_", [])
+        if not any(t is not None for t in trees):
+            msg = "This OnlineForest has no fitted tree yet; call partial_fit first"
+            raise NotFittedError(msg)
+        if self.X.ndim != 2 or self.X.shape[1] != forest.n_features_in_:
+            msg = f"Expected X of n x {forest.n_features_in_}, but got {self.X.shape}"
+            raise EvaluationError(msg)
+        if len(self._trees) != len(trees):
+            self._trees = [None] * len(trees)
+            self._values = np.empty((len(trees), self.X.shape[0]), dtype=np.float32)
+        p = np.zeros(self.X.shape[0], dtype=np.float64)
+        n = 0
+        for i, tree in enumerate(trees):
+            if tree is None:
+                continue
+            if self._trees[i] is not tree:
+                self._values[i] = tree.predict(self.X)
+                self._trees[i] = tree
+            p += self._values[i]  # in tree order, as predict_proba sums
+            n += 1
+        p /= n
+        return p
 
 
 def quantile_edges(X: np.ndarray, n_bins: int) -> np.ndarray:
@@ -133,11 +205,8 @@ def bin_codes(X: np.ndarray, edges: np.ndarray, out: np.ndarray | None = None) -
     """
     n, d = X.shape
     codes = np.empty((d, n), dtype=np.uint8) if out is None else out
-    block = 8192
-    for a in range(0, n, block):
-        xt = np.ascontiguousarray(X[a : a + block].T)
-        for j in range(d):
-            codes[j, a : a + block] = np.searchsorted(edges[j], xt[j], side="left")
+    rows = np.arange(n)
+    _kernels.bin_rows(np.ascontiguousarray(X), rows, edges, codes, rows)
     return codes
 
 
@@ -160,8 +229,10 @@ def grow_hist_tree(
     Each level draws ``max_features`` features (for the whole level with
     ``feature_sampling="level"``, as XGBoost's ``colsample_bylevel``; for each
     node with ``"node"``, as a classic random forest) and finds every node's
-    best split from histograms. Nodes with few samples use coarser bins
-    (adjacent bins merged), since they cannot use the resolution anyway.
+    best split from histograms (:func:`rliac_eval.isl._kernels.level_splits`:
+    the first best Gini score over the drawn features in draw order, then
+    bins). Nodes with few samples use coarser bins (adjacent bins merged),
+    since they cannot use the resolution anyway: about one bin a sample.
 
     Args:
         codes_t: d x n uint8 bin codes of the whole dataset (feature-major).
@@ -171,7 +242,7 @@ def grow_hist_tree(
         rng: random generator (feature draws).
         max_features: features drawn without replacement per level or node.
         max_depth: depth limit, None for none.
-        min_samples_leaf: smallest child a split may leave.
+        min_samples_leaf: smallest child a split may leave (>= 1).
         min_samples_split: smallest node that may be split.
         n_bins: number of bins of the codes, a power of two.
         feature_sampling: "level" or "node".
@@ -179,36 +250,49 @@ def grow_hist_tree(
     Returns:
         The tree, thresholds in raw feature units.
     """
+    n_features = codes_t.shape[0]
+    m = max_features
+    per_level = feature_sampling == "level" or m >= n_features
+    log_bins = int(np.log2(n_bins))
+    rows = np.sort(rows).astype(np.int64)
+    yrows = np.ascontiguousarray(y[rows], dtype=np.uint8)
+    out_rows = np.empty_like(rows)
+    out_y = np.empty_like(yrows)
+    smallest = max(min_samples_split, 2 * min_samples_leaf, 2)
+    cnt = np.array([rows.size], dtype=np.int64)
+    npos = np.array([int(yrows.sum(dtype=np.int64))], dtype=np.int64)
+    offsets = np.array([0, rows.size], dtype=np.int64)
     levels: list[tuple[np.ndarray, ...]] = []
     n_nodes = 0  # nodes of the levels before this one
-    rows = np.sort(rows).astype(np.int64)
-    pos = np.zeros(rows.size, dtype=np.int32)  # node of each row within the level
-    yr = y[rows].astype(np.int32)
     depth = 0
-    smallest = max(min_samples_split, 2 * min_samples_leaf, 2)
-    k = 1
     while True:
-        cnt = np.bincount(pos, minlength=k)
-        npos = np.bincount(pos, weights=yr, minlength=k)
+        k = cnt.size
         can = (cnt >= smallest) & (npos > 0) & (npos < cnt)
         if max_depth is not None and depth >= max_depth:
             can[:] = False
         best_f = np.full(k, -1, dtype=np.int64)
         best_b = np.zeros(k, dtype=np.int64)
         cand = np.flatnonzero(can)
-        go_right = np.zeros(0, dtype=bool)
+        child_cnt = np.zeros(2 * cand.size, dtype=np.int64)
+        child_pos = np.zeros(2 * cand.size, dtype=np.int64)
+        n_split = 0
         if cand.size:
-            if cand.size < k:  # rows of nodes that cannot split are done
-                in_cand = can[pos]
-                rows, yr = rows[in_cand], yr[in_cand]
-                pos = (np.cumsum(can, dtype=np.int32) - 1)[pos[in_cand]]
-            f_c, b_c, go_right = _best_splits(
-                codes_t, rows, pos, yr, cnt[cand], npos[cand], rng,
-                max_features, min_samples_leaf, n_bins, feature_sampling,
+            per_node = float(cnt[cand].sum()) / cand.size
+            shift = max(0, log_bins - int(np.ceil(np.log2(max(per_node, 2.0)))))
+            if per_level:
+                feats = np.sort(rng.choice(n_features, size=m, replace=False))[None, :]
+            else:
+                draw = rng.random((cand.size, n_features))
+                feats = np.argpartition(draw, m - 1, axis=1)[:, :m]
+            f_c = np.empty(cand.size, dtype=np.int64)
+            b_c = np.empty(cand.size, dtype=np.int64)
+            n_split = _kernels.level_splits(
+                codes_t, rows, yrows, offsets, cand, cnt, npos,
+                np.ascontiguousarray(feats, dtype=np.int64), n_bins >> shift, shift,
+                int(min_samples_leaf), out_rows, out_y, f_c, b_c, child_cnt, child_pos,
             )  # fmt: skip
             best_f[cand], best_b[cand] = f_c, b_c
         split = best_f >= 0
-        n_split = int(split.sum())
         thr = np.zeros(k, dtype=np.float32)
         thr[split] = edges[best_f[split], best_b[split]]
         lch = np.full(k, -1, dtype=np.int64)
@@ -216,14 +300,12 @@ def grow_hist_tree(
         levels.append((best_f, thr, lch, npos / np.maximum(cnt, 1)))
         if not n_split:
             break
-        # rows are now indexed by candidate; children of split candidates form the next level
-        split_c = best_f[cand] >= 0
-        keep = split_c[pos]
-        if not keep.all():
-            rows, pos, yr, go_right = rows[keep], pos[keep], yr[keep], go_right[keep]
-        pos = 2 * (np.cumsum(split_c, dtype=np.int32) - 1)[pos] + go_right.astype(np.int32)
+        cnt, npos = child_cnt[: 2 * n_split], child_pos[: 2 * n_split]
+        offsets = np.zeros(cnt.size + 1, dtype=np.int64)
+        np.cumsum(cnt, out=offsets[1:])
+        rows, out_rows = out_rows, rows
+        yrows, out_y = out_y, yrows
         n_nodes += k
-        k = 2 * n_split
         depth += 1
     # node ids: levels are numbered consecutively, children in order of their parents
     feature = np.concatenate([lv[0] for lv in levels]).astype(np.int32)
@@ -232,118 +314,6 @@ def grow_hist_tree(
     right = np.where(left >= 0, left + 1, -1).astype(np.int32)
     value = np.concatenate([lv[3] for lv in levels]).astype(np.float32)
     return TreeArrays(feature, threshold, left, right, value)
-
-
-def _best_splits(
-    codes_t: np.ndarray,
-    rows: np.ndarray,
-    pos: np.ndarray,
-    yr: np.ndarray,
-    cnt: np.ndarray,
-    npos: np.ndarray,
-    rng: np.random.Generator,
-    max_features: int,
-    min_samples_leaf: int,
-    n_bins: int,
-    feature_sampling: str,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Best Gini split of each node and the side each row goes to.
-
-    Args:
-        codes_t: d x n uint8 codes.
-        rows, pos, yr: dataset row, node (0..k-1, int32) and label (int32) of each row.
-        cnt, npos: the k nodes' sample and positive counts.
-        rng, max_features, min_samples_leaf, n_bins, feature_sampling: as in
-            :func:`grow_hist_tree`.
-
-    Returns:
-        (feature per node, -1 where no split helps; bin b of ``code <= b``;
-        per row, whether it goes right under its node's split).
-    """
-    n_features = codes_t.shape[0]
-    m = max_features
-    k = cnt.size
-    best_f = np.full(k, -1, dtype=np.int64)
-    best_b = np.zeros(k, dtype=np.int64)
-    go_right = np.zeros(rows.size, dtype=bool)
-    # merge adjacent bins where nodes are small: about one bin per sample
-    shift = max(0, int(np.log2(n_bins)) - int(np.ceil(np.log2(max(rows.size / k, 2.0)))))
-    nb = n_bins >> shift
-    # features per block, so that one block's keys stay within _KEY_CHUNK elements
-    block = max(1, min(m, _KEY_CHUNK // max(1, rows.size)))
-    nodes_per_chunk = max(1, _HIST_CHUNK // (2 * block * nb))
-    per_level = feature_sampling == "level" or m >= n_features
-    level_feats = np.sort(rng.choice(n_features, size=m, replace=False)) if per_level else None
-    level_codes = None
-    if level_feats is not None:
-        level_codes = codes_t if m == n_features else codes_t[level_feats]
-    for a in range(0, k, nodes_per_chunk):
-        b_end = min(k, a + nodes_per_chunk)
-        kc = b_end - a
-        if a == 0 and b_end == k:
-            sel: slice | np.ndarray = slice(None)
-            local = pos
-        else:
-            sel = np.flatnonzero((pos >= a) & (pos < b_end))
-            local = pos[sel] - np.int32(a)
-        r = rows[sel]
-        if level_feats is not None:
-            feats = np.broadcast_to(level_feats, (kc, m))
-        else:
-            feats = np.argpartition(rng.random((kc, n_features)), m - 1, axis=1)[:, :m]
-        n_t = cnt[a:b_end].astype(np.float32)[:, None, None]
-        p_t = npos[a:b_end].astype(np.float32)[:, None, None]
-        best = np.full(kc, -np.inf, dtype=np.float32)
-        j = np.zeros(kc, dtype=np.int64)
-        b = np.zeros(kc, dtype=np.int64)
-        vals = np.empty((0, 0), dtype=np.uint8)
-        for f0 in range(0, m, block):
-            f1 = min(m, f0 + block)
-            mb = f1 - f0
-            if level_codes is not None:
-                vals = np.take(level_codes[f0:f1], r, axis=1)
-            else:
-                vals = codes_t[feats[local, f0:f1].T, r[None, :]]
-            key = vals.astype(np.intp)  # bincount's own type: no conversion pass
-            if shift:
-                key >>= shift
-            key <<= 1
-            key += local * (mb * nb * 2) + yr[sel]
-            key += (np.arange(mb, dtype=np.intp) * (nb * 2))[:, None]
-            hist = np.bincount(key.ravel(), minlength=kc * mb * nb * 2).reshape(kc, mb, nb, 2)
-            cum = np.cumsum(hist[:, :, :-1, :], axis=2, dtype=np.float32)  # exact below 2**24
-            p_l = cum[..., 1]
-            n_l = cum[..., 0]
-            n_l += p_l
-            n_r = n_t - n_l
-            p_r = p_t - p_l
-            # minimising the children's weighted Gini = maximising p_l^2/n_l + p_r^2/n_r
-            with np.errstate(divide="ignore", invalid="ignore"):
-                score = p_l * p_l
-                score /= n_l
-                p_r *= p_r
-                p_r /= n_r
-                score += p_r
-            score[np.minimum(n_l, n_r) < min_samples_leaf] = -np.inf
-            flat_score = score.reshape(kc, -1)
-            arg = np.argmax(flat_score, axis=1)
-            top = flat_score[np.arange(kc), arg]
-            better = top > best
-            best[better] = top[better]
-            j[better] = f0 + arg[better] // (nb - 1)
-            b[better] = arg[better] % (nb - 1)
-        parent = (p_t * p_t / n_t).ravel()
-        ok = np.isfinite(best) & (best > parent * (1 + 1e-6) + 1e-9)
-        b_orig = ((b + 1) << shift) - 1
-        chosen = feats[np.arange(kc), j]
-        best_f[a:b_end] = np.where(ok, chosen, -1)
-        best_b[a:b_end] = b_orig
-        if block >= m:  # the codes of the chosen features are at hand
-            row_codes = vals[j[local], np.arange(local.size)]
-        else:
-            row_codes = codes_t[chosen[local], r]
-        go_right[sel] = row_codes > b_orig[local]
-    return best_f, best_b, go_right
 
 
 def _from_sklearn(tree: Any, classes: np.ndarray) -> TreeArrays:
@@ -374,7 +344,9 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
     Every hyperparameter left as "auto" takes the value of ``variant``
     (see :data:`VARIANT_DEFAULTS`): ``"paper"`` = 50 trees, 500 samples per
     frame, dataset capped at 100,000 (random removal), 4 trees retrained per
-    update on a random 70% of the dataset, sqrt(d) features per node;
+    update on a random 70% of the dataset, sqrt(d) features drawn once per
+    tree level and shared by its nodes (``feature_sampling="level"``; per node
+    with ``"node"``, the classic forest);
     ``"reference"`` = the authors' code: 1 tree per update on the whole
     dataset, no cap, depth 10, nodes of fewer than 10 samples not split, all
     features at each node.
@@ -391,7 +363,8 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
         max_depth: tree depth limit (None: none).
         min_samples_leaf: smallest leaf.
         min_samples_split: smallest node that is split.
-        max_features: features tried per node: "sqrt", an int, or None (all).
+        max_features: features tried at a split: "sqrt", an int, or None (all);
+            drawn per tree level or per node (``feature_sampling``).
         variant: "paper" or "reference".
         tree_method: "hist" (binned trees, fast) or "exact" (scikit-learn trees).
         n_bins: quantile bins per feature for "hist" (a power of two, 2..256).
@@ -450,6 +423,9 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
             val = getattr(self, key)
             if not (isinstance(val, str) and val == "auto"):
                 out[key] = val
+        if int(out["min_samples_leaf"]) < 1:
+            msg = f"Expected min_samples_leaf >= 1, but got {out['min_samples_leaf']}"
+            raise EvaluationError(msg)
         if not 0.0 < float(out["subsample"]) <= 1.0:
             msg = f"Expected subsample in (0, 1], but got {out['subsample']}"
             raise EvaluationError(msg)
@@ -538,6 +514,7 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
         self._codes: np.ndarray | None = None
         self._edges: np.ndarray | None = None
         self._binned_at = 0
+        self._pack: tuple[list[TreeArrays], tuple[np.ndarray, ...]] | None = None
 
     # -- persistence ------------------------------------------------------
 
@@ -637,7 +614,8 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
             self._binned_at = self.n_seen_
         else:
             assert self._codes is not None
-            self._codes[:, slots] = bin_codes(self._X[slots], self._edges)
+            slots = slots.astype(np.int64)
+            _kernels.bin_rows(self._X, slots, self._edges, self._codes, slots)
 
     def _retrain(self, p: dict[str, Any]) -> None:
         n = self._n
@@ -698,11 +676,29 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
         if X.ndim != 2 or X.shape[1] != self.n_features_in_:
             msg = f"Expected X of n x {self.n_features_in_}, but got {X.shape}"
             raise EvaluationError(msg)
-        p = np.zeros(X.shape[0], dtype=np.float64)
-        for tree in trees:
-            p += tree.predict(X)
+        p = np.empty(X.shape[0], dtype=np.float64)
+        roots, feature, threshold, left, right, value = self._packed(trees)
+        _kernels.forest_sum(
+            np.ascontiguousarray(X), roots, feature, threshold, left, right, value, p
+        )
         p /= len(trees)
         return np.stack([1.0 - p, p], axis=1)
+
+    def cached_rows(self, X: np.ndarray) -> CachedRows:
+        """A predictor of the fixed rows ``X`` that re-runs only retrained trees (:class:`CachedRows`)."""
+        return CachedRows(self, X)
+
+    def _packed(self, trees: list[TreeArrays]) -> tuple[np.ndarray, ...]:
+        # Packed once per set of trees (an update replaces a few tree objects).
+        cached = getattr(self, "_pack", None)
+        if (
+            cached is None
+            or len(cached[0]) != len(trees)
+            or any(a is not b for a, b in zip(cached[0], trees, strict=True))
+        ):
+            cached = (list(trees), pack_trees(trees))
+            self._pack = cached
+        return cached[1]
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Class labels (1 = salient) by the 0.5 rule."""
@@ -711,9 +707,11 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
 
 __all__ = [
     "VARIANT_DEFAULTS",
+    "CachedRows",
     "OnlineForest",
     "TreeArrays",
     "bin_codes",
     "grow_hist_tree",
+    "pack_trees",
     "quantile_edges",
 ]

@@ -213,28 +213,118 @@ def test_state_round_trip() -> None:
     np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
 
 
-@pytest.mark.parametrize("sampling", ["level", "node"])
-def test_chunked_histograms_grow_the_same_tree(
-    monkeypatch: pytest.MonkeyPatch, sampling: str
-) -> None:
-    """Splitting the work into node chunks and feature blocks (memory bound) changes nothing."""
+def brute_force_split(
+    codes: np.ndarray, y: np.ndarray, rows: np.ndarray, n_bins: int, min_leaf: int
+) -> tuple[float, float]:
+    """(best, parent) of p_l^2/n_l + p_r^2/n_r over every feature and bin (float64 loops)."""
+    n, p = rows.size, float(y[rows].sum())
+    best = -np.inf
+    for f in range(codes.shape[0]):
+        for b in range(n_bins - 1):
+            left = codes[f, rows] <= b
+            n_l, p_l = int(left.sum()), float(y[rows][left].sum())
+            if min(n_l, n - n_l) < min_leaf:
+                continue
+            best = max(best, p_l**2 / n_l + (p - p_l) ** 2 / (n - n_l))
+    return best, p * p / n
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), d=st.integers(1, 5), min_leaf=st.integers(5, 30))
+def test_hist_tree_splits_are_the_brute_force_best(seed: int, d: int, min_leaf: int) -> None:
+    """Every node takes a best Gini split (all features tried), or none when none helps."""
+    rng = np.random.default_rng(seed)
+    # 8 bins and nodes of >= 2 x 5 rows: no bins merged, so the brute force sees the same bins
+    n, n_bins, max_depth = 1200, 8, 3
+    X = rng.normal(size=(n, d)).astype(np.float32).round(1)
+    y = (X[:, 0] + rng.normal(size=n) > 0.2).astype(np.uint8)
+    edges = quantile_edges(X, n_bins)
+    codes = bin_codes(X, edges)
+    tree = grow_hist_tree(
+        codes, y, np.arange(n), edges, rng, max_features=d, max_depth=max_depth,
+        min_samples_leaf=min_leaf, min_samples_split=2, n_bins=n_bins,
+    )  # fmt: skip
+    node_rows, depth = {0: np.arange(n)}, {0: 0}
+    for node in range(tree.node_count):
+        rows = node_rows[node]
+        best, parent = brute_force_split(codes, y, rows, n_bins, min_leaf)
+        f = tree.feature[node]
+        if f < 0:
+            if depth[node] < max_depth and y[rows].min() != y[rows].max():
+                assert best <= parent * (1 + 1e-6) + 1e-9  # no split helps
+            continue
+        go_left = X[rows, f] <= tree.threshold[node]
+        n_l, p_l = int(go_left.sum()), float(y[rows][go_left].sum())
+        n_r, p_r = rows.size - n_l, float(y[rows].sum()) - p_l
+        assert min(n_l, n_r) >= min_leaf
+        assert p_l**2 / n_l + p_r**2 / n_r == pytest.approx(best, rel=1e-6)
+        assert best > parent
+        for child, at in ((int(tree.left[node]), go_left), (int(tree.right[node]), ~go_left)):
+            node_rows[child], depth[child] = rows[at], depth[node] + 1
+            assert tree.value[child] == pytest.approx(y[rows][at].mean())
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    n=st.integers(1, 400),
+    d=st.integers(1, 6),
+    n_bins=st.sampled_from([2, 16, 256]),
+    seed=st.integers(0, 10_000),
+    dtype=st.sampled_from([np.float32, np.float64]),
+)
+def test_bin_codes_are_searchsorted(n: int, d: int, n_bins: int, seed: int, dtype: type) -> None:
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, d)).round(1).astype(dtype)
+    edges = quantile_edges(rng.normal(size=(50, d)).astype(np.float32).round(1), n_bins)
+    X[rng.random((n, d)) < 0.1] = np.nan  # numpy sorts NaN after every number
+    X[:, 0] = edges[0, rng.integers(edges.shape[1], size=n)]  # values on the edges
+    codes = bin_codes(X, edges)
+    for j in range(d):
+        np.testing.assert_array_equal(codes[j], np.searchsorted(edges[j], X[:, j], side="left"))
+
+
+def test_forest_prediction_is_the_mean_of_its_trees() -> None:
+    X, y = blobs(3000, d=8)
+    Xt = blobs(500, d=8, seed=2)[0].astype(np.float64)  # compared in float32, as documented
+    forest = OnlineForest(n_trees=7, trees_per_update=3, tree_method="exact", random_state=0)
+    for k in range(3):
+        forest.partial_fit(X[k * 1000 : (k + 1) * 1000], y[k * 1000 : (k + 1) * 1000])
+    trees = forest.fitted_trees_
+    assert 3 < len(trees) < 7  # some trees never trained: left out of the mean
+    expected = np.zeros(len(Xt))
+    for tree in trees:
+        expected += tree.predict(Xt.astype(np.float32))
+    np.testing.assert_array_equal(forest.predict_proba(Xt)[:, 1], expected / len(trees))
+
+
+def test_cached_rows_rerun_only_retrained_trees(monkeypatch: pytest.MonkeyPatch) -> None:
     import rliac_eval.isl.forest as forest_module
 
-    X, y = blobs(3000, d=12)
-    edges = quantile_edges(X, 32)
-    codes = bin_codes(X, edges)
-    rows = np.arange(0, 3000, 2)
+    X, y = blobs(6000, d=5)
+    Xt = blobs(400, d=5, seed=3)[0]
+    forest = OnlineForest(n_trees=10, trees_per_update=3, random_state=1)
+    cached = forest.cached_rows(Xt)
+    with pytest.raises(NotFittedError):
+        cached.predict_salient()
+    calls = []
+    predict = forest_module.TreeArrays.predict
 
-    def grow() -> object:
-        return grow_hist_tree(
-            codes, y, rows, edges, np.random.default_rng(5), max_features=6, max_depth=8,
-            min_samples_leaf=3, min_samples_split=6, n_bins=32, feature_sampling=sampling,
-        )  # fmt: skip
+    def spy(self: object, X: np.ndarray) -> np.ndarray:
+        calls.append(X.shape[0])
+        return predict(self, X)  # type: ignore[arg-type]
 
-    whole = grow()
-    monkeypatch.setattr(forest_module, "_KEY_CHUNK", 1500)  # 1 feature per block at the root
-    monkeypatch.setattr(forest_module, "_HIST_CHUNK", 200)  # a few nodes per chunk
-    chunked = grow()
-    for field in ("feature", "threshold", "left", "right", "value"):
-        np.testing.assert_array_equal(getattr(chunked, field), getattr(whole, field))
-    assert whole.node_count > 15  # type: ignore[attr-defined]
+    monkeypatch.setattr(forest_module.TreeArrays, "predict", spy)
+    for k in range(8):
+        forest.partial_fit(X[k * 500 : (k + 1) * 500], y[k * 500 : (k + 1) * 500])
+        calls.clear()
+        got = cached.predict_salient()
+        assert len(calls) <= 3  # the trees this update replaced, no others
+        np.testing.assert_array_equal(got, forest.predict_proba(Xt)[:, 1])
+    calls.clear()
+    cached.predict_salient()
+    assert calls == []
+
+
+def test_min_samples_leaf_must_be_positive() -> None:
+    with pytest.raises(EvaluationError, match="min_samples_leaf"):
+        OnlineForest(min_samples_leaf=0).resolved_params()
