@@ -9,13 +9,15 @@ subclassing :class:`Strategy` and decorating it with
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from collections.abc import Mapping
+from typing import Any, ClassVar, cast
 
 import networkx as nx
 import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.registry import Registry
+from rliac_eval.exploration import _planning
 from rliac_eval.exploration.navigation import ActionTable
 
 #: Known variants: the paper's parameters, or the reference C++ code's.
@@ -106,7 +108,7 @@ def plan_q_learning(
     until its travelled distance (sum of edge weights) exceeds
     ``max_distance_m``. The update is Q(s, a) = r(s') + gamma max Q(s', .)
     (``running_average``: Q(s, a) is the mean of all such targets, as the
-    reference code). The episodes advance in lockstep, one numpy step for all
+    reference code). The episodes advance in lockstep, one compiled step for all
     of them; since the graph is deterministic, every write to one (s, a) in a
     step carries the same target, so lockstep equals some sequential order.
 
@@ -136,35 +138,46 @@ def plan_q_learning(
     if n_valid[start] == 0:
         return q
     # Flat (state * n_act + action) indexing keeps each lockstep to a few 1-D gathers.
-    q_flat = q.reshape(-1)
     nxt_flat = nxt_table.reshape(-1)
     cost_flat = cost.reshape(-1)
     first_flat = valid_first.reshape(-1)
     sums = np.zeros(n * n_act)
     counts = np.zeros(n * n_act)
+    # A lockstep of m running episodes takes 2m uniforms of the stream (explore?, which
+    # action): the compiled loop reads them from blocks drawn ahead, and the generator is
+    # then put where drawing 2m a step would have left it (same Q, same stream after).
+    before = rng.bit_generator.state
     state = np.full(episodes, start, dtype=np.int64)
     dist = np.zeros(episodes)
-    while state.size:
-        m = state.size
-        value = rewards + gamma * q.max(axis=1)
-        u = rng.random((2, m))
-        base = state * n_act
-        explore = first_flat[base + (u[1] * n_valid[state]).astype(np.int64)]
-        action = np.where(u[0] < epsilon, explore, q.argmax(axis=1)[state])
-        flat = base + action
-        after = nxt_flat[flat]
-        target = value[after]
-        if running_average:
-            np.add.at(sums, flat, target)
-            np.add.at(counts, flat, 1.0)
-            q_flat[flat] = sums[flat] / counts[flat]
-        else:
-            q_flat[flat] = target
-        dist += cost_flat[flat]
-        keep = dist <= max_distance_m
-        state = after[keep]
-        dist = dist[keep]
+    u = np.empty(max(4 * episodes, 1 << 15))  # refilled in place: stays in cache
+    m, used, drawn = episodes, u.size, 0
+    while m:
+        if used + 2 * m > u.size:  # move the unused tail to the front, draw the rest
+            drawn += used
+            rest = u.size - used
+            u[:rest] = u[used:]
+            rng.random(out=u[rest:])
+            used = 0
+        m, used = _planning.lockstep(
+            q, sums, counts, rewards, nxt_flat.astype(np.int64), cost_flat.astype(np.float64),
+            first_flat.astype(np.int64), n_valid.astype(np.int64), state, dist, m, u, used,
+            float(epsilon), float(gamma), float(max_distance_m), bool(running_average),
+        )  # fmt: skip
+    _rewind(rng, before, drawn + used - u.size)
     return q
+
+
+def _rewind(rng: np.random.Generator, state: Mapping[str, Any], n_doubles: int) -> None:
+    """Put ``rng`` where ``n_doubles`` calls of ``random()`` from ``state`` leave it."""
+    bit_gen = rng.bit_generator
+    bit_gen.state = state
+    if isinstance(bit_gen, np.random.PCG64 | np.random.PCG64DXSM):
+        bit_gen.advance(n_doubles)  # a double is one 64-bit step of these generators
+        after = dict(bit_gen.state)  # advance drops the buffered 32-bit half, which doubles keep
+        after["has_uint32"], after["uinteger"] = state["has_uint32"], state["uinteger"]
+        bit_gen.state = cast(Any, after)  # the generator's own state layout
+    else:
+        rng.random(n_doubles)
 
 
 @STRATEGIES.register("rliac")
