@@ -281,7 +281,14 @@ def simulate(
     trained = False
     n_samples = 0
 
+    # The held-out pixels are predicted after every update: a learner that caches fixed
+    # rows (the ISL forest's cached_rows) re-runs only what the update changed.
+    cached_rows = getattr(learner, "cached_rows", None)
+    held_out = cached_rows(evaluator.x) if callable(cached_rows) else None
+
     def overall() -> tuple[float, np.ndarray]:
+        if held_out is not None and trained:
+            return evaluator.scores(held_out.predict_salient())
         return evaluator.scores(_salient_proba(learner, evaluator.x, trained))
 
     def train(frame: int) -> None:
