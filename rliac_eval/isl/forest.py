@@ -21,6 +21,7 @@ The loops over rows (histograms, partitions, binning, tree traversal) are
 compiled with numba (:mod:`rliac_eval.isl._kernels`); random draws stay in
 numpy, so a seed gives the same forest as the numpy formulation that came
 before (float32 scores, first best split in draw order).
+"""
 
 from __future__ import annotations
 
