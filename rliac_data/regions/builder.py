@@ -33,6 +33,18 @@ FREE_THRESHOLD = 50
 
 #: 4-connectivity: cells touch through a shared edge (scipy's generate_binary_structure(2, 1)).
 _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+#: Rays cast across the width of a depth image (640 px at a stride of 4 px): the ray fan
+#: keeps one angular density whatever the resolution, so a low-resolution view is not
+#: left as sparse lines of cells that fall apart into many regions.
+RAY_COLUMNS = 160
+
+
+def ray_stride_px(width_px: int) -> int:
+    """Depth pixels between two cast rays so that about :data:`RAY_COLUMNS` span the width.
+
+    640 px -> 4 px (the Kinect's full resolution), 320 px -> 2 px, 160 px or less -> 1 px.
+    """
+    return max(1, round(width_px / RAY_COLUMNS))
 
 
 def free_cells(grid: OccupancyGrid) -> np.ndarray:
@@ -146,6 +158,81 @@ def border_candidates(labels: np.ndarray, proto_cells: int) -> list[tuple[int, i
     return candidates
 
 
+def free_space_candidates(
+    labels: np.ndarray, free: np.ndarray, proto_cells: int
+) -> list[tuple[int, int, str | None, int]]:
+    """Pairs of regions joined through the grid's free space, proto-region by proto-region.
+
+    Regions only hold the cells the views saw; the grid knows more of the
+    floor. For every two 4-adjacent proto-regions P (below or left) and Q,
+    the free cells of P ∪ Q are cut into 4-connected components, and a
+    region of P and a region of Q lying in one component are joined
+    (direction ``up`` or ``right``, the passage's width = the component's
+    free cells along the P|Q border). Then, within each proto-region, two
+    regions lying in one component of its free cells are joined too (they
+    would have merged had a view seen the cells between them; direction
+    None: left to the centroids, width 0).
+
+    Args:
+        labels: HxW int region id per cell, -1 where none (row = +y, col = +x).
+        free: HxW boolean mask of the grid's free cells.
+        proto_cells: edge of a proto-region (cells).
+
+    Returns:
+        (a, b, direction of b from a or None, width), the pairs of adjacent
+        proto-regions first, widest first, then by ids.
+    """
+    from scipy import ndimage
+
+    if free.shape != labels.shape:
+        msg = f"Expected a free-cell mask of shape {labels.shape}, got {free.shape}"
+        raise DatasetError(msg)
+    p = proto_cells
+    rows = -(-labels.shape[0] // p)
+    cols = -(-labels.shape[1] // p)
+    has = np.zeros((rows, cols), dtype=bool)
+    rr, cc = np.nonzero(labels >= 0)
+    has[rr // p, cc // p] = True
+    found: dict[tuple[int, int, str], int] = {}
+    inside: set[tuple[int, int]] = set()
+    for pr, pc in zip(*np.nonzero(has), strict=True):
+        window = (slice(pr * p, (pr + 1) * p), slice(pc * p, (pc + 1) * p))
+        comp, _ = ndimage.label(free[window], structure=_CROSS)
+        lab = labels[window]
+        sel = (lab >= 0) & (comp > 0)
+        pairs = np.unique(np.stack([comp[sel], lab[sel]], axis=1), axis=0)
+        for k in np.unique(pairs[:, 0]):
+            ids = pairs[pairs[:, 0] == k, 1]
+            inside.update((int(a), int(b)) for i, a in enumerate(ids) for b in ids[i + 1 :])
+        for direction, (dr, dc) in (("right", (0, 1)), ("up", (1, 0))):
+            qr, qc = pr + dr, pc + dc
+            if qr >= rows or qc >= cols or not has[qr, qc]:
+                continue
+            window = (slice(pr * p, (qr + 1) * p), slice(pc * p, (qc + 1) * p))
+            comp, count = ndimage.label(free[window], structure=_CROSS)
+            lab = labels[window]
+            # The border between P and Q: row p-1 | p (up) or column p-1 | p (right).
+            lo, hi = (
+                (comp[p - 1, :], comp[p, :]) if direction == "up" else (comp[:, p - 1], comp[:, p])
+            )
+            width = np.bincount(lo[(lo > 0) & (lo == hi)], minlength=count + 1)
+            width[0] = 0
+            in_p = np.zeros(lab.shape, dtype=bool)
+            in_p[
+                (slice(0, p), slice(None)) if direction == "up" else (slice(None), slice(0, p))
+            ] = True
+            sel = (lab >= 0) & (width[comp] > 0)  # region cells of a component that crosses
+            below = np.unique(np.stack([comp[sel & in_p], lab[sel & in_p]], axis=1), axis=0)
+            above = np.unique(np.stack([comp[sel & ~in_p], lab[sel & ~in_p]], axis=1), axis=0)
+            for k, a in below:
+                for b in above[above[:, 0] == k, 1]:
+                    key = (int(a), int(b), direction)
+                    found[key] = max(found.get(key, 0), int(width[k]))
+    out: list[tuple[int, int, str | None, int]] = [(a, b, d, w) for (a, b, d), w in found.items()]
+    out.sort(key=lambda c: (-c[3], c[0], c[1]))
+    return out + [(a, b, None, 0) for a, b in sorted(inside)]
+
+
 def join_borders(
     edges: EdgeSet, labels: np.ndarray, proto_cells: int
 ) -> list[tuple[int, int, str, int]]:
@@ -243,13 +330,13 @@ def visible_free_cells(
     pose_map_camera: np.ndarray,
     *,
     max_range_m: float = 3.0,
-    stride_px: int = 4,
+    stride_px: int | None = None,
 ) -> np.ndarray:
     """HxW mask of the free cells seen by one depth image.
 
     Every valid depth pixel (subsampled by ``stride_px``, closer than
     ``max_range_m``) is cast as a ray from the camera to its point projected
-    on the grid; the free cells along the ray up to the first occupied one are
+    on the grid; the free cells along the ray up to the first non-free one are
     visible.
 
     Args:
@@ -258,8 +345,11 @@ def visible_free_cells(
         camera: intrinsics of the depth image (px).
         pose_map_camera: 4x4 camera optical frame in the map frame (m).
         max_range_m: readings beyond this are ignored (m).
-        stride_px: pixel subsampling of the depth image.
+        stride_px: pixel subsampling of the depth image (px); None scales it
+            with the image width (:func:`ray_stride_px`).
     """
+    if stride_px is None:
+        stride_px = ray_stride_px(depth_m.shape[1])
     sub = np.zeros_like(depth_m, dtype=np.float64)
     sub[::stride_px, ::stride_px] = depth_m[::stride_px, ::stride_px]
     sub[(sub <= 0) | (sub > max_range_m) | ~np.isfinite(sub)] = 0.0
@@ -287,12 +377,15 @@ def visible_free_cells(
 
 __all__ = [
     "FREE_THRESHOLD",
+    "RAY_COLUMNS",
     "RegionBuilder",
     "border_candidates",
     "cell_centroids",
     "footprint_cells",
     "free_cells",
+    "free_space_candidates",
     "join_borders",
+    "ray_stride_px",
     "regions_at",
     "relabel",
     "visible_free_cells",

@@ -18,7 +18,9 @@ from rliac_data.regions import (
     cell_centroids,
     footprint_cells,
     free_cells,
+    free_space_candidates,
     join_borders,
+    ray_stride_px,
     regions_at,
     relabel,
     visible_free_cells,
@@ -255,3 +257,130 @@ def test_regions_at_takes_the_region_under_else_the_nearest() -> None:
 def test_relabel_renames_and_drops_ids() -> None:
     labels = np.array([[-1, 4, 4], [9, 0, -1]])
     assert relabel(labels, {4: 0, 0: 1}).tolist() == [[-1, 0, 0], [-1, 1, -1]]
+
+
+def test_ray_stride_keeps_one_ray_fan_whatever_the_resolution() -> None:
+    assert [ray_stride_px(w) for w in (640, 320, 240, 160, 64)] == [4, 2, 2, 1, 1]
+    data = np.zeros((80, 80), dtype=np.int8)
+    grid = OccupancyGrid(data, 0.05)
+    pose = np.eye(4)  # looking along +x from (0.5, 2.0), 1 m high, tilted down 30 degrees
+    tilt = np.deg2rad(30.0)
+    forward, down = np.array([np.cos(tilt), 0.0, -np.sin(tilt)]), np.array([0.0, 0.0, -1.0])
+    down = down - (down @ forward) * forward
+    down /= np.linalg.norm(down)
+    pose[:3, :3] = np.stack([np.cross(down, forward), down, forward], axis=1)
+    pose[:3, 3] = [0.5, 2.0, 1.0]
+
+    def floor_depth(cam: Camera) -> np.ndarray:
+        # depth (m) along the optical axis of the floor z = 0 seen by each pixel
+        u, v = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
+        rays = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones(u.shape)], -1)
+        dz = rays @ pose[:3, :3].T[:, 2]
+        return np.where(dz < 0, -pose[2, 3] / np.minimum(dz, -1e-9), 0.0)
+
+    full = visible_free_cells(grid, floor_depth(Camera.kinect(640, 480)), Camera.kinect(), pose)
+    small_cam = Camera.kinect(160, 120)
+    small = visible_free_cells(grid, floor_depth(small_cam), small_cam, pose)
+    fixed = visible_free_cells(grid, floor_depth(small_cam), small_cam, pose, stride_px=4)
+
+    def iou(a: np.ndarray, b: np.ndarray) -> float:
+        return float((a & b).sum() / (a | b).sum())
+
+    # The scaled stride sees at 160x120 what 640x480 sees, in one piece; the old fixed
+    # 4 px left a sparse fan of rays whose cells fall apart (4-connectivity, as the
+    # region builder cuts them) into many would-be regions.
+    assert iou(small, full) > 0.95
+    assert ndimage.label(full)[1] == ndimage.label(small)[1] == 1
+    assert ndimage.label(fixed)[1] > 10
+
+
+def _brute_force_free_space(
+    labels: np.ndarray, free: np.ndarray, p: int
+) -> tuple[dict[tuple[int, int, str], int], set[tuple[int, int]]]:
+    """networkx on the free cells of every (pair of) proto-region(s): an independent reference."""
+    import networkx as nx
+
+    h, w = labels.shape
+    protos = {(r // p, c // p) for r, c in zip(*np.nonzero(labels >= 0), strict=True)}
+
+    def cells_of(blocks: set[tuple[int, int]]) -> nx.Graph:
+        g = nx.Graph()
+        for r in range(h):
+            for c in range(w):
+                if free[r, c] and (r // p, c // p) in blocks:
+                    g.add_node((r, c))
+                    for rr, cc in ((r + 1, c), (r, c + 1)):
+                        if rr < h and cc < w and free[rr, cc] and (rr // p, cc // p) in blocks:
+                            g.add_edge((r, c), (rr, cc))
+        return g
+
+    across: dict[tuple[int, int, str], int] = {}
+    inside: set[tuple[int, int]] = set()
+    for pr, pc in protos:
+        for comp in nx.connected_components(cells_of({(pr, pc)})):
+            ids = sorted({int(labels[c]) for c in comp if labels[c] >= 0})
+            inside |= {(a, b) for i, a in enumerate(ids) for b in ids[i + 1 :]}
+        for d, q in (("right", (pr, pc + 1)), ("up", (pr + 1, pc))):
+            if q not in protos:
+                continue
+            for comp in nx.connected_components(cells_of({(pr, pc), q})):
+                mine = {
+                    int(labels[c])
+                    for c in comp
+                    if labels[c] >= 0 and (c[0] // p, c[1] // p) == (pr, pc)
+                }
+                theirs = {
+                    int(labels[c]) for c in comp if labels[c] >= 0 and (c[0] // p, c[1] // p) == q
+                }
+                step = (0, 1) if d == "right" else (1, 0)
+                width = sum(
+                    1
+                    for c in comp
+                    if (c[0] // p, c[1] // p) == (pr, pc)
+                    and (c[0] + step[0], c[1] + step[1]) in comp
+                    and ((c[0] + step[0]) // p, (c[1] + step[1]) // p) == q
+                )
+                for a in mine:
+                    for b in theirs:
+                        across[(a, b, d)] = max(across.get((a, b, d), 0), width)
+    return across, inside
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([3, 4, 5]))
+def test_free_space_candidates_match_a_networkx_reference(seed: int, p: int) -> None:
+    rng = np.random.default_rng(seed)
+    data = np.where(rng.random((13, 16)) < 0.25, 100, 0).astype(np.int8)
+    grid = OccupancyGrid(data, 1.0)
+    b = RegionBuilder(grid, proto_size_m=float(p))
+    for _ in range(6):  # partial views: regions hold only some free cells
+        r, c, s = rng.integers(0, 13), rng.integers(0, 16), rng.integers(1, 5)
+        b.update(box((13, 16), r, r + s, c, c + s))
+    found = free_space_candidates(b.labels_, free_cells(grid), p)
+    across, inside = _brute_force_free_space(b.labels_, free_cells(grid), p)
+    assert {(a, c, d): n for a, c, d, n in found if d is not None} == across
+    assert {(a, c) for a, c, d, _ in found if d is None} == inside
+    assert all(n > 0 for *_, d, n in found if d is not None)
+
+
+def test_free_space_joins_regions_the_views_left_apart_but_not_through_a_wall() -> None:
+    # 5 x 10 cells, 5-cell protos side by side; the views saw columns 0-2 and 7-9 only.
+    grid = free_grid(5, 10)
+    labels = np.full((5, 10), -1)
+    labels[:, :3] = 0
+    labels[1:4, 7:] = 1
+    assert border_candidates(labels, 5) == []  # no shared border: the paper's rule joins nothing
+    assert free_space_candidates(labels, free_cells(grid), 5) == [(0, 1, "right", 5)]
+    walled = grid.data.copy()
+    walled[:, 5] = 100
+    walled[2, 5] = 0  # a one-cell door
+    assert free_space_candidates(labels, free_cells(OccupancyGrid(walled, 1.0)), 5) == [
+        (0, 1, "right", 1)
+    ]
+    walled[2, 5] = 100
+    assert free_space_candidates(labels, free_cells(OccupancyGrid(walled, 1.0)), 5) == []
+    # two regions of one proto-region joined by unseen free cells: direction left to the centroids
+    one = np.full((5, 5), -1)
+    one[:, 0] = 3
+    one[:, 4] = 4
+    assert free_space_candidates(one, free_cells(free_grid(5, 5)), 5) == [(3, 4, None, 0)]
