@@ -117,15 +117,53 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     show_default=True,
     help="Region error: predict the frame before training on it, or re-predict stored frames.",
 )
-@click.option("--features", default="make3d", show_default=True, help="ISL feature extractor.")
+@click.option(
+    "--features",
+    type=click.Choice(["make3d", "cnn"]),
+    default="make3d",
+    show_default=True,
+    help="ISL feature extractor: hand-crafted Make3D-like, or GoogLeNet-CAM (needs --weights).",
+)
+@click.option(
+    "--weights",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    help="Local GoogLeNet-CAM state_dict for --features cnn (never downloaded).",
+)
 @click.option(
     "--segmentation",
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
     default=None,
-    help="Segmentation layer file of the dataset (else segmented here).",
+    help="Segmentation layer file of the dataset (else segmented here, with the profile the "
+    "dataset names, else floor).",
+)
+@click.option(
+    "--ground-truth",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    help="Ground-truth layer of the dataset (rliac-data annotations commit); without any "
+    "ground truth the held-out frames are scored against their depth segmentation.",
+)
+@click.option(
+    "--holdout-seed",
+    default=0,
+    show_default=True,
+    help="Seed of the held-out frames of a dataset without an eval split (one frame in "
+    "every tenth of the recording).",
+)
+@click.option(
+    "--build-regions",
+    is_flag=True,
+    help="Build regions from the map and the views even when the dataset has a region layout.",
 )
 @click.option(
     "--samples-per-frame", default=500, show_default=True, help="Pixels learnt per frame."
+)
+@click.option(
+    "--max-pixels",
+    default=1000,
+    show_default=True,
+    help="Labelled cells kept per frame in the pixel cache.",
 )
 @click.option("--eval-every", default=1, show_default=True, help="Overall error every N steps.")
 @click.option(
@@ -138,6 +176,11 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     "--target-error", type=float, default=None, help="Error of the 'time to reach' column."
 )
 @click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
+@click.option(
+    "--force",
+    is_flag=True,
+    help="--out holds runs of another environment: delete them and run this one.",
+)
 @quiet_option
 def exploration(
     env: str,
@@ -158,19 +201,30 @@ def exploration(
     learner_params: dict[str, Any],
     evaluation: str,
     features: str,
+    weights: Path | None,
     segmentation: Path | None,
+    ground_truth: Path | None,
+    holdout_seed: int,
+    build_regions: bool,
     samples_per_frame: int,
+    max_pixels: int,
     eval_every: int,
     eval_pixels: int,
     target_error: float | None,
     proto_size: float,
+    force: bool,
     quiet: bool,
 ) -> None:
     """Run exploration strategies in the semi-simulated loop; plot error curves.
 
-    ENV is a dataset (.mcap with poses and a grid, or with a region layout) or
-    an artificial building generated on the fly: short-corridor, long-corridor.
-    Finished runs in --out are kept and skipped, so a stopped experiment resumes.
+    ENV is a dataset (.mcap with poses and a grid: regions are built from the
+    map and the views, or taken from its region layout) or an artificial
+    building generated on the fly: short-corridor, long-corridor. The overall
+    error is measured against the ground truth (the dataset's or a
+    --ground-truth layer's) or, for a recording without any, against the depth
+    segmentation of held-out frames; every output says which (reference).
+    Finished runs in --out are reused only when made from the same environment,
+    pixel cache, learner, costs and seed, so a stopped experiment resumes.
     Writes runs/*.csv, error_curves.png, time_allocation.png, regions.png,
     table.md, exploration-<strategy>.json (results for rliac-eval leaderboard)
     and report/exploration_results.json.
@@ -179,9 +233,13 @@ def exploration(
     Example:
       rliac-eval exploration long-corridor --strategy rliac,uniform,random \\
           --runs 5 --steps 500 --out results/explore --jobs 2
+      rliac-eval exploration ensta.mcap --ground-truth ensta.gt.mcap --out results/ensta
     """
     from rliac_data.progress import progress
     from rliac_eval.exploration.experiment import ExperimentOptions, run_experiment
+    from rliac_eval.isl.run import check_weights
+
+    check_weights(features, None if weights is None else str(weights))
 
     options = ExperimentOptions(
         env=env,
@@ -202,12 +260,18 @@ def exploration(
         learner_params=learner_params,
         evaluation=evaluation,
         features=features,
+        weights=weights,
         segmentation=segmentation,
+        ground_truth=ground_truth,
+        holdout_seed=holdout_seed,
+        build_regions=build_regions,
         samples_per_frame=samples_per_frame,
+        max_pixels=max_pixels,
         eval_every=eval_every,
         eval_pixels=eval_pixels,
         target_error=target_error,
         proto_size_m=proto_size,
+        force=force,
         quiet=quiet,
     )
     total = len(strategies) * runs

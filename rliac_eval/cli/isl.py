@@ -66,9 +66,9 @@ def _checkpoints(text: str | None) -> tuple[int, ...]:
 @click.option(
     "--profile",
     type=click.Choice(["floor", "tabletop"]),
-    default="floor",
-    show_default=True,
-    help="Segmentation profile, for frames without a segmentation layer.",
+    default=None,
+    help="Segmentation profile, for frames without a segmentation layer; default the "
+    "dataset's hint, else floor (as rliac-data segment).",
 )
 @click.option("--save", type=click.Path(dir_okay=False), help="Save the trained model (.npz).")
 @click.option(
@@ -91,7 +91,7 @@ def isl(
     order: str,
     seed: int,
     checkpoints: str | None,
-    profile: str,
+    profile: str | None,
     save: str | None,
     model: str | None,
     train: bool | None,
@@ -130,6 +130,7 @@ def isl(
     if run.mean_error is not None:
         line += f" (mean 1-F1 vs segmentation {run.mean_error:.3f})"
     click.echo(line)
+    click.echo(f"segmentation profile {run.profile} (for frames without a segmentation layer)")
     for n in run.checkpoints:
         click.echo(f"{out}/checkpoint_{n}: maps after {n} frames")
     if run.model is not None:

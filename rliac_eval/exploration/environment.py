@@ -24,7 +24,7 @@ import hashlib
 import json
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ from rliac_data.regions import (
     RegionLayout,
     RegionNode,
     footprint_cells,
+    free_cells,
     layout_from_nodes,
     read_input_region_map,
     read_region_map,
@@ -49,7 +50,7 @@ from rliac_data.regions import (
     write_input_region_map,
     write_region_map,
 )
-from rliac_data.schema import REGIONS_METADATA_NAME
+from rliac_data.schema import GT_SALIENCY, REGIONS_METADATA_NAME
 from rliac_eval.exploration.navigation import (
     ActionTable,
     check_degree,
@@ -61,6 +62,11 @@ from rliac_eval.exploration.navigation import (
 
 #: Area of a region whose frames carry none.
 UNKNOWN_AREA = "unknown"
+#: What the overall error is measured against: the held-out frames' ground truth, or
+#: (a recording without any) their depth segmentation.
+REFERENCES = ("ground-truth", "segmentation")
+#: Share of the frames held out when the dataset names none (the generator's share).
+HOLDOUT_SHARE = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +85,16 @@ class Environment:
         eval_frames: indices of the held-out evaluation frames.
         grid: occupancy grid for pictures, or None.
         labels: HxW region index per grid cell for pictures, or None.
+        unvisited: HxW mask of the cells of regions seen but never stood in
+            (left out of the graph), or None.
         source_hash: content hash of the source dataset ("" when unknown).
+        reference: what the held-out frames are scored against:
+            ``ground-truth`` or ``segmentation`` (their depth segmentation,
+            for a recording without ground truth).
+        image_size: (width, height) of the frames (px), or None when unknown.
+        ground_truth: where the ground truth comes from (``DatasetInfo.ground_truth``:
+            ``dataset``, ``layer`` or "" for none).
+        ground_truth_hash: content hash of the file(s) holding it ("" when none).
     """
 
     name: str
@@ -92,9 +107,17 @@ class Environment:
     eval_frames: tuple[int, ...]
     grid: OccupancyGrid | None = None
     labels: np.ndarray | None = None
+    unvisited: np.ndarray | None = None
     source_hash: str = ""
+    reference: str = "ground-truth"
+    image_size: tuple[int, int] | None = None
+    ground_truth: str = ""
+    ground_truth_hash: str = ""
 
     def __post_init__(self) -> None:
+        if self.reference not in REFERENCES:
+            msg = f"Expected a reference in {REFERENCES}, but got {self.reference!r}"
+            raise EvaluationError(msg)
         n = self.graph.number_of_nodes()
         if sorted(self.graph.nodes) != list(range(n)):
             msg = f"Expected graph nodes 0..{n - 1}, but got {sorted(self.graph.nodes)[:10]}"
@@ -125,7 +148,10 @@ class Environment:
         return tuple(sorted(set(self.region_area)))
 
     def fingerprint(self) -> str:
-        """sha256 of the layout, frames and split (for provenance and caches)."""
+        """sha256 of the source, frames, resolution, regions, split and reference.
+
+        What a finished run and a pixel cache are checked against before reuse.
+        """
         h = hashlib.sha256()
         h.update(self.name.encode())
         h.update(self.source_hash.encode())
@@ -133,7 +159,10 @@ class Environment:
         h.update(np.ascontiguousarray(self.positions_m, dtype=np.float64).tobytes())
         h.update(np.ascontiguousarray(self.frame_region, dtype=np.int64).tobytes())
         h.update(json.dumps(graph_to_json(self.graph), sort_keys=True).encode())
-        h.update(repr((self.region_area, self.eval_frames)).encode())
+        h.update(repr((self.region_area, self.eval_frames, self.reference)).encode())
+        h.update(repr((self.image_size, self.ground_truth_hash)).encode())
+        if self.labels is not None:
+            h.update(np.ascontiguousarray(self.labels, dtype=np.int32).tobytes())
         return h.hexdigest()
 
     def summary(self) -> dict[str, Any]:
@@ -146,8 +175,58 @@ class Environment:
             "frames": len(self.frame_names),
             "training_frames": sum(len(f) for f in self.region_frames),
             "eval_frames": len(self.eval_frames),
+            "reference": self.reference,
+            "image_size": list(self.image_size) if self.image_size else None,
             "regions_per_area": dict(sorted(per_area.items())),
+            "edges_per_rule": dict(
+                sorted(
+                    Counter(
+                        d.get("rule", "layout") for *_, d in self.graph.edges(data=True)
+                    ).items()
+                )
+            ),
+            "cells_seen_never_stood_in": int(self.unvisited.sum())
+            if self.unvisited is not None
+            else 0,
         }
+
+
+def spread_holdout(n_frames: int, seed: int, share: float = HOLDOUT_SHARE) -> tuple[int, ...]:
+    """Indices of held-out frames spread over a recording, chosen deterministically.
+
+    The ``n_frames`` frames (recording order) are cut into ``round(share x
+    n_frames)`` (at least one) contiguous blocks of nearly equal length; one
+    frame is drawn from each with the generator seeded by ``seed``. So every
+    stretch of the recording is represented and the same seed gives the
+    same frames.
+    """
+    if n_frames < 2:
+        msg = f"Expected at least 2 frames to hold some out, but got {n_frames}"
+        raise EvaluationError(msg)
+    k = min(n_frames - 1, max(1, round(share * n_frames)))
+    rng = np.random.default_rng(seed)
+    return tuple(int(b[rng.integers(b.size)]) for b in np.array_split(np.arange(n_frames), k))
+
+
+def held_out(ds: Any, seed: int = 0) -> tuple[tuple[str, ...], str]:
+    """(held-out frame names, reference) of a dataset (see :func:`environment_from_dataset`).
+
+    The eval split when the dataset has one, else :func:`spread_holdout`
+    frames (among the frames with ground truth, when only some have it);
+    the reference is ``ground-truth`` when the dataset or one of its layers
+    holds ground-truth saliency masks (boxes alone do not score a map),
+    else ``segmentation``.
+    """
+    masks = ds.message_counts().get(GT_SALIENCY.name, 0)
+    reference = "ground-truth" if masks else "segmentation"
+    if ds.eval_split:
+        return tuple(ds.eval_split), reference
+    names = list(ds.names)
+    if reference == "ground-truth":
+        names = [
+            f.name for f in ds.iter_frames(fields=("gt_saliency",)) if f.gt_saliency is not None
+        ]
+    return tuple(names[i] for i in spread_holdout(len(names), seed)), reference
 
 
 def _split(
@@ -171,6 +250,21 @@ def _areas(frame_region: np.ndarray, frame_area: Sequence[str | None], n: int) -
     return tuple(c.most_common(1)[0][0] if c else UNKNOWN_AREA for c in counts)
 
 
+def _routes(
+    region: np.ndarray, positions_m: np.ndarray, usable: np.ndarray, max_step_m: float
+) -> list[tuple[int, int]]:
+    """Region pairs of consecutive frames less than ``max_step_m`` apart, most travelled first.
+
+    Frames are in recording order: the camera went straight from one to the
+    next, so their regions are connected whatever the views saw between them.
+    """
+    step = np.hypot(*np.diff(positions_m, axis=0).T) if len(region) > 1 else np.zeros(0)
+    a, b = region[:-1], region[1:]
+    ok = usable[:-1] & usable[1:] & (a != b) & (step <= max_step_m)
+    pairs = Counter((int(min(x, y)), int(max(x, y))) for x, y in zip(a[ok], b[ok], strict=True))
+    return [p for p, _ in sorted(pairs.items(), key=lambda kv: (-kv[1], kv[0]))]
+
+
 def environment_from_layout(
     name: str,
     *,
@@ -181,6 +275,8 @@ def environment_from_layout(
     frame_area: Sequence[str | None] | None = None,
     grid: OccupancyGrid | None = None,
     source_hash: str = "",
+    reference: str = "ground-truth",
+    image_size: tuple[int, int] | None = None,
 ) -> Environment:
     """An environment from a region layout.
 
@@ -196,6 +292,8 @@ def environment_from_layout(
         frame_area: area of each frame, used where the layout names none.
         grid: occupancy grid for pictures.
         source_hash: content hash of the source.
+        reference: what the held-out frames are scored against (:data:`REFERENCES`).
+        image_size: (width, height) of the frames (px).
     """
     if not isinstance(layout, RegionLayout):
         try:
@@ -228,6 +326,8 @@ def environment_from_layout(
         eval_frames=eval_frames,
         grid=grid,
         source_hash=source_hash,
+        reference=reference,
+        image_size=image_size,
     )
 
 
@@ -242,8 +342,27 @@ def environment_from_views(
     frame_area: Sequence[str | None] | None = None,
     proto_size_m: float = 5.0,
     source_hash: str = "",
+    reference: str = "ground-truth",
+    image_size: tuple[int, int] | None = None,
 ) -> Environment:
-    """Build regions from the visible free cells of every frame, then assign frames.
+    """Regions and navigation graph from the grid and the views alone (PAPER.md 6).
+
+    1. Regions: :class:`rliac_data.regions.RegionBuilder` grows them view by
+       view (every frame, held-out ones included: the robot saw them).
+    2. Each frame was taken in the region under its camera position (the
+       nearest region cell when the camera is over no region cell).
+    3. A region in which no training frame was taken (seen, e.g. through a
+       door, but never stood in) is kept out of the graph: the semi-simulated
+       robot can only stand where a frame was recorded, so such a region
+       would offer the learner nothing and keep the R-MAX progress for ever.
+       Its cells are ``unvisited``; a held-out frame taken in it is counted
+       in the nearest kept region.
+    4. Edges (:func:`~rliac_eval.exploration.navigation.navigation_graph`):
+       shared borders (the paper's rule), then the grid's free space between
+       regions of 4-adjacent proto-regions or within one, then consecutive
+       frames less than a proto-region apart (the camera went between them),
+       then the closest centroids for whatever is still apart; each edge
+       names its rule.
 
     Args:
         name: environment name.
@@ -256,6 +375,8 @@ def environment_from_views(
         frame_area: area name of each frame, or None.
         proto_size_m: proto-region edge (m).
         source_hash: content hash of the source.
+        reference: what the held-out frames are scored against (:data:`REFERENCES`).
+        image_size: (width, height) of the frames (px).
     """
     builder = RegionBuilder(grid, proto_size_m)
     for view in views:
@@ -263,11 +384,33 @@ def environment_from_views(
     if not builder.region_ids:
         msg = f"{name}: no frame sees a free cell of the grid, so there is no region"
         raise EvaluationError(msg)
-    g, mapping = relabel_graph(navigation_graph(builder.labels_, grid, builder.proto_cells))
-    labels = relabel(builder.labels_, mapping)
-    # Frames map to the region under their position, else the nearest region cell.
-    cells = grid.world_to_cell(np.asarray(positions_m, dtype=np.float64).reshape(-1, 2))
-    frame_region = regions_at(labels, cells)
+    pos = np.asarray(positions_m, dtype=np.float64).reshape(-1, 2)
+    cells = grid.world_to_cell(pos)
+    seen = builder.labels_
+    # The region each frame was taken in: the one under the camera, else the nearest.
+    stood = regions_at(seen, cells)
+    index = {n: i for i, n in enumerate(frame_names)}
+    held = {index[n] for n in eval_names if n in index}
+    learnt = sorted({int(stood[i]) for i in range(len(frame_names)) if i not in held})
+    if not learnt:
+        msg = f"{name}: every frame is held out, so no region holds a training frame"
+        raise EvaluationError(msg)
+    # Regions seen but never stood in (no training frame) stay out of the graph.
+    kept = np.where(np.isin(seen, learnt), seen, -1)
+    g = navigation_graph(
+        kept,
+        grid,
+        builder.proto_cells,
+        free=free_cells(grid),
+        routes=_routes(stood, pos, np.isin(stood, learnt), proto_size_m),
+        connect=True,
+    )
+    g, mapping = relabel_graph(g)
+    labels = relabel(kept, mapping)
+    frame_region = np.array([mapping.get(int(r), -1) for r in stood], dtype=np.int64)
+    moved = frame_region < 0  # held-out frames of a region left out: the nearest kept region
+    if moved.any():
+        frame_region[moved] = regions_at(labels, cells[moved])
     n = g.number_of_nodes()
     region_frames, eval_frames = _split(frame_region, frame_names, eval_names, n)
     areas = _areas(frame_region, frame_area or [None] * len(frame_names), n)
@@ -275,14 +418,17 @@ def environment_from_views(
         name=name,
         graph=g,
         frame_names=tuple(frame_names),
-        positions_m=np.asarray(positions_m, dtype=np.float64).reshape(-1, 2),
+        positions_m=pos,
         frame_region=frame_region,
         region_frames=region_frames,
         region_area=areas,
         eval_frames=eval_frames,
         grid=grid,
         labels=labels.astype(np.int32),
+        unvisited=(seen >= 0) & (kept < 0),
         source_hash=source_hash,
+        reference=reference,
+        image_size=image_size,
     )
 
 
@@ -293,27 +439,64 @@ def environment_from_dataset(
     views: str = "depth",
     footprint_radius_m: float = 2.0,
     max_range_m: float = 3.0,
-    stride_px: int = 4,
+    stride_px: int | None = None,
     use_layout: bool = True,
+    holdout_seed: int = 0,
 ) -> Environment:
     """An environment from a unified MCAP dataset (see the module docstring).
 
+    The held-out frames are the dataset's eval split; a dataset without one
+    (a recording converted alone) gets :func:`spread_holdout` frames. They are
+    scored against the ground truth when the dataset (or a ground-truth layer
+    among ``path``) has some, else against their depth segmentation
+    (:attr:`Environment.reference`).
+
     Args:
-        path: dataset file(s).
+        path: dataset file(s): a base file and its layers (ground truth,
+            segmentation).
         proto_size_m: proto-region edge (m) when regions are built.
         views: ``"depth"`` (rays of the depth image from the pose) or
             ``"footprint"`` (a disc of ``footprint_radius_m`` around the camera).
         footprint_radius_m: footprint radius (m).
         max_range_m: depth beyond this is not used (m).
-        stride_px: depth pixels cast as rays, one every ``stride_px`` (px).
+        stride_px: depth pixels cast as rays, one every ``stride_px`` (px);
+            None scales it with the image width
+            (:func:`rliac_data.regions.ray_stride_px`).
         use_layout: use the ``rliac.regions`` layout record when present.
+        holdout_seed: seed of the held-out frames of a dataset without an eval split.
     """
     from rliac_data.mcap.reader import open_dataset
 
-    ds = open_dataset(path)
+    with open_dataset(path) as ds:
+        return _environment_of(
+            ds,
+            path,
+            proto_size_m=proto_size_m,
+            views=views,
+            footprint_radius_m=footprint_radius_m,
+            max_range_m=max_range_m,
+            stride_px=stride_px,
+            use_layout=use_layout,
+            holdout_seed=holdout_seed,
+        )
+
+
+def _environment_of(
+    ds: Any,
+    path: Any,
+    *,
+    proto_size_m: float,
+    views: str,
+    footprint_radius_m: float,
+    max_range_m: float,
+    stride_px: int | None,
+    use_layout: bool,
+    holdout_seed: int,
+) -> Environment:
     info = ds.info
     name = info.dataset_name
     names = tuple(ds.names)
+    eval_names, reference = held_out(ds, holdout_seed)
     layout_record = ds.metadata(REGIONS_METADATA_NAME) if use_layout else None
     fields: tuple[str, ...] = ("pose_map_camera", "area")
     if layout_record is None and views == "depth":
@@ -360,28 +543,34 @@ def environment_from_dataset(
             raise EvaluationError(msg) from None
         except DatasetError as err:
             raise EvaluationError(str(err)) from err
-        return environment_from_layout(
+        env = environment_from_layout(
             name,
             layout=layout,
             frame_names=names,
             positions_m=None if np.isnan(pos).all() else pos,
-            eval_names=ds.eval_split,
+            eval_names=eval_names,
             frame_area=areas,
             grid=grid,
             source_hash=info.content_hash,
+            reference=reference,
+            image_size=ds.camera.size,
         )
-    assert grid is not None
-    return environment_from_views(
-        name,
-        grid=grid,
-        frame_names=names,
-        positions_m=pos,
-        views=masks,
-        eval_names=ds.eval_split,
-        frame_area=areas,
-        proto_size_m=proto_size_m,
-        source_hash=info.content_hash,
-    )
+    else:
+        assert grid is not None
+        env = environment_from_views(
+            name,
+            grid=grid,
+            frame_names=names,
+            positions_m=pos,
+            views=masks,
+            eval_names=eval_names,
+            frame_area=areas,
+            proto_size_m=proto_size_m,
+            source_hash=info.content_hash,
+            reference=reference,
+            image_size=ds.camera.size,
+        )
+    return replace(env, ground_truth=info.ground_truth, ground_truth_hash=info.ground_truth_hash)
 
 
 def environment_from_region_files(
@@ -442,11 +631,15 @@ def write_region_files(env: Environment, region_map: Path, input_region_map: Pat
 
 
 __all__ = [
+    "HOLDOUT_SHARE",
+    "REFERENCES",
     "UNKNOWN_AREA",
     "Environment",
     "environment_from_dataset",
     "environment_from_layout",
     "environment_from_region_files",
     "environment_from_views",
+    "held_out",
+    "spread_holdout",
     "write_region_files",
 ]

@@ -11,15 +11,17 @@ per sequence).
 
 from __future__ import annotations
 
+import hashlib
 import json
+import warnings
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.schema import SEG_MASK
 from rliac_eval.exploration.environment import Environment, environment_from_dataset
@@ -35,6 +37,7 @@ from rliac_eval.exploration.pixels import (
 from rliac_eval.exploration.runner import (
     PIXELS_FILE,
     ExperimentReport,
+    claim_output,
     execute,
     make_specs,
     prepare_output,
@@ -43,7 +46,7 @@ from rliac_eval.exploration.runner import (
 from rliac_eval.exploration.simulator import CostModel, StepRecord
 
 #: Bumped whenever the content of a pixel cache changes for the same inputs.
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 #: Artificial buildings generated on the fly.
 GENERATED = ("short-corridor", "long-corridor")
 
@@ -69,7 +72,12 @@ class ExperimentOptions:
     learner: str = "isl"
     learner_params: dict[str, Any] = field(default_factory=dict)
     features: str = "make3d"
+    weights: Path | None = None
     segmentation: Path | None = None
+    ground_truth: Path | None = None
+    build_regions: bool = False
+    holdout_seed: int = 0
+    force: bool = False
     samples_per_frame: int = 500
     max_pixels: int = 1000
     eval_every: int = 1
@@ -95,8 +103,45 @@ def generated_dataset(
     return path
 
 
+def recorded_dataset(
+    building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
+) -> tuple[Path, Path]:
+    """An artificial building as a real robot recording would reach the benchmark.
+
+    The building is written as an ENSTA-style ROS 1 bag, converted (the bag
+    holds images, depth, poses and the map: no region layout, no area, no
+    ground truth), and the generator's exact ground truth, left beside the
+    bag as an annotation file, is committed as a ground-truth layer: the
+    door a person's annotations take. Made once into ``out_dir``.
+
+    Returns:
+        (the converted dataset, its ground-truth layer).
+    """
+    from rliac_data.annotations.commit import commit
+    from rliac_data.annotations.truth import sidecar_path
+    from rliac_data.converters import write_native
+    from rliac_data.converters.run import run_conversion
+    from rliac_data.synth import generate
+
+    stem = f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}"
+    base, layer = out_dir / f"{stem}.bag.mcap", out_dir / f"{stem}.gt.mcap"
+    if base.exists() and layer.exists():
+        return base, layer
+    bag_dir = out_dir / f"{stem}-bag"
+    b = generate(building, frames=frames, seed=seed, size=size)
+    native = write_native("ensta-rosbag", b, bag_dir, force=True, quiet=quiet)
+    run_conversion(native.path, base, source_format="ensta", force=True)
+    commit(sidecar_path(native.path), base, layer, force=True, quiet=quiet)
+    return base, layer
+
+
 def isl_features(name: str = "make3d", **params: Any) -> FeatureFn:
-    """Feature function of an ISL extractor: frame -> hxwxD float32."""
+    """Feature function of an ISL extractor: frame -> hxwxD float32.
+
+    ``cnn`` without ``weights`` keeps the network's random initialisation:
+    the extractor warns (:class:`~rliac_data.errors.RliacWarning`) and the
+    pixel cache records the warning, so the results say so too.
+    """
     from rliac_eval.isl.features import get_features
 
     extractor = get_features(name, **params)
@@ -107,12 +152,17 @@ def isl_features(name: str = "make3d", **params: Any) -> FeatureFn:
     return features
 
 
-def depth_segmenter(camera: Any, profile: str = "") -> SegmentFn:
-    """Segmentation of frames lacking a layer: one plane tracker per sequence (name prefix)."""
+def depth_segmenter(camera: Any, profile: str) -> SegmentFn:
+    """Segmentation of frames lacking a layer: one plane tracker per sequence (name prefix).
+
+    Args:
+        camera: intrinsics of the depth images.
+        profile: segmentation profile (``floor`` or ``tabletop``; see
+            :func:`rliac_data.segmentation.dataset.choose_profile`).
+    """
     from rliac_data.segmentation import SegmentationParams, SequenceSegmenter
 
-    params = SegmentationParams.profile(profile) if profile else None
-    seg = SequenceSegmenter(camera, params)
+    seg = SequenceSegmenter(camera, SegmentationParams.profile(profile))
 
     def segment(frame: Frame) -> np.ndarray:
         return np.asarray(seg(frame).mask)
@@ -136,7 +186,48 @@ def dataset_paths(options: ExperimentOptions) -> list[Path]:
         if not base.exists():
             msg = f"{base}: no such dataset; expected a .mcap file or one of {', '.join(GENERATED)}"
             raise EvaluationError(msg)
-    return [base] + ([options.segmentation] if options.segmentation else [])
+    layers = [p for p in (options.ground_truth, options.segmentation) if p is not None]
+    for p in layers:
+        if not p.exists():
+            msg = f"{p}: no such layer file"
+            raise EvaluationError(msg)
+    return [base, *layers]
+
+
+def file_sha256(path: Path) -> str:
+    """sha256 of a file's bytes (a weights file's identity in the cache key)."""
+    h = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def pixel_cache_key(paths: Sequence[Path], env: Environment, options: ExperimentOptions) -> str:
+    """What a pixel cache depends on: reused only when all of it is the same.
+
+    The environment's fingerprint, every input file's content hash (the
+    segmentation and ground-truth layers included), the segmentation profile
+    of frames segmented here, the features and their weights file, the
+    cells kept per frame and the seed.
+    """
+    from rliac_data.mcap.reader import open_dataset
+    from rliac_data.segmentation.dataset import choose_profile
+
+    with open_dataset([str(p) for p in paths]) as ds:
+        hashes = [f.meta.get("content_hash", "") for f in ds.files]
+        profile = choose_profile(None, ds.info.segmentation_profile)
+    weights = file_sha256(options.weights) if options.weights is not None else "no weights"
+    return cache_key(
+        f"v{CACHE_VERSION}",
+        env.fingerprint(),
+        "+".join(hashes),
+        profile,
+        options.features,
+        weights,
+        str(options.max_pixels),
+        str(options.seed),
+    )
 
 
 def pixel_cache(
@@ -145,20 +236,23 @@ def pixel_cache(
     options: ExperimentOptions,
     on_frame: Callable[[int], None] | None = None,
 ) -> PixelCache:
-    """The experiment's pixel cache: read from ``out/pixels.npz`` when its key matches."""
-    from rliac_data.mcap.reader import open_dataset
+    """The experiment's pixel cache: read from ``out/pixels.npz`` when its key matches.
 
-    key = cache_key(
-        f"v{CACHE_VERSION}",
-        env.fingerprint(),
-        options.features,
-        str(options.max_pixels),
-        str(options.seed),
-    )
+    The key (:func:`pixel_cache_key`) is in ``out/pixels.key`` and in
+    :attr:`PixelCache.key`; the warnings of its computation are raised again
+    when it is reused.
+    """
+    from rliac_data.mcap.reader import open_dataset
+    from rliac_data.segmentation.dataset import choose_profile
+
+    key = pixel_cache_key(paths, env, options)
     path = options.out / PIXELS_FILE
     stamp = options.out / "pixels.key"
     if path.exists() and stamp.exists() and stamp.read_text() == key:
-        return PixelCache.load(path)
+        cached = replace(PixelCache.load(path), key=key)
+        for text in cached.warnings:  # said again: the inputs have not changed
+            warnings.warn(text, RliacWarning, stacklevel=2)
+        return cached
     ds = open_dataset([str(p) for p in paths])
     ds.need_metric_depth(
         "the exploration's on-the-fly segmentation",
@@ -170,16 +264,19 @@ def pixel_cache(
     def frames() -> Iterator[Frame]:
         yield from ds.iter_frames(fields=fields)
 
+    params = {"weights": str(options.weights)} if options.weights is not None else {}
     cache = build_pixel_cache(
         frames,
-        ds.eval_split,
-        feature_fn=isl_features(options.features),
-        segment_fn=depth_segmenter(ds.camera, ds.info.segmentation_profile),
+        [env.frame_names[i] for i in env.eval_frames],
+        feature_fn=isl_features(options.features, **params),
+        segment_fn=depth_segmenter(ds.camera, choose_profile(None, ds.info.segmentation_profile)),
         feature_name=options.features,
         max_pixels=options.max_pixels,
         seed=options.seed,
+        reference=env.reference,
         on_frame=on_frame,
     )
+    cache = replace(cache, key=key)
     options.out.mkdir(parents=True, exist_ok=True)
     cache.save(path)
     stamp.write_text(key)
@@ -217,11 +314,17 @@ def run_experiment(
     stage("dataset")
     paths = dataset_paths(options)
     stage("environment")
-    env = environment_from_dataset(paths[0], proto_size_m=options.proto_size_m)
+    env = environment_from_dataset(
+        paths,
+        proto_size_m=options.proto_size_m,
+        use_layout=not options.build_regions,
+        holdout_seed=options.holdout_seed,
+    )
+    # Before anything is written: --out may hold the runs of another environment.
+    claim_output(options.out, env, force=options.force)
     stage("pixel cache")
     pixels = pixel_cache(paths, env, options, on_frame)
     prepare_output(options.out, env)  # pixel_cache() wrote out/pixels.npz
-    del pixels
     learner_params = dict(options.learner_params)
     if options.learner == "isl":
         learner_params = {"variant": options.variant, **learner_params}
@@ -229,6 +332,8 @@ def run_experiment(
         options.strategies,
         runs=options.runs,
         seed=options.seed,
+        environment=env.fingerprint(),
+        pixels=pixels.key,
         learner=LearnerSpec(options.learner, learner_params),
         costs=CostModel(),
         log_format=options.log_format,
@@ -249,6 +354,11 @@ def run_experiment(
         "dataset": [str(p) for p in paths],
         "parameters": json.loads(json.dumps(asdict(options), default=str)),
         "seed": options.seed,
+        "pixel_cache_key": pixels.key,
+        "features": {
+            "name": options.features,
+            "weights": str(options.weights) if options.weights is not None else None,
+        },
     }
     return report(
         options.out,
@@ -258,6 +368,7 @@ def run_experiment(
         imported=imported_runs(options.import_logs),
         target_error=options.target_error,
         provenance=provenance,
+        warnings=pixels.warnings,
     )
 
 
@@ -266,9 +377,12 @@ __all__ = [
     "ExperimentOptions",
     "dataset_paths",
     "depth_segmenter",
+    "file_sha256",
     "generated_dataset",
     "imported_runs",
     "isl_features",
     "pixel_cache",
+    "pixel_cache_key",
+    "recorded_dataset",
     "run_experiment",
 ]

@@ -7,7 +7,8 @@ regions with fewer than 3 samples get a very high progress (R-MAX-like).
 Reference code (``variant="reference"``): the history starts with an error of
 1, is smoothed by a running mean over ``smooth`` samples, and LP = -100 x the
 slope of an orthogonal (total least squares) line fit over the last
-``window`` = 15 smoothed samples (at most 100 points), 100 below 3 samples.
+``window`` = 15 smoothed samples (at most 100 points), 100 below 3 samples
+(real ones: the initial 1 does not count, as in the paper variant).
 """
 
 from __future__ import annotations
@@ -132,7 +133,8 @@ class MetaLearner:
         else:
             smoothed = self._smoothed[region]
             smoothed.append(float(np.mean(hist[-self.smooth :])))
-            if len(smoothed) < self.min_samples:
+            # The seeded initial error is no sample: R-MAX until min_samples real ones.
+            if self.n_samples(region) < self.min_samples:
                 lp = REFERENCE_RMAX_PROGRESS
             else:
                 pts = np.asarray(smoothed[-self.window :])[-self.max_points :]

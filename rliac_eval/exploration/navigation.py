@@ -8,6 +8,7 @@ neighbour per direction (:data:`rliac_data.regions.DIRECTIONS`), so at most 4.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,35 +17,96 @@ import numpy as np
 
 from rliac_data.errors import EvaluationError
 from rliac_data.grid import OccupancyGrid
-from rliac_data.regions import DIRECTIONS, OPPOSITE, EdgeSet, cell_centroids, join_borders
+from rliac_data.regions import (
+    DIRECTIONS,
+    OPPOSITE,
+    EdgeSet,
+    cell_centroids,
+    free_space_candidates,
+    join_borders,
+)
 
 
-def navigation_graph(labels: np.ndarray, grid: OccupancyGrid, proto_cells: int) -> nx.Graph:
+def navigation_graph(
+    labels: np.ndarray,
+    grid: OccupancyGrid,
+    proto_cells: int,
+    *,
+    free: np.ndarray | None = None,
+    routes: Iterable[tuple[int, int]] = (),
+    connect: bool = False,
+) -> nx.Graph:
     """Navigation graph of a region labelling (PAPER.md 6).
 
-    Nodes are the regions at the mean of their cell centres; edges join
-    regions of 4-adjacent proto-regions that share a border
-    (:func:`rliac_data.regions.join_borders`: longest border first, one
-    neighbour per direction).
+    Nodes are the regions at the mean of their cell centres. Edges are added
+    greedily, each region keeping at most one neighbour per direction
+    (:class:`rliac_data.regions.EdgeSet`), by these rules in turn (the edge's
+    ``rule``):
+
+    1. ``border``: regions of 4-adjacent proto-regions that share a border,
+       longest border first (:func:`rliac_data.regions.join_borders`; the
+       paper's rule, the only one when nothing else is given);
+    2. ``free space`` (with ``free``): regions of 4-adjacent proto-regions
+       joined through the grid's free cells between them, widest passage
+       first (:func:`rliac_data.regions.free_space_candidates`);
+    3. ``route``: pairs of ``routes`` (regions the robot went between
+       directly), in the order given, when not yet in one component;
+    4. ``nearest`` (with ``connect``): components still apart are joined by
+       their closest centroids (:meth:`rliac_data.regions.EdgeSet.connect_all`).
 
     Args:
         labels: HxW int region id per cell, -1 where none.
         grid: the grid the labels lie on (for cell -> metre conversion).
         proto_cells: edge of a proto-region (cells).
+        free: HxW mask of the grid's free cells, or None.
+        routes: (a, b) region pairs travelled between, most travelled first.
+        connect: join what is still apart (rule 4).
 
     Returns:
         An undirected graph; node attributes ``pos`` (x, y centroid in m, map
         frame) and ``cells`` (count); edge attributes ``weight`` (centroid
-        distance, m), ``border`` (shared border, cells) and ``moves``
-        ({node: direction from that node to the other}).
+        distance, m), ``border`` (shared border or passage width, cells; 0
+        for rules 3-4), ``rule`` and ``moves`` ({node: direction from that
+        node to the other}).
     """
     g = nx.Graph()
     centroids, counts = cell_centroids(labels, grid)
     for rid in sorted(centroids):
         g.add_node(rid, pos=centroids[rid], cells=counts[rid])
-    for u, v, direction, border in join_borders(EdgeSet(centroids), labels, proto_cells):
+    edges = EdgeSet(centroids)
+    rule: dict[frozenset[int], tuple[str, int]] = {}
+    for a, b, _, border in join_borders(edges, labels, proto_cells):
+        rule[frozenset((a, b))] = ("border", border)
+    if free is not None:
+        for a, b, direction, width in free_space_candidates(labels, free, proto_cells):
+            if edges.add(a, b, direction):
+                rule[frozenset((a, b))] = ("free space", width)
+    routes = list(routes)
+    if routes:
+        parts = nx.utils.UnionFind(centroids)
+        for pair in rule:
+            parts.union(*pair)
+        for a, b in routes:
+            if a in centroids and b in centroids and parts[a] != parts[b] and edges.add(a, b):
+                parts.union(a, b)
+                rule[frozenset((a, b))] = ("route", 0)
+    if connect:
+        edges.connect_all()
+        for a, b, _ in edges.edges():
+            rule.setdefault(frozenset((a, b)), ("nearest", 0))
+    for u, v, direction in edges.edges():
+        if u > v:
+            continue
+        name, border = rule[frozenset((u, v))]
         weight = float(np.hypot(*np.subtract(g.nodes[u]["pos"], g.nodes[v]["pos"])))
-        g.add_edge(u, v, weight=weight, border=border, moves={u: direction, v: OPPOSITE[direction]})
+        g.add_edge(
+            u,
+            v,
+            weight=weight,
+            border=border,
+            rule=name,
+            moves={u: direction, v: OPPOSITE[direction]},
+        )
     return g
 
 

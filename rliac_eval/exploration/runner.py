@@ -4,8 +4,12 @@ The environment and its pixel cache are written once to the output folder
 (``environment.pkl``, ``pixels.npz``); each run reads them, simulates, and
 writes ``runs/<strategy>-run<k>.csv`` (plus ``.log`` in the reference format
 on request) and, last, ``runs/<strategy>-run<k>.json``, its summary. A run
-whose summary exists with the same parameters is finished and skipped, so an
-interrupted experiment resumes where it stopped.
+whose summary exists with the same parameters (the environment's
+fingerprint, the pixel cache's key, the learner, the costs, the seed and the
+loop's settings) is finished and skipped, so an interrupted experiment
+resumes where it stopped; any other run is computed again. An output folder
+holding runs of another environment is refused (:func:`claim_output`)
+unless forced, which deletes them.
 
 Runs go to a process pool (``concurrent.futures``, ``jobs`` workers) or to a
 Dask cluster (``scheduler``: an address such as ``tcp://host:8786``; the
@@ -46,6 +50,8 @@ RUNS_DIR = "runs"
 #: The experiment's own summary, in a sub-folder so that ``<out>/*.json`` holds only
 #: shared-schema results files (what ``rliac-eval leaderboard`` reads).
 RESULTS_FILE = "report/exploration_results.json"
+#: How each reference reads in a label.
+REFERENCE_WORDS = {"ground-truth": "ground truth", "segmentation": "depth segmentation"}
 
 register_task(
     "exploration",
@@ -66,13 +72,25 @@ register_task(
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: a simulation config, a learner, and how to log it."""
+    """One run: a simulation config, a learner, and how to log it.
+
+    Attributes:
+        config: the loop's parameters (strategy, seed, steps, ...).
+        run: index of the run among the strategy's runs.
+        learner: the learner.
+        costs: the cost model.
+        log_format: ``csv`` or ``reference``.
+        environment: fingerprint of the environment (:meth:`Environment.fingerprint`).
+        pixels: key of the pixel cache (:attr:`PixelCache.key`).
+    """
 
     config: SimulationConfig
     run: int
     learner: LearnerSpec = field(default_factory=LearnerSpec)
     costs: CostModel = field(default_factory=CostModel)
     log_format: str = "csv"
+    environment: str = ""
+    pixels: str = ""
 
     @property
     def key(self) -> str:
@@ -86,6 +104,8 @@ class RunSpec:
             "run": self.run,
             "learner": {"name": self.learner.name, "params": dict(self.learner.params)},
             "costs": asdict(self.costs),
+            "environment": self.environment,
+            "pixels": self.pixels,
         }
 
 
@@ -102,9 +122,16 @@ def make_specs(
     learner: LearnerSpec | None = None,
     costs: CostModel | None = None,
     log_format: str = "csv",
+    environment: str = "",
+    pixels: str = "",
     **config: Any,
 ) -> list[RunSpec]:
-    """The runs of an experiment: ``runs`` seeds for each strategy."""
+    """The runs of an experiment: ``runs`` seeds for each strategy.
+
+    ``environment`` and ``pixels`` (the environment's fingerprint and the pixel
+    cache's key) belong to every run's parameters, so a run is reused only
+    on the same inputs.
+    """
     unknown = [s for s in strategies if s not in STRATEGIES]
     if unknown:
         msg = f"Unknown strategies {unknown}; expected some of {', '.join(STRATEGIES)}"
@@ -119,6 +146,8 @@ def make_specs(
             learner or LearnerSpec(),
             costs or CostModel(),
             log_format,
+            environment,
+            pixels,
         )
         for s in strategies
         for k in range(runs)
@@ -188,6 +217,44 @@ def run_one(spec: RunSpec, out_dir: str) -> dict[str, Any]:
     tmp.write_text(json.dumps(summary, indent=1), encoding="utf-8")
     tmp.replace(_summary_path(out, spec))
     return summary
+
+
+def claim_output(out_dir: Path, env: Environment, *, force: bool = False) -> None:
+    """Make ``out_dir`` the folder of ``env``'s runs, refusing to mix environments.
+
+    Finished runs of another environment (another fingerprint: other
+    frames, resolution, regions, split or source) would sit beside the new
+    ones, and the reports would mix them: without ``force`` that is an
+    error (nothing is touched); with it, those runs and the results files
+    built on them are deleted.
+
+    Raises:
+        EvaluationError: ``out_dir`` holds runs of another environment and
+            ``force`` is False.
+    """
+    fingerprint = env.fingerprint()
+    stale: list[Path] = []
+    for path in sorted((out_dir / RUNS_DIR).glob("*.json")):
+        try:
+            spec = json.loads(path.read_text(encoding="utf-8")).get("spec", {})
+        except (OSError, json.JSONDecodeError, AttributeError):
+            spec = {}
+        if spec.get("environment") != fingerprint:
+            stale.append(path)
+    if not stale:
+        return
+    if not force:
+        msg = (
+            f"{out_dir}: holds {len(stale)} runs of another environment (e.g. "
+            f"{stale[0].stem}; this one is {env.name}, {fingerprint[:12]}); pass --force "
+            "to delete them and run this one, or choose another --out"
+        )
+        raise EvaluationError(msg)
+    for path in stale:
+        for other in path.parent.glob(f"{path.stem}.*"):
+            other.unlink()
+    for path in [*out_dir.glob("exploration-*.json"), out_dir / RESULTS_FILE]:
+        path.unlink(missing_ok=True)
 
 
 def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = None) -> None:
@@ -270,8 +337,13 @@ def report(
     target_error: float | None = None,
     window_s: float = 500.0,
     provenance: dict[str, Any] | None = None,
+    warnings: Sequence[str] = (),
 ) -> ExperimentReport:
     """Curves, pictures, table and the results JSON of an experiment.
+
+    Every output names what the overall error was measured against
+    (``reference: ground-truth`` or ``reference: segmentation``, from
+    :attr:`Environment.reference`) and repeats ``warnings``.
 
     Args:
         out_dir: the experiment folder.
@@ -283,6 +355,7 @@ def report(
             mean of the best final error and the initial error.
         window_s: sliding window of the time allocation (s).
         provenance: extra provenance fields (dataset path, command line).
+        warnings: warnings of the inputs (e.g. :attr:`PixelCache.warnings`).
     """
     runs: dict[str, list[tuple[StepRecord, ...]]] = {
         **load_runs(out_dir, specs),
@@ -296,7 +369,10 @@ def report(
         target_error = float((min(finals) + (max(starts) if starts else max(finals))) / 2.0)
     table = summary_table(curves, runs, target_error=target_error, areas=env.areas)
     plot_error_curves(
-        out_dir / "error_curves.png", curves, title=f"{env.name}: error rate evolution"
+        out_dir / "error_curves.png",
+        curves,
+        title=f"{env.name}: error rate evolution (reference: {env.reference})",
+        ylabel=f"overall error (mean 1 - F1 vs {REFERENCE_WORDS[env.reference]})",
     )
     explored = {k: v for k, v in runs.items() if k not in constant and k in STRATEGIES}
     horizon = float(curves[next(iter(curves))].time_s[-1]) if curves else None
@@ -308,10 +384,18 @@ def report(
         env.graph,
         grid=env.grid,
         labels=env.labels,
+        unvisited=env.unvisited,
         region_area=env.region_area,
         title=f"{env.name}: regions and navigation graph",
     )
-    (out_dir / "table.md").write_text(format_table(table, target_error), encoding="utf-8")
+    caption = (
+        f"reference: {env.reference} (overall error of {len(env.eval_frames)} held-out "
+        f"frames against their {REFERENCE_WORDS[env.reference]})\n"
+    )
+    caption += "".join(f"warning: {w}\n" for w in warnings)
+    (out_dir / "table.md").write_text(
+        caption + "\n" + format_table(table, target_error), encoding="utf-8"
+    )
     results = {
         "task": "exploration",
         "tool": "rliac-eval exploration",
@@ -320,6 +404,10 @@ def report(
         "environment": env.summary(),
         "environment_sha256": env.fingerprint(),
         "dataset_content_hash": env.source_hash,
+        "reference": env.reference,
+        "ground_truth": env.ground_truth,
+        "ground_truth_hash": env.ground_truth_hash,
+        "warnings": list(warnings),
         "python": platform.python_version(),
         "host_cpus": os.cpu_count(),
         "target_error": target_error,
@@ -347,11 +435,15 @@ def report(
                 dataset_content_hash=env.source_hash,
                 parameters={
                     "target_error": target_error,
+                    "reference": env.reference,
+                    "warnings": list(warnings),
                     "environment_sha256": env.fingerprint(),
                     "runs": [s.as_dict() for s in specs if s.config.strategy == name],
                 },
                 seed=(provenance or {}).get("seed"),
                 tool="rliac-eval exploration",
+                ground_truth=env.ground_truth if env.reference == "ground-truth" else "",
+                ground_truth_hash=env.ground_truth_hash if env.reference == "ground-truth" else "",
             ),
             main_metric="auc_mean",
             higher_is_better=False,
@@ -372,10 +464,12 @@ def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:
 __all__ = [
     "ENV_FILE",
     "PIXELS_FILE",
+    "REFERENCE_WORDS",
     "RESULTS_FILE",
     "RUNS_DIR",
     "ExperimentReport",
     "RunSpec",
+    "claim_output",
     "execute",
     "is_finished",
     "load_runs",

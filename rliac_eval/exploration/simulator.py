@@ -8,14 +8,17 @@ Per iteration, with the robot in region s at frame f:
 3. a random training frame f' of s' is the next position;
 4. the robot moves there (euclidean distance at ``speed_m_s``);
 5. meanwhile the learner is updated with ``samples_per_frame`` random
-   labelled pixels of f;
+   labelled pixels of f (the reference variant: the labelled cells of a
+   fixed 20x20 grid of f, as the reference code);
 6. the clock advances by the compute time of 1-3 plus the longer of 4 and 5.
 
 After every iteration the overall error (mean over the held-out frames of
 1 - F1 against the ground truth) is logged with the time, the region and its
 area. The clock follows a fixed :class:`CostModel` by default (reproducible
-curves); ``cost_model="measured"`` charges the measured wall time of the
-meta-learner, the planning and the learner update instead (moves stay simulated).
+curves); ``cost_model="measured"`` charges the measured CPU time of the
+meta-learner, the planning and the learner update instead (moves stay
+simulated; CPU time, not wall time, so other jobs on a shared host do not
+slow the simulated robot).
 """
 
 from __future__ import annotations
@@ -92,7 +95,8 @@ class SimulationConfig:
         steps: iterations (3000 in the paper).
         variant: ``"paper"`` or ``"reference"`` (strategy and meta-learner).
         cost_model: ``"fixed"`` or ``"measured"``.
-        samples_per_frame: pixels given to the learner per frame (paper 500).
+        samples_per_frame: pixels given to the learner per frame (paper 500;
+            the reference variant learns its 20x20 grid's labelled cells instead).
         eval_every: overall error every this many iterations (1 = always).
         evaluation: ``"forward"`` (predict a frame before training on it) or
             ``"backward"`` (reference option: the mean error of up to
@@ -213,7 +217,10 @@ class _Evaluator:
             frame_of.append(np.full(y.size, k))
         self.n = len(self.frames)
         if self.n == 0:
-            msg = f"{env.name}: no held-out frame with ground truth, so no overall error"
+            msg = (
+                f"{env.name}: no held-out frame has a labelled cell "
+                f"(reference: {env.reference}), so no overall error"
+            )
             raise EvaluationError(msg)
         self.x = np.concatenate(xs)
         self.y = np.concatenate(ys)
@@ -274,6 +281,8 @@ def simulate(
     strategy = make_strategy(config.strategy, env.table, rng, config.variant)
     evaluator = _Evaluator(env, pixels, config.eval_pixels)
     measured = config.cost_model == "measured"
+    reference = config.variant == "reference"
+    clock = time.process_time  # CPU time: what the compute costs, whatever else loads the host
     positions = env.positions_m.copy()
     centroids = env.centroids_m
     missing = ~np.isfinite(positions).all(axis=1) & (env.frame_region >= 0)
@@ -293,10 +302,11 @@ def simulate(
 
     def train(frame: int) -> None:
         nonlocal trained, n_samples
-        x, y = pixels.samples(frame)
+        # The reference code learns the labelled cells of a fixed 20x20 grid of the frame.
+        x, y = pixels.grid_samples(frame) if reference else pixels.samples(frame)
         if y.size == 0:
             return
-        if y.size > config.samples_per_frame:
+        if not reference and y.size > config.samples_per_frame:
             pick = rng.choice(y.size, size=config.samples_per_frame, replace=False)
             x, y = x[pick], y[pick]
         learner.partial_fit(x, y)
@@ -333,7 +343,7 @@ def simulate(
     now = 0.0
     for step in range(1, config.steps + 1):
         # 1. grab the frame, evaluate it, update the meta-learner
-        t0 = time.perf_counter()
+        t0 = clock()
         region_error = math.nan
         if frame >= 0:
             if config.evaluation == "backward":
@@ -355,16 +365,16 @@ def simulate(
         target = strategy.next_region(region, meta.progress())
         target_frames = env.region_frames[target]
         next_frame = int(rng.choice(target_frames)) if target_frames else -1
-        t2 = time.perf_counter()
+        t2 = clock()
         # 4. move (simulated)
         here = positions[frame] if frame >= 0 else centroids[region]
         there = positions[next_frame] if next_frame >= 0 else centroids[target]
         move_s = float(np.hypot(*(there - here))) / costs.speed_m_s
         # 5. learner update with the grabbed frame
-        t3 = time.perf_counter()
+        t3 = clock()
         if frame >= 0:
             train(frame)
-        t4 = time.perf_counter()
+        t4 = clock()
         if measured:
             compute = t2 - t0
             learn_s = t4 - t3

@@ -101,6 +101,7 @@ def plan_q_learning(
     gamma: float = 0.9,
     running_average: bool = False,
     q_init_high: float = 1e-6,
+    lockstep: bool = True,
 ) -> np.ndarray:
     """Batch Q-learning on the navigation graph with rewards held constant.
 
@@ -108,9 +109,20 @@ def plan_q_learning(
     until its travelled distance (sum of edge weights) exceeds
     ``max_distance_m``. The update is Q(s, a) = r(s') + gamma max Q(s', .)
     (``running_average``: Q(s, a) is the mean of all such targets, as the
-    reference code). The episodes advance in lockstep, one compiled step for all
-    of them; since the graph is deterministic, every write to one (s, a) in a
-    step carries the same target, so lockstep equals some sequential order.
+    reference code).
+
+    ``lockstep`` (default): the episodes advance together, one compiled step
+    for all of them. Within a step every episode reads Q as it was before
+    the step (its greedy action and its target max Q(s', .)), then all write:
+    a synchronous update of the batch, like a Jacobi sweep. Two writes to
+    one (s, a) in a step carry the same target (the graph is deterministic
+    and the reads are shared), so the order of the writes does not matter,
+    but the result is *not* that of running the episodes one after the
+    other: a later episode does not see what an earlier one learnt in the
+    same step. With one episode the two are the same. ``lockstep=False``
+    runs the episodes one after the other (each step sees every earlier
+    write; plain Python, about 100 times slower), to measure the difference
+    (``benchmarks/exploration.py``).
 
     Args:
         table: the navigation graph.
@@ -123,6 +135,7 @@ def plan_q_learning(
         gamma: discount factor.
         running_average: average the targets instead of overwriting.
         q_init_high: Q starts uniform in [0, q_init_high) (breaks ties).
+        lockstep: advance the episodes together (see above) or one after the other.
 
     Returns:
         NxA Q-matrix, -inf for unavailable actions.
@@ -138,11 +151,34 @@ def plan_q_learning(
     if n_valid[start] == 0:
         return q
     # Flat (state * n_act + action) indexing keeps each lockstep to a few 1-D gathers.
+    q_flat = q.reshape(-1)
     nxt_flat = nxt_table.reshape(-1)
     cost_flat = cost.reshape(-1)
     first_flat = valid_first.reshape(-1)
     sums = np.zeros(n * n_act)
     counts = np.zeros(n * n_act)
+    if not lockstep:
+        # The same draws and rules, one episode at a time, each step seeing every write.
+        for _ in range(episodes):
+            s, travelled = start, 0.0
+            while travelled <= max_distance_m:
+                u = rng.random(2)
+                base = s * n_act
+                if u[0] < epsilon:
+                    a = int(first_flat[base + int(u[1] * n_valid[s])])
+                else:
+                    a = int(q[s].argmax())
+                after = int(nxt_flat[base + a])
+                target = rewards[after] + gamma * q[after].max()
+                if running_average:
+                    sums[base + a] += target
+                    counts[base + a] += 1.0
+                    q_flat[base + a] = sums[base + a] / counts[base + a]
+                else:
+                    q_flat[base + a] = target
+                travelled += cost_flat[base + a]
+                s = after
+        return q
     # A lockstep of m running episodes takes 2m uniforms of the stream (explore?, which
     # action): the compiled loop reads them from blocks drawn ahead, and the generator is
     # then put where drawing 2m a step would have left it (same Q, same stream after).

@@ -40,6 +40,20 @@ REFERENCE_GRID = 20
 Segment = Callable[[np.ndarray], np.ndarray]
 
 
+def reference_grid(shape: tuple[int, int]) -> np.ndarray:
+    """HxW mask of the reference code's fixed sampling grid on a feature map of ``shape``.
+
+    :data:`REFERENCE_GRID` rows and columns (fewer on a smaller map), evenly
+    spread from the first to the last cell.
+    """
+    hc, wc = shape
+    rows = np.linspace(0, hc - 1, min(REFERENCE_GRID, hc)).round().astype(np.int64)
+    cols = np.linspace(0, wc - 1, min(REFERENCE_GRID, wc)).round().astype(np.int64)
+    grid = np.zeros((hc, wc), dtype=bool)
+    grid[np.ix_(rows, cols)] = True
+    return grid
+
+
 class ModelFileError(EvaluationError):
     """A saved ISL model cannot be read: not a model, or another format version."""
 
@@ -150,11 +164,7 @@ class IncrementalSaliencyLearner:
         hc, wc = fmap.shape
         small = cv2.resize(labels.astype(np.uint8), (wc, hc), interpolation=cv2.INTER_NEAREST)
         if self.sampling == "grid":
-            rows = np.linspace(0, hc - 1, min(REFERENCE_GRID, hc)).round().astype(np.int64)
-            cols = np.linspace(0, wc - 1, min(REFERENCE_GRID, wc)).round().astype(np.int64)
-            grid = np.zeros((hc, wc), dtype=bool)
-            grid[np.ix_(rows, cols)] = True
-            keep = grid & ((small == SALIENT) | (small == NOT_SALIENT))
+            keep = reference_grid((hc, wc)) & ((small == SALIENT) | (small == NOT_SALIENT))
         else:
             keep = (small == SALIENT) | (small == NOT_SALIENT)
         X = fmap.values[keep]
@@ -331,6 +341,8 @@ class IncrementalSaliencyLearner:
 __all__ = [
     "MODEL_FORMAT",
     "MODEL_VERSION",
+    "REFERENCE_GRID",
     "IncrementalSaliencyLearner",
     "ModelFileError",
+    "reference_grid",
 ]

@@ -62,7 +62,9 @@ class DepthSegmentation(SaliencyMethod):
         )
         params.setdefault("camera", dataset.camera)
         if params.get("profile") is None:
-            params["profile"] = dataset.info.segmentation_profile or "floor"
+            from rliac_data.segmentation.dataset import choose_profile
+
+            params["profile"] = choose_profile(None, dataset.info.segmentation_profile)
         return cls.create(**params)
 
     def get_params(self) -> dict[str, Any]:

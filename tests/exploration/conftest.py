@@ -58,7 +58,15 @@ def toy_pixels(env: Environment, k: int = 60, d: int = 3, seed: int = 0) -> Pixe
     labels[:, -5:] = -1
     feats = rng.normal(0, 0.8, (f, k, d)).astype(np.float32)
     feats += np.where(labels == 1, 1.0, -1.0)[..., None].astype(np.float32)
-    return PixelCache(env.frame_names, feats, labels, "toy")
+    grid = np.arange(0, k, 3)  # stands for the reference code's fixed sampling grid
+    return PixelCache(
+        env.frame_names,
+        feats,
+        labels,
+        "toy",
+        grid_features=feats[:, grid].copy(),
+        grid_labels=labels[:, grid].copy(),
+    )
 
 
 @pytest.fixture

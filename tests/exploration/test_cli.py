@@ -53,3 +53,71 @@ def test_exploration_cli_errors_are_one_line(tmp_path: Path) -> None:
         main, ["exploration", "long-corridor", "-s", "nope", "--out", str(tmp_path)]
     )
     assert res.exit_code == 2 and "unknown strategies" in res.output
+
+
+def test_runs_are_reused_only_from_the_same_inputs(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    base = ["exploration", "short-corridor", "-s", "rliac,random", "--runs", "1", "--steps", "6"]
+    base += ["--size", "64x48", "--learner", "sgd", "--samples-per-frame", "20", "--out", str(out)]
+    base += ["-q"]
+
+    def run(*extra: str) -> tuple[int, str, dict[str, int]]:
+        res = CliRunner().invoke(main, [*base, *extra])
+        stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.csv")}
+        return res.exit_code, res.output, stamps
+
+    code, output, first = run("--frames", "40")
+    assert code == 0, output
+    # the same command again: every run reused
+    assert run("--frames", "40")[2] == first
+    # another --frames is another environment: refused, and nothing in --out is touched
+    table = (out / "table.md").read_text()
+    code, output, stamps = run("--frames", "50")
+    assert code == 1 and output.startswith("error: ") and "another environment" in output
+    assert "--force" in output and stamps == first and (out / "table.md").read_text() == table
+    code, output, stamps = run("--frames", "50", "--force")
+    assert code == 0, output
+    assert set(stamps) == set(first) and all(stamps[k] != first[k] for k in first)
+    results = json.loads((out / "report" / "exploration_results.json").read_text())
+    assert results["parameters"]["frames"] == 50 and results["environment"]["frames"] == 50
+    for run_summary in results["runs"]:
+        assert run_summary["spec"]["environment"] == results["environment_sha256"]
+    # same environment, other learner or pixel cache: recomputed without a question
+    code, output, other = run("--frames", "50", "--learner-param", "alpha=0.01")
+    assert code == 0 and all(other[k] != stamps[k] for k in stamps)
+    code, output, again = run(
+        "--frames", "50", "--learner-param", "alpha=0.01", "--max-pixels", "200"
+    )
+    assert code == 0 and all(again[k] != other[k] for k in other)
+    keys = {r["spec"]["pixels"] for r in json.loads(
+        (out / "report" / "exploration_results.json").read_text())["runs"]}  # fmt: skip
+    assert keys == {(out / "pixels.key").read_text()}
+
+
+def test_cnn_features_need_weights_and_a_library_call_without_them_says_so(
+    tmp_path: Path,
+) -> None:
+    import pytest
+
+    from rliac_data.errors import RliacWarning
+    from rliac_eval.exploration.experiment import ExperimentOptions, run_experiment
+
+    res = CliRunner().invoke(
+        main, ["exploration", "short-corridor", "--features", "cnn", "--out", str(tmp_path), "-q"]
+    )
+    assert res.exit_code == 1 and res.output.startswith("error: ") and "--weights" in res.output
+    assert not any(tmp_path.iterdir())  # refused before anything was generated
+    room = tmp_path / "room.mcap"  # 10 frames: GoogLeNet is slow on one core
+    write_native("mcap", generate("room", frames=10, seed=0, size=(64, 48)), room, quiet=True)
+    options = ExperimentOptions(
+        env=str(room), out=tmp_path / "lib", strategies=("random",), runs=1, steps=3,
+        learner="sgd", features="cnn", samples_per_frame=10, quiet=True,
+    )  # fmt: skip
+    with pytest.warns(RliacWarning, match="random initialisation"):
+        run_experiment(options)
+    results = json.loads((tmp_path / "lib" / "report" / "exploration_results.json").read_text())
+    assert any("random initialisation" in w for w in results["warnings"])
+    assert "warning: CNN features" in (tmp_path / "lib" / "table.md").read_text()
+    # a second call reuses the cache, and still says it
+    with pytest.warns(RliacWarning, match="random initialisation"):
+        run_experiment(options)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rliac_data.converters import write_native
+from rliac_data.errors import EvaluationError
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
 from rliac_eval.exploration.environment import (
@@ -104,3 +105,37 @@ def test_region_files_lay_out_centroids_as_the_converter_does(tmp_path: Path) ->
     assert env.region_area == ("corridor", "unknown", "lab", "unknown")
     assert env.frame_region.tolist() == [0, 2, 3]
     assert env.positions_m.tolist()[1] == [2.0, 1.0]  # a frame sits at its region centroid
+
+
+def test_spread_holdout_is_one_seeded_frame_per_tenth_of_the_recording() -> None:
+    from rliac_eval.exploration.environment import spread_holdout
+
+    picked = spread_holdout(95, seed=3)
+    assert picked == spread_holdout(95, seed=3) != spread_holdout(95, seed=4)
+    assert len(picked) == round(0.1 * 95)
+    blocks = np.array_split(np.arange(95), len(picked))  # consecutive blocks of 9-10 frames
+    assert all(int(p) in b for p, b in zip(picked, blocks, strict=True))
+    assert len(spread_holdout(3, seed=0)) == 1  # never every frame
+    with pytest.raises(EvaluationError):
+        spread_holdout(1, seed=0)
+
+
+def test_a_dataset_without_split_or_truth_is_scored_against_its_segmentation(
+    write_dataset,  # type: ignore[no-untyped-def]
+) -> None:
+    from rliac_data.mcap.writer import DatasetWriter
+    from rliac_eval.exploration.environment import held_out
+
+    path = write_dataset(30)
+    with open_dataset(path) as ds:  # ground truth and a split: the dataset's
+        assert held_out(ds, 0) == (tuple(ds.eval_split), "ground-truth")
+        frames = list(ds.iter_frames(fields=("rgb", "depth_mm", "pose_map_camera")))
+        camera = ds.camera
+    bare = path.with_name("bare.mcap")
+    with DatasetWriter(bare, dataset_name="bare", camera=camera) as w:
+        for f in frames:
+            w.write_frame(f)
+    with open_dataset(bare) as ds:
+        names, reference = held_out(ds, 5)
+        assert reference == "segmentation" and len(names) == 3
+        assert names == held_out(ds, 5)[0] and set(names) <= set(ds.names)

@@ -60,10 +60,13 @@ def test_rmax_below_three_samples_then_lp() -> None:
 
 def test_reference_variant_starts_at_error_one_and_scales_by_100() -> None:
     m = MetaLearner(1, variant="reference")
-    assert m.update(0, 0.8) == REFERENCE_RMAX_PROGRESS  # history [1, 0.8]: 2 samples
-    lp = m.update(0, 0.6)  # [1, 0.8, 0.6]: orthogonal fit slope -0.2
-    assert math.isclose(lp, 20.0, rel_tol=1e-9)
+    # The seeded 1 is no sample: R-MAX for the first two real samples, as in the paper variant.
+    assert m.update(0, 0.8) == REFERENCE_RMAX_PROGRESS  # history [1, 0.8]
+    assert m.update(0, 0.6) == REFERENCE_RMAX_PROGRESS  # [1, 0.8, 0.6]: 2 real samples
     assert m.n_samples(0) == 2
+    lp = m.update(0, 0.4)  # [1, 0.8, 0.6, 0.4]: orthogonal fit slope -0.2, seeded 1 included
+    assert math.isclose(lp, 20.0, rel_tol=1e-9)
+    assert m.n_samples(0) == 3
 
 
 def test_rejects_bad_region_and_variant() -> None:

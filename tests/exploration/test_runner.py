@@ -109,3 +109,38 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
     assert len(shared.curves["error"]["time_s"]) == len(shared.curves["error"]["mean"])
     row = next(r for r in rep.table if r["strategy"] == "random")
     assert 0.0 <= row["share_corridor"] <= 1.0
+
+
+def test_an_output_folder_of_another_environment_is_refused_unless_forced(
+    tmp_path, env, pixels
+) -> None:  # type: ignore[no-untyped-def]
+    from dataclasses import replace
+
+    from rliac_data.errors import EvaluationError
+    from rliac_eval.exploration.runner import claim_output
+
+    sp = specs(strategies=["random"], runs=2, environment=env.fingerprint(), pixels="p1")
+    prepare_output(tmp_path, env, pixels)
+    execute(sp, tmp_path)
+    report(
+        tmp_path,
+        env,
+        sp,
+        [json.loads((tmp_path / RUNS_DIR / f"{s.key}.json").read_text()) for s in sp],
+    )
+    claim_output(tmp_path, env)  # its own runs: nothing to say
+    other = replace(env, eval_frames=env.eval_frames[:-1])  # another split: another environment
+    assert other.fingerprint() != env.fingerprint()
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    with pytest.raises(EvaluationError, match="another environment"):
+        claim_output(tmp_path, other)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing touched
+    claim_output(tmp_path, other, force=True)
+    assert not list((tmp_path / RUNS_DIR).iterdir())
+    assert not list(tmp_path.glob("exploration-*.json")) and not (tmp_path / RESULTS_FILE).exists()
+    # a run of the same environment with another pixel cache is not reused
+    assert all(is_finished(tmp_path, s) is False for s in sp)
+    execute(sp, tmp_path)
+    assert is_finished(tmp_path, sp[0])
+    assert not is_finished(tmp_path, replace(sp[0], pixels="p2"))
+    assert not is_finished(tmp_path, replace(sp[0], environment="another"))

@@ -79,6 +79,34 @@ def test_backward_evaluation_runs(env, pixels) -> None:  # type: ignore[no-untyp
     assert np.isfinite(r.column("region_error")[1:]).all()
 
 
+class Spy:
+    """A learner that keeps what it was given (and predicts nothing salient)."""
+
+    def __init__(self) -> None:
+        self.given: list[np.ndarray] = []
+
+    def partial_fit(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.given.append(np.asarray(x).copy())
+
+    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(len(x))
+
+
+def test_reference_variant_learns_the_fixed_grid_the_paper_random_cells(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    for variant in ("reference", "paper"):
+        spy = Spy()
+        config = SimulationConfig("random", seed=3, steps=6, samples_per_frame=7, variant=variant)
+        r = simulate(env, pixels, spy, config)
+        grabbed = [env.frame_names.index(f) for f in r.column("frame")[1:]]
+        assert len(spy.given) == len(grabbed)
+        for x, f in zip(spy.given, grabbed, strict=True):
+            if variant == "reference":  # every labelled grid cell, in grid order
+                assert np.array_equal(x, pixels.grid_samples(f)[0])
+            else:  # samples_per_frame of the frame's labelled cells
+                cells = pixels.samples(f)[0]
+                assert len(x) == 7 and all((cells == row).all(axis=1).any() for row in x)
+
+
 def test_rejects_bad_config_and_mismatched_cache(env, pixels) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(EvaluationError):
         SimulationConfig("nope")

@@ -150,3 +150,28 @@ def test_registry_accepts_a_user_strategy() -> None:
         STRATEGIES.remove("test-stay")
     with pytest.raises(EvaluationError, match="Unknown strategy"):
         make_strategy("nope", line_table(2), np.random.default_rng(0))
+
+
+def test_lockstep_reads_q_from_before_the_step_one_episode_is_sequential() -> None:
+    t = lattice_table(3, 4)
+    rewards = np.random.default_rng(4).random(t.n_states)
+    for kw in ({}, {"running_average": True, "epsilon": 0.5, "gamma": 0.3, "max_distance_m": 60.0}):
+        one = [
+            plan_q_learning(
+                t, rewards, 5, np.random.default_rng(9), episodes=1, lockstep=mode, **kw
+            )
+            for mode in (True, False)
+        ]
+        assert np.array_equal(one[0], one[1])  # one episode: lockstep is sequential
+    # Two episodes, no exploration, on a line 0 - 1 - 2 with a reward in 2, 5 m edges, 10 m
+    # each: in lockstep both take the same first step on the Q of before (Q(0, right) =
+    # r(1) + 0.9 max Q(1, .) = 0 + 0.9 * 0), so episode 2 cannot use episode 1's
+    # Q(1, right) = 1 yet; one after the other, episode 2 writes Q(0, right) = 0.9 * 1.
+    line = line_table(3)
+    r = np.array([0.0, 0.0, 1.0])
+    kw = {"episodes": 2, "epsilon": 0.0, "max_distance_m": 9.0, "q_init_high": 1e-9}
+    lock = plan_q_learning(line, r, 0, np.random.default_rng(0), **kw)
+    seq = plan_q_learning(line, r, 0, np.random.default_rng(0), lockstep=False, **kw)
+    assert lock[1, 3] == seq[1, 3] == pytest.approx(1.0)
+    assert lock[0, 3] == pytest.approx(0.0, abs=1e-8)
+    assert seq[0, 3] == pytest.approx(0.9, rel=1e-6)

@@ -124,3 +124,21 @@ def test_cam_method_zeroes_absent_classes(make_scene: Any, tmp_path: Path) -> No
 
     with pytest.raises(EvaluationError, match=r"bad\.txt:1: expected a class index"):
         read_classes(bad)
+
+
+def test_isl_takes_the_segmentation_profile_from_the_dataset_as_segment_does(
+    tmp_path: Path,
+) -> None:
+    from rliac_data.converters import write_native
+    from rliac_data.mcap.reader import open_dataset
+    from rliac_data.synth import generate
+
+    room = tmp_path / "room.mcap"  # a tabletop room, no segmentation layer
+    write_native("mcap", generate("room", frames=12, seed=0, size=(64, 48)), room, quiet=True)
+    assert open_dataset(room).info.segmentation_profile == "tabletop"
+    args = ["isl", str(room), "-o", str(tmp_path / "maps"), "-q"]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert "segmentation profile tabletop" in res.output
+    res = CliRunner().invoke(main, [*args, "--profile", "floor"])  # asked for: obeyed
+    assert res.exit_code == 0 and "segmentation profile floor" in res.output

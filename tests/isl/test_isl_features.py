@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_eval.isl.features import FEATURES, FeatureMap, get_features
 from rliac_eval.isl.features.cnn import CNNFeatures, build_googlenet_cam
 from rliac_eval.isl.features.make3d import Make3DFeatures
@@ -85,7 +85,9 @@ def test_cnn_weights_round_trip_and_determinism(make_scene: Any, cam_weights: Pa
     a = CNNFeatures(weights=cam_weights).extract(rgb).values
     b = CNNFeatures(weights=cam_weights).extract(rgb).values
     np.testing.assert_array_equal(a, b)
-    other = CNNFeatures().extract(rgb).values  # a fresh random initialisation
+    # a fresh random initialisation: said loudly, never silently
+    with pytest.warns(RliacWarning, match="without a weights file"):
+        other = CNNFeatures().extract(rgb).values
     assert not np.allclose(a, other)
 
 

@@ -18,12 +18,13 @@ weights must be converted to this module's ``state_dict`` names (see
 from __future__ import annotations
 
 import importlib
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import EvaluationError, RliacWarning
 from rliac_eval.isl.features.base import FEATURES, FeatureExtractor, FeatureMap, check_rgb
 
 #: Caffe ImageNet mean in BGR order (0..255).
@@ -149,7 +150,8 @@ class CNNFeatures(FeatureExtractor):
 
     Args:
         weights: local state_dict file; None keeps the random initialisation
-            (tests only: random features are meaningless).
+            (tests only: random features are meaningless), and building the
+            GoogLeNet-CAM network then warns (:class:`~rliac_data.errors.RliacWarning`).
         architecture: "googlenet-cam" or "package.module:Factory" (a callable
             returning a ``torch.nn.Module``).
         layer: name of the submodule (as in ``named_modules``) whose output
@@ -198,6 +200,13 @@ class CNNFeatures(FeatureExtractor):
             net = self.module if self.module is not None else _build_module(self.architecture)
             if self.weights is not None:
                 load_weights(net, self.weights)
+            elif self.module is None and self.architecture == "googlenet-cam":
+                msg = (
+                    "CNN features (googlenet-cam) without a weights file: the network keeps "
+                    "its random initialisation and its features are meaningless; give "
+                    "weights=PATH (--weights) for real features"
+                )
+                warnings.warn(msg, RliacWarning, stacklevel=3)
             net.eval()
             layers = dict(net.named_modules())
             if self.layer not in layers:
