@@ -13,7 +13,7 @@ from rliac_data.converters import WRITERS
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
 # The generator's STYLES and DEFAULT_STYLE (a test keeps them equal; importing it here is slow).
 _STYLES = ("plain", "lab")
-_DEFAULT_STYLE = "plain"
+_DEFAULT_STYLE = "lab"
 
 
 def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:

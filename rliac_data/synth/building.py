@@ -51,7 +51,7 @@ BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
 #: ``lab`` (textures, photographs, lamps with shadows, clutter, a camera model).
 STYLES = ("plain", "lab")
 #: The look :func:`generate` and ``rliac-data synth`` use unless told.
-DEFAULT_STYLE = "plain"
+DEFAULT_STYLE = "lab"
 #: Bumped whenever the same seed would give different arrays.
 GENERATOR_VERSION = 1
 #: Stamp of the first frame (ns): 2017-07-14, about when the paper's data was recorded.
@@ -151,8 +151,8 @@ class SyntheticBuilding:
         self.building = layout.building
         self.seed = seed
         self.style = style
-        # The plain look keeps its old name, so regenerated old figures name the same dataset.
-        suffix = "" if style == "plain" else f"-{style}"
+        # The default look has the bare name every command shows; another look says its name.
+        suffix = "" if style == "lab" else f"-{style}"
         self.name = f"synthetic-{layout.building}{suffix}"
         self.layout = layout
         self.profile = layout.profile

@@ -208,22 +208,26 @@ def ceiling_lights(
     power.append(0.0)
     pos = np.array(positions, np.float32)
     own = np.array(owner)
-    free, _, _ = plan.rasters()
+    free, wall, _ = plan.rasters()
     b = plan.bounds
     gh, gw = free.shape
     cy, cx = np.mgrid[0:gh, 0:gw]
     centres = np.column_stack(
         [b.x0 + (cx.ravel() + 0.5) * RESOLUTION_M, b.y0 + (cy.ravel() + 0.5) * RESOLUTION_M]
     )
-    cell_room = plan.room_at(centres)
+    # Surfaces lie on free cells and the wall band: the rest keeps the pad lamp.
+    inside = np.flatnonzero((free | wall).ravel())
+    cell_room = np.full(gh * gw, -1, dtype=np.int64)
+    cell_room[inside] = plan.room_at(centres[inside])
     table = np.full((gh * gw, nearest), len(pos) - 1, dtype=np.int32)
     for i in range(rooms):
         mine = np.flatnonzero(own == i)
         cells = np.flatnonzero(cell_room == i)
         if mine.size == 0 or cells.size == 0:
             continue
-        d = np.linalg.norm(centres[cells, None, :] - pos[None, mine, :2], axis=2)
-        order = np.argsort(d, axis=1, kind="stable")[:, :nearest]
+        diff = centres[cells, None, :] - pos[None, mine, :2]
+        d2 = np.einsum("ijk,ijk->ij", diff, diff)
+        order = np.argsort(d2, axis=1, kind="stable")[:, :nearest]
         table[cells, : order.shape[1]] = mine[order]
     grid = plan.grid(obstacles).data
     walls_only = plan.grid().data

@@ -253,7 +253,15 @@ class SceneGeometry:
         self._noise_seed = tuple(int(v) for v in noise_seed)
         #: Whether any part has a lab texture (variable tile sizes, uv rectangles).
         self.lab_textures = bool((self.texture >= textures.FIRST_CODE).any())
-        self._build_textures()
+
+    def __getattr__(self, name: str) -> Any:
+        # The texture tables are built on first use: a lab building's tiles take
+        # seconds and tens of MB, and generate() renders nothing yet.
+        if name in _TEXTURE_TABLES:
+            self._build_textures()
+            return self.__dict__[name]
+        msg = f"{type(self).__name__!r} object has no attribute {name!r}"
+        raise AttributeError(msg)
 
     def _build_textures(self) -> None:
         rng = np.random.default_rng([*self._noise_seed, 7])
@@ -350,9 +358,12 @@ class SceneGeometry:
         )
 
     def __getstate__(self) -> dict[str, Any]:
-        # The Embree scene cannot be pickled; it is rebuilt on first use.
+        # The Embree scene cannot be pickled; it is rebuilt on first use, and so
+        # are the texture tables (deterministic, and cheaper than pickling them).
         state = self.__dict__.copy()
         state.pop("raycasting", None)
+        for name in _TEXTURE_TABLES:
+            state.pop(name, None)
         return state
 
     @functools.cached_property
@@ -399,6 +410,20 @@ class SceneGeometry:
         if sel.size:
             color[sel] = self.texel(points[sel], tri[sel])
         return color
+
+
+#: Attributes of SceneGeometry built by _build_textures.
+_TEXTURE_TABLES = frozenset(
+    {
+        "atlas",
+        "tile_of_part",
+        "tri_textured",
+        "tri_tile_base",
+        "tri_tile_size",
+        "tri_uv",
+        "tri_texel_scale",
+    }
+)
 
 
 def _face_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:

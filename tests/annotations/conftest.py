@@ -17,9 +17,12 @@ WIDTH, HEIGHT = 320, 240
 
 @pytest.fixture(scope="session")
 def room(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The synthetic room, 30 frames of 320x240, with its ground truth and eval split."""
+    """The synthetic room, 30 frames of 320x240, with its ground truth and eval split.
+
+    The plain look: the bootstrap's quality thresholds (test_bootstrap) were measured on it.
+    """
     path = tmp_path_factory.mktemp("room") / "room.mcap"
-    args = ["synth", str(path), "--building", "room", "--frames", "30"]
+    args = ["synth", str(path), "--building", "room", "--frames", "30", "--style", "plain"]
     result = CliRunner().invoke(main, [*args, "--size", f"{WIDTH}x{HEIGHT}", "-q"])
     assert result.exit_code == 0, result.output
     return path

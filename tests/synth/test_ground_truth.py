@@ -73,10 +73,21 @@ def test_office_hall_has_objects_and_distractors_corridor_has_no_objects(
 def test_object_sizes_fit_the_segmentation_profiles(
     office: SyntheticBuilding, short_corridor: SyntheticBuilding
 ) -> None:
+    desk_tops = {
+        round(o.center_m[2] + o.size_m[2] / 2, 9) for o in office.objects if o.label == "desk"
+    }
+    on_desks = 0
     for o in office.objects:
-        if o.salient:
+        if not o.salient:
+            continue
+        bottom = o.center_m[2] - o.size_m[2] / 2
+        if bottom == 0.0:  # stands on the floor: the floor profile's sizes
             assert max(o.size_m) >= 0.2 and np.linalg.norm(o.size_m) <= 1.5, o
-            assert o.center_m[2] - o.size_m[2] / 2 == 0.0  # stands on the floor
+        else:  # the lab look's clutter on desks: the tabletop profile's sizes
+            assert round(bottom, 9) in desk_tops, o
+            assert 0.08 <= np.linalg.norm(o.size_m) <= 0.8, o
+            on_desks += 1
+    assert on_desks == 0 or office.style == "lab"
     table_objects = [o for o in short_corridor.objects if o.salient and o.label != "chair"]
     assert len(table_objects) >= 15
     for o in table_objects:

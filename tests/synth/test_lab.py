@@ -38,8 +38,8 @@ def test_styles_and_their_record() -> None:
     assert STYLES == synth_cli._STYLES and DEFAULT_STYLE == synth_cli._DEFAULT_STYLE
     plain = generate("room", frames=5, size=(32, 24), style="plain")
     lab = generate("room", frames=5, size=(32, 24), style="lab")
-    assert (plain.style, plain.name) == ("plain", "synthetic-room")
-    assert (lab.style, lab.name) == ("lab", "synthetic-room-lab")
+    assert (plain.style, plain.name) == ("plain", "synthetic-room-plain")
+    assert (lab.style, lab.name) == ("lab", "synthetic-room")
     # The look dresses the same plan and trajectory.
     assert np.array_equal(plain.sequences[0].poses, lab.sequences[0].poses)
     assert plain.regions is not None and lab.regions is not None
@@ -294,7 +294,7 @@ def test_style_is_recorded_in_manifest_and_mcap(tmp_path: Path) -> None:
     b = generate("room", frames=6, seed=2, size=(48, 36), style="lab")
     out = mcap_format.write(b, tmp_path / "r.mcap", quiet=True).path
     man = json.loads((tmp_path / "r.mcap.manifest.json").read_text())
-    assert man["building"]["style"] == "lab" and man["building"]["name"] == "synthetic-room-lab"
+    assert man["building"]["style"] == "lab" and man["building"]["name"] == "synthetic-room"
     with open_dataset(out) as ds:
         assert ds.metadata("rliac.synth") == {
             "building": "room",
@@ -302,7 +302,7 @@ def test_style_is_recorded_in_manifest_and_mcap(tmp_path: Path) -> None:
             "style": "lab",
             "generator_version": "1",
         }
-        assert ds.info.dataset_name == "synthetic-room-lab"
+        assert ds.info.dataset_name == "synthetic-room"
 
 
 def test_table_top_stays_the_major_plane(lab_room: SyntheticBuilding) -> None:
