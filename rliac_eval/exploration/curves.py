@@ -177,6 +177,76 @@ def summary_table(
     return rows
 
 
+@dataclass(frozen=True)
+class Lead:
+    """Whether one strategy's mean curve is the lowest at the end, and since when.
+
+    Attributes:
+        strategy: the strategy.
+        rival: the other exploring strategy with the lowest final mean error.
+        final: the strategy's final mean error.
+        rival_final: the rival's.
+        since_s: start of the stretch, ending at the horizon, over which the
+            strategy's mean is strictly below every other's (s); None when it
+            does not lead at the end.
+        since_step: the step its runs were at then (median over runs), or None.
+    """
+
+    strategy: str
+    rival: str
+    final: float
+    rival_final: float
+    since_s: float | None
+    since_step: int | None
+
+    @property
+    def leads(self) -> bool:
+        """True when the strategy has the lowest mean error at the end."""
+        return self.since_s is not None
+
+    def line(self) -> str:
+        """One sentence for a report."""
+        name = self.strategy
+        if not self.leads:
+            return (
+                f"{name} does not lead at the end: {self.rival} is lower "
+                f"({self.rival_final:.4f} against {self.final:.4f})."
+            )
+        return (
+            f"{name} leads at the end ({self.final:.4f} against {self.rival_final:.4f} for "
+            f"{self.rival}) and from step {self.since_step} on (t = {self.since_s:.0f} s)."
+        )
+
+
+def lead(
+    curves: Mapping[str, Curve],
+    runs: Mapping[str, Sequence[Sequence[StepRecord]]],
+    strategy: str = "rliac",
+) -> Lead | None:
+    """Where ``strategy`` leads the other exploring (non-constant) curves; None without rivals."""
+    mine = curves.get(strategy)
+    rivals = {k: c for k, c in curves.items() if k != strategy and not c.constant}
+    if mine is None or mine.constant or not rivals:
+        return None
+    others = np.stack([c.mean for c in rivals.values()])
+    rival = min(rivals, key=lambda k: float(rivals[k].mean[-1]))
+    ahead = mine.mean < others.min(axis=0)
+    since_s: float | None = None
+    since_step: int | None = None
+    if ahead[-1]:
+        behind = np.flatnonzero(~ahead)
+        since_s = float(mine.time_s[behind[-1] + 1] if behind.size else mine.time_s[0])
+        steps = []
+        for run in runs.get(strategy, ()):
+            t = np.array([r.time_s for r in run])
+            k = min(int(np.searchsorted(t, since_s, side="left")), len(run) - 1)
+            steps.append(run[k].step)
+        since_step = int(np.median(steps)) if steps else None
+    return Lead(
+        strategy, rival, float(mine.mean[-1]), float(rivals[rival].mean[-1]), since_s, since_step
+    )
+
+
 def format_table(rows: Sequence[Mapping[str, float | str | int]], target_error: float) -> str:
     """A Markdown table of :func:`summary_table` rows."""
     if not rows:
@@ -195,10 +265,12 @@ def format_table(rows: Sequence[Mapping[str, float | str | int]], target_error: 
 
 __all__ = [
     "Curve",
+    "Lead",
     "area_share",
     "error_curves",
     "format_table",
     "horizon_of",
+    "lead",
     "summary_table",
     "time_allocation",
 ]

@@ -34,7 +34,7 @@ import numpy as np
 from rliac_data.errors import EvaluationError
 from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
-from rliac_eval.exploration.curves import Curve, error_curves, format_table, summary_table
+from rliac_eval.exploration.curves import Curve, error_curves, format_table, lead, summary_table
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.learners import LearnerSpec
 from rliac_eval.exploration.logs import read_csv, write_csv, write_reference_log
@@ -393,8 +393,10 @@ def report(
         f"frames against their {REFERENCE_WORDS[env.reference]})\n"
     )
     caption += "".join(f"warning: {w}\n" for w in warnings)
+    ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
+    leads = "" if ahead is None else "\n" + ahead.line() + "\n"
     (out_dir / "table.md").write_text(
-        caption + "\n" + format_table(table, target_error), encoding="utf-8"
+        caption + "\n" + format_table(table, target_error) + leads, encoding="utf-8"
     )
     results = {
         "task": "exploration",
@@ -412,6 +414,7 @@ def report(
         "host_cpus": os.cpu_count(),
         "target_error": target_error,
         "table": table,
+        "rliac_lead": None if ahead is None else {**asdict(ahead), "leads": ahead.leads},
         "runs": list(summaries),
         "imported": sorted(imported or {}),
         **(provenance or {}),
