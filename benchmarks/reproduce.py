@@ -124,26 +124,31 @@ def full_parts(root: Path, seeds: int) -> bool:
     for building in ("short-corridor", "long-corridor"):
         p = parts[f"exploration-{building}"].params
         out = root / f"explore-one-{building}"
-        shutil.rmtree(out, ignore_errors=True)
-        print(f"one rliac run of {p['steps']} steps on {building} ({load()})")
-        t0 = time.perf_counter()
         common: dict[str, Any] = {
             "env": building,
             "out": out,
-            "steps": p["steps"],
             "frames": p["frames"],
             "size": tuple(p["size"]),
             "learner_params": p["learner_params"],
             "samples_per_frame": p["samples_per_frame"],
             "quiet": True,
         }
-        run_experiment(ExperimentOptions(strategies=("rliac",), runs=1, **common))
-        first = time.perf_counter() - t0
+        print(f"{building}: building and pixel cache ({load()})")
+        shutil.rmtree(out, ignore_errors=True)  # the set-up is part of the run's cost
         t0 = time.perf_counter()
-        run_experiment(ExperimentOptions(strategies=("random",), runs=1, **common))
-        per_run = time.perf_counter() - t0  # the building and pixel cache are reused now
-        explore[building] = first - per_run + per_run * len(STRATEGIES) * seeds
-        print(f"  first {first:.0f} s (with the pixel cache), one more run {per_run:.0f} s")
+        run_experiment(ExperimentOptions(strategies=("random",), runs=1, steps=1, **common))
+        setup = time.perf_counter() - t0
+        runs: dict[str, float] = {}
+        for strategy in STRATEGIES:  # the strategies' costs differ (RL-IAC plans at every step)
+            shutil.rmtree(out / "runs", ignore_errors=True)
+            t0 = time.perf_counter()
+            run_experiment(
+                ExperimentOptions(strategies=(strategy,), runs=1, steps=p["steps"], **common)
+            )
+            runs[strategy] = time.perf_counter() - t0
+        explore[building] = setup + sum(runs.values()) * seeds
+        each = ", ".join(f"{k} {v:.0f} s" for k, v in runs.items())
+        print(f"  set-up {setup:.0f} s; one run of {p['steps']} steps: {each} ({load()})")
     # ISL on RGB-D scenes: the ENSTA part's seconds per training frame times its training frames
     ensta_train = FULL.frames["ensta"] * 0.9
     rgbd = seconds["isl-ensta-seed0"] / ensta_train * FULL.frames["rgbd-scenes"] * 0.9
