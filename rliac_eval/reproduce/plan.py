@@ -105,7 +105,7 @@ FULL = Sizes(
     checkpoints=(25, 100, 200, 400, 700),
     explore_frames=600,
     explore_size=(160, 120),
-    explore_steps=1500,
+    explore_steps=3000,  # the paper's iterations
     learner_params=LIGHT_FOREST,
 )
 
