@@ -6,6 +6,7 @@ paper gives one, how many times faster than the paper's timing it is.
 
     .venv/bin/python benchmarks/exploration.py            # planning, meta, run, dask (~2 min)
     .venv/bin/python benchmarks/exploration.py --quick    # smaller run and Dask parts
+    .venv/bin/python benchmarks/exploration.py --parts speed  # issue 17: vs the baseline commit
     .venv/bin/python benchmarks/exploration.py --findings --seeds 5 --steps 1000 --jobs 2
 
 The synthetic long-corridor building (default 300 frames, 160x120) and its
@@ -28,6 +29,7 @@ from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
+from _exploration_speed import bench_speed  # noqa: E402  (benchmarks/)
 
 from rliac_eval.exploration.environment import Environment, environment_from_dataset  # noqa: E402
 from rliac_eval.exploration.experiment import ExperimentOptions, dataset_paths, pixel_cache  # noqa: E402
@@ -299,6 +301,13 @@ def main() -> None:
         default=None,
         help="steps of each Dask run (default 100, quick 40)",
     )
+    parser.add_argument(
+        "--speed-rounds", type=int, default=3, help="rounds of the speed part (baseline, today)"
+    )
+    parser.add_argument("--speed-steps", type=int, default=300, help="steps of its timed runs")
+    parser.add_argument(
+        "--long-baseline", action="store_true", help="speed: also run the baseline's 3000 steps"
+    )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = parser.parse_args()
     w, h = (int(v) for v in args.size.split("x"))
@@ -318,6 +327,17 @@ def main() -> None:
         if "dask" in parts:
             figures.update(
                 bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 100))
+            )
+        if "speed" in parts:  # issue 17: today's code against the baseline commit, interleaved
+            figures.update(
+                bench_speed(
+                    args.cache,
+                    rounds=args.speed_rounds,
+                    steps=args.speed_steps,
+                    cli=not args.quick,
+                    long_steps=0 if args.quick else 3000,
+                    long_baseline=args.long_baseline,
+                )
             )
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1, default=str))

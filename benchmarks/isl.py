@@ -9,27 +9,33 @@ Figures (issue 7):
   windows; target < 0.2) next to BMS's;
 - accuracy cost of the binned trees: the same final dataset learnt by 8 binned
   and 8 exact scikit-learn trees, AUC of both;
-- speed: one update (4 trees on 70%) at the full 100,000-sample dataset of
-  1024 features on one core (target <= 1.35 s), against the paper's 13.5 s and
-  exact ``DecisionTreeClassifier`` fits on the same rows; prediction of a
-  640x480 frame (make3d features + forest + superpixels, target <= 150 ms).
+- speed (issue 17: targets as ratios measured in one run): one update
+  (4 trees on 70%) at the full 100,000-sample dataset of 1024 features on one
+  core, timed in 3 rounds beside exact ``DecisionTreeClassifier`` fits on the
+  same rows (target: >= 10x faster, the paper's 13.5 s against 1.35 s) and
+  beside the forest of the baseline commit (``benchmarks/_baseline.py``), with
+  the accuracy cost; prediction of a 640x480 frame (make3d features + forest +
+  superpixels, target <= 150 ms CPU, median of 5, with its parts).
 
 Times are CPU times of this (single-threaded) process, i.e. of one core, so
 that a shared machine does not inflate them; wall times are printed beside.
+Figures are medians with the spread (min-max) over the rounds.
 
-Run: ``.venv/bin/python benchmarks/isl.py [--quick]``.
+Run: ``.venv/bin/python benchmarks/isl.py [--quick] [--speed-only]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _common import best_of, report, single_core
+from _common import report, single_core
 
 single_core()
 
@@ -38,20 +44,15 @@ import numpy as np  # noqa: E402
 PAPER_UPDATE_S = 13.5
 UPDATE_TARGET_S = 1.35
 PREDICT_TARGET_S = 0.150
+#: The issue-17 target, a ratio that holds on any machine: binned update vs exact sklearn fits.
+EXACT_RATIO_TARGET = 10.0
 
 
-def best_cpu(repeats: int, func: object) -> float:
-    """Smallest CPU time (s) of this process over ``repeats`` calls (one thread: one core)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.process_time()
-        func()  # type: ignore[operator]
-        best = min(best, time.process_time() - t0)
-    return best
+def quality(frames: int, size: tuple[int, int], seed: int, scores: bool = True) -> object:
+    """Learn over the office building and score ISL and the baselines; returns the learner.
 
-
-def quality(frames: int, size: tuple[int, int], seed: int) -> object:
-    """Learn over the office building and score ISL and the baselines; returns the learner."""
+    ``scores=False`` only learns (for the speed figures).
+    """
     from rliac_data.camera import Camera
     from rliac_data.synth import DISTRACTOR, generate
     from rliac_eval.isl import IncrementalSaliencyLearner, OnlineForest
@@ -89,6 +90,8 @@ def quality(frames: int, size: tuple[int, int], seed: int) -> object:
             distractor.append(np.asarray(smap, np.float64)[view.semantic == DISTRACTOR])
         return roc.compute().auc, float(np.concatenate(distractor).mean())
 
+    if not scores:
+        return learner
     isl_auc, isl_distractor = score(learner.predict)
     report("ISL pooled AUC (eval split)", isl_auc, "", 0.90, higher_is_better=True)
     baselines = {}
@@ -131,11 +134,32 @@ def quality(frames: int, size: tuple[int, int], seed: int) -> object:
     return learner
 
 
-def update_speed(quick: bool, seed: int) -> None:
-    """One update at 100,000 samples x 1024 features, binned vs exact trees."""
+def cpu_of(func: object) -> float:
+    """CPU time (s) of this single-threaded process for one call."""
+    t0 = time.process_time()
+    func()  # type: ignore[operator]
+    return time.process_time() - t0
+
+
+def update_speed(quick: bool, seed: int, rounds: int = 3) -> None:
+    """One update at 100,000 x 1024: binned trees today, at the baseline commit, exact sklearn.
+
+    The three run in turn in each of ``rounds`` rounds (same data, same
+    machine, same load); the ratios of each round give the figures (median
+    and spread). The target is a ratio: binned >= 10x faster than exact.
+    """
+    import importlib.util
+
+    from _baseline import BASELINE, baseline_tree, spread
     from sklearn.tree import DecisionTreeClassifier
 
     from rliac_eval.isl import OnlineForest
+
+    path = baseline_tree() / "rliac_eval" / "isl" / "forest.py"
+    spec = importlib.util.spec_from_file_location("baseline_forest", path)
+    assert spec is not None and spec.loader is not None
+    old_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(old_module)
 
     rng = np.random.default_rng(seed)
     n, d = 100_000, 1024
@@ -145,37 +169,46 @@ def update_speed(quick: bool, seed: int) -> None:
     w[rng.choice(d, 40, replace=False)] = rng.normal(size=40)
     y = ((X @ w + 0.3 * rng.normal(size=n)) > np.median(X @ w)).astype(np.uint8)
     forest = OnlineForest(random_state=seed)
+    baseline = old_module.OnlineForest(random_state=seed)
     for k in range(n // 500):
         forest.add_samples(X[k * 500 : (k + 1) * 500], y[k * 500 : (k + 1) * 500])
+        baseline.add_samples(X[k * 500 : (k + 1) * 500], y[k * 500 : (k + 1) * 500])
     assert forest.n_samples_ == n
-    repeats = 1 if quick else 3
-    wall_s = best_of(repeats, forest.retrain)
-    update_s = best_cpu(repeats, forest.retrain)
-    report("update: 4 binned trees, 100k x 1024, CPU", update_s, "s",
-           UPDATE_TARGET_S, higher_is_better=False)  # fmt: skip
-    print(f"  wall time {wall_s:.2f} s (one thread: wall exceeds CPU only on a shared machine)")
-    print(
-        f"  vs the paper's worst case {PAPER_UPDATE_S} s: {PAPER_UPDATE_S / update_s:.1f}x faster"
-    )
-
     p = forest.resolved_params()
     m = int(np.sqrt(d))
     n_exact = 1 if quick else 4
     Xd, yd = forest.dataset()
-    t0 = time.process_time()
+    new_s, old_s, exact_s, walls = [], [], [], []
     exact_trees = []
-    for _ in range(n_exact):
-        rows = np.sort(rng.choice(n, size=round(0.7 * n), replace=False))
-        clf = DecisionTreeClassifier(
-            max_features=m, max_depth=p["max_depth"], min_samples_leaf=p["min_samples_leaf"],
-            min_samples_split=p["min_samples_split"], random_state=int(rng.integers(1 << 30)),
-        )  # fmt: skip
-        exact_trees.append(clf.fit(Xd[rows], yd[rows]))
-    exact_s = (time.process_time() - t0) * 4 / n_exact
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        new_s.append(cpu_of(forest.retrain))
+        walls.append(time.perf_counter() - t0)
+        old_s.append(cpu_of(baseline.retrain))
+        t0 = time.process_time()
+        exact_trees = []
+        for _ in range(n_exact):
+            rows = np.sort(rng.choice(n, size=round(0.7 * n), replace=False))
+            clf = DecisionTreeClassifier(
+                max_features=m, max_depth=p["max_depth"], min_samples_leaf=p["min_samples_leaf"],
+                min_samples_split=p["min_samples_split"], random_state=int(rng.integers(1 << 30)),
+            )  # fmt: skip
+            exact_trees.append(clf.fit(Xd[rows], yd[rows]))
+        exact_s.append((time.process_time() - t0) * 4 / n_exact)
+    exact_ratio = [e / t for e, t in zip(exact_s, new_s, strict=True)]
+    print(f"one update, 4 trees on 70% of 100k x 1024, CPU s, {rounds} rounds: median (min-max)")
+    print(f"  binned today                     {spread(new_s)}  (wall {spread(walls)})")
+    print(f"  binned at {BASELINE[:10]} (before) {spread(old_s)}  "
+          f"today {spread([o / t for o, t in zip(old_s, new_s, strict=True)])}x faster")  # fmt: skip
     note = " (1 tree timed x 4)" if n_exact < 4 else ""
+    print(f"  exact sklearn DecisionTreeClassifier x 4{note}  {spread(exact_s)}")
+    report("ratio exact sklearn / binned update (median)", statistics.median(exact_ratio), "x",
+           EXACT_RATIO_TARGET, higher_is_better=True)  # fmt: skip
+    print(f"  spread of the ratio over the rounds: {spread(exact_ratio)}; before: "
+          f"{spread([e / o for e, o in zip(exact_s, old_s, strict=True)])}")  # fmt: skip
     print(
-        f"  exact sklearn DecisionTreeClassifier, 4 trees on the same data: {exact_s:.2f} s CPU{note}; "
-        f"binned is {exact_s / update_s:.1f}x faster"
+        f"  absolute (this machine only): {statistics.median(new_s):.3f} s against the paper's "
+        f"worst case {PAPER_UPDATE_S} s ({PAPER_UPDATE_S / statistics.median(new_s):.1f}x)"
     )
 
     # accuracy of the two on held-out rows of the same distribution
@@ -187,28 +220,56 @@ def update_speed(quick: bool, seed: int) -> None:
                          samples_per_frame=None, random_state=seed)  # fmt: skip
     hist4.add_samples(Xd, yd)
     hist4.retrain()
+    binned_acc = (hist4.predict(Xt) == yt).mean()
+    exact_acc = ((exact_p >= 0.5) == yt).mean()
     print(
-        f"  held-out accuracy, {len(exact_trees)} trees each: binned "
-        f"{(hist4.predict(Xt) == yt).mean():.4f}, exact {((exact_p >= 0.5) == yt).mean():.4f} "
-        f"(the {len(forest.fitted_trees_)}-tree binned forest: {hist_acc:.4f})"
+        f"  accuracy cost, held-out accuracy with {len(exact_trees)} trees each: binned "
+        f"{binned_acc:.4f}, exact {exact_acc:.4f} (exact - binned {exact_acc - binned_acc:+.4f}; "
+        f"the {len(forest.fitted_trees_)}-tree binned forest: {hist_acc:.4f})"
     )
 
 
-def predict_speed(learner: object, seed: int) -> None:
-    """Prediction of one 640x480 frame: features + forest + superpixels."""
+def predict_speed(learner: object, seed: int, repeats: int = 5) -> None:
+    """Prediction of one 640x480 frame: features + forest + superpixels (median of ``repeats``)."""
+    from _baseline import spread
+
     from rliac_data.synth import generate
 
     view = next(iter(generate("office", frames=40, seed=seed + 1, size=(640, 480)).views()))
     frame = view.frame
     learner.predict(frame)  # type: ignore[attr-defined]  # SEEDS object for this size
+    lrn: Any = learner
 
     def run() -> None:
-        learner._cache.clear()  # type: ignore[attr-defined]  # time the features too
-        learner.predict(frame)  # type: ignore[attr-defined]
+        lrn._cache.clear()  # time the features too
+        lrn.predict(frame)
 
-    print(f"  predict wall time {best_of(5, run) * 1000:.0f} ms")
-    report("predict one 640x480 frame (make3d), CPU", best_cpu(5, run) * 1000, "ms",
+    import cv2
+
+    # One core: OpenCV's pool threads (filters, SEEDS) would add their CPU time, spinning
+    # included, to this process's; the default is timed beside, for comparison.
+    default_threads = cv2.getNumThreads()
+    totals, walls, feats, seeds, pooled, pooled_walls = [], [], [], [], [], []
+    for _ in range(repeats):
+        cv2.setNumThreads(1)
+        t0 = time.perf_counter()
+        totals.append(cpu_of(run) * 1000)
+        walls.append((time.perf_counter() - t0) * 1000)
+        feats.append(cpu_of(lambda: lrn.features.extract(frame.rgb)) * 1000)
+        seeds.append(cpu_of(lambda: lrn.superpixels.segment(frame.rgb)) * 1000)
+        cv2.setNumThreads(default_threads)
+        t0 = time.perf_counter()
+        pooled.append(cpu_of(run) * 1000)
+        pooled_walls.append((time.perf_counter() - t0) * 1000)
+    med = statistics.median(totals)
+    report("predict one 640x480 frame (make3d), CPU median", med, "ms",
            PREDICT_TARGET_S * 1000, higher_is_better=False)  # fmt: skip
+    print(f"  {repeats} runs, CPU ms: {spread(totals)}; wall {spread(walls)} (OpenCV on 1 thread)")
+    print(
+        f"  with OpenCV's {default_threads} threads: CPU {spread(pooled)}, wall {spread(pooled_walls)}"
+    )
+    print(f"  of which make3d features {spread(feats)}, SEEDS superpixels {spread(seeds)}, "
+          f"forest + painting the rest (about {med - statistics.median(feats) - statistics.median(seeds):.0f})")  # fmt: skip
 
 
 #: Frames per building for the difficulty table (about a tenth are the eval split).
@@ -226,7 +287,8 @@ def difficulty(
     methods (BMS, spectral, fine-grained, the depth segmentation with unknown
     counted as not salient) get a pooled ROC AUC against the ground truth and
     their mean saliency (0..1) on distractor pixels (posters, plates, signs,
-    windows, screens, rugs, floor tape). The segmentation's precision and
+    windows, screens, rugs, floor tape, cables), beside their means on object
+    pixels and on the other non-salient pixels (floor, walls, table tops). The segmentation's precision and
     recall follow issue 5 (benchmarks/segmentation.py): precision of its
     salient pixels where the truth is salient or not; recall over truly
     salient pixels with valid depth within the profile's range, of objects
@@ -235,7 +297,7 @@ def difficulty(
     from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT
     from rliac_data.segmentation import SegmentationParams
     from rliac_data.segmentation.mask import border_band
-    from rliac_data.synth import DISTRACTOR, generate
+    from rliac_data.synth import DISTRACTOR, OBJECT, generate
     from rliac_eval.isl import IncrementalSaliencyLearner
     from rliac_eval.methods import get_method
     from rliac_eval.methods.registry import as_unit_float
@@ -269,7 +331,7 @@ def difficulty(
             tp = fp = eligible = found = 0
             for name, predict in methods.items():
                 roc = ROC()
-                on_distractor = []
+                on_distractor, on_object, on_rest = [], [], []
                 for view in eval_views:
                     smap = np.asarray(predict(view.frame))
                     gt = view.frame.gt_saliency
@@ -277,6 +339,8 @@ def difficulty(
                     roc.update(smap, gt == GT_SALIENT, gt != 128)
                     unit = as_unit_float(smap)
                     on_distractor.append(unit[view.semantic == DISTRACTOR])
+                    on_object.append(unit[view.semantic == OBJECT])
+                    on_rest.append(unit[(gt == GT_NOT_SALIENT) & (view.semantic != DISTRACTOR)])
                     if name == "segmentation":  # its map is 255 where the mask is salient
                         salient = smap == 255
                         tp += int(np.count_nonzero(salient & (gt == GT_SALIENT)))
@@ -288,9 +352,12 @@ def difficulty(
                         ok = objects & valid & ~np.isin(view.instance_id, touching)
                         eligible += int(np.count_nonzero(ok))
                         found += int(np.count_nonzero(ok & salient))
-                pixels = np.concatenate(on_distractor)
                 row[f"{name}_auc"] = roc.compute().auc
-                row[f"{name}_distractor"] = float(pixels.mean()) if pixels.size else float("nan")
+                for key, parts in (
+                    ("distractor", on_distractor), ("object", on_object), ("structure", on_rest)
+                ):  # fmt: skip
+                    pixels = np.concatenate(parts)
+                    row[f"{name}_{key}"] = float(pixels.mean()) if pixels.size else float("nan")
             row["seg_precision"] = tp / max(tp + fp, 1)
             row["seg_recall"] = found / max(eligible, 1)
             row["seconds"] = time.perf_counter() - t0
@@ -305,7 +372,10 @@ def _difficulty_line(row: dict[str, object]) -> str:
         cells.append(f"{name} {row[f'{name}_auc']:.3f}/{row[f'{name}_distractor']:.3f}")
     cells.append(f"seg P {row['seg_precision']:.3f} R {row['seg_recall']:.3f}")
     cells.append(f"{row['seconds']:.0f} s")
-    return "  ".join(cells)
+    means = [f"{'':<15} {'':<6} mean on objects / other non-salient pixels:"]
+    for name in DIFFICULTY_METHODS:
+        means.append(f"{name} {row[f'{name}_object']:.3f}/{row[f'{name}_structure']:.3f}")
+    return "  ".join(cells) + "\n" + "  ".join(means)
 
 
 def main() -> None:
@@ -323,6 +393,9 @@ def main() -> None:
     )
     parser.add_argument("--buildings", default="office,room,short-corridor,long-corridor")
     parser.add_argument("--styles", default="plain,lab")
+    parser.add_argument(
+        "--speed-only", action="store_true", help="only the update and prediction figures"
+    )
     args = parser.parse_args()
     if args.difficulty:
         print("difficulty: method pooled AUC / mean saliency on distractor pixels, 320x240")
@@ -332,7 +405,9 @@ def main() -> None:
         )  # fmt: skip
         return
     frames = args.frames or (110 if args.quick else 220)
-    learner = quality(frames, (320, 240), args.seed)
+    if args.speed_only:  # a small learner: prediction costs the same whatever was learnt
+        frames = min(frames, 30)
+    learner = quality(frames, (320, 240), args.seed, scores=not args.speed_only)
     predict_speed(learner, args.seed)
     update_speed(args.quick, args.seed)
 

@@ -6,8 +6,10 @@ On N frames of 640x480 8-bit PNG maps with 640x480 PNG ground truth:
    sklearn's ``roc_curve`` + ``auc`` on the same pixels (target: >= 10x faster);
    sklearn runs on a subset (its memory grows with pixels) and is scaled
    linearly to N frames, which favours sklearn (its sort is n log n);
-2. our evaluation against the bare cost of decoding the same PNGs
-   (target: total within 1.5x of decode time);
+2. our evaluation against the bare cost of decoding the same PNGs, on one
+   process, wall and CPU (target: total within 1.5x of decode time; a ratio
+   that holds on any machine, issue 17): ``--rounds`` interleaved rounds, the
+   median ratio and its spread, and where the CPU time beyond decoding goes;
 3. peak memory of the evaluation on N vs N/10 frames, each in a fresh
    subprocess (target: within 1.2x).
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -29,6 +32,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _baseline import spread  # noqa: E402
 
 W, H = 640, 480
 
@@ -100,6 +106,25 @@ def decode_only(maps: Path, annotations: Path) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
+def breakdown(maps: Path, annotations: Path) -> dict[str, float]:
+    """CPU s of the evaluation's parts on the same files: decoding, then per-frame counting."""
+    from rliac_eval.maps import read_map_png
+    from rliac_eval.metrics.counts import histogram, to_codes
+    from rliac_eval.saliency import _is_constant, gt_labels
+
+    files = sorted((maps / "seq").glob("*.png"))
+    gts = sorted((annotations.parent / "gt").glob("*.png"))
+    c0 = time.process_time()
+    pairs = [(read_map_png(f), read_map_png(g)) for f, g in zip(files, gts, strict=True)]
+    c1 = time.process_time()
+    for smap, gt in pairs:
+        labels = gt_labels(gt)
+        _is_constant(smap)
+        codes, n_bins = to_codes(smap)
+        histogram(codes, labels, n_bins)
+    return {"decode": c1 - c0, "counts": time.process_time() - c1}
+
+
 def load_pixels(maps: Path, annotations: Path, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Scores and labels of the non-ignored pixels of the first ``n`` frames."""
     import cv2
@@ -138,6 +163,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="60 frames instead of 300")
     parser.add_argument("--frames", type=int, default=None)
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (>= 3)")
     parser.add_argument("--child", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child is not None:
@@ -156,14 +182,28 @@ def main() -> None:
             f"data: {n} frames of {W}x{H} 8-bit PNG maps + GT, made in {time.perf_counter() - t0:.1f} s"
         )
 
-        # Interleaved, best of 3: the machine is shared, so take each one's best run.
+        # Interleaved rounds on one process: each round's ratio, then their median and spread.
+        # OpenCV on one thread (one process, one core): its pool threads would add their CPU
+        # time, spinning included, to ours; one round with its default is printed beside.
+        import cv2
+
+        default_threads = cv2.getNumThreads()
+        pooled = (decode_only(maps, annotations), our_eval(dataset, maps, annotations))
+        cv2.setNumThreads(1)
+        our_eval(dataset, maps, annotations)  # imports and first-call costs out of the rounds
         decodes, runs = [], []
-        for _ in range(3):
+        for _ in range(args.rounds):
             decodes.append(decode_only(maps, annotations))
             runs.append(our_eval(dataset, maps, annotations))
-        decode, decode_cpu = min(d[0] for d in decodes), min(d[1] for d in decodes)
-        ours, ours_cpu = min(r[0] for r in runs), min(r[1] for r in runs)
+        decode = statistics.median(d[0] for d in decodes)
+        decode_cpu = statistics.median(d[1] for d in decodes)
+        ours = statistics.median(r[0] for r in runs)
+        ours_cpu = statistics.median(r[1] for r in runs)
+        wall_ratios = [r[0] / d[0] for r, d in zip(runs, decodes, strict=True)]
+        cpu_ratios = [r[1] / d[1] for r, d in zip(runs, decodes, strict=True)]
         our_auc = runs[0][2]
+        parts = breakdown(maps, annotations)
+        cv2.setNumThreads(default_threads)
         ours2 = our_eval(dataset, maps, annotations, jobs=2)[0]
 
         scores, labels = load_pixels(maps, annotations, subset)
@@ -179,13 +219,21 @@ def main() -> None:
     print(f"our evaluation, {n} frames, 1 process:    {ours:7.2f} s  (AUC {our_auc:.4f})")
     print(f"our evaluation, {n} frames, --jobs 2:     {ours2:7.2f} s")
     print(f"decode the PNGs only (maps + GT):         {decode:7.2f} s")
+    for name, ratios in (("wall", wall_ratios), ("CPU ", cpu_ratios)):
+        med = statistics.median(ratios)
+        print(
+            f"  ratio ours / decode, {name} = {med:.2f}, {len(ratios)} rounds {spread(ratios, '.2f')}"
+            f"  (target <= 1.5: {'met' if med <= 1.5 else 'NOT met'})"
+        )
     print(
-        f"  ratio ours / decode, wall = {ours / decode:.2f}  (target <= 1.5: "
-        f"{'met' if ours / decode <= 1.5 else 'NOT met'})"
+        f"  with OpenCV's {default_threads} threads (one round): wall "
+        f"{pooled[1][0] / pooled[0][0]:.2f}, CPU {pooled[1][1] / pooled[0][1]:.2f}"
     )
+    print(f"  ours {ours_cpu:.2f} s CPU vs decoding {decode_cpu:.2f} s; where ours goes, CPU s:")
     print(
-        f"  ratio ours / decode, CPU  = {ours_cpu / decode_cpu:.2f}  "
-        f"({ours_cpu:.2f} s vs {decode_cpu:.2f} s; steadier on a shared machine)"
+        f"    PNG decoding {parts['decode']:.2f}, labels + constant check + histograms "
+        f"{parts['counts']:.2f}, the rest (frames, paths, metrics) "
+        f"{max(0.0, ours_cpu - parts['decode'] - parts['counts']):.2f}"
     )
     print(
         f"sklearn roc_curve + auc on {subset} frames:  {sk_subset:7.2f} s "
