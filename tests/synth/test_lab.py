@@ -148,7 +148,7 @@ def test_objects_occlude_each_other(
     assert borders > 50
 
 
-def test_windows_blow_out_and_lamps_cast_shadows(lab_office: SyntheticBuilding) -> None:
+def test_windows_blow_out(lab_office: SyntheticBuilding) -> None:
     window_ids = {o.instance for o in lab_office.objects if o.label == "window"}
     bright = total = 0
     for i in range(0, len(lab_office.sequences[0]), 2):
