@@ -64,10 +64,11 @@ $BIN/rliac-eval boxes "$OUT/office.mcap" "$OUT/office.gt.mcap" "$OUT/office.seg.
 
 step "exploration: RL-IAC against its baselines on the synthetic long corridor"
 # The paper's 3000 steps with a lighter forest than the paper's (10 trees, 1 retrained a
-# step, 5,000 samples): about 2 minutes on 2 cores (before the compiled forest and planner,
-# 500 steps took as long, and RL-IAC was still in its R-MAX phase). The line under the
-# table says whether RL-IAC leads and from which step on. Drop the --learner-param flags
-# for the paper's forest (about 80 ms a step: 3000 steps x 8 runs do not fit the demo).
+# step, 5,000 samples): 154 s CPU in all, about 1.5 min on 2 idle cores (before the
+# compiled forest and planner the 8 runs cost 113 s CPU at 500 steps, where RL-IAC was
+# still in its R-MAX phase). The line under the table says whether RL-IAC leads and from
+# which step on. Drop the --learner-param flags for the paper's forest (about 80 ms a
+# step: 3000 steps x 8 runs do not fit the demo).
 $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,random \
   --runs 2 --steps "${DEMO_STEPS:-3000}" --seed 0 --jobs 2 --samples-per-frame 100 \
   --learner-param n_trees=10 --learner-param trees_per_update=1 --learner-param max_samples=5000 \
