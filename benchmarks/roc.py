@@ -188,9 +188,9 @@ def main() -> None:
         import cv2
 
         default_threads = cv2.getNumThreads()
+        our_eval(dataset, maps, annotations)  # imports and first-call costs out of the rounds
         pooled = (decode_only(maps, annotations), our_eval(dataset, maps, annotations))
         cv2.setNumThreads(1)
-        our_eval(dataset, maps, annotations)  # imports and first-call costs out of the rounds
         decodes, runs = [], []
         for _ in range(args.rounds):
             decodes.append(decode_only(maps, annotations))

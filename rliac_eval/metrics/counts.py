@@ -2,8 +2,9 @@
 
 A saliency map is first turned into integer *codes* (its 8- or 16-bit grey
 level) and the ground truth into *labels* (0 negative, 1 positive, 2 ignore).
-One ``np.bincount`` then gives, for each code, how many negative and positive
-pixels carry it; a reversed cumulative sum gives true and false positives at
+One pass over the pixels (a compiled loop, :mod:`rliac_eval.metrics._histogram`)
+then gives, for each code, how many negative and positive pixels carry it
+(int64 counts, exact); a reversed cumulative sum gives true and false positives at
 every threshold ``pred >= code``. This is exact for 8- and 16-bit maps and
 costs constant memory however many frames are added.
 """
@@ -113,36 +114,17 @@ def histogram(codes: np.ndarray, labels: np.ndarray, n_bins: int) -> np.ndarray:
     if codes.shape != labels.shape:
         msg = f"Expected a map of shape {labels.shape}, but got {codes.shape}"
         raise EvaluationError(msg)
-    if n_bins == BINS_8BIT:
-        return _histogram_8bit(codes.ravel(), labels.ravel())
-    # One pass without boolean indexing: the label selects a block of bins.
-    index = labels.astype(np.intp).ravel()
-    index *= n_bins
-    index += codes.ravel()
-    counts = np.bincount(index, minlength=3 * n_bins)
-    return counts[: 2 * n_bins].reshape(2, n_bins).astype(np.int64, copy=False)
+    if n_bins not in (BINS_8BIT, BINS_16BIT) or np.iinfo(codes.dtype).max >= n_bins:
+        msg = f"Expected uint8 codes for 256 bins or uint16 for 65536, but got {codes.dtype} for {n_bins}"
+        raise EvaluationError(msg)
+    from rliac_eval.metrics._histogram import label_counts
 
-
-#: Pixels per cv2.calcHist call: its float32 bins are exact below 2**24.
-_CALCHIST_CHUNK = 1 << 23
-
-
-def _histogram_8bit(codes: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """(2, 256) counts of 8-bit codes: label and code packed in 16 bits, cv2.calcHist.
-
-    calcHist is several times faster than np.bincount (no cast to intp); its
-    float32 bins are exact because each call sees fewer than 2**24 pixels.
-    """
-    import cv2
-
-    out = np.zeros(3 * BINS_8BIT, dtype=np.int64)
-    for start in range(0, codes.size, _CALCHIST_CHUNK):
-        index = labels[start : start + _CALCHIST_CHUNK].astype(np.uint16)
-        index <<= 8
-        index |= codes[start : start + _CALCHIST_CHUNK]
-        hist = cv2.calcHist([index.reshape(-1, 1)], [0], None, [3 * BINS_8BIT], [0, 3 * BINS_8BIT])
-        out += hist.ravel().astype(np.int64)
-    return out[: 2 * BINS_8BIT].reshape(2, BINS_8BIT)
+    # one pass, no index array: four copies of a 256-bin histogram fit in L1
+    copies = 4 if n_bins == BINS_8BIT else 1
+    flat_labels = np.ascontiguousarray(labels).reshape(-1)
+    if flat_labels.dtype != np.uint8:
+        flat_labels = flat_labels.astype(np.uint8)
+    return label_counts(np.ascontiguousarray(codes).reshape(-1), flat_labels, n_bins, copies)
 
 
 def rebin(counts: np.ndarray, n_bins: int) -> np.ndarray:

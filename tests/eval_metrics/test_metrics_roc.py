@@ -185,3 +185,30 @@ def test_histogram_exact_beyond_float32_counts() -> None:
     counts = histogram(codes, labels, 256)
     assert counts[0, 0] == n - 3 and counts[0, 7] == 1 and counts[1, 7] == 1
     assert counts.sum() == n - 1
+
+
+@given(
+    st.integers(1, 3000),
+    st.sampled_from([np.uint8, np.uint16]),
+    st.integers(0, 2**31 - 1),
+)
+def test_histogram_equals_bincount(n: int, dtype: type, seed: int) -> None:
+    """Counts per code and label, labels 2 and above ignored, against numpy's bincount."""
+    from rliac_eval.metrics.counts import BINS_8BIT, BINS_16BIT, histogram
+
+    rng = np.random.default_rng(seed)
+    n_bins = BINS_8BIT if dtype == np.uint8 else BINS_16BIT
+    codes = rng.integers(0, n_bins, n).astype(dtype)
+    codes[: n // 2] = codes[0]  # a run of one code
+    labels = rng.integers(0, 5, n).astype(np.uint8)  # 3 and 4 are ignored like 2
+    counts = histogram(codes.reshape(1, -1), labels.reshape(1, -1), n_bins)
+    for label in (0, 1):
+        expected = np.bincount(codes[labels == label], minlength=n_bins)
+        np.testing.assert_array_equal(counts[label], expected)
+
+
+def test_histogram_refuses_codes_beyond_its_bins() -> None:
+    from rliac_eval.metrics.counts import histogram
+
+    with pytest.raises(EvaluationError, match="uint16 for 65536"):
+        histogram(np.zeros(4, np.uint16), np.zeros(4, np.uint8), 256)
