@@ -203,7 +203,9 @@ def test_truncated_and_unindexed_bags_say_how_to_reindex(tmp_path: Path) -> None
     pos = data.index(b"index_pos=") + len(b"index_pos=")
     unindexed = tmp_path / "unindexed.bag"
     unindexed.write_bytes(data[:pos] + bytes(8) + data[pos + 8 :])
-    with pytest.raises(ConversionError, match=rf"not indexed.*rosbag reindex {unindexed.resolve()}"):
+    with pytest.raises(
+        ConversionError, match=rf"not indexed.*rosbag reindex {unindexed.resolve()}"
+    ):
         convert(unindexed, tmp_path / "o.mcap")
     junk = tmp_path / "junk.bag"
     junk.write_bytes(b"not a bag at all")
