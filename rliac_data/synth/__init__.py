@@ -24,6 +24,7 @@ from rliac_data.synth.building import (
     SyntheticView,
     generate,
 )
+from rliac_data.synth.fingerprint import generator_fingerprint
 from rliac_data.synth.kinect import MAX_DEPTH_M, MIN_DEPTH_M, KinectModel
 from rliac_data.synth.labels import (
     CEILING,
@@ -62,4 +63,5 @@ __all__ = [
     "SyntheticSequence",
     "SyntheticView",
     "generate",
+    "generator_fingerprint",
 ]

@@ -140,7 +140,7 @@ class Part:
     @property
     def key(self) -> str:
         """Hash of the parameters, the code versions and every upstream part's key."""
-        from rliac_data.synth import GENERATOR_VERSION
+        from rliac_data.synth import GENERATOR_VERSION, generator_fingerprint
 
         return digest(
             {
@@ -149,6 +149,7 @@ class Part:
                 "needs": [p.key for p in self.needs],
                 "rliac": __version__,
                 "generator": GENERATOR_VERSION,
+                "generator_code": generator_fingerprint(),
             }
         )
 
