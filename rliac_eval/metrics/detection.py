@@ -175,13 +175,33 @@ class ProposalScores:
         return float(self.detection_rate[n - 1])
 
 
+FIXED_POINT_BITS = 36
+"""Fraction bits of the fixed-point sums (int64 holds 2**27 terms of at most 1)."""
+
+
+def _fixed(values: np.ndarray) -> np.ndarray:
+    """Values in [0, 1] as int64 multiples of ``2**-FIXED_POINT_BITS`` (rounded)."""
+    return np.rint(np.ldexp(np.asarray(values, dtype=np.float64), FIXED_POINT_BITS)).astype(
+        np.int64
+    )
+
+
+def _float(fixed: np.ndarray) -> np.ndarray:
+    """A fixed-point sum back in float64."""
+    return np.ldexp(fixed.astype(np.float64), -FIXED_POINT_BITS)
+
+
 class ProposalMetrics:
     """Streaming detection rate, recall and average recall at N = 1..max_proposals.
 
     State (summable, so shards :meth:`merge`): per N the count of detected
     and recalled ground-truth boxes, the sum of ``2 max(0, IoU - 0.5)``, the
     sum of per-frame detection rates; and counts of frames, boxes and
-    proposals. Memory does not grow with the number of frames.
+    proposals. Memory does not grow with the number of frames. The two sums
+    are kept in fixed point (int64, units of ``2**-FIXED_POINT_BITS``, each
+    term rounded once: at most 7e-12 off a term), so that merging shards in
+    any order, or scoring in one process, gives the same figures bit for bit
+    (float sums differ in their last bits with the order of the terms).
 
     Args:
         max_proposals: largest N scored.
@@ -209,8 +229,8 @@ class ProposalMetrics:
         n = self.max_proposals
         self.detected = np.zeros(n, dtype=np.int64)
         self.recalled = np.zeros(n, dtype=np.int64)
-        self.overlap = np.zeros(n, dtype=np.float64)
-        self.frame_rate_sum = np.zeros(n, dtype=np.float64)
+        self.overlap = np.zeros(n, dtype=np.int64)  # fixed point, see the class docstring
+        self.frame_rate_sum = np.zeros(n, dtype=np.int64)
         self.frames = 0
         self.frames_with_ground_truth = 0
         self.ground_truth = 0
@@ -252,8 +272,8 @@ class ProposalMetrics:
         detected = (best > self.iou_threshold).sum(axis=0)
         self.detected += detected
         self.recalled += (best > self.recall_iou).sum(axis=0)
-        self.overlap += (2.0 * np.clip(best - AR_IOU_MIN, 0.0, None)).sum(axis=0)
-        self.frame_rate_sum += detected / len(gt)
+        self.overlap += _fixed(2.0 * np.clip(best - AR_IOU_MIN, 0.0, None)).sum(axis=0)
+        self.frame_rate_sum += _fixed(detected / len(gt))
         self.frames_with_ground_truth += 1
         self.ground_truth += len(gt)
         return FrameProposalScore(
@@ -292,9 +312,9 @@ class ProposalMetrics:
         return ProposalScores(
             n=np.arange(1, self.max_proposals + 1),
             detection_rate=rate,
-            mean_frame_detection_rate=self.frame_rate_sum / self.frames_with_ground_truth,
+            mean_frame_detection_rate=_float(self.frame_rate_sum) / self.frames_with_ground_truth,
             recall=self.recalled / self.ground_truth,
-            average_recall=self.overlap / self.ground_truth,
+            average_recall=_float(self.overlap) / self.ground_truth,
             auc=float(rate.mean()),
             mean_proposals=self.proposals / self.frames,
             frames=self.frames,
