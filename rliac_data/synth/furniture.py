@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rliac_data.synth.labels import DISTRACTOR, OBJECT, SUPPORT, TABLE
+from rliac_data.synth.labels import OBJECT, SUPPORT, TABLE
 from rliac_data.synth.plans import Rect
 from rliac_data.synth.scene import (
     CHECKER,
@@ -341,28 +341,6 @@ TABLE_OBJECTS: tuple[tuple[TableMaker, float], ...] = (
 # -- wall distractors -----------------------------------------------------------
 
 
-def wall_item(
-    b: SceneBuilder,
-    room: int,
-    rect: Rect,
-    side: int,
-    along: float,
-    z0: float,
-    width: float,
-    height: float,
-    label: str,
-    material: Material,
-) -> None:
-    """A flat item 1 cm thick on the inner face of wall ``side`` of ``rect``.
-
-    ``side``: 0 west, 1 east, 2 south, 3 north; ``along`` is its centre
-    coordinate along the wall (m).
-    """
-    lo, hi = wall_box(rect, side, along, z0, width, height)
-    inst = b.new_instance(label, DISTRACTOR, room, lo, hi)
-    b.add_box(lo, hi, semantic=DISTRACTOR, material=material, room=room, instance=inst)
-
-
 def wall_box(
     rect: Rect,
     side: int,
@@ -411,5 +389,4 @@ __all__ = [
     "poster_material",
     "table",
     "wall_box",
-    "wall_item",
 ]

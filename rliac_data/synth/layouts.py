@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rliac_data.synth import clutter as cl
 from rliac_data.synth import furniture as fu
 from rliac_data.synth import lab
 from rliac_data.synth.labels import CEILING, FLOOR, WALL
@@ -266,7 +267,7 @@ def _distractors(
                 ):
                     clash = True
             if not clash:
-                fu.wall_item(b, room, rect, side, along, z0, width, height, kind, mat)
+                cl.wall_panel(b, room, rect, side, along, z0, width, height, kind, mat)
                 placed.append((side, lo_a, hi_a, z0, z0 + height))
                 break
 
