@@ -46,6 +46,7 @@ import numpy as np
 from rliac_data import schema
 from rliac_data.annotations import rle
 from rliac_data.errors import DatasetError
+from rliac_data.files import atomic_write_text
 from rliac_data.frame import Box
 
 FORMAT = "rliac-annotations"
@@ -503,16 +504,8 @@ class AnnotationFile:
         if not target.parent.is_dir():
             msg = f"{target}: the folder {target.parent} does not exist"
             raise DatasetError(msg)
-        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-        text = json.dumps(self.to_json(), separators=(",", ":"))
-        try:
-            with open(tmp, "w", encoding="utf-8") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, target)
-        finally:
-            tmp.unlink(missing_ok=True)
+        # fsync: the file holds hand work that a power cut must not lose.
+        atomic_write_text(target, json.dumps(self.to_json(), separators=(",", ":")), fsync=True)
         self.path = target
         return target
 

@@ -11,8 +11,6 @@ mask, atomically (a temporary file or folder renamed at the end).
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -27,6 +25,7 @@ from rliac_data.annotations.file import (
 )
 from rliac_data.annotations.formats import FORMATS, Codec, Exported, Imported, detect, image_name
 from rliac_data.errors import DatasetError
+from rliac_data.files import atomic_path
 from rliac_data.mcap.reader import open_dataset
 
 
@@ -219,17 +218,8 @@ def export_annotations(
     if not frames:
         msg = f"{ann.path or 'the annotation file'}: no frame holds a mask yet; nothing to export"
         raise DatasetError(msg)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
-    try:
-        target = tmp / out.name
-        codec.write(frames, ann.dataset.name, target)
-        if out.is_dir():
-            shutil.rmtree(out)
-        elif out.exists():
-            out.unlink()
-        target.rename(out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    with atomic_path(out) as tmp:  # a file or a folder, as the codec writes
+        codec.write(frames, ann.dataset.name, tmp)
     return len(frames)
 
 

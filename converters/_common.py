@@ -6,7 +6,6 @@
 - :func:`load_frame_images`: the rgb + depth images of one frame of a folder
   format, or a logged reason why it is skipped; :func:`first_rgb_size`.
 - :func:`scale_depth_mm`: stored depth counts to uint16 millimetres.
-- :func:`read_png`, :func:`write_png`: lossless image files, errors naming the file.
 - :func:`check_output`, :func:`atomic_folder`: an output folder that replaces
   the target only on success.
 - :func:`load_profile`: the one TOML profile loader of every format, and
@@ -15,9 +14,6 @@
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 import tomllib
 import typing
 from collections import Counter
@@ -34,6 +30,7 @@ from rliac_data import schema
 from rliac_data.camera import Camera
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, Skipped
 from rliac_data.errors import ConversionError, DatasetError, RliacError
+from rliac_data.files import atomic_path, read_png
 from rliac_data.mcap.writer import DatasetWriter
 
 if typing.TYPE_CHECKING:
@@ -258,7 +255,7 @@ def left_out(dataset: Dataset, keeps: frozenset[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-# -- image files and output folders -----------------------------------------------------
+# -- output folders ---------------------------------------------------------------------
 
 
 def check_output(out: Path, *, force: bool) -> None:
@@ -287,85 +284,17 @@ def check_output(out: Path, *, force: bool) -> None:
 
 @contextmanager
 def atomic_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
-    """Yield a temporary folder beside ``out`` that replaces ``out`` on success.
+    """Yield a new temporary folder beside ``out`` that replaces ``out`` on success.
 
-    On an exception (Ctrl-C included) the temporary folder is removed and
-    ``out`` keeps its old content or does not exist.
+    :func:`check_output` first; then :func:`rliac_data.files.atomic_path`: on
+    an exception (Ctrl-C included) the temporary folder is removed and ``out``
+    keeps its old content or does not exist.
     """
     out = Path(out)
     check_output(out, force=force)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
-    try:
+    with atomic_path(out) as tmp:
+        tmp.mkdir()
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.{os.getpid()}.old")
-        out.rename(old)
-    tmp.rename(out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
-def write_png(path: Path, image: np.ndarray) -> None:
-    """Write a lossless PNG: HxWx3 uint8 RGB, or HxW uint8 / uint16 (e.g. depth in mm)."""
-    import cv2
-
-    if image.ndim == 3:
-        if image.shape[2] != 3 or image.dtype != np.uint8:
-            msg = f"{path}: expected an HxWx3 uint8 RGB image, but got {image.dtype} {image.shape}"
-            raise DatasetError(msg)
-        data = np.ascontiguousarray(image[:, :, ::-1])  # cv2 writes BGR
-    elif image.ndim == 2 and image.dtype in (np.uint8, np.uint16):
-        data = np.ascontiguousarray(image)
-    else:
-        msg = f"{path}: expected an HxW uint8/uint16 image, but got {image.dtype} {image.shape}"
-        raise DatasetError(msg)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), data, [cv2.IMWRITE_PNG_COMPRESSION, 1]):
-        msg = f"{path}: cannot write the PNG"
-        raise DatasetError(msg)
-
-
-def read_png(path: Path, *, kind: str) -> np.ndarray:
-    """Read an image file as it is stored.
-
-    Args:
-        path: the image file.
-        kind: ``rgb`` (-> HxWx3 uint8 RGB), ``depth`` (-> HxW uint8 or uint16, as
-            stored) or ``mask`` (-> HxW uint8; a colour mask is reduced to its
-            first channel).
-
-    Raises:
-        DatasetError: the file is missing, unreadable, truncated or of another kind.
-    """
-    import cv2
-
-    path = Path(path)
-    if not path.is_file():
-        msg = f"{path}: no such file"
-        raise DatasetError(msg)
-    flags = cv2.IMREAD_COLOR if kind == "rgb" else cv2.IMREAD_UNCHANGED
-    image = cv2.imread(str(path), flags)
-    if image is None:
-        msg = f"{path}: cannot decode the image (unreadable or truncated)"
-        raise DatasetError(msg)
-    if kind == "rgb":
-        return np.ascontiguousarray(image[:, :, ::-1])
-    if image.ndim == 3:
-        if kind == "depth":
-            msg = f"{path}: expected a one-channel depth image, but got {image.shape[2]} channels"
-            raise DatasetError(msg)
-        image = image[:, :, 0]
-    if kind == "mask" and image.dtype != np.uint8:
-        msg = f"{path}: expected an 8-bit mask, but got {image.dtype}"
-        raise DatasetError(msg)
-    if kind == "depth" and image.dtype not in (np.uint8, np.uint16):
-        msg = f"{path}: expected 8- or 16-bit depth, but got {image.dtype}"
-        raise DatasetError(msg)
-    return np.ascontiguousarray(image)
 
 
 # -- profiles ---------------------------------------------------------------------------
@@ -525,7 +454,5 @@ __all__ = [
     "load_frame_images",
     "load_profile",
     "profile_sets",
-    "read_png",
     "scale_depth_mm",
-    "write_png",
 ]

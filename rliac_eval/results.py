@@ -28,6 +28,7 @@ from typing import Any
 
 from rliac_data import __version__
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_write_text
 
 RESULTS_FORMAT = "rliac-results"
 RESULTS_VERSION = 1
@@ -247,9 +248,7 @@ class Results:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the JSON file (atomically: temporary file, then rename)."""
         target = Path(path)
-        tmp = target.with_name(f".{target.name}.{os.getpid()}.part")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
-        tmp.replace(target)
+        atomic_write_text(target, json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
         return target
 
 

@@ -13,12 +13,12 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from rliac_data.annotations.file import box_from_json, box_to_json, split_mask
 from rliac_data.annotations.formats import Codec, Exported, Imported, read_json
 from rliac_data.errors import DatasetError
+from rliac_data.files import read_png, write_png
 
 INDEX = "annotations.json"
 
@@ -31,15 +31,9 @@ def detect(path: Path) -> bool:
 
 
 def _read_mask(path: Path) -> np.ndarray:
-    mask = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if mask is None:
-        msg = f"{path}: no such file, or not a readable PNG"
-        raise DatasetError(msg)
-    if mask.ndim != 2 or mask.dtype != np.uint8:
-        msg = f"{path}: expected a one-channel 8-bit mask, but got {mask.dtype} {mask.shape}"
-        raise DatasetError(msg)
+    mask = read_png(path, kind="mono8")
     split_mask(mask, where=str(path))  # 255 / 0 / 128 only
-    return np.asarray(mask)
+    return mask
 
 
 def read(path: Path) -> list[Imported]:
@@ -75,11 +69,7 @@ def write(frames: Sequence[Exported], dataset: str, out: Path) -> None:
     masks, boxes, areas = {}, {}, {}
     for f in frames:
         rel = f"{f.name}.png"
-        target = out / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if not cv2.imwrite(str(target), f.mask):
-            msg = f"{target}: cannot write the PNG"
-            raise DatasetError(msg)
+        write_png(out / rel, f.mask)
         masks[f.name] = rel
         if f.boxes is not None:
             boxes[f.name] = [box_to_json(b) for b in f.boxes]

@@ -35,8 +35,6 @@ and no converter does, and the eval split as a list of frame names that
 
 from __future__ import annotations
 
-import os
-import shutil
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
@@ -45,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import DatasetError
+from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.geometry import BODY_FROM_OPTICAL, invert, make_transform
 from rliac_data.mcap.images import encode_compressed_depth, encode_compressed_rgb, image_fields
 from rliac_data.progress import progress
@@ -448,10 +447,9 @@ def write(
         raise DatasetError(msg)
     out.parent.mkdir(parents=True, exist_ok=True)
     stem = out.stem if not ros2 else out.name
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.part")
     msgs = BagMessages(2 if ros2 else 1, tf_type)
     records: list[dict[str, Any]] = []
-    try:
+    with atomic_path(out) as tmp:  # a bag file (ROS 1) or folder (ROS 2)
         sink = _BagSink(tmp, 2 if ros2 else 1, compression, storage)
         try:
             pending: list[tuple[int, int, str, str, bool, Any]] = []
@@ -481,15 +479,6 @@ def write(
             sink.close()
         if ros2:
             _name_storage_after_folder(tmp, out.name)
-            if out.exists():
-                shutil.rmtree(out)
-        os.replace(tmp, out)
-    except BaseException:
-        if tmp.is_dir():
-            shutil.rmtree(tmp, ignore_errors=True)
-        else:
-            tmp.unlink(missing_ok=True)
-        raise
     written = write_manifest(
         out,
         building,
@@ -507,9 +496,7 @@ def write(
             "map_to_odom": map_to_odom().tolist(),
         },
     )
-    split_tmp = split_file.with_name(f".{split_file.name}.part")
-    split_tmp.write_text("".join(f"{name}\n" for name in written.eval_split), encoding="utf-8")
-    split_tmp.replace(split_file)
+    atomic_write_text(split_file, "".join(f"{name}\n" for name in written.eval_split))
     return written
 
 

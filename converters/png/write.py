@@ -11,9 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from rliac_data import schema
-from rliac_data.converters._common import atomic_folder, left_out, write_png
+from rliac_data.converters._common import atomic_folder, left_out
 from rliac_data.converters.options import ExportSummary
 from rliac_data.errors import DatasetError
+from rliac_data.files import write_png
 from rliac_data.mcap.reader import Dataset
 from rliac_data.progress import progress
 

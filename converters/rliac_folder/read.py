@@ -39,7 +39,6 @@ from rliac_data.converters._common import (
     first_rgb_size,
     load_frame_images,
     profile_sets,
-    read_png,
 )
 from rliac_data.converters._common import load_profile as _load_profile
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
@@ -54,6 +53,7 @@ from rliac_data.converters.rliac_folder.files import (
     read_frames_file,
 )
 from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.files import read_png
 from rliac_data.frame import Frame
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress

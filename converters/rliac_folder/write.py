@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data import schema
-from rliac_data.converters._common import atomic_folder, left_out, write_png
+from rliac_data.converters._common import atomic_folder, left_out
 from rliac_data.converters.options import ExportSummary
 from rliac_data.converters.rliac_folder.files import (
     DATASET_FILE,
@@ -58,6 +58,7 @@ from rliac_data.converters.rliac_folder.files import (
     write_frames_file,
 )
 from rliac_data.errors import DatasetError
+from rliac_data.files import write_png
 from rliac_data.frame import Frame
 from rliac_data.mcap.reader import Dataset
 from rliac_data.progress import progress

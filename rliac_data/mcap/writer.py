@@ -20,6 +20,7 @@ import numpy as np
 from rliac_data import geometry, schema
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
+from rliac_data.files import remove_path, replace_path, temp_path
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import messages
@@ -144,7 +145,7 @@ class DatasetWriter:
         self._schemas: dict[str, int] = {}
         self._last_stamp: int | None = None
         self._started_frames = False
-        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.part")
+        self._tmp = temp_path(self.path)
         check_chunking(compression, chunk_size)  # before the file is opened
         self._stream: IO[bytes] | None = open(self._tmp, "wb")  # noqa: SIM115
         self._writer = ChunkedWriter(
@@ -460,7 +461,7 @@ class DatasetWriter:
         self._stream.close()
         self._stream = None
         self._closed = True
-        os.replace(self._tmp, self.path)
+        replace_path(self._tmp, self.path)
 
     def abort(self) -> None:
         """Drop the temporary file; the target path is left as it was."""
@@ -471,7 +472,7 @@ class DatasetWriter:
         if self._stream is not None:
             self._stream.close()
             self._stream = None
-        self._tmp.unlink(missing_ok=True)
+        remove_path(self._tmp)
 
     def __enter__(self) -> DatasetWriter:
         return self

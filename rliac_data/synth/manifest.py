@@ -37,6 +37,7 @@ import numpy as np
 
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
+from rliac_data.files import atomic_write_text
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 
@@ -246,9 +247,7 @@ def write_manifest(
         "eval_split": split,
     }
     doc.update({k: _jsonable(v) for k, v in extra.items()})
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1, sort_keys=False) + "\n", encoding="utf-8")
-    tmp.replace(path)
+    atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
     return NativeOutput(Path(out), names, tuple(split))
 
 

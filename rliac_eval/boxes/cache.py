@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data import __version__
+from rliac_data.files import atomic_path
 from rliac_eval.boxes.generators import ProposalGenerator, Proposals
 
 
@@ -120,17 +121,16 @@ class ProposalCache:
         """Store ``proposals`` under ``material`` (atomically: temporary file, then rename)."""
         path = self.path(material)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.{os.getpid()}.part.npz")
-        np.savez(
-            tmp,
-            material=np.array(json.dumps(material, sort_keys=True)),
-            boxes=proposals.boxes,
-            scores=proposals.scores if proposals.scores is not None else np.zeros(0),
-            has_scores=np.array(proposals.scores is not None),
-            labels=np.array(proposals.labels or (), dtype=str),
-            has_labels=np.array(proposals.labels is not None),
-        )
-        tmp.replace(path)
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(
+                tmp,
+                material=np.array(json.dumps(material, sort_keys=True)),
+                boxes=proposals.boxes,
+                scores=proposals.scores if proposals.scores is not None else np.zeros(0),
+                has_scores=np.array(proposals.scores is not None),
+                labels=np.array(proposals.labels or (), dtype=str),
+                has_labels=np.array(proposals.labels is not None),
+            )
         return path
 
 

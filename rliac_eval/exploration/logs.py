@@ -28,29 +28,20 @@ from pathlib import Path
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_path, atomic_write_text
 from rliac_eval.exploration.simulator import StepRecord
 
 CSV_FIELDS = tuple(f.name for f in fields(StepRecord))
 _TYPES = {f.name: f.type for f in fields(StepRecord)}
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-
-
 def write_csv(path: Path, records: Sequence[StepRecord]) -> None:
     """Write ``records`` as CSV (atomic: a temporary file renamed on success)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(CSV_FIELDS)
         for r in records:
             writer.writerow([_fmt(getattr(r, name)) for name in CSV_FIELDS])
-    tmp.replace(path)
 
 
 def _fmt(value: object) -> str:
@@ -108,7 +99,7 @@ def write_reference_log(
     path: Path, records: Sequence[StepRecord], region_scores: np.ndarray
 ) -> None:
     """Write a run in the reference log format (atomic)."""
-    _atomic_write(Path(path), format_reference_log(records, region_scores))
+    atomic_write_text(path, format_reference_log(records, region_scores))
 
 
 def parse_reference_log(text: str, *, source: str = "log") -> tuple[StepRecord, ...]:

@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 
 from rliac_data.errors import EvaluationError, RliacWarning
+from rliac_data.files import atomic_path
 from rliac_data.frame import Frame
 from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT, NOT_SALIENT, SALIENT
 from rliac_eval.isl.learner import reference_grid
@@ -104,8 +105,6 @@ class PixelCache:
 
     def save(self, path: Path) -> None:
         """Write to ``path`` (.npz), atomically."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
         arrays: dict[str, Any] = {
             "frame_names": np.array(self.frame_names, dtype=object),
             "features": self.features,
@@ -116,8 +115,8 @@ class PixelCache:
         }
         if self.grid_features is not None and self.grid_labels is not None:
             arrays.update(grid_features=self.grid_features, grid_labels=self.grid_labels)
-        np.savez(tmp, **arrays)
-        tmp.replace(path)
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, **arrays)
 
     @classmethod
     def load(cls, path: Path) -> PixelCache:

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
 from rliac_eval.exploration.curves import Curve, error_curves, format_table, lead, summary_table
@@ -213,9 +214,7 @@ def run_one(spec: RunSpec, out_dir: str) -> dict[str, Any]:
     if spec.log_format == "reference":
         write_reference_log(runs / f"{spec.key}.log", result.records, result.region_scores)
     summary = {"key": spec.key, "spec": spec.as_dict(), **result.summary()}
-    tmp = _summary_path(out, spec).with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(summary, indent=1), encoding="utf-8")
-    tmp.replace(_summary_path(out, spec))
+    atomic_write_text(_summary_path(out, spec), json.dumps(summary, indent=1))
     return summary
 
 
@@ -264,10 +263,8 @@ def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = 
     fingerprint = env.fingerprint()
     stamp = out_dir / "environment.sha256"
     if not (env_path.exists() and stamp.exists() and stamp.read_text() == fingerprint):
-        tmp = env_path.with_suffix(".tmp")
-        with tmp.open("wb") as fh:
+        with atomic_path(env_path) as tmp, tmp.open("wb") as fh:
             pickle.dump(env, fh)
-        tmp.replace(env_path)
         stamp.write_text(fingerprint)
     if pixels is not None:
         pixels.save(out_dir / PIXELS_FILE)
@@ -453,9 +450,7 @@ def report(
         ).save(out_dir / f"exploration-{name.replace(':', '_')}.json")
     path = out_dir / RESULTS_FILE
     path.parent.mkdir(exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(results, indent=1, default=str), encoding="utf-8")
-    tmp.replace(path)
+    atomic_write_text(path, json.dumps(results, indent=1, default=str))
     return ExperimentReport(curves, table, path)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 from rliac_data import __version__
 from rliac_data.camera import Camera
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_path
 from rliac_data.frame import Frame
 from rliac_data.schema import NOT_SALIENT, SALIENT
 from rliac_eval.isl.features import FeatureExtractor, FeatureMap, get_features
@@ -273,10 +274,9 @@ class IncrementalSaliencyLearner:
                 "n_observed": self.n_observed_,
             },
         }
-        tmp = path.with_name(path.name + ".tmp.npz")
         payload: dict[str, Any] = {"meta": np.array(json.dumps(meta)), **arrays}
-        np.savez(tmp, **payload)
-        tmp.replace(path)
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, **payload)
         return path
 
     @classmethod

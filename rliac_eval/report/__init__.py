@@ -17,6 +17,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_write_text
 from rliac_eval.leaderboard import build_entries, load_all
 from rliac_eval.report.gallery import GalleryOptions, GalleryRow, gallery
 from rliac_eval.report.page import render_page
@@ -50,9 +51,7 @@ def write_report(
     page = render_page(entries, title=title, gallery_rows=rows, extra_sections=extra_sections)
     target = Path(out)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.part")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(target)
+    atomic_write_text(target, page)
     return target
 
 

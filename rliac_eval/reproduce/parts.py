@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_write_text
 from rliac_eval.reproduce.plan import BOTTOM_UP, ISL_SETS, STATIC_SETS, Part, stand_in
 from rliac_eval.results import Results, results_filename
 
@@ -270,9 +271,7 @@ def run_part(task: PartTask) -> dict[str, Any]:
     else:
         summary = RUNNERS[part.kind](part, root)
     out = {**part.as_dict(), **summary, "seconds": round(time.perf_counter() - t0, 2)}
-    tmp = folder / f".{STAMP}.part"
-    tmp.write_text(json.dumps(out, indent=1, default=str), encoding="utf-8")
-    tmp.replace(folder / STAMP)
+    atomic_write_text(folder / STAMP, json.dumps(out, indent=1, default=str))
     return {**out, "reused": False}
 
 

@@ -44,7 +44,7 @@ def test_round_trip_pixel_for_pixel_with_history(tmp_path: Path) -> None:
     assert back["seq/seq_2"].mask() is None and back["seq/seq_2"].boxes is None
     assert back.held_out() == ("seq/seq_1", "seq/seq_2")
     assert back.selection == {"method": "random", "seed": 3}
-    assert not list(tmp_path.glob(".*tmp"))  # the temporary file is gone
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ANN.json"]  # no temporary file
 
 
 def test_no_object_is_an_empty_box_list_not_none() -> None:

@@ -1,0 +1,205 @@
+"""Files on disk, written once: atomic replacement and lossless PNG images.
+
+A write goes to a temporary path beside the target (same folder, so the
+rename is atomic; named ``.<target name>.<pid>.<random>.part``, so parallel
+workers writing the same target never share one) and is renamed onto the
+target only when it succeeded; on an error (Ctrl-C included) the temporary
+path is removed and the target keeps its old content, or stays absent.
+
+- :func:`atomic_path`: a context manager yielding that temporary path, for
+  writers that want a path (``np.savez``, a rosbag writer, a folder of files).
+- :func:`atomic_write_bytes`, :func:`atomic_write_text`: the one-call forms.
+- :func:`temp_path`, :func:`replace_path`, :func:`remove_path`: the three
+  steps, for a streaming writer whose open and close are separate calls.
+- :func:`write_png`, :func:`read_png`: 8-bit RGB and 8/16-bit one-channel
+  PNGs, errors naming the file.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from rliac_data.errors import DatasetError
+
+#: The ``kind`` values of :func:`read_png`.
+PNG_KINDS = ("rgb", "depth", "mask", "mono8")
+
+
+def temp_path(path: str | os.PathLike[str], *, suffix: str = "") -> Path:
+    """A fresh temporary path beside ``path``, not created.
+
+    Args:
+        path: the target.
+        suffix: appended after ``.part``, for writers that pick the format
+            from the name (``.npz`` for ``np.savez``, which adds it otherwise).
+    """
+    target = Path(path)
+    token = secrets.token_hex(4)  # threads of one process share the pid
+    return target.with_name(f".{target.name}.{os.getpid()}.{token}.part{suffix}")
+
+
+def remove_path(path: Path) -> None:
+    """Remove a file or a folder tree, if there is one."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def replace_path(tmp: Path, path: str | os.PathLike[str]) -> None:
+    """Move ``tmp`` (a file or a folder) onto ``path``, replacing what is there.
+
+    A file onto a file is one atomic rename. A folder, or anything onto a
+    folder, takes two renames: the old content moves aside first and is
+    removed last, so ``path`` is never half old and half new.
+    """
+    target = Path(path)
+    if not (tmp.is_dir() or target.is_dir()) or not target.exists():
+        os.replace(tmp, target)
+        return
+    old = temp_path(target, suffix=".old")
+    target.rename(old)
+    try:
+        tmp.rename(target)
+    except BaseException:
+        old.rename(target)
+        raise
+    remove_path(old)
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike[str], *, suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path beside ``path`` that replaces ``path`` on success.
+
+    The caller creates a file or a folder there. On an exception the
+    temporary path is removed and ``path`` is left as it was; a body that
+    creates nothing leaves ``path`` alone too.
+
+    Args:
+        path: the target; its folder must exist.
+        suffix: as :func:`temp_path`'s.
+    """
+    tmp = temp_path(path, suffix=suffix)
+    try:
+        yield tmp
+        if tmp.exists():
+            replace_path(tmp, path)
+    finally:
+        remove_path(tmp)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *, fsync: bool = False) -> None:
+    """Write ``data`` to ``path`` atomically.
+
+    Args:
+        fsync: flush the file to the disk before the rename (a file of hand
+            work that a power cut must not lose).
+    """
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+        if fsync:
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def atomic_write_text(
+    path: str | os.PathLike[str], text: str, *, encoding: str = "utf-8", fsync: bool = False
+) -> None:
+    """Write ``text`` to ``path`` atomically (``encoding``, newlines as given)."""
+    atomic_write_bytes(path, text.encode(encoding), fsync=fsync)
+
+
+def write_png(path: str | os.PathLike[str], image: np.ndarray) -> None:
+    """Write a lossless PNG atomically: HxWx3 uint8 RGB, or HxW uint8 / uint16 (e.g. depth in mm).
+
+    The missing parent folders are created.
+
+    Raises:
+        DatasetError: another shape or type, or the file cannot be written.
+    """
+    import cv2
+
+    if image.ndim == 3:
+        if image.shape[2] != 3 or image.dtype != np.uint8:
+            msg = f"{path}: expected an HxWx3 uint8 RGB image, but got {image.dtype} {image.shape}"
+            raise DatasetError(msg)
+        data = np.ascontiguousarray(image[:, :, ::-1])  # cv2 writes BGR
+    elif image.ndim == 2 and image.dtype in (np.uint8, np.uint16):
+        data = np.ascontiguousarray(image)
+    else:
+        msg = f"{path}: expected an HxW uint8/uint16 image, but got {image.dtype} {image.shape}"
+        raise DatasetError(msg)
+    ok, buf = cv2.imencode(".png", data, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    try:
+        if not ok:
+            raise OSError("the encoder failed")
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(path, buf.tobytes())
+    except OSError as err:
+        msg = f"{path}: cannot write the PNG ({err.strerror or err})"
+        raise DatasetError(msg) from err
+
+
+def read_png(path: str | os.PathLike[str], *, kind: str) -> np.ndarray:
+    """Read an image file as it is stored.
+
+    Args:
+        path: the image file.
+        kind: ``rgb`` (-> HxWx3 uint8 RGB), ``depth`` (-> HxW uint8 or uint16, as
+            stored), ``mask`` (-> HxW uint8; a colour mask is reduced to its
+            first channel) or ``mono8`` (-> HxW uint8; any other image refused).
+
+    Raises:
+        DatasetError: the file is missing, unreadable, truncated or of another kind.
+    """
+    import cv2
+
+    if kind not in PNG_KINDS:
+        msg = f"Expected kind to be one of {PNG_KINDS}, but got {kind!r}"
+        raise ValueError(msg)
+    path = Path(path)
+    if not path.is_file():
+        msg = f"{path}: no such file"
+        raise DatasetError(msg)
+    flags = cv2.IMREAD_COLOR if kind == "rgb" else cv2.IMREAD_UNCHANGED
+    image = cv2.imread(str(path), flags)
+    if image is None:
+        msg = f"{path}: cannot decode the image (unreadable or truncated)"
+        raise DatasetError(msg)
+    if kind == "rgb":
+        return np.ascontiguousarray(image[:, :, ::-1])
+    if kind == "mono8" and (image.ndim != 2 or image.dtype != np.uint8):
+        msg = f"{path}: expected a one-channel 8-bit mask, but got {image.dtype} {image.shape}"
+        raise DatasetError(msg)
+    if image.ndim == 3:
+        if kind == "depth":
+            msg = f"{path}: expected a one-channel depth image, but got {image.shape[2]} channels"
+            raise DatasetError(msg)
+        image = image[:, :, 0]
+    if kind == "mask" and image.dtype != np.uint8:
+        msg = f"{path}: expected an 8-bit mask, but got {image.dtype}"
+        raise DatasetError(msg)
+    if kind == "depth" and image.dtype not in (np.uint8, np.uint16):
+        msg = f"{path}: expected 8- or 16-bit depth, but got {image.dtype}"
+        raise DatasetError(msg)
+    return np.ascontiguousarray(image)
+
+
+__all__ = [
+    "PNG_KINDS",
+    "atomic_path",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "read_png",
+    "remove_path",
+    "replace_path",
+    "temp_path",
+    "write_png",
+]

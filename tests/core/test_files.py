@@ -1,0 +1,145 @@
+"""Atomic writes and PNG files (rliac_data.files), read back by independent readers."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from PIL import Image
+
+from rliac_data.errors import DatasetError
+from rliac_data.files import (
+    atomic_path,
+    atomic_write_bytes,
+    atomic_write_text,
+    read_png,
+    temp_path,
+    write_png,
+)
+
+
+class Boom(Exception):
+    pass
+
+
+def test_text_and_bytes_are_written_and_no_temporary_file_is_left(tmp_path: Path) -> None:
+    atomic_write_text(tmp_path / "a.json", '{"é": 1}\n')
+    atomic_write_bytes(tmp_path / "b.bin", b"\x00\xff", fsync=True)
+    atomic_write_text(tmp_path / "a.json", "second\n")  # replaces
+    assert (tmp_path / "a.json").read_bytes() == b"second\n"
+    assert (tmp_path / "b.bin").read_bytes() == b"\x00\xff"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.bin"]
+
+
+def test_a_failing_writer_leaves_the_original_and_no_temporary_file(tmp_path: Path) -> None:
+    target = tmp_path / "results.json"
+    target.write_text("old")
+    seen = []
+    with pytest.raises(Boom), atomic_path(target) as tmp:
+        seen.append(tmp)
+        tmp.write_text("half")
+        raise Boom
+    assert target.read_text() == "old"
+    assert seen[0].parent == tmp_path and not seen[0].exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["results.json"]
+    with pytest.raises(KeyboardInterrupt), atomic_path(tmp_path / "new.npz", suffix=".npz") as tmp:
+        np.savez(tmp, x=np.arange(3))
+        raise KeyboardInterrupt
+    assert [p.name for p in tmp_path.iterdir()] == ["results.json"]
+
+
+def test_a_writer_that_needs_a_path_gets_the_suffix_it_keeps(tmp_path: Path) -> None:
+    target = tmp_path / "cache.npz"
+    with atomic_path(target, suffix=".npz") as tmp:
+        assert tmp.name.endswith(".part.npz")
+        np.savez(tmp, x=np.arange(5))  # np.savez would append .npz to any other name
+    with np.load(target) as data:
+        np.testing.assert_array_equal(data["x"], np.arange(5))
+    assert [p.name for p in tmp_path.iterdir()] == ["cache.npz"]
+
+
+def test_temporary_names_are_beside_the_target_and_unique_per_process(tmp_path: Path) -> None:
+    target = tmp_path / "out.json"
+    names = {temp_path(target) for _ in range(50)}
+    assert len(names) == 50
+    for name in names:
+        assert name.parent == tmp_path and name.name.startswith(f".out.json.{os.getpid()}.")
+
+
+def test_a_folder_replaces_a_folder_whole_or_not_at_all(tmp_path: Path) -> None:
+    out = tmp_path / "frames"
+    out.mkdir()
+    (out / "old.txt").write_text("old")
+    with pytest.raises(Boom), atomic_path(out) as tmp:
+        tmp.mkdir()
+        (tmp / "new.txt").write_text("new")
+        raise Boom
+    assert [p.name for p in out.iterdir()] == ["old.txt"]
+    with atomic_path(out) as tmp:
+        tmp.mkdir()
+        (tmp / "new.txt").write_text("new")
+    assert [p.name for p in out.iterdir()] == ["new.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["frames"]  # the old one moved aside is gone
+    with atomic_path(out) as tmp:  # a file onto a folder (an export in another format)
+        tmp.write_text("file")
+    assert out.read_text() == "file"
+
+
+def test_16_bit_png_round_trip_matches_opencv_and_pillow(tmp_path: Path) -> None:
+    rng = np.random.default_rng(0)
+    depth = rng.integers(0, 65536, size=(7, 11), dtype=np.uint16)
+    depth[0, 0], depth[0, 1] = 0, 65535
+    path = tmp_path / "sub" / "depth.png"
+    write_png(path, depth)  # creates the folder
+    np.testing.assert_array_equal(cv2.imread(str(path), cv2.IMREAD_UNCHANGED), depth)
+    with Image.open(path) as im:
+        assert im.size == (11, 7)
+        np.testing.assert_array_equal(np.asarray(im).astype(np.uint16), depth)
+    back = read_png(path, kind="depth")
+    assert back.dtype == np.uint16
+    np.testing.assert_array_equal(back, depth)
+    assert [p.name for p in path.parent.iterdir()] == ["depth.png"]
+
+
+def test_8_bit_rgb_and_mask_round_trip_matches_pillow(tmp_path: Path) -> None:
+    rng = np.random.default_rng(1)
+    rgb = rng.integers(0, 256, size=(5, 6, 3), dtype=np.uint8)
+    write_png(tmp_path / "rgb.png", rgb)
+    with Image.open(tmp_path / "rgb.png") as im:
+        assert im.mode == "RGB"  # stored as RGB, not the BGR OpenCV holds
+        np.testing.assert_array_equal(np.asarray(im), rgb)
+    np.testing.assert_array_equal(read_png(tmp_path / "rgb.png", kind="rgb"), rgb)
+    mask = np.array([[0, 128, 255]], dtype=np.uint8)
+    write_png(tmp_path / "mask.png", mask)
+    with Image.open(tmp_path / "mask.png") as im:
+        assert im.mode == "L"
+        np.testing.assert_array_equal(np.asarray(im), mask)
+    for kind in ("mask", "mono8", "depth"):
+        got = read_png(tmp_path / "mask.png", kind=kind)
+        assert got.dtype == np.uint8
+        np.testing.assert_array_equal(got, mask)
+
+
+def test_png_errors_name_the_file_and_what_was_expected(tmp_path: Path) -> None:
+    with pytest.raises(DatasetError, match="float32"):
+        write_png(tmp_path / "x.png", np.zeros((2, 2), np.float32))
+    assert not (tmp_path / "x.png").exists()
+    with pytest.raises(DatasetError, match=r"nope\.png: no such file"):
+        read_png(tmp_path / "nope.png", kind="rgb")
+    (tmp_path / "bad.png").write_bytes(b"\x89PNG\r\n\x1a\n truncated")
+    with pytest.raises(DatasetError, match=r"bad\.png: cannot decode"):
+        read_png(tmp_path / "bad.png", kind="depth")
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8)).save(tmp_path / "colour.png")
+    with pytest.raises(DatasetError, match="one-channel 8-bit mask"):
+        read_png(tmp_path / "colour.png", kind="mono8")
+    with pytest.raises(DatasetError, match="one-channel depth"):
+        read_png(tmp_path / "colour.png", kind="depth")
+    assert read_png(tmp_path / "colour.png", kind="mask").shape == (2, 2)  # first channel
+    write_png(tmp_path / "deep.png", np.zeros((2, 2), np.uint16))
+    with pytest.raises(DatasetError, match="8-bit"):
+        read_png(tmp_path / "deep.png", kind="mono8")
+    with pytest.raises(DatasetError, match="8-bit mask"):
+        read_png(tmp_path / "deep.png", kind="mask")
