@@ -73,6 +73,10 @@ class OdometryParams:
     min_inlier_ratio: float = 0.5
 
 
+_TIE_RATIO = 0.01
+"""Inlier ratios closer than this are a tie between two registration starts."""
+
+
 @dataclass
 class _Keyframe:
     rgbd: Any
@@ -156,10 +160,12 @@ class PoseEstimator:
             self._previous = current
             return current.pose_map_camera.copy()
         prev, key = self._previous, self._keyframe
-        # Frame to frame, starting from the last motion; then the keyframe check.
-        t_prev_cur = self._register(current, prev, self._velocity)
-        if t_prev_cur is None and not np.allclose(self._velocity, np.eye(4)):
-            t_prev_cur = self._register(current, prev, np.eye(4))
+        # Frame to frame from no motion and from the last motion; the start that brings
+        # more points onto the previous depth wins, no motion on a tie. open3d keeps
+        # much of a start's rotation error: starting from the last result alone fed each
+        # step's error into the next one (19 deg a step after 39 frames of the benchmark),
+        # while no motion alone misses steps of 40 cm.
+        t_prev_cur = self._register_best(current, prev, (np.eye(4), self._velocity))
         if t_prev_cur is None:
             self.lost_.append(index)
             current.pose_map_camera = prev.pose_map_camera.copy()
@@ -174,11 +180,11 @@ class PoseEstimator:
             if t_key_cur is not None and _close(key.pose_map_camera @ t_key_cur, frame_to_frame):
                 pose = key.pose_map_camera @ t_key_cur
         current.pose_map_camera = pose
-        if (
-            key is prev
-            or pose is frame_to_frame
-            or self._far_from(invert(key.pose_map_camera) @ pose)
-        ):
+        # A new keyframe when the keyframe registration failed or disagreed, or when
+        # the frame is far from the keyframe (not at every frame after a new keyframe:
+        # that made every frame a keyframe and the check never ran).
+        rejected = key is not prev and pose is frame_to_frame
+        if rejected or self._far_from(invert(key.pose_map_camera) @ pose):
             self._set_keyframe(index, current)
         self._velocity = invert(prev.pose_map_camera) @ pose
         self._previous = current
@@ -218,13 +224,37 @@ class PoseEstimator:
             convert_rgb_to_intensity=True,
         )
 
+    def _register_best(
+        self, source: _Keyframe, target: _Keyframe, inits: tuple[np.ndarray, ...]
+    ) -> np.ndarray | None:
+        """T_target_source of the start with the highest inlier ratio (the first on ties).
+
+        A later start wins only by more than ``_TIE_RATIO``; None when every
+        registration fails the checks of :meth:`_scored`.
+        """
+        best: tuple[np.ndarray, float] | None = None
+        for k, init in enumerate(inits):
+            if k and any(np.allclose(init, other) for other in inits[:k]):
+                continue
+            found = self._scored(source, target, init)
+            if found is not None and (best is None or found[1] > best[1] + _TIE_RATIO):
+                best = found
+        return None if best is None else best[0]
+
     def _register(
         self, source: _Keyframe, target: _Keyframe, init: np.ndarray
     ) -> np.ndarray | None:
-        """T_target_source from open3d RGB-D odometry, or None when it fails the checks.
+        """T_target_source from open3d RGB-D odometry, or None when it fails the checks."""
+        found = self._scored(source, target, init)
+        return None if found is None else found[0]
 
-        A registration fails when open3d reports failure, when it moves more
-        than ``max_step_m`` / ``max_step_deg``, or when fewer than
+    def _scored(
+        self, source: _Keyframe, target: _Keyframe, init: np.ndarray
+    ) -> tuple[np.ndarray, float] | None:
+        """(T_target_source, inlier ratio) from open3d RGB-D odometry started at ``init``.
+
+        None when the registration fails: when open3d reports failure, when it
+        moves more than ``max_step_m`` / ``max_step_deg``, or when fewer than
         ``min_inlier_ratio`` of the source's depth points land within
         ``depth_diff_max_m`` of the target's depth.
         """
@@ -237,9 +267,10 @@ class PoseEstimator:
         p = self.params
         if not _close(np.eye(4), t, metres=p.max_step_m, degrees=p.max_step_deg):
             return None
-        if self._inlier_ratio(source.depth_mm, target.depth_mm, t) < p.min_inlier_ratio:
+        ratio = self._inlier_ratio(source.depth_mm, target.depth_mm, t)
+        if ratio < p.min_inlier_ratio:
             return None
-        return t
+        return t, ratio
 
     def _inlier_ratio(self, source_mm: np.ndarray, target_mm: np.ndarray, t: np.ndarray) -> float:
         """Share of source points (every 2nd pixel) that ``t`` puts on the target's depth."""
