@@ -1,4 +1,4 @@
-"""Exploration benchmark targets (issue 8): planning, meta-learner, run time, Dask, findings.
+"""Exploration benchmark targets (issues 8, 15): planning, meta-learner, run time, Dask, findings.
 
 Prints each figure with its ratio to the target (ratio = measured / target:
 <= 1 meets a time target, >= 1 meets the speed-up target) and, where the
@@ -7,10 +7,22 @@ paper gives one, how many times faster than the paper's timing it is.
     .venv/bin/python benchmarks/exploration.py            # planning, meta, run, dask (~2 min)
     .venv/bin/python benchmarks/exploration.py --quick    # smaller run and Dask parts
     .venv/bin/python benchmarks/exploration.py --parts speed  # issue 17: vs the baseline commit
-    .venv/bin/python benchmarks/exploration.py --findings --seeds 5 --steps 1000 --jobs 2
+    .venv/bin/python benchmarks/exploration.py --findings --seeds 10 --steps 1500 --jobs 2
+    .venv/bin/python benchmarks/exploration.py --parts lockstep
+
+The findings (the paper's: area under the error curve per strategy, share of
+frames in corridors) are measured on both paths to the benchmark: ``layout``,
+the generated long-corridor with the generator's region layout, and
+``built``, the same building as a converted ENSTA-style bag (no layout, no
+truth) whose regions and graph are built from the map and the views, with
+the generator's truth committed as a ground-truth layer; each with the
+fixed cost model and with the measured one (CPU time of the compute, moves
+at 0.5 m/s), over ``--seeds`` seeds. ``lockstep`` compares the batch
+Q-learning planner's decisions with those of the same episodes run one
+after the other.
 
 The synthetic long-corridor building (default 300 frames, 160x120) and its
-pixel cache are made once under ``--cache`` (default /tmp/rliac-bench-exploration).
+pixel caches are made once under ``--cache`` (default /tmp/rliac-bench-exploration).
 Everything runs on one core per process (BLAS/OpenMP threads = 1).
 """
 
@@ -26,25 +38,33 @@ import json  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+from typing import Any, ClassVar  # noqa: E402
 
 import numpy as np  # noqa: E402
 from _exploration_speed import bench_speed  # noqa: E402  (benchmarks/)
 
+from rliac_eval.exploration.curves import error_curves, summary_table  # noqa: E402
 from rliac_eval.exploration.environment import Environment, environment_from_dataset  # noqa: E402
-from rliac_eval.exploration.experiment import ExperimentOptions, dataset_paths, pixel_cache  # noqa: E402
+from rliac_eval.exploration.experiment import (  # noqa: E402
+    ExperimentOptions,
+    dataset_paths,
+    pixel_cache,
+    recorded_dataset,
+)
 from rliac_eval.exploration.learners import LearnerSpec  # noqa: E402
 from rliac_eval.exploration.metalearner import MetaLearner  # noqa: E402
 from rliac_eval.exploration.navigation import ActionTable, graph_from_edges  # noqa: E402
 from rliac_eval.exploration.runner import (  # noqa: E402
+    claim_output,
     execute,
+    load_runs,
     make_specs,
     prepare_output,
     report,
     warm_up,
 )
 from rliac_eval.exploration.simulator import SimulationConfig, simulate  # noqa: E402
-from rliac_eval.exploration.strategies import plan_q_learning  # noqa: E402
+from rliac_eval.exploration.strategies import STRATEGIES, RlIac, plan_q_learning  # noqa: E402
 from rliac_eval.metrics.f1 import f1_error  # noqa: E402
 
 PLANNING_TARGET_S = 0.025
@@ -123,7 +143,8 @@ def setup(
     )
     t0 = time.perf_counter()
     paths = dataset_paths(options)
-    env = environment_from_dataset(paths[0])
+    env = environment_from_dataset(paths)
+    claim_output(cache, env, force=True)  # the cache folder follows the building asked for
     pixels = pixel_cache(paths, env, options)
     prepare_output(cache, env)
     print(f"setup: {env.summary()} ({time.perf_counter() - t0:.1f} s)", flush=True)
@@ -231,45 +252,212 @@ def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
     return out
 
 
-def bench_findings(cache: Path, seeds: int, steps: int, jobs: int) -> dict[str, Any]:
-    """RL-IAC vs uniform, schmidhuber, random over ``seeds`` seeds: AUC and corridor share."""
-    folder = cache / f"findings-{seeds}x{steps}"
-    folder.mkdir(exist_ok=True)
-    for name in ("environment.pkl", "environment.sha256", "pixels.npz"):
-        (folder / name).write_bytes((cache / name).read_bytes())
-    with (cache / "environment.pkl").open("rb") as fh:
-        import pickle
+FINDINGS_STRATEGIES = ("rliac", "uniform", "schmidhuber", "random")
+PATHS = ("layout", "built")
+COST_MODELS = ("fixed", "measured")
 
-        env = pickle.load(fh)
-    strategies = ["rliac", "uniform", "schmidhuber", "random"]
-    specs = make_specs(strategies, runs=seeds, seed=0, learner=LearnerSpec("isl", LIGHT_FOREST),
-                       steps=steps, eval_every=5, eval_pixels=300,
-                       samples_per_frame=LIGHT_SAMPLES_PER_FRAME)  # fmt: skip
-    t0 = time.perf_counter()
-    summaries = execute(specs, folder, jobs=jobs)
-    wall = time.perf_counter() - t0
-    rep = report(folder, env, specs, summaries, target_error=None)
-    rows = {r["strategy"]: r for r in rep.table}
-    print(
-        f"findings: {seeds} seeds x {steps} steps x {len(strategies)} strategies in {wall:.0f} s -> {folder}"
+
+def setup_built(cache: Path, frames: int, size: tuple[int, int]) -> tuple[Environment, Any]:
+    """The same building as a converted bag + ground-truth layer; regions from map and views."""
+    folder = cache / "built"
+    t0 = time.process_time()
+    base, truth = recorded_dataset(
+        "long-corridor", folder, frames=frames, size=size, seed=0, quiet=True
     )
-    print(f"{'strategy':<12} {'AUC mean':>9} {'AUC std':>8} {'final':>7} {'corridor share':>15}")
-    for name in strategies:
+    options = ExperimentOptions(env=str(base), ground_truth=truth, out=folder, quiet=True)
+    paths = dataset_paths(options)
+    env = environment_from_dataset(paths)
+    pixels = pixel_cache(paths, env, options)
+    print(f"setup built: {env.summary()} ({time.process_time() - t0:.1f} s CPU)", flush=True)
+    return env, pixels
+
+
+def _cpu_s() -> float:
+    """CPU time (s) of this process and of its finished child processes (the pool's workers)."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _z(a: np.ndarray, b: np.ndarray) -> float:
+    """(mean a - mean b) over the standard error of the difference (Welch)."""
+    se = float(np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size))
+    return float((a.mean() - b.mean()) / se) if se > 0 else float("nan")
+
+
+def findings_rows(
+    env: Environment, runs: dict[str, list[Any]], max_step: int | None = None
+) -> dict[str, dict[str, Any]]:
+    """Table rows (AUC of every run, corridor share) of the runs, cut after ``max_step`` if given.
+
+    A run cut after step n is the run of n steps (same seed, same draws).
+    """
+    if max_step is not None:
+        runs = {
+            k: [tuple(r for r in run if r.step <= max_step) for run in v] for k, v in runs.items()
+        }
+    curves = error_curves(runs)
+    table = summary_table(curves, runs, target_error=0.0, areas=env.areas)
+    rows = {str(r["strategy"]): dict(r) for r in table}
+    for name, curve in curves.items():
+        rows[name]["auc_runs"] = curve.areas().tolist()
+        rows[name]["horizon_s"] = float(curve.time_s[-1])
+    return rows
+
+
+def print_findings(label: str, rows: dict[str, dict[str, Any]]) -> list[str]:
+    """Print one table; return the strategies ordered by AUC (best first)."""
+    order = sorted(rows, key=lambda n: rows[n]["auc_mean"])
+    horizon = next(iter(rows.values()))["horizon_s"]
+    print(f"{label} (horizon {horizon:.0f} s simulated)")
+    print(f"  {'strategy':<12} {'AUC mean':>9} {'AUC std':>8} {'final':>7} {'corridor share':>15}")
+    for name in FINDINGS_STRATEGIES:
         r = rows[name]
         print(
-            f"{name:<12} {r['auc_mean']:9.4f} {r['auc_std']:8.4f} {r['final_error']:7.4f} {r['share_corridor']:15.3f}"
+            f"  {name:<12} {r['auc_mean']:9.4f} {r['auc_std']:8.4f} {r['final_error']:7.4f} "
+            f"{r['share_corridor']:15.3f}"
         )
-    rl = rows["rliac"]
-    for other in ("uniform", "schmidhuber", "random"):
-        ok = rl["auc_mean"] < rows[other]["auc_mean"]
+    rl = np.array(rows["rliac"]["auc_runs"])
+    for other in FINDINGS_STRATEGIES[1:]:
+        o = np.array(rows[other]["auc_runs"])
         print(
-            f"  RL-IAC AUC < {other:<11}: {ok} ({rl['auc_mean']:.4f} vs {rows[other]['auc_mean']:.4f})"
+            f"    RL-IAC AUC < {other:<11}: {bool(rl.mean() < o.mean())!s:<5} "
+            f"({rl.mean():.4f} vs {o.mean():.4f}; difference {(rl.mean() - o.mean()):+.4f} = "
+            f"{_z(rl, o):+.1f} standard errors)"
         )
-    ok = rl["share_corridor"] < rows["random"]["share_corridor"]
-    print(
-        f"  RL-IAC corridor share < random: {ok} ({rl['share_corridor']:.3f} vs {rows['random']['share_corridor']:.3f})"
-    )
-    return {"findings": rows, "findings_wall_s": wall, "findings_dir": str(folder)}
+    print(f"    ordering by AUC: {' < '.join(order)}", flush=True)
+    return order
+
+
+def bench_findings(
+    cache: Path, env_layout: Environment, pixels_layout: Any, seeds: int, steps: int, jobs: int,
+    frames: int, size: tuple[int, int],
+) -> dict[str, Any]:  # fmt: skip
+    """The paper's findings on both paths and with both cost models, over ``seeds`` seeds."""
+    envs = {"layout": (env_layout, pixels_layout), "built": setup_built(cache, frames, size)}
+    out: dict[str, Any] = {
+        "seeds": seeds,
+        "steps": steps,
+        "jobs": jobs,
+        "light_forest": LIGHT_FOREST,
+    }
+    orders: dict[str, list[str]] = {}
+    wall0 = time.perf_counter()
+    runs_cpu = 0.0
+    for path in PATHS:
+        env, pixels = envs[path]
+        out[f"{path}_environment"] = env.summary()
+        for cost in COST_MODELS:
+            folder = cache / f"findings-{path}-{cost}-{seeds}x{steps}"
+            claim_output(folder, env, force=True)
+            prepare_output(folder, env, pixels)
+            specs = make_specs(
+                FINDINGS_STRATEGIES, runs=seeds, seed=0, environment=env.fingerprint(),
+                pixels=pixels.key, learner=LearnerSpec("isl", LIGHT_FOREST), steps=steps,
+                eval_every=5, eval_pixels=300, samples_per_frame=LIGHT_SAMPLES_PER_FRAME,
+                cost_model=cost,
+            )  # fmt: skip
+            t0, cpu0 = time.perf_counter(), _cpu_s()
+            summaries = execute(specs, folder, jobs=jobs)
+            wall, cpu = time.perf_counter() - t0, _cpu_s() - cpu0
+            runs_cpu += cpu
+            report(folder, env, specs, summaries)
+            runs = load_runs(folder, specs)
+            for cut in (None, 600):
+                if cut is not None and cut >= steps:
+                    continue
+                key = f"{path}/{cost}/{cut or steps} steps"
+                rows = findings_rows(env, runs, cut)
+                orders[key] = print_findings(f"findings {key}", rows)
+                out[key] = rows
+            print(f"  ({len(specs)} runs in {wall:.0f} s wall, {cpu:.0f} s CPU; {folder})")
+    print("orderings by AUC (best first):")
+    for key, order in orders.items():
+        print(f"  {key:<30} {' < '.join(order)}")
+    first = f"layout/fixed/{steps} steps"
+    differ = [k for k, o in orders.items() if o != orders[first]]
+    print(f"  differ from {first}: {', '.join(differ) or 'none'}")
+    out["orders"] = orders
+    out["findings_cpu_s"] = runs_cpu
+    out["findings_wall_s"] = time.perf_counter() - wall0
+    return out
+
+
+class _ComparedRlIac(RlIac):
+    """RL-IAC that also plans each decision with the episodes one after the other (logged)."""
+
+    log: ClassVar[list[dict[str, Any]]] = []
+
+    def next_region(self, current: int, progress: np.ndarray) -> int:
+        lock = self.plan(current, progress)
+        kw: dict[str, Any] = {
+            "episodes": self.episodes, "max_distance_m": self.max_distance_m,
+            "epsilon": self.epsilon, "gamma": self.gamma,
+        }  # fmt: skip
+        k = len(self.log)
+        seq = plan_q_learning(
+            self.table, progress, current, np.random.default_rng(k), lockstep=False, **kw
+        )
+        again = plan_q_learning(
+            self.table, progress, current, np.random.default_rng(10**6 + k), **kw
+        )
+        best = {
+            name: int(q[current].argmax())
+            for name, q in (("lock", lock), ("seq", seq), ("again", again))
+        }
+        self.log.append(
+            {"n_valid": int(self._n_valid[current]), "rmax": int((progress >= 1.0).sum()), **best}
+        )
+        if self._n_valid[current] == 0:
+            return current
+        if self.rng.random() < self.random_moves:
+            return self.move(current, self.random_action(current))
+        return self.move(current, best["lock"])
+
+
+def bench_lockstep(env: Environment, pixels: Any, steps: int, seeds: int) -> dict[str, Any]:
+    """How often lockstep planning picks the action that sequential planning picks.
+
+    Along real RL-IAC runs (light forest, fixed costs; the runs follow the
+    lockstep planner), each decision is also planned with the same 1000
+    episodes run one after the other (another random stream) and once more in
+    lockstep with another stream: that second agreement is the planner's own
+    noise floor, what any two plans of the same kind share.
+    """
+    STRATEGIES.add("rliac-compared", _ComparedRlIac)
+    _ComparedRlIac.log = []
+    cpu0 = time.process_time()
+    try:
+        for k in range(seeds):
+            config = SimulationConfig("rliac-compared", seed=k, steps=steps, eval_every=steps,
+                                      eval_pixels=300, samples_per_frame=LIGHT_SAMPLES_PER_FRAME)  # fmt: skip
+            simulate(env, pixels, LearnerSpec("isl", LIGHT_FOREST).build(k), config)
+    finally:
+        STRATEGIES.remove("rliac-compared")
+    log = [d for d in _ComparedRlIac.log if d["n_valid"] > 1]  # a real choice
+    late = [d for d in log if d["rmax"] <= 0.1 * env.n_regions]  # R-MAX phase (mostly) over
+
+    def agree(rows: list[dict[str, Any]], other: str) -> float:
+        return float(np.mean([d["lock"] == d[other] for d in rows])) if rows else float("nan")
+
+    cpu = time.process_time() - cpu0
+    print(f"lockstep vs sequential planning: {len(log)} decisions with a choice "
+          f"({seeds} RL-IAC runs x {steps} steps, {env.n_regions} regions; {cpu:.0f} s CPU)")  # fmt: skip
+    print(f"  same greedy action as the sequential planner: {agree(log, 'seq'):.3f} "
+          f"(lockstep with another random stream: {agree(log, 'again'):.3f})")  # fmt: skip
+    print(f"  once at most 10 % of the regions are in R-MAX ({len(late)} decisions): {agree(late, 'seq'):.3f} "
+          f"(lockstep again: {agree(late, 'again'):.3f})", flush=True)  # fmt: skip
+    return {
+        "lockstep_decisions": len(log),
+        "lockstep_agree_sequential": agree(log, "seq"),
+        "lockstep_agree_lockstep": agree(log, "again"),
+        "lockstep_late_decisions": len(late),
+        "lockstep_late_agree_sequential": agree(late, "seq"),
+        "lockstep_late_agree_lockstep": agree(late, "again"),
+        "lockstep_cpu_s": cpu,
+    }
 
 
 def main() -> None:
@@ -289,11 +477,16 @@ def main() -> None:
     parser.add_argument(
         "--findings", action="store_true", help="only the reproduction of the paper's findings"
     )
-    parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=1000, help="steps of the findings runs")
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--steps", type=int, default=1500, help="steps of the findings runs")
+    parser.add_argument(
+        "--lockstep-steps", type=int, default=150, help="steps of each run of the lockstep part"
+    )
     parser.add_argument("--jobs", type=int, default=2, help="processes of the findings runs")
     parser.add_argument(
-        "--parts", default="planning,meta,run,dask", help="which figures (comma list)"
+        "--parts",
+        default="planning,meta,run,dask",
+        help="which figures (comma list; also: lockstep)",
     )
     parser.add_argument(
         "--dask-steps",
@@ -315,7 +508,10 @@ def main() -> None:
     figures: dict[str, Any] = {}
     env, pixels, _ = setup(args.cache, args.frames, (w, h))
     if args.findings:
-        figures.update(bench_findings(args.cache, args.seeds, args.steps, args.jobs))
+        figures.update(
+            bench_findings(args.cache, env, pixels, args.seeds, args.steps, args.jobs,
+                           args.frames, (w, h))
+        )  # fmt: skip
     else:
         parts = set(args.parts.split(","))
         if "planning" in parts:
@@ -328,6 +524,8 @@ def main() -> None:
             figures.update(
                 bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 100))
             )
+        if "lockstep" in parts:
+            figures.update(bench_lockstep(env, pixels, steps=args.lockstep_steps, seeds=2))
         if "speed" in parts:  # issue 17: today's code against the baseline commit, interleaved
             figures.update(
                 bench_speed(
