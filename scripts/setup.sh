@@ -10,7 +10,9 @@ VENV=${VENV:-.venv}
 PYTHON=${PYTHON:-python3}
 
 need_apt=()
-ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0' || need_apt+=(libusb-1.0-0)
+# grep reads the whole list: with pipefail, grep -q's early exit gives ldconfig a SIGPIPE
+# and the check failed now and then, reinstalling a package already there
+ldconfig -p 2>/dev/null | grep 'libusb-1.0.so.0' >/dev/null || need_apt+=(libusb-1.0-0)
 # the browser the annotator's tests drive (Playwright cannot download its own here)
 [ -x /usr/bin/chromium ] || need_apt+=(chromium)
 if [ ${#need_apt[@]} -gt 0 ]; then
