@@ -16,8 +16,9 @@ method: no keyframes, no checks):
   first pose (cm), and the end-point error in % of the path length;
 - frames per CPU second (one process).
 
-Target: the default's error per step at most the downscale's (full
-resolution must be at least as accurate).
+Targets: the default's error per step at most the downscale's (full
+resolution must be at least as accurate), and its end-point error at most
+Open3D's plain chaining's (the keyframes are there to reduce drift).
 
 Usage::
 
@@ -36,6 +37,8 @@ import numpy as np
 
 from rliac_data.converters.pose_estimation import OdometryParams, PoseEstimator, translation_drift
 from rliac_data.geometry import invert
+
+OPEN3D = "open3d hybrid odometry, frame to frame"
 
 
 def _rotation_deg(t: np.ndarray) -> float:
@@ -140,14 +143,14 @@ def main() -> None:
         "estimator, 320-px downscale (old)": run_estimator(
             frames, camera, OdometryParams(odometry_width_px=320)
         ),
-        "open3d hybrid odometry, frame to frame": run_open3d(frames, camera),
+        OPEN3D: run_open3d(frames, camera),
     }
-    results = {}
+    results, ends = {}, {}
     for label, (poses, cpu) in runs.items():
         t_err, r_err, t_mot, r_mot = step_errors(poses, truth)
         drift, path = translation_drift(poses, truth)
         end = end_error_percent(poses, truth)
-        results[label] = t_err
+        results[label], ends[label] = t_err, end
         print(
             f"{label:40s} step error {t_err:.2f} cm / {r_err:.2f} deg "
             f"(mean step {t_mot:.1f} cm / {r_mot:.1f} deg), drift median {100 * drift:.2f} cm, "
@@ -157,6 +160,11 @@ def main() -> None:
     down = results["estimator, 320-px downscale (old)"]
     verdict = "met" if full <= down else "NOT met"
     print(f"step error full / downscale: {full / down:.2f} (target <= 1.0: {verdict})")
+    ours, chained = ends["estimator, full resolution (default)"], ends[OPEN3D]
+    verdict = "met" if ours <= chained else "NOT met"
+    print(
+        f"end-point error ours / open3d chaining: {ours / chained:.2f} (target <= 1.0: {verdict})"
+    )
 
 
 if __name__ == "__main__":

@@ -1,13 +1,15 @@
 """Camera poses and an occupancy grid for RGB-D sequences that have none (Washington v1).
 
 Poses come from open3d's RGB-D odometry (hybrid photometric + geometric
-term). Each frame is registered against the current *keyframe*, starting from
-the motion predicted by the previous frame (frame to frame); the keyframe
-check makes the frame the new keyframe once it has moved more than
+term). Each frame is first registered against the previous frame (frame to
+frame), started both from no motion and from the last motion (the start that
+brings more points onto the previous depth wins); then against the current
+*keyframe*, started from the frame-to-frame pose, and that pose is kept when
+both agree. The frame becomes the new keyframe once it has moved more than
 ``keyframe_translation_m`` or turned more than ``keyframe_rotation_deg`` from
-it, or when registration against it fails (then the frame is registered
-against the previous frame instead). Registering against a keyframe rather
-than the previous frame keeps drift from adding up at every frame.
+it, or when the keyframe registration fails or disagrees (the frame-to-frame
+pose is kept). Registering against a keyframe rather than the previous frame
+keeps drift from adding up at every frame.
 
 The map frame is fixed by the floor plane of the first frame: RANSAC finds the
 largest roughly horizontal plane (normal within 45 degrees of the camera's
@@ -160,12 +162,13 @@ class PoseEstimator:
             self._previous = current
             return current.pose_map_camera.copy()
         prev, key = self._previous, self._keyframe
-        # Frame to frame from no motion and from the last motion; the start that brings
-        # more points onto the previous depth wins, no motion on a tie. open3d keeps
-        # much of a start's rotation error: starting from the last result alone fed each
-        # step's error into the next one (19 deg a step after 39 frames of the benchmark),
-        # while no motion alone misses steps of 40 cm.
-        t_prev_cur = self._register_best(current, prev, (np.eye(4), self._velocity))
+        # Frame to frame from no motion; from the last motion too when that fails or
+        # disagrees with the last motion (the start that brings more points onto the
+        # previous depth wins, no motion on a tie). open3d keeps much of a start's
+        # rotation error: starting from the last result alone fed each step's error into
+        # the next one (19 deg a step after 39 frames of the benchmark), while no motion
+        # alone misses steps of 40 cm.
+        t_prev_cur = self._register_from(current, prev, np.eye(4), self._velocity)
         if t_prev_cur is None:
             self.lost_.append(index)
             current.pose_map_camera = prev.pose_map_camera.copy()
@@ -224,22 +227,23 @@ class PoseEstimator:
             convert_rgb_to_intensity=True,
         )
 
-    def _register_best(
-        self, source: _Keyframe, target: _Keyframe, inits: tuple[np.ndarray, ...]
+    def _register_from(
+        self, source: _Keyframe, target: _Keyframe, init: np.ndarray, fallback: np.ndarray
     ) -> np.ndarray | None:
-        """T_target_source of the start with the highest inlier ratio (the first on ties).
+        """T_target_source started at ``init``, and at ``fallback`` when that fails or disagrees.
 
-        A later start wins only by more than ``_TIE_RATIO``; None when every
-        registration fails the checks of :meth:`_scored`.
+        The result from ``init`` stands when it passes the checks of
+        :meth:`_scored` and agrees with ``fallback`` (5 cm / 3 deg); otherwise
+        the registration started at ``fallback`` runs too and wins when its
+        inlier ratio is higher by more than ``_TIE_RATIO``. None when both fail.
         """
-        best: tuple[np.ndarray, float] | None = None
-        for k, init in enumerate(inits):
-            if k and any(np.allclose(init, other) for other in inits[:k]):
-                continue
-            found = self._scored(source, target, init)
-            if found is not None and (best is None or found[1] > best[1] + _TIE_RATIO):
-                best = found
-        return None if best is None else best[0]
+        first = self._scored(source, target, init)
+        if (first is not None and _close(first[0], fallback)) or np.allclose(init, fallback):
+            return None if first is None else first[0]
+        second = self._scored(source, target, fallback)
+        if second is not None and (first is None or second[1] > first[1] + _TIE_RATIO):
+            return second[0]
+        return None if first is None else first[0]
 
     def _register(
         self, source: _Keyframe, target: _Keyframe, init: np.ndarray
