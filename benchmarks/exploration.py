@@ -218,7 +218,12 @@ def bench_run(env: Environment, pixels: Any, steps: int) -> dict[str, float]:
 
 
 def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
-    """The same runs on a LocalCluster of 1 then 2 single-threaded workers."""
+    """The same runs on a LocalCluster of 1 then 2 single-threaded workers.
+
+    The runs must be long against the cluster's hand-overs: since the
+    compiled forest a 100-step run of the light forest takes about 0.4 s,
+    and 4 of them showed no speed-up (1.09x), so the runs have 1000 steps.
+    """
     from distributed import Client, LocalCluster
 
     out: dict[str, float] = {}
@@ -492,7 +497,7 @@ def main() -> None:
         "--dask-steps",
         type=int,
         default=None,
-        help="steps of each Dask run (default 100, quick 40)",
+        help="steps of each Dask run (default 1000, quick 300)",
     )
     parser.add_argument(
         "--speed-rounds", type=int, default=3, help="rounds of the speed part (baseline, today)"
@@ -522,7 +527,7 @@ def main() -> None:
             figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 240)))
         if "dask" in parts:
             figures.update(
-                bench_dask(args.cache, runs=4, steps=args.dask_steps or (40 if args.quick else 100))
+                bench_dask(args.cache, runs=4, steps=args.dask_steps or (300 if args.quick else 1000))
             )
         if "lockstep" in parts:
             figures.update(bench_lockstep(env, pixels, steps=args.lockstep_steps, seeds=2))

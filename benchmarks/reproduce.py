@@ -4,6 +4,8 @@
     .venv/bin/python benchmarks/reproduce.py --quick               # reproduce --quick, 1 process vs 2 Dask workers
     .venv/bin/python benchmarks/reproduce.py --full-parts          # one part of each heavy kind at full size,
                                                                    # and the full run extrapolated from them
+    .venv/bin/python benchmarks/reproduce.py                       # (make bench) --quick, and --demo demo
+                                                                   # when make demo's output is there
 
 Figures are wall times of this machine, which other engineers share: the
 load at the start of each figure is printed beside it.
@@ -198,6 +200,10 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=None, help="seeds (quick: 2, full: 5)")
     parser.add_argument("--root", type=Path, default=Path("/tmp/rliac-bench-reproduce"))
     args = parser.parse_args()
+    if not (args.demo or args.quick or args.full_parts):  # `make bench`: what runs in minutes
+        args.quick = True
+        args.demo = Path("demo") if (Path("demo") / "results").is_dir() else None
+        print("no option: --quick" + (", and --demo demo (make demo's output)" if args.demo else ""))
     ok = True
     if args.demo:
         ok &= demo_report(args.demo)
@@ -205,8 +211,6 @@ def main() -> int:
         ok &= quick(args.root / "quick", args.seeds or 2)
     if args.full_parts:
         ok &= full_parts(args.root / "full", args.seeds or 5)
-    if not (args.demo or args.quick or args.full_parts):
-        parser.print_help()
     return 0 if ok else 1
 
 
