@@ -527,7 +527,9 @@ def main() -> None:
             figures.update(bench_run(env, pixels, args.run_steps or (120 if args.quick else 240)))
         if "dask" in parts:
             figures.update(
-                bench_dask(args.cache, runs=4, steps=args.dask_steps or (300 if args.quick else 1000))
+                bench_dask(
+                    args.cache, runs=4, steps=args.dask_steps or (300 if args.quick else 1000)
+                )
             )
         if "lockstep" in parts:
             figures.update(bench_lockstep(env, pixels, steps=args.lockstep_steps, seeds=2))

@@ -203,7 +203,9 @@ def main() -> int:
     if not (args.demo or args.quick or args.full_parts):  # `make bench`: what runs in minutes
         args.quick = True
         args.demo = Path("demo") if (Path("demo") / "results").is_dir() else None
-        print("no option: --quick" + (", and --demo demo (make demo's output)" if args.demo else ""))
+        print(
+            "no option: --quick" + (", and --demo demo (make demo's output)" if args.demo else "")
+        )
     ok = True
     if args.demo:
         ok &= demo_report(args.demo)
