@@ -24,7 +24,7 @@ demo: setup
 
 bench: setup
 	@missed=""; for b in benchmarks/[!_]*.py; do echo "== $$b"; $(PY) $$b || missed="$$missed $$b"; done; \
-	if [ -n "$$missed" ]; then echo "benchmarks that failed to run:$$missed"; exit 1; fi
+	if [ -n "$$missed" ]; then echo "benchmarks that missed a target (exit 1) or failed to run:$$missed"; exit 1; fi
 
 docs: setup
 	$(PY) tools/docs.py
