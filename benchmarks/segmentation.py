@@ -7,12 +7,20 @@ each building's recording and segmented in order (plane tracking on):
 - precision of 'salient' pixels against the ground truth >= 0.95 (pixels the
   ground truth ignores do not count);
 - recall over ground-truth salient pixels that have valid depth within the
-  profile's range and whose object does not touch the image border band >= 0.80;
+  profile's range and whose object does not touch the image border band >= 0.80
+  (pixels without a depth reading, e.g. the generator's black and chrome
+  objects, never count: depth cannot see them). The same recall is printed
+  split by the object's support (generator truth): objects standing on the
+  major plane (the floor, the table top of a room sequence) and objects
+  standing elsewhere, e.g. the lab look's stools and bags on a room's floor,
+  below the table top that the ``tabletop`` profile segments above, which the
+  method's one major plane cannot find (docs/benchmarks.md). The target is on
+  the whole recall;
 - major plane error < 2 cm: mean |distance| of the true plane's visible
   points (exact depth) to the found plane, averaged over frames;
 - speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
 
-Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N]``.
+Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N] [--style plain]``.
 Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports);
 times are the process CPU time of each call, i.e. one core's work.
 """
@@ -46,6 +54,13 @@ class Tally:
     fp: int = 0
     eligible: int = 0
     found: int = 0
+    #: eligible / found pixels of objects standing on the major plane's support.
+    eligible_on_plane: int = 0
+    found_on_plane: int = 0
+    #: salient pixels off the border band without valid depth (not eligible).
+    no_depth: int = 0
+    #: eligible / missed pixels per object label, objects standing elsewhere.
+    off_plane: dict[str, list[int]] = field(default_factory=dict)
     frames: int = 0
     no_plane: int = 0
     plane_errors_m: list[float] = field(default_factory=list)
@@ -62,6 +77,15 @@ class Tally:
     def recall(self) -> float:
         return self.found / max(self.eligible, 1)
 
+    @property
+    def recall_on_plane(self) -> float:
+        return self.found_on_plane / max(self.eligible_on_plane, 1)
+
+    @property
+    def recall_off_plane(self) -> float:
+        eligible = self.eligible - self.eligible_on_plane
+        return (self.found - self.found_on_plane) / max(eligible, 1)
+
 
 def evaluate(
     building: str,
@@ -70,6 +94,7 @@ def evaluate(
     frames: int,
     size: tuple[int, int],
     use_pose: bool = True,
+    style: str | None = None,
 ) -> Tally:
     """Segment ``frames`` evenly spaced frames of ``building`` and count against ground truth."""
     import open3d  # noqa: F401  (imported before the first timed call)
@@ -78,17 +103,24 @@ def evaluate(
     from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
     from rliac_data.segmentation.mask import border_band
     from rliac_data.synth import labels
-    from rliac_data.synth.building import generate
+    from rliac_data.synth.building import DEFAULT_STYLE, generate
 
-    b = generate(building, seed=0, size=size)
+    b = generate(building, seed=0, size=size, style=style or DEFAULT_STYLE)
     params = SegmentationParams.profile(profile)
     code = getattr(labels, support)
     band = border_band(size[1], size[0], params.border_px)
     tally = Tally()
+    # lowest point of each instance's bounding box (map z, m); 0 = structure
+    bottom_z = np.full(max(o.instance for o in b.objects) + 1, np.nan)
+    labels_of = {o.instance: o.label for o in b.objects}
+    for o in b.objects:
+        bottom_z[o.instance] = o.center_m[2] - o.size_m[2] / 2
     total = sum(len(s) for s in b.sequences)
     per_seq = [max(1, round(frames * len(s) / total)) for s in b.sequences]
     for seq, n in zip(b.sequences, per_seq, strict=True):
         seg = Segmenter(b.camera, params)
+        # objects whose base lies within the plane's inlier band of the support
+        on_support = np.abs(bottom_z - seq.support_z_m) <= params.plane_threshold_m
         for index in np.linspace(0, len(seq) - 1, n).round().astype(int):
             view = seq.view(int(index))
             frame = view.frame
@@ -108,9 +140,20 @@ def evaluate(
             valid = (depth > 0) & (depth <= params.max_range_m * 1000.0)
             objects = gt == GT_SALIENT
             touching = np.unique(view.instance_id[band & objects])
-            eligible = objects & valid & ~np.isin(view.instance_id, touching)
+            off_border = objects & ~np.isin(view.instance_id, touching)
+            eligible = off_border & valid
+            tally.no_depth += int(np.count_nonzero(off_border & ~valid))
             tally.eligible += int(np.count_nonzero(eligible))
             tally.found += int(np.count_nonzero(eligible & salient))
+            on_plane_object = eligible & on_support[view.instance_id]
+            tally.eligible_on_plane += int(np.count_nonzero(on_plane_object))
+            tally.found_on_plane += int(np.count_nonzero(on_plane_object & salient))
+            elsewhere = eligible & ~on_plane_object
+            for inst in np.unique(view.instance_id[elsewhere]):
+                px = elsewhere & (view.instance_id == inst)
+                row = tally.off_plane.setdefault(labels_of[int(inst)], [0, 0])
+                row[0] += int(np.count_nonzero(px))
+                row[1] += int(np.count_nonzero(px & ~salient))
             for w in result.warnings:
                 tally.warnings[w] = tally.warnings.get(w, 0) + 1
             for c in result.candidates:
@@ -132,6 +175,8 @@ def evaluate(
 
 
 def main() -> None:
+    from rliac_data.synth import STYLES
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="15 frames a building")
     parser.add_argument("--frames", type=int, default=50, help="frames a building (default 50)")
@@ -142,17 +187,25 @@ def main() -> None:
         action="store_true",
         help="do not give the up direction from the pose (as for Washington scenes)",
     )
+    parser.add_argument(
+        "--style",
+        choices=STYLES,
+        default=None,
+        help="look of the synthetic buildings (default: the generator's, the lab look)",
+    )
     args = parser.parse_args()
     frames = 15 if args.quick else args.frames
     size = (args.width, args.height)
     pose = "without" if args.no_pose else "with"
     print(
         f"depth segmentation, {frames} frames a building at {size[0]}x{size[1]}, one thread,"
-        f" {pose} the up direction from the pose"
+        f" {pose} the up direction from the pose, {args.style or 'default'} look"
     )
     all_times: list[float] = []
     for building, profile, support in CASES:
-        t = evaluate(building, profile, support, frames, size, use_pose=not args.no_pose)
+        t = evaluate(
+            building, profile, support, frames, size, use_pose=not args.no_pose, style=args.style
+        )
         all_times += t.times_ms
         plane = float(np.mean(t.plane_errors_m)) if t.plane_errors_m else float("nan")
         worst = float(np.max(t.plane_errors_m)) if t.plane_errors_m else float("nan")
@@ -163,7 +216,21 @@ def main() -> None:
         )
         print(
             f"  recall (valid, off border)    {t.recall:.3f}  target >= {RECALL_TARGET}"
-            f"  ratio {t.recall / RECALL_TARGET:.2f}  ({t.found} of {t.eligible} px)"
+            f"  ratio {t.recall / RECALL_TARGET:.2f}  ({t.found} of {t.eligible} px;"
+            f" {t.no_depth} px without valid depth not counted)"
+        )
+        off = t.eligible - t.eligible_on_plane
+        print(
+            f"    objects on the major plane    {t.recall_on_plane:.3f}"
+            f"  ({t.found_on_plane} of {t.eligible_on_plane} px)"
+        )
+        kinds = ", ".join(
+            f"{label} {missed} of {n} missed"
+            for label, (n, missed) in sorted(t.off_plane.items(), key=lambda kv: -kv[1][1])
+        )
+        elsewhere = f"{t.recall_off_plane:.3f}  ({t.found - t.found_on_plane} of {off} px"
+        print(
+            f"    objects standing elsewhere    {elsewhere + ': ' + kinds + ')' if off else 'none'}"
         )
         print(
             f"  plane error mean              {100 * plane:.2f} cm  target < {100 * PLANE_TARGET_M:.0f}"
