@@ -79,11 +79,13 @@ def cli_reference() -> str:
     """``--help`` of every command of both CLIs, as Markdown."""
     parts: list[str] = []
     for prog, group in (("rliac-data", data_main), ("rliac-eval", eval_main)):
+        # the group's context, as a user's call has it (its -h / --help); fixed width:
+        # help wraps to the terminal otherwise
+        top = click.Context(group, info_name=prog, **group.context_settings)
         for name in sorted(group.commands):
             cmd = group.commands[name]
-            # fixed width: help wraps to the terminal otherwise
             ctx = click.Context(
-                cmd, info_name=f"{prog} {name}", terminal_width=80, max_content_width=80
+                cmd, parent=top, info_name=name, terminal_width=80, max_content_width=80
             )
             parts.append(f"### `{prog} {name}`\n\n```\n{cmd.get_help(ctx)}\n```\n")
     return "\n".join(parts)

@@ -202,6 +202,11 @@ def test_the_served_annotator_prints_its_url_refuses_a_second_and_stops(
         assert "Traceback" not in busy.stderr + second.stderr
     finally:
         proc.send_signal(signal.SIGINT)
-        rest = proc.communicate(timeout=20)[0]
+        try:  # generous: a fresh clone's first run under load took more than 20 s once
+            rest = proc.communicate(timeout=90)[0]
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            rest = proc.communicate()[0]
+            pytest.fail(f"the annotator did not stop within 90 s of Ctrl-C; it printed: {rest!r}")
     assert proc.returncode == 0 and "stopped;" in rest
     assert AnnotationFile.load(ann).counts()["todo"] == 2

@@ -49,11 +49,14 @@ def test_register_a_user_method() -> None:
         def predict(self, frame: Frame) -> np.ndarray:
             return np.full(frame.rgb.shape[:2], self.value, np.float32)
 
-    method = get_method("test-constant-half", value=0.25)
-    assert method.get_params() == {"value": 0.25}
-    assert METHODS.get("test-constant-half") is Half
-    with pytest.raises(EvaluationError, match="already registered"):
-        METHODS.register("bms")(Half)
+    try:
+        method = get_method("test-constant-half", value=0.25)
+        assert method.get_params() == {"value": 0.25}
+        assert METHODS.get("test-constant-half") is Half
+        with pytest.raises(EvaluationError, match="already registered"):
+            METHODS.register("bms")(Half)
+    finally:  # the registry is process-wide: later tests (the CLI help in docs/cli.md) list it
+        METHODS.remove("test-constant-half")
 
 
 # Spectral residual finds small objects (its spectrum is taken at 64x64); BMS's
