@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import getpass
 import json
+import signal
 
 import click
 
@@ -124,13 +125,16 @@ def annotate(
             click.echo(f"{out}: {done} frames bootstrapped ({bootstrap})")
             return
         with AnnotationServer(ann, ds, port=port, mode=bootstrap, who=who or _who()) as server:
-            done = bootstrap_file(ann, ds, bootstrap, quiet=quiet)
-            if done:
-                click.echo(f"{out}: {done} frames bootstrapped ({bootstrap})")
-            click.echo(f"annotator: {server.url}")
-            if not no_browser:
-                webbrowser.open(server.url)
+            # `kill` stops it as Ctrl-C does, also while it bootstraps: every frame is
+            # saved when done, so both only close the server and release the file's lock
+            signal.signal(signal.SIGTERM, signal.default_int_handler)
             try:
+                done = bootstrap_file(ann, ds, bootstrap, quiet=quiet)
+                if done:
+                    click.echo(f"{out}: {done} frames bootstrapped ({bootstrap})")
+                click.echo(f"annotator: {server.url}")
+                if not no_browser:
+                    webbrowser.open(server.url)
                 server.serve_forever()
             except KeyboardInterrupt:
                 click.echo(f"stopped; {status(ann).lines()[0]}")

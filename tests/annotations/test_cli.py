@@ -136,8 +136,11 @@ def test_bootstrap_against_the_datasets_truth(room: Path, tmp_path: Path) -> Non
 
 def _start(*args: str) -> tuple[subprocess.Popen[str], str]:
     proc = subprocess.Popen(
-        [*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
+        [*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        # a shell's background job (`make test &`) ignores SIGINT, and a child keeps that:
+        # the Ctrl-C this test sends would never arrive
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
     assert proc.stdout is not None
     for line in proc.stdout:
         if line.startswith("annotator: "):
@@ -202,11 +205,32 @@ def test_the_served_annotator_prints_its_url_refuses_a_second_and_stops(
         assert "Traceback" not in busy.stderr + second.stderr
     finally:
         proc.send_signal(signal.SIGINT)
-        try:  # generous: a fresh clone's first run under load took more than 20 s once
-            rest = proc.communicate(timeout=90)[0]
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            rest = proc.communicate()[0]
-            pytest.fail(f"the annotator did not stop within 90 s of Ctrl-C; it printed: {rest!r}")
+        rest = _stopped(proc)
     assert proc.returncode == 0 and "stopped;" in rest
     assert AnnotationFile.load(ann).counts()["todo"] == 2
+
+
+def _stopped(proc: subprocess.Popen[str]) -> str:
+    """What ``proc`` printed once it stopped (fails after 30 s)."""
+    try:
+        return proc.communicate(timeout=30)[0]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f"the annotator did not stop within 30 s: {proc.communicate()[0]!r}")
+
+
+@pytest.mark.slow
+def test_kill_stops_the_annotator_as_ctrl_c_does(bare_room: Path, tmp_path: Path) -> None:
+    ann = tmp_path / "A.json"
+    args = ("annotate", str(bare_room), "--out", str(ann), "--select", "1", "--bootstrap",
+            "none", "--no-browser", "-q")  # fmt: skip
+    proc, url = _start(*args)
+    assert url.startswith("http://127.0.0.1:"), url
+    proc.terminate()  # SIGTERM
+    assert "stopped;" in _stopped(proc) and proc.returncode == 0
+    again, url = _start(*args)  # the file's lock was released: it opens again
+    try:
+        assert url.startswith("http://127.0.0.1:"), url
+    finally:
+        again.send_signal(signal.SIGINT)
+        _stopped(again)
