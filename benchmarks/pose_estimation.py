@@ -35,7 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data.converters.pose_estimation import OdometryParams, PoseEstimator, translation_drift
+from rliac_data.converters.pose_estimation import (
+    OdometryParams,
+    PoseEstimator,
+    open3d_chain,
+    translation_drift,
+)
 from rliac_data.geometry import invert
 
 OPEN3D = "open3d hybrid odometry, frame to frame"
@@ -84,36 +89,10 @@ def run_estimator(
 
 
 def run_open3d(frames: list[Any], camera: Any) -> tuple[np.ndarray, float]:
-    """Open3D's hybrid RGB-D odometry chained frame to frame (full resolution)."""
-    import open3d as o3d
-
-    intrinsic = o3d.camera.PinholeCameraIntrinsic(
-        camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy
-    )
-    option = o3d.pipelines.odometry.OdometryOption(depth_diff_max=0.07, depth_max=4.5)
-    jacobian = o3d.pipelines.odometry.RGBDOdometryJacobianFromHybridTerm()
-
-    def rgbd(f: Any) -> Any:
-        return o3d.geometry.RGBDImage.create_from_color_and_depth(
-            o3d.geometry.Image(np.ascontiguousarray(f.rgb)),
-            o3d.geometry.Image(np.ascontiguousarray(f.depth_mm)),
-            depth_scale=1000.0,
-            depth_trunc=4.5,
-            convert_rgb_to_intensity=True,
-        )
-
+    """Open3D's hybrid RGB-D odometry chained frame to frame (full resolution), timed."""
     start = time.process_time()
-    poses = [np.eye(4)]
-    previous = rgbd(frames[0])
-    for f in frames[1:]:
-        current = rgbd(f)
-        ok, t_cur_prev, _ = o3d.pipelines.odometry.compute_rgbd_odometry(
-            current, previous, intrinsic, np.eye(4), jacobian, option
-        )
-        # t maps the current frame's points into the previous frame: T_prev_cur
-        poses.append(poses[-1] @ (t_cur_prev if ok else np.eye(4)))
-        previous = current
-    return np.stack(poses), time.process_time() - start
+    poses = open3d_chain([(f.rgb, f.depth_mm) for f in frames], camera)
+    return poses, time.process_time() - start
 
 
 def main() -> None:

@@ -467,6 +467,53 @@ def translation_drift(estimated: np.ndarray, truth: np.ndarray) -> tuple[float, 
     return float(np.median(errors)), path
 
 
+def open3d_chain(
+    frames: list[tuple[np.ndarray, np.ndarray]], camera: Camera, *, depth_max_m: float = 4.5
+) -> np.ndarray:
+    """Open3D's own hybrid RGB-D odometry chained frame to frame from no motion (Nx4x4).
+
+    The baseline :class:`PoseEstimator` is measured against (tests and
+    ``benchmarks/pose_estimation.py``): each frame registered to the previous
+    one at full resolution, correspondences within 7 cm, no keyframe. Poses
+    are camera to first camera (optical frame); a failed registration keeps
+    the previous pose.
+
+    Args:
+        frames: (rgb HxWx3 uint8, depth HxW uint16 mm) of each frame, in order.
+        camera: their intrinsics (px).
+        depth_max_m: depth used up to this distance (m).
+    """
+    import open3d
+
+    o3d: Any = open3d  # its stubs take no numpy arrays for Image
+
+    intrinsic = o3d.camera.PinholeCameraIntrinsic(
+        camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy
+    )
+    option = o3d.pipelines.odometry.OdometryOption(depth_diff_max=0.07, depth_max=depth_max_m)
+    jacobian = o3d.pipelines.odometry.RGBDOdometryJacobianFromHybridTerm()
+
+    def rgbd(rgb: np.ndarray, depth_mm: np.ndarray) -> Any:
+        return o3d.geometry.RGBDImage.create_from_color_and_depth(
+            o3d.geometry.Image(np.ascontiguousarray(rgb, dtype=np.uint8)),
+            o3d.geometry.Image(np.ascontiguousarray(depth_mm, dtype=np.uint16)),
+            depth_scale=1000.0,
+            depth_trunc=depth_max_m,
+            convert_rgb_to_intensity=True,
+        )
+
+    poses, previous = [np.eye(4)], rgbd(*frames[0])
+    for rgb, depth_mm in frames[1:]:
+        current = rgbd(rgb, depth_mm)
+        ok, t_prev_cur, _ = o3d.pipelines.odometry.compute_rgbd_odometry(
+            current, previous, intrinsic, np.eye(4), jacobian, option
+        )
+        # the result maps the current frame's points into the previous frame: T_prev_cur
+        poses.append(poses[-1] @ (np.asarray(t_prev_cur) if ok else np.eye(4)))
+        previous = current
+    return np.stack(poses)
+
+
 __all__ = [
     "OdometryParams",
     "PoseEstimator",
@@ -474,5 +521,6 @@ __all__ = [
     "floor_aligned_pose",
     "grid_from_cells",
     "merge_grids",
+    "open3d_chain",
     "translation_drift",
 ]

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rliac_data.converters.pose_estimation import PoseEstimator
+from rliac_data.converters.pose_estimation import PoseEstimator, open3d_chain
 from rliac_data.geometry import invert
 from rliac_data.synth import generate
 
@@ -21,32 +21,7 @@ def _sequence(frames: int, seed: int, **kwargs: Any) -> tuple[list[Any], Any]:
 
 def _open3d_chain(frames: list[Any], camera: Any) -> np.ndarray:
     """Open3D's hybrid RGB-D odometry chained frame to frame from no motion (the reference)."""
-    import open3d as o3d
-
-    intrinsic = o3d.camera.PinholeCameraIntrinsic(
-        camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy
-    )
-    option = o3d.pipelines.odometry.OdometryOption(depth_diff_max=0.07, depth_max=4.5)
-    jacobian = o3d.pipelines.odometry.RGBDOdometryJacobianFromHybridTerm()
-
-    def rgbd(f: Any) -> Any:
-        return o3d.geometry.RGBDImage.create_from_color_and_depth(
-            o3d.geometry.Image(np.ascontiguousarray(f.rgb)),
-            o3d.geometry.Image(np.ascontiguousarray(f.depth_mm)),
-            depth_scale=1000.0,
-            depth_trunc=4.5,
-            convert_rgb_to_intensity=True,
-        )
-
-    poses, previous = [np.eye(4)], rgbd(frames[0])
-    for f in frames[1:]:
-        current = rgbd(f)
-        ok, t_prev_cur, _ = o3d.pipelines.odometry.compute_rgbd_odometry(
-            current, previous, intrinsic, np.eye(4), jacobian, option
-        )
-        poses.append(poses[-1] @ (np.asarray(t_prev_cur) if ok else np.eye(4)))
-        previous = current
-    return np.stack(poses)
+    return open3d_chain([(f.rgb, f.depth_mm) for f in frames], camera)
 
 
 def _end_error(poses: np.ndarray, truth: np.ndarray) -> float:
