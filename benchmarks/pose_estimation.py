@@ -23,7 +23,7 @@ Open3D's plain chaining's (the keyframes are there to reduce drift).
 Usage::
 
     .venv/bin/python benchmarks/pose_estimation.py            # 40 frames of the room, 640x480
-    .venv/bin/python benchmarks/pose_estimation.py --quick    # 16 frames at 320x240
+    .venv/bin/python benchmarks/pose_estimation.py --quick    # the 40 frames at 320x240
 """
 
 from __future__ import annotations
@@ -100,10 +100,10 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=40)
     parser.add_argument("--size", default="640x480")
     parser.add_argument("--building", default="room")
-    parser.add_argument("--quick", action="store_true", help="16 frames at 320x240")
+    parser.add_argument("--quick", action="store_true", help="the same frames at 320x240")
     args = parser.parse_args()
-    if args.quick:
-        args.frames, args.size = 16, "320x240"
+    if args.quick:  # fewer frames would be farther apart (the recording is spread over them):
+        args.size = "320x240"  # 16 made 53 cm steps, past the estimator's 0.5 m a frame
     width, height = (int(v) for v in args.size.split("x"))
     from rliac_data.synth import generate
 
