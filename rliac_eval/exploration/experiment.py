@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError, RliacWarning
+from rliac_data.files import atomic_write_text
 from rliac_data.frame import Frame
 from rliac_data.schema import SEG_MASK
 from rliac_eval.exploration.environment import Environment, environment_from_dataset
@@ -137,7 +138,7 @@ def _made_with(key: dict[str, Any], *paths: Path) -> bool:
 
 def _stamp(key: dict[str, Any], path: Path) -> None:
     """Record what made ``path`` (written last: a file without it is made again)."""
-    _key_path(path).write_text(json.dumps(key, sort_keys=True) + "\n", encoding="utf-8")
+    atomic_write_text(_key_path(path), json.dumps(key, sort_keys=True) + "\n")
 
 
 def recorded_dataset(
@@ -319,7 +320,7 @@ def pixel_cache(
     cache = replace(cache, key=key)
     options.out.mkdir(parents=True, exist_ok=True)
     cache.save(path)
-    stamp.write_text(key)
+    atomic_write_text(stamp, key)
     return cache
 
 

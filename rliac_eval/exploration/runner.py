@@ -265,7 +265,7 @@ def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = 
     if not (env_path.exists() and stamp.exists() and stamp.read_text() == fingerprint):
         with atomic_path(env_path) as tmp, tmp.open("wb") as fh:
             pickle.dump(env, fh)
-        stamp.write_text(fingerprint)
+        atomic_write_text(stamp, fingerprint)
     if pixels is not None:
         pixels.save(out_dir / PIXELS_FILE)
 

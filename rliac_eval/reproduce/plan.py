@@ -140,7 +140,7 @@ class Part:
     @property
     def key(self) -> str:
         """Hash of the parameters, the code versions and every upstream part's key."""
-        from rliac_data.synth import GENERATOR_VERSION, generator_fingerprint
+        from rliac_data.synth import generator_fingerprint
 
         return digest(
             {
@@ -148,8 +148,7 @@ class Part:
                 "params": self.params,
                 "needs": [p.key for p in self.needs],
                 "rliac": __version__,
-                "generator": GENERATOR_VERSION,
-                "generator_code": generator_fingerprint(),
+                "generator": generator_fingerprint(),  # GENERATOR_VERSION and the code
             }
         )
 

@@ -146,12 +146,11 @@ def test_one_server_per_file_only_loopback_and_a_busy_port(bare_room: Path, tmp_
         ann.save(tmp_path / "ANN.json")
         with pytest.raises(AnnotationError, match=r"binds 127\.0\.0\.1 only"):
             AnnotationServer(ann, ds, host="0.0.0.0")
-        with AnnotationServer(ann, ds) as first:
+        with AnnotationServer(ann, ds):
             with pytest.raises(DatasetError, match="already open in another annotator"):
                 AnnotationServer(ann, ds).__enter__()
             with pytest.raises(DatasetError, match="already open"), editing(ann.path):
                 pass
-            busy = first.port
         with editing(ann.path):  # released on exit
             pass
         with socket.socket() as holder:
