@@ -17,6 +17,10 @@ path is removed and the target keeps its old content, or stays absent.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import importlib
+import inspect
 import os
 import secrets
 import shutil
@@ -192,11 +196,21 @@ def read_png(path: str | os.PathLike[str], *, kind: str) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+@functools.lru_cache(maxsize=8)
+def code_hash(*modules: str) -> str:
+    """sha256 (hex) of the source files of ``modules``: an edited algorithm gets new cache keys."""
+    digest = hashlib.sha256()
+    for name in modules:
+        digest.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
+    return digest.hexdigest()
+
+
 __all__ = [
     "PNG_KINDS",
     "atomic_path",
     "atomic_write_bytes",
     "atomic_write_text",
+    "code_hash",
     "read_png",
     "remove_path",
     "replace_path",

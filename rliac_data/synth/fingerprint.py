@@ -3,26 +3,28 @@
 ``GENERATOR_VERSION`` seeds the generator's random streams and is bumped by
 hand; an edit of the rendering, the looks or the plans can change every
 pixel without it. A cache of generated files is therefore keyed on the
-source of the whole ``rliac_data.synth`` package as well.
+source of every module of the ``rliac_data.synth`` package as well.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import pkgutil
 from pathlib import Path
 
+from rliac_data.files import code_hash
 from rliac_data.synth.building import GENERATOR_VERSION
 
 
 @functools.lru_cache(maxsize=1)
 def generator_fingerprint() -> str:
-    """sha256 (hex) of ``GENERATOR_VERSION`` and every source file of ``rliac_data.synth``."""
-    digest = hashlib.sha256(f"generator {GENERATOR_VERSION}\n".encode())
-    for path in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(path.relative_to(Path(__file__).parent).as_posix().encode() + b"\0")
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
+    """sha256 (hex) of ``GENERATOR_VERSION`` and the source of every ``rliac_data.synth`` module."""
+    package = __name__.rpartition(".")[0]  # rliac_data.synth
+    found = pkgutil.walk_packages([str(Path(__file__).parent)], f"{package}.")
+    modules = sorted(m.name for m in found)
+    text = f"generator {GENERATOR_VERSION} {code_hash(package, *modules)}"
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 __all__ = ["generator_fingerprint"]

@@ -15,10 +15,7 @@ The default folder is ``$XDG_CACHE_HOME/rliac/proposals`` (``~/.cache/...``).
 
 from __future__ import annotations
 
-import functools
 import hashlib
-import importlib
-import inspect
 import json
 import os
 import zipfile
@@ -29,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data import __version__
-from rliac_data.files import atomic_path
+from rliac_data.files import atomic_path, code_hash
 from rliac_eval.boxes.generators import ProposalGenerator, Proposals
 
 
@@ -37,15 +34,6 @@ def default_cache_dir() -> Path:
     """``$XDG_CACHE_HOME/rliac/proposals``, or ``~/.cache/rliac/proposals``."""
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "rliac" / "proposals"
-
-
-@functools.lru_cache(maxsize=8)
-def code_hash(*modules: str) -> str:
-    """sha256 of the source files of ``modules`` (an edited algorithm gets new keys)."""
-    digest = hashlib.sha256()
-    for name in modules:
-        digest.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
-    return digest.hexdigest()
 
 
 def key_material(
