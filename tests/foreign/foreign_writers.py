@@ -11,6 +11,8 @@ with.
   bgr8 + 16UC1, camera_info, /tf odometry, latched /tf_static, /rosout, /map
   grids, one of them with resolution 0 as a crashed mapper publishes it),
   chunks plain, bz2 or lz4 (``rosbag record --bz2 / --lz4``), callerids set.
+- :func:`rosbag_of_building`: the same kind of bag holding a generated
+  building's frames, poses and map (only the arrays are the generator's).
 - :func:`ros2_bag_record`: ``ros2 bag record --all --services`` (Jazzy,
   rosbag2 version 9) in sqlite3 or MCAP storage: the same topics in CDR and
   a service event topic whose definition is the ``.srv`` text rosbag2 stores.
@@ -121,9 +123,16 @@ class _Ros:
             header=self.header(ns, frame), format=fmt, data=np.frombuffer(data, np.uint8)
         )
 
-    def camera_info(self, ns: int, frame: str) -> Any:
-        k = np.array([FX, 0, CX, 0, FY, CY, 0, 0, 1], dtype=np.float64)
-        p = np.array([FX, 0, CX, 0, 0, FY, CY, 0, 0, 0, 1, 0], dtype=np.float64)
+    def camera_info(
+        self,
+        ns: int,
+        frame: str,
+        intrinsics: tuple[float, float, float, float] = (FX, FY, CX, CY),
+        size: tuple[int, int] = (W, H),
+    ) -> Any:
+        fx, fy, cx, cy = intrinsics
+        k = np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], dtype=np.float64)
+        p = np.array([fx, 0, cx, 0, 0, fy, cy, 0, 0, 0, 1, 0], dtype=np.float64)
         roi = self.t["sensor_msgs/msg/RegionOfInterest"](
             x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
         )
@@ -132,8 +141,8 @@ class _Ros:
             fields = {key.upper(): v for key, v in fields.items()}
         return self.t["sensor_msgs/msg/CameraInfo"](
             header=self.header(ns, frame),
-            height=H,
-            width=W,
+            height=size[1],
+            width=size[0],
             distortion_model="plumb_bob",
             binning_x=0,
             binning_y=0,
@@ -160,10 +169,16 @@ class _Ros:
             )
         return t["tf2_msgs/msg/TFMessage"](transforms=out)
 
-    def grid(self, ns: int, resolution: float, cells: np.ndarray) -> Any:
+    def grid(
+        self,
+        ns: int,
+        resolution: float,
+        cells: np.ndarray,
+        origin_xy: tuple[float, float] = (-1, -1),
+    ) -> Any:
         t = self.t
         origin = t["geometry_msgs/msg/Pose"](
-            position=t["geometry_msgs/msg/Point"](x=-1.0, y=-1.0, z=0.0),
+            position=t["geometry_msgs/msg/Point"](x=origin_xy[0], y=origin_xy[1], z=0.0),
             orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
         )
         info = t["nav_msgs/msg/MapMetaData"](
@@ -294,6 +309,68 @@ def rosbag_record(path: Path, *, frames: int = 6, compression: str | None = None
         }
         for topic, ns, msg in sorted(msgs, key=lambda m: m[1]):
             w.write(conns[topic], ns, ros.serialize(msg, _TYPES[topic]))
+    return rec
+
+
+def rosbag_of_building(path: Path, building: Any) -> Recorded:
+    """A ROS 1 bag of a generated building's frames, written by rosbags alone.
+
+    Only the arrays come from the generator (RGB, depth in mm, camera poses,
+    the intrinsics, the occupancy grid); the bag is what ``rosbag record`` on
+    a hector_mapping robot holds, built with rosbags' own Noetic types: bgr8
+    and 16UC1 images, camera_info, /tf map -> base_link at every frame, the
+    latched /tf_static mount and one /map at the end. No side file, no
+    region layout, no ground truth.
+    """
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from rliac_data.geometry import invert
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    store.register(
+        get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage")
+    )
+    ros, rec, cam = _Ros(store, ros2=False), Recorded(path), building.camera
+    msgs: list[tuple[str, int, Any]] = [
+        ("/tf_static", T0, ros.tf(T0, [("base_link", OPTICAL, _mount())])),
+    ]
+    for i, view in enumerate(building.views()):
+        f, ns = view.frame, T0 + (i + 1) * PERIOD_NS
+        base = f.pose_map_camera @ invert(_mount())
+        msgs.append(("/tf", ns, ros.tf(ns, [("map", "base_link", base)])))
+        bgr = np.ascontiguousarray(f.rgb[:, :, ::-1])
+        msgs.append(("/camera/rgb/image_color", ns + 1_000, ros.image(ns, OPTICAL, bgr, "bgr8")))
+        info = ros.camera_info(ns, OPTICAL, (cam.fx, cam.fy, cam.cx, cam.cy), cam.size)
+        msgs.append(("/camera/rgb/camera_info", ns + 2_000, info))
+        msgs.append(
+            (
+                "/camera/depth_registered/image_raw",
+                ns + 3_000,
+                ros.image(ns, OPTICAL, f.depth_mm, "16UC1"),
+            )
+        )
+        rec.rgb.append(f.rgb)
+        rec.depth_mm.append(f.depth_mm)
+        rec.stamps_ns.append(ns)
+        rec.poses.append(f.pose_map_camera)
+    g, last = building.grid, T0 + (len(rec.stamps_ns) + 1) * PERIOD_NS
+    msgs.append(
+        ("/map", last, ros.grid(last, g.resolution_m, g.data, (g.origin_x_m, g.origin_y_m)))
+    )
+    topics = {k: v for k, v in _TYPES.items() if k != "/rosout"}
+    with Writer(path) as w:
+        conns = {
+            topic: w.add_connection(
+                topic,
+                msgtype,
+                typestore=store,
+                latching=1 if topic in ("/tf_static", "/map") else None,
+            )
+            for topic, msgtype in topics.items()
+        }
+        for topic, ns, msg in sorted(msgs, key=lambda m: m[1]):
+            w.write(conns[topic], ns, ros.serialize(msg, topics[topic]))
     return rec
 
 
