@@ -150,7 +150,7 @@ class CoreContract(Contract):
                 {"outside": f"must be forbidden too, or indirect imports escape: {loose}"}
             )
 
-    def check(self, graph: grimp.ImportGraph, verbose: bool) -> ContractCheck:
+    def check(self, graph: grimp.ImportGraph, verbose: bool, **kwargs: Any) -> ContractCheck:
         forbidden = _modules_of(graph, self._names("forbidden_modules"))
         core = _modules_of(graph, self._names("package")) - _modules_of(
             graph, self._names("outside")
@@ -183,7 +183,7 @@ class AcyclicModulesContract(Contract):
 
     type_name = "acyclic_modules"
 
-    def check(self, graph: grimp.ImportGraph, verbose: bool) -> ContractCheck:
+    def check(self, graph: grimp.ImportGraph, verbose: bool, **kwargs: Any) -> ContractCheck:
         cycles = find_cycles(
             (importer, imported)
             for importer in graph.modules

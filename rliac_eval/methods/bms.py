@@ -30,7 +30,8 @@ def _surrounded(boolean_map: np.ndarray) -> np.ndarray:
     """uint8 0/1: True pixels whose 8-connected component avoids the image border."""
     import cv2
 
-    n, labels = cv2.connectedComponents(boolean_map, connectivity=8)
+    n, found = cv2.connectedComponents(boolean_map, connectivity=8)
+    labels = np.asarray(found, dtype=np.int32)  # component index per pixel, 0 = background
     if n <= 1:
         return np.zeros_like(boolean_map)
     touching = np.zeros(n, dtype=bool)
