@@ -7,7 +7,10 @@ each building's recording and segmented in order (plane tracking on):
 - precision of 'salient' pixels against the ground truth >= 0.95 (pixels the
   ground truth ignores do not count);
 - recall over ground-truth salient pixels that have valid depth within the
-  profile's range and whose object does not touch the image border band >= 0.80
+  profile's range and whose object is cut neither by the image border band nor
+  by the far end of the range (one of its pixels reads within ``border_range_m``
+  of ``max_range_m`` or beyond it), the two cuts the method's ``border``
+  filter rejects, >= 0.80
   (pixels without a depth reading, e.g. the generator's black and chrome
   objects, never count: depth cannot see them). The same recall is printed
   split by the object's support (generator truth): objects standing on the
@@ -59,6 +62,8 @@ class Tally:
     found_on_plane: int = 0
     #: salient pixels off the border band without valid depth (not eligible).
     no_depth: int = 0
+    #: valid pixels of objects cut by the far end of the range (not eligible).
+    far_cut: int = 0
     #: eligible / missed pixels per object label, objects standing elsewhere.
     off_plane: dict[str, list[int]] = field(default_factory=dict)
     frames: int = 0
@@ -110,6 +115,7 @@ def evaluate(
     code = getattr(labels, support)
     band = border_band(size[1], size[0], params.border_px)
     tally = Tally()
+    far_mm = 1000.0 * (params.max_range_m - params.border_range_m)
     # lowest point of each instance's bounding box (map z, m); 0 = structure
     bottom_z = np.full(max(o.instance for o in b.objects) + 1, np.nan)
     labels_of = {o.instance: o.label for o in b.objects}
@@ -139,8 +145,16 @@ def evaluate(
             depth = frame.depth_mm
             valid = (depth > 0) & (depth <= params.max_range_m * 1000.0)
             objects = gt == GT_SALIENT
+            # objects cut by the image border band or by the far end of the range
+            # (a reading within border_range_m of max_range_m, or beyond it): the
+            # method rejects both as `border`, so neither can count as a miss
             touching = np.unique(view.instance_id[band & objects])
+            cut = np.unique(view.instance_id[objects & ~band & (depth >= far_mm)])
+            cut = np.setdiff1d(cut, touching)
             off_border = objects & ~np.isin(view.instance_id, touching)
+            far_cut = off_border & np.isin(view.instance_id, cut)
+            tally.far_cut += int(np.count_nonzero(far_cut & valid))
+            off_border &= ~far_cut
             eligible = off_border & valid
             tally.no_depth += int(np.count_nonzero(off_border & ~valid))
             tally.eligible += int(np.count_nonzero(eligible))
@@ -217,7 +231,8 @@ def main() -> None:
         print(
             f"  recall (valid, off border)    {t.recall:.3f}  target >= {RECALL_TARGET}"
             f"  ratio {t.recall / RECALL_TARGET:.2f}  ({t.found} of {t.eligible} px;"
-            f" {t.no_depth} px without valid depth not counted)"
+            f" {t.no_depth} px without valid depth, {t.far_cut} px of objects cut by the far"
+            " limit not counted)"
         )
         off = t.eligible - t.eligible_on_plane
         print(

@@ -23,6 +23,9 @@ _CELL_OFFSET = 1 << 20
 def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, list[str]]:
     """Depth in metres (float32, 0 = no reading) and warnings about bad values.
 
+    Each value is the float32 nearest to ``mm / 1000``, so a reading of exactly
+    the range limit (3000 mm) compares equal to it (3.0 m).
+
     Args:
         depth_mm: HxW depth along the optical axis (mm): uint16 (0 = no reading)
             or float, where NaN, infinite and negative values count as no reading.
@@ -41,7 +44,9 @@ def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, l
         raise SegmentationError(msg)
     warnings: list[str] = []
     if depth.dtype.kind in "ui":
-        metres = depth.astype(np.float32) * np.float32(1e-3)
+        # Divide in float64, then round once to float32: 3000 mm is exactly 3.0 m
+        # (float32(3000) * float32(1e-3) is 3.0000002, past a 3 m range).
+        metres = (depth / 1000.0).astype(np.float32)
         if depth.dtype.kind == "i" and bool((depth < 0).any()):
             warnings.append(WARN_NEGATIVE)
             metres[depth < 0] = 0.0
@@ -57,7 +62,7 @@ def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, l
         warnings.append(WARN_NEGATIVE)
     # clip before the float32 cast: values past its range are far beyond any range anyway
     clean = np.where(finite & ~negative, np.minimum(depth, 1e9), 0.0)
-    return (clean * 1e-3).astype(np.float32), warnings
+    return (clean / 1000.0).astype(np.float32), warnings
 
 
 @dataclass(frozen=True, eq=False)

@@ -68,7 +68,7 @@ def _first_rejection(
     box: tuple[int, int, int, int],
     size_m: float,
     height_range: tuple[float, float],
-    far_z_m: float,
+    at_far_limit: bool,
     centroid: np.ndarray,
     walls: tuple[Wall, ...],
     image_size: tuple[int, int],
@@ -80,7 +80,7 @@ def _first_rejection(
     b = p.border_px
     if x0 < b or y0 < b or x1 > width - b or y1 > height - b:
         return REJECT_BORDER
-    if far_z_m >= p.max_range_m - p.border_range_m:
+    if at_far_limit:
         return REJECT_BORDER
     if size_m < p.object_min_size_m:
         return REJECT_TOO_SMALL
@@ -107,6 +107,7 @@ def candidates_from_clusters(
     walls: tuple[Wall, ...],
     image_size: tuple[int, int],
     params: SegmentationParams,
+    far_limit: np.ndarray | None = None,
 ) -> tuple[tuple[Candidate, ...], np.ndarray]:
     """Candidates of the clusters, and for each point its candidate index (-1 = none).
 
@@ -120,6 +121,10 @@ def candidates_from_clusters(
         walls: the walls of the frame.
         image_size: (width, height) in px.
         params: the segmentation parameters.
+        far_limit: N bool, points at the far limit of the range (see
+            ``Segmenter``); a candidate holding one is cut by the far end of the
+            field of view (``border``). None: the points within
+            ``border_range_m`` of ``max_range_m``.
     """
     n_clusters = int(voxel_cluster.max()) + 1 if voxel_cluster.shape[0] else 0
     point_candidate = np.full(pixels.shape[0], -1, dtype=np.int64)
@@ -140,6 +145,9 @@ def candidates_from_clusters(
     rows, cols = np.divmod(pixels[order], width)
     pts = points[order]
     hs = heights[order]
+    if far_limit is None:
+        far_limit = points[:, 2] >= np.float32(params.max_range_m - params.border_range_m)
+    far = far_limit[order]
 
     def reduce(values: np.ndarray, ufunc: np.ufunc) -> np.ndarray:
         return ufunc.reduceat(values, starts)
@@ -150,6 +158,7 @@ def candidates_from_clusters(
     p_min = np.stack([reduce(np.ascontiguousarray(pts[:, i]), np.minimum) for i in range(3)], 1)
     p_max = np.stack([reduce(np.ascontiguousarray(pts[:, i]), np.maximum) for i in range(3)], 1)
     h_min, h_max = reduce(hs, np.minimum), reduce(hs, np.maximum)
+    at_far = reduce(far, np.logical_or)
     n_pixels = np.diff(np.r_[starts, sorted_cluster.shape[0]])
 
     candidates: list[Candidate] = []
@@ -166,7 +175,7 @@ def candidates_from_clusters(
             box=box_px,
             size_m=size,
             height_range=height_range,
-            far_z_m=float(p_max[i, 2]),
+            at_far_limit=bool(at_far[i]),
             centroid=centroid,
             walls=walls,
             image_size=image_size,

@@ -152,7 +152,10 @@ class Segmenter:
         for wall in walls:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
 
-        candidates, salient_px = self._candidates(cloud, heights, on_wall, plane, walls)
+        far_limit = self._far_limit(depth_m, valid).reshape(-1)[cloud.pixels]
+        candidates, salient_px = self._candidates(
+            cloud, heights, on_wall, plane, walls, far_limit
+        )
         mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
         return SegmentationResult(
             mask=mask,
@@ -169,6 +172,7 @@ class Segmenter:
         on_wall: np.ndarray,
         plane: Plane,
         walls: tuple[Wall, ...],
+        far_limit: np.ndarray,
     ) -> tuple[tuple[Candidate, ...], np.ndarray]:
         """The candidates of a frame and the flat pixel indices of the kept ones."""
         p = self.params
@@ -194,10 +198,31 @@ class Segmenter:
             walls=walls,
             image_size=self.camera.size,
             params=p,
+            far_limit=far_limit[zone_idx],
         )
         # One False past the end: points of no candidate (index -1) are not salient.
         kept = np.array([c.kept for c in candidates] + [False], dtype=bool)
         return candidates, cloud.pixels[zone_idx][kept[point_candidate]]
+
+    def _far_limit(self, depth_m: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """HxW bool: valid pixels at the far limit of the range, where a surface is cut by it.
+
+        A pixel is at the far limit when its depth is within ``border_range_m``
+        of ``max_range_m``, or when one of its 8 neighbours reads beyond
+        ``max_range_m`` and less than ``cluster_distance_m`` deeper than it (the
+        surface goes on past the range). The first test alone depends on the
+        sensor's depth steps (a Kinect's are 2.6 cm apart at 3 m).
+        """
+        import cv2
+
+        p = self.params
+        far = valid & (depth_m >= np.float32(p.max_range_m - p.border_range_m))
+        beyond = depth_m > np.float32(p.max_range_m)
+        if bool(beyond.any()):
+            deeper = np.where(beyond, depth_m, np.float32(np.inf)).astype(np.float32)
+            nearest = cv2.erode(deeper, np.ones((3, 3), np.uint8))
+            far |= valid & (nearest - depth_m < np.float32(p.cluster_distance_m))
+        return far
 
     def _ransac_subset(self, centroids: np.ndarray) -> np.ndarray:
         """At most ``ransac_max_points`` voxel centroids, a seeded uniform subset."""

@@ -334,3 +334,35 @@ def test_arbitrary_float_depth_never_crashes(depth: np.ndarray, profile: str) ->
         assert set(np.unique(result.mask)) <= LABELS
         bad = ~np.isfinite(frame) | (frame <= 0)
         assert (result.mask[bad] == UNAVAILABLE).all()
+
+
+def test_a_reading_of_exactly_the_range_limit_is_within_range() -> None:
+    from rliac_data.segmentation.cloud import depth_to_metres
+
+    depth = np.full((CAMERA.height, CAMERA.width), 3000, dtype=np.uint16)
+    metres, _ = depth_to_metres(depth, CAMERA)
+    assert metres.dtype == np.float32
+    assert (metres == np.float32(3.0)).all()  # float32(3000) * float32(1e-3) is 3.0000002
+    as_float, _ = depth_to_metres(depth.astype(np.float64), CAMERA)
+    assert (as_float == np.float32(3.0)).all()
+    mask = segment(depth, CAMERA, FLOOR_PARAMS).mask
+    assert (mask[~result_band(FLOOR_PARAMS)] == UNDETERMINED).all()  # valid, not unavailable
+
+
+def test_the_far_limit_rule_does_not_depend_on_the_sensor_depth_steps() -> None:
+    # Depth in 60 mm steps (a coarse sensor): no reading falls within 2 cm of
+    # the 3 m limit, yet the box's surface goes on past it and is cut.
+    scene = Scene(boxes=((-0.3, 2.9, 0.0, 0.3, 3.3, 0.9),))
+    depth, _ = scene.render(CAMERA)
+    stepped = (np.round((depth.astype(np.float64) - 10) / 60) * 60 + 10).astype(np.uint16)
+    stepped[depth == 0] = 0
+    assert not ((stepped > 2980) & (stepped <= 3000)).any()
+    main = max(segment(stepped, CAMERA, FLOOR_PARAMS).candidates, key=lambda c: c.pixels)
+    assert main.rejected_by == "border"
+    # the same box well inside the range, stepped the same way, is kept
+    near = Scene(boxes=((-0.3, 2.0, 0.0, 0.3, 2.4, 0.6),))
+    depth, _ = near.render(CAMERA)
+    stepped = (np.round((depth.astype(np.float64) - 10) / 60) * 60 + 10).astype(np.uint16)
+    stepped[depth == 0] = 0
+    main = max(segment(stepped, CAMERA, FLOOR_PARAMS).candidates, key=lambda c: c.pixels)
+    assert main.kept
