@@ -65,6 +65,70 @@ def depth_to_metres(depth_mm: np.ndarray, camera: Camera) -> tuple[np.ndarray, l
     return (clean / 1000.0).astype(np.float32), warnings
 
 
+def depth_step_coefficient(depth_mm: np.ndarray, valid: np.ndarray) -> float:
+    """``k`` of the sensor's depth steps ``k z^2`` (1/m), read from the depth levels of a frame.
+
+    A structured-light sensor quantises disparity, so its readings at depth z
+    come in steps of ``k z^2`` (a Kinect 1: f = 580 px, B = 7.5 cm, 1/8 px,
+    k = 1 / (580 * 0.075 * 8) = 0.0029 / m, 3.5 cm at 3.5 m). ``k`` is the
+    median over the levels beyond 1 m of (gap to the next level) / z^2: ranges
+    no surface covers are few and leave it alone. 0 for float depth or fewer
+    than 10 levels beyond 1 m (no steps to measure).
+
+    Args:
+        depth_mm: HxW depth (mm), the segmenter's input.
+        valid: HxW bool, the pixels within range.
+    """
+    depth = np.asarray(depth_mm)
+    if depth.dtype.kind not in "ui":
+        return 0.0
+    readings = depth[valid]
+    levels = np.flatnonzero(np.bincount(readings[readings >= 1000].astype(np.int64)))
+    if levels.shape[0] < 11:
+        return 0.0
+    z = levels[:-1] / 1000.0
+    return float(np.median(np.diff(levels) / 1000.0 / (z * z)))
+
+
+def compress_depth_steps(z_m: np.ndarray, k: float, step_m: float) -> np.ndarray:
+    """Depths (m) remapped so that no sensor step ``k z^2`` is longer than ``step_m``.
+
+    Depths up to ``z0 = sqrt(step_m / k)`` (where a step reaches ``step_m``)
+    are unchanged; beyond, ``z0 + (step_m / k) (1 / z0 - 1 / z)``: the depth
+    derivative is ``step_m / (k z^2)``, one step becomes ``step_m``. A
+    monotone map, so surfaces keep their order along each ray.
+    """
+    z = np.asarray(z_m, dtype=np.float64)
+    if k <= 0:
+        return z
+    z0 = float(np.sqrt(step_m / k))
+    scale = step_m / k
+    return np.where(z <= z0, z, z0 + scale * (1.0 / z0 - 1.0 / np.maximum(z, z0)))
+
+
+def link_space(points: np.ndarray, focal_px: float, step_k: float, distance_m: float) -> np.ndarray:
+    """Nx3 points (m, camera frame) where neighbouring samples are at most ``distance_m / 2`` apart.
+
+    Euclidean clustering links points closer than ``distance_m``; a surface
+    falls apart into pieces where the samples the sensor gives are further
+    apart than that: neighbouring pixels, ``z / focal_px`` apart across the
+    ray (3 cm at 3.9 m for a 160 px wide image, 0.7 cm at 640 px), and
+    neighbouring depth steps, ``step_k z^2`` along it (a Kinect's, 3.5 cm at
+    3.5 m). Where either exceeds ``distance_m / 2``, x and y are scaled by
+    ``(distance_m / 2) focal_px / z`` (half the distance a pixel) and depth by
+    :func:`compress_depth_steps` (half the distance a step); elsewhere the
+    points are unchanged.
+    """
+    half = distance_m / 2
+    out = np.array(points, dtype=np.float64)
+    z = np.maximum(out[:, 2], 1e-6)
+    lateral = np.minimum(1.0, half * focal_px / z)
+    out[:, 0] *= lateral
+    out[:, 1] *= lateral
+    out[:, 2] = compress_depth_steps(out[:, 2], step_k, half)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class PixelCloud:
     """The valid pixels of one depth image as points.
@@ -249,7 +313,10 @@ __all__ = [
     "Backprojector",
     "PixelCloud",
     "VoxelGrid",
+    "compress_depth_steps",
+    "depth_step_coefficient",
     "depth_to_metres",
     "euclidean_clusters",
+    "link_space",
     "voxelize",
 ]

@@ -91,7 +91,7 @@ def _first_rejection(
     if height_range[0] > p.object_max_plane_distance_m:
         return REJECT_TOO_FAR
     c = centroid[None, :]
-    if any(bool(w.contains(c, p.wall_distance_m)[0]) for w in walls):
+    if any(abs(float(w.plane.heights(c)[0])) < p.wall_distance_m for w in walls):
         return REJECT_NEAR_WALL
     return None
 

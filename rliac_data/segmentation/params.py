@@ -57,6 +57,8 @@ class SegmentationParams:
             rejected (``near_wall``).
         wall_link_distance_m: a wall is the largest piece of its RANSAC inliers
             linked by gaps up to this (coplanar objects elsewhere are not wall).
+        wall_link_along_m: gaps up to this along a wall's horizontal direction
+            (a doorway) still join its pieces into one wall.
         cluster_distance_m: Euclidean clustering distance between voxel centroids.
         object_min_size_m: minimum diagonal of a candidate's 3-D bounding box.
         object_max_size_m: maximum diagonal of a candidate's 3-D bounding box.
@@ -100,6 +102,7 @@ class SegmentationParams:
     wall_angle_tolerance_rad: float = 0.05
     wall_distance_m: float = 0.1
     wall_link_distance_m: float = 0.2
+    wall_link_along_m: float = 1.2
     cluster_distance_m: float = 0.1
     object_min_size_m: float = 0.2
     object_max_size_m: float = 1.5
@@ -124,6 +127,7 @@ class SegmentationParams:
             "voxel_leaf_m",
             "wall_threshold_m",
             "wall_link_distance_m",
+            "wall_link_along_m",
             "cluster_distance_m",
             "object_max_size_m",
             "object_max_plane_distance_m",

@@ -18,8 +18,10 @@ from rliac_data.frame import Box
 from rliac_data.segmentation.cloud import (
     Backprojector,
     PixelCloud,
+    depth_step_coefficient,
     depth_to_metres,
     euclidean_clusters,
+    link_space,
     voxelize,
 )
 from rliac_data.segmentation.clusters import Candidate, candidates_from_clusters
@@ -153,8 +155,9 @@ class Segmenter:
             on_wall |= wall.contains(cloud.points, p.wall_threshold_m)
 
         far_limit = self._far_limit(depth_m, valid).reshape(-1)[cloud.pixels]
+        step_k = depth_step_coefficient(depth_mm, valid)
         candidates, salient_px = self._candidates(
-            cloud, heights, on_wall, plane, walls, far_limit
+            cloud, heights, on_wall, plane, walls, far_limit, step_k
         )
         mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
         return SegmentationResult(
@@ -173,6 +176,7 @@ class Segmenter:
         plane: Plane,
         walls: tuple[Wall, ...],
         far_limit: np.ndarray,
+        step_k: float,
     ) -> tuple[tuple[Candidate, ...], np.ndarray]:
         """The candidates of a frame and the flat pixel indices of the kept ones."""
         p = self.params
@@ -184,7 +188,13 @@ class Segmenter:
         voxels = voxelize(cloud.points[zone], p.voxel_leaf_m)
         seed = plane.heights(voxels.centroids) > p.object_min_plane_distance_m
         voxel_cluster = np.full(len(voxels), -1, dtype=np.int64)
-        voxel_cluster[seed] = euclidean_clusters(voxels.centroids[seed], p.cluster_distance_m)
+        linked = link_space(
+            voxels.centroids[seed],
+            min(self.camera.fx, self.camera.fy),
+            step_k,
+            p.cluster_distance_m,
+        )
+        voxel_cluster[seed] = euclidean_clusters(linked, p.cluster_distance_m)
         point_cluster = voxel_cluster[voxels.inverse]
         member = point_cluster >= 0
         zone_idx = np.flatnonzero(zone)[member]

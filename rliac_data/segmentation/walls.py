@@ -73,16 +73,28 @@ def _as_wall(inliers: np.ndarray, up: np.ndarray, tolerance_rad: float) -> Wall 
     )
 
 
-def _largest_piece(points: np.ndarray, link_m: float) -> np.ndarray:
+def _largest_piece(
+    points: np.ndarray,
+    link_m: float,
+    along: np.ndarray | None = None,
+    along_link_m: float | None = None,
+) -> np.ndarray:
     """The largest spatially connected part of a plane's inliers.
 
     RANSAC inliers of an infinite plane join things that only happen to be
     coplanar (a chair back and a far strip of wall); a wall is one piece.
+    Gaps along the unit horizontal direction ``along`` of the wall may be up
+    to ``along_link_m`` (a doorway: the wall goes on beyond the door).
     """
     if points.shape[0] == 0:
         return points
+    linked = np.asarray(points, dtype=np.float64)
+    if along is not None and along_link_m is not None and along_link_m > link_m:
+        # shrink the along coordinate so that a gap of along_link_m becomes link_m
+        a = linked @ along
+        linked = linked + np.outer(a * (link_m / along_link_m - 1.0), along)
     # cluster cells of half the link: a few neighbours each instead of dozens
-    cells = voxelize(points, link_m / 2)
+    cells = voxelize(linked, link_m / 2)
     labels = euclidean_clusters(cells.centroids, link_m)[cells.inverse]
     return points[labels == np.argmax(np.bincount(labels))]
 
@@ -93,7 +105,9 @@ def find_walls(sample: np.ndarray, major: Plane, params: SegmentationParams) -> 
     The largest RANSAC planes are tried in turn; one is a wall when its
     least-squares normal is within ``wall_angle_tolerance_rad`` of
     perpendicular to the major plane and the largest connected piece of its
-    inliers (links up to ``wall_link_distance_m``) spans a diagonal of at
+    inliers (links up to ``wall_link_distance_m``, and up to
+    ``wall_link_along_m`` along the wall's horizontal direction: doorways)
+    spans a diagonal of at
     least ``wall_min_diagonal_m``. Each tried plane's inliers leave the search.
     """
     p = params
@@ -108,8 +122,15 @@ def find_walls(sample: np.ndarray, major: Plane, params: SegmentationParams) -> 
         )
         if found is None:
             break
-        _, idx = found
-        inliers = _largest_piece(remaining[idx], p.wall_link_distance_m)
+        plane, idx = found
+        along = np.cross(up, plane.normal_array)
+        norm = float(np.linalg.norm(along))
+        inliers = _largest_piece(
+            remaining[idx],
+            p.wall_link_distance_m,
+            along / norm if norm > 1e-6 else None,
+            p.wall_link_along_m,
+        )
         wall = _as_wall(inliers, up, p.wall_angle_tolerance_rad)
         if wall is not None and wall.diagonal_m >= p.wall_min_diagonal_m:
             walls.append(wall)
