@@ -24,6 +24,9 @@ each building's recording and segmented in order (plane tracking on):
 - speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
 
 Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N] [--style plain]``.
+``--corridors`` instead counts the corridor frames that get a salient pixel
+(short and long corridor, office; 160x120, seed 29, the issue's command):
+corridors hold nothing to learn, target >= 99 % of them without.
 Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports);
 times are the process CPU time of each call, i.e. one core's work.
 """
@@ -45,6 +48,8 @@ RECALL_TARGET = 0.80
 PLANE_TARGET_M = 0.02
 SPEED_TARGET_MS = 50.0
 BUDGET_MS = 200.0
+#: share of corridor frames without a salient pixel (issue 22).
+CORRIDOR_TARGET = 0.99
 #: (building, profile, semantic code of the major plane).
 CASES = (("office", "floor", "FLOOR"), ("room", "tabletop", "TABLE"))
 
@@ -188,6 +193,52 @@ def evaluate(
     return tally
 
 
+@dataclass
+class CorridorTally:
+    """Corridor frames of one building: how many get salient pixels from the segmentation."""
+
+    frames: int = 0
+    salient: int = 0
+    #: frames with salient pixels that are not on a ground-truth object.
+    false: int = 0
+    #: frames whose ground truth has an object (seen through a door).
+    truth: int = 0
+
+
+def corridors(building: str, size: tuple[int, int], step: int, seed: int) -> CorridorTally:
+    """Segment every ``step``-th frame of the building's sequences that holds corridor frames.
+
+    Every frame is segmented in order (the plane is tracked); only the
+    corridor frames (area ``corridor``) are counted.
+    """
+    from rliac_data.schema import GT_SALIENT, SALIENT
+    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+    from rliac_data.synth.building import generate
+
+    b = generate(building, seed=seed, size=size)
+    params = SegmentationParams.profile(b.profile)
+    tally = CorridorTally()
+    for seq in b.sequences:
+        if "corridor" not in seq.areas:
+            continue
+        seg = Segmenter(b.camera, params)
+        for index in range(0, len(seq), step):
+            if seq.areas[index] != "corridor" and seq.spec.kind == "robot":
+                continue
+            frame = seq.view(index).frame
+            assert frame.pose_map_camera is not None and frame.gt_saliency is not None
+            salient = seg(frame.depth_mm, up_camera=up_from_pose(frame.pose_map_camera)).mask
+            salient = salient == SALIENT
+            if seq.areas[index] != "corridor":
+                continue
+            objects = frame.gt_saliency == GT_SALIENT
+            tally.frames += 1
+            tally.truth += int(objects.any())
+            tally.salient += int(salient.any())
+            tally.false += int((salient & ~objects).any())
+    return tally
+
+
 def main() -> None:
     from rliac_data.synth import STYLES
 
@@ -207,7 +258,15 @@ def main() -> None:
         default=None,
         help="look of the synthetic buildings (default: the generator's, the lab look)",
     )
+    parser.add_argument(
+        "--corridors",
+        action="store_true",
+        help="only the corridor frames of every building with a corridor (160x120, seed 29)",
+    )
     args = parser.parse_args()
+    if args.corridors:
+        print_corridors(3 if args.quick else 1)
+        return
     frames = 15 if args.quick else args.frames
     size = (args.width, args.height)
     pose = "without" if args.no_pose else "with"
@@ -267,6 +326,20 @@ def main() -> None:
         f" ratio to 50 ms target {med / SPEED_TARGET_MS:.2f}, to 200 ms (5 Hz) budget"
         f" {med / BUDGET_MS:.2f}"
     )
+
+
+def print_corridors(step: int) -> None:
+    """Issue 22: corridor frames should get no salient pixel (target: at least 99 %)."""
+    print(f"corridor frames with salient pixels, 160x120, seed 29, every {step}. frame")
+    for building in ("short-corridor", "long-corridor", "office"):
+        t = corridors(building, (160, 120), step, 29)
+        empty = 1 - t.salient / max(t.frames, 1)
+        print(
+            f"  {building:15s} {t.salient:4d} of {t.frames:4d} frames with salient pixels;"
+            f" {100 * empty:5.1f} % without (target >= {100 * CORRIDOR_TARGET:.0f} %);"
+            f" {t.false} with salient pixels off ground-truth objects;"
+            f" {t.truth} frames see an object (through a door)"
+        )
 
 
 if __name__ == "__main__":

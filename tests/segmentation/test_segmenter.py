@@ -366,3 +366,60 @@ def test_the_far_limit_rule_does_not_depend_on_the_sensor_depth_steps() -> None:
     stepped[depth == 0] = 0
     main = max(segment(stepped, CAMERA, FLOOR_PARAMS).candidates, key=lambda c: c.pixels)
     assert main.kept
+
+
+KINECT_LEVELS_MM = 580.0 * 0.075 * 8 * 1000  # depth = this / disparity step count
+
+
+def kinect_steps(depth_mm: np.ndarray) -> np.ndarray:
+    """Depth rounded to a Kinect 1's levels (disparity in 1/8 px, f 580 px, B 7.5 cm)."""
+    d = depth_mm.astype(np.float64)
+    steps = np.round(KINECT_LEVELS_MM / np.where(d > 0, d, 1.0))
+    return np.where(d > 0, np.round(KINECT_LEVELS_MM / steps), 0).astype(np.uint16)
+
+
+def test_depth_step_coefficient_reads_the_kinect_law_from_the_levels() -> None:
+    from rliac_data.segmentation.cloud import depth_step_coefficient
+
+    depth = kinect_steps(np.linspace(800, 4000, 160 * 120).reshape(120, 160))
+    valid = depth > 0
+    k = depth_step_coefficient(depth, valid)
+    assert k == pytest.approx(1 / (580.0 * 0.075 * 8), rel=0.05)  # 0.0029 / m
+    # millimetre depth (every level present) and float depth have no steps to speak of
+    dense = np.linspace(800, 4000, 160 * 120).reshape(120, 160).astype(np.uint16)
+    assert depth_step_coefficient(dense, dense > 0) < 1e-3
+    assert depth_step_coefficient(dense.astype(np.float32), dense > 0) == 0.0
+
+
+def test_link_space_keeps_near_points_and_shrinks_far_steps() -> None:
+    from rliac_data.segmentation.cloud import compress_depth_steps, link_space
+
+    k, d = 1 / 348.0, 0.03
+    near = np.array([[0.1, 0.2, 1.5]])
+    assert np.allclose(link_space(near, 525.0, k, d), near)  # 640 px, 1.5 m: unchanged
+    # one Kinect step at 3.5 m (3.5 cm) becomes half the distance (1.5 cm)
+    z = np.array([3.5, 3.5 + k * 3.5**2])
+    assert np.diff(compress_depth_steps(z, k, d / 2))[0] == pytest.approx(d / 2, rel=0.03)
+    # one pixel at 3.9 m in a 160 px image (fx 131 px) becomes half the distance
+    pts = np.array([[0.0, 0.0, 3.9], [3.9 / 131.0, 0.0, 3.9]])
+    out = link_space(pts, 131.0, 0.0, d)
+    assert out[1, 0] - out[0, 0] == pytest.approx(d / 2)
+    assert np.array_equal(
+        np.argsort(compress_depth_steps(np.linspace(1, 5, 50), k, d / 2)), np.arange(50)
+    )  # monotone
+
+
+def test_a_far_panel_in_kinect_depth_steps_is_one_candidate() -> None:
+    # A panel facing the camera 3.4 m away: at a Kinect's 3.3 cm steps the
+    # tabletop's 3 cm cluster distance used to slice it into one slab per step.
+    params = SegmentationParams.profile("tabletop")
+    scene = Scene(height_m=1.0, tilt_deg=10.0, boxes=((-0.25, 3.4, 0.0, 0.25, 3.45, 0.5),))
+    camera = Camera.kinect(640, 480)
+    depth, labels = scene.render(camera)
+    result = segment(
+        kinect_steps(depth), camera, params, up_camera=up_from_pose(scene.pose_map_camera())
+    )
+    panel = labels == FIRST_BOX
+    biggest = max(result.candidates, key=lambda c: c.pixels)
+    assert biggest.pixels > 0.8 * np.count_nonzero(panel)
+    assert biggest.kept
