@@ -35,3 +35,9 @@ def docs_tool() -> ModuleType:
 def contracts() -> ModuleType:
     """``tools/import_contracts.py``."""
     return load_tool("import_contracts")
+
+
+@pytest.fixture(scope="session")
+def lock_tool() -> ModuleType:
+    """``tools/lock.py``."""
+    return load_tool("lock")
