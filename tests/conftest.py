@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from fresh_env import FreshEnv, build_dists, make_fresh_env
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
@@ -39,6 +40,19 @@ def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> 
             )
         )
     return frames
+
+
+@pytest.fixture(scope="session")
+def built_dists(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """(wheel, sdist) of the checkout, built once a session by ``python -m build``."""
+    return build_dists(tmp_path_factory.mktemp("dist"))
+
+
+@pytest.fixture(scope="session")
+def fresh_env(tmp_path_factory: pytest.TempPathFactory, built_dists: tuple[Path, Path]) -> FreshEnv:
+    """rliac installed from its wheel into a new venv outside the checkout (tests/fresh_env.py);
+    the wheel test and the plug-in test share it."""
+    return make_fresh_env(tmp_path_factory.mktemp("fresh-env"), built_dists[0])
 
 
 #: Debian's chromium, driven by Playwright (its own browser download does not work here).

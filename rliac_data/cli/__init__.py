@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import click
 
-from rliac_data import __version__
 from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
-from rliac_data.cli.base import RliacGroup
+from rliac_data.cli.base import RliacGroup, version_option
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="rliac-data")
+@version_option("rliac-data")
 def main() -> None:
     """Datasets for RL-IAC in one MCAP schema of ROS 2 messages.
 

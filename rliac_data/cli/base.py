@@ -59,6 +59,26 @@ quiet_option = click.option(
 )
 
 
+def version_option(prog_name: str) -> Callable[[F], F]:
+    """``--version``: the version and, when known, the git commit (asked only when given)."""
+
+    def show(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+        if value and not ctx.resilient_parsing:
+            from rliac_data.version import describe
+
+            click.echo(f"{prog_name} {describe()}")
+            ctx.exit()
+
+    return click.option(
+        "--version",
+        is_flag=True,
+        expose_value=False,
+        is_eager=True,
+        callback=show,
+        help="Show the version (and the git commit) and exit.",
+    )
+
+
 def jobs_option(help: str = "Worker processes.") -> Callable[[F], F]:
     """``--jobs/-j N``: worker processes, at least 1 (default 1)."""
     return click.option(

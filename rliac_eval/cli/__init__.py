@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli.base import RliacGroup
-from rliac_eval import __version__
+from rliac_data.cli.base import RliacGroup, version_option
 from rliac_eval.cli import (
     boxes,
     exploration,
@@ -24,7 +23,7 @@ from rliac_eval.cli import (
 
 
 @click.group(cls=RliacGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="rliac-eval")
+@version_option("rliac-eval")
 def main() -> None:
     """Offline benchmark of RL-IAC: saliency ROC, proposals, exploration.
 

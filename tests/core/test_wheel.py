@@ -1,22 +1,18 @@
-"""`pip install .` works, not only `-e`: build the wheel, install it in a fresh venv, import all."""
+"""What a user installs: `python -m build` makes a wheel and an sdist, and the wheel, installed
+into a fresh venv outside the checkout, imports every module and runs the main commands."""
 
 from __future__ import annotations
 
-import shutil
+import re
+import signal
 import subprocess
-import sys
-import sysconfig
-import venv
+import tarfile
+import urllib.request
 import zipfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-SOURCE_PACKAGES = {
-    "rliac_data": "rliac_data",
-    "rliac_eval": "rliac_eval",
-    "converters": "rliac_data.converters",
-    "annotations": "rliac_data.annotations",
-}
+from fresh_env import ROOT, SOURCE_PACKAGES, FreshEnv
+from rliac_data.version import commit
 
 
 def _tree_modules() -> set[str]:
@@ -29,46 +25,23 @@ def _tree_modules() -> set[str]:
     return out
 
 
-def _sources(dest: Path) -> Path:
-    """What a build reads, copied: the checkout's build/ keeps files that were moved
-    or deleted since, which a wheel built in place would ship."""
-    dest.mkdir()
-    for name in ("pyproject.toml", "setup.py", "README.md"):
-        shutil.copy2(ROOT / name, dest / name)
-    for folder in SOURCE_PACKAGES:
-        shutil.copytree(ROOT / folder, dest / folder, ignore=shutil.ignore_patterns("__pycache__"))
-    return dest
+def _wheel_modules(wheel: Path) -> set[str]:
+    with zipfile.ZipFile(wheel) as z:
+        return {
+            n.removesuffix(".py").removesuffix("/__init__").replace("/", ".")
+            for n in z.namelist()
+            if n.endswith(".py")
+        }
 
 
-def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
-    dist = tmp_path / "dist"
-    source = _sources(tmp_path / "src")
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(dist),
-            str(source),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
-    (wheel,) = dist.glob("rliac-*.whl")
+def test_the_wheel_and_sdist_hold_every_module_and_data_file(
+    built_dists: tuple[Path, Path],
+) -> None:
+    wheel, sdist = built_dists
+    assert _wheel_modules(wheel) == _tree_modules(), _wheel_modules(wheel) ^ _tree_modules()
     with zipfile.ZipFile(wheel) as z:
         names = z.namelist()
-    modules = {
-        n.removesuffix(".py").removesuffix("/__init__").replace("/", ".")
-        for n in names
-        if n.endswith(".py")
-    }
-    assert modules == _tree_modules(), modules ^ _tree_modules()
+        recorded = z.read("rliac_data/_commit.txt").decode().strip()
     assert not any(
         n.startswith(("converters/", "annotations/", "tests/", "tools/", "benchmarks/"))
         for n in names
@@ -77,37 +50,72 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
     assert "rliac_data/py.typed" in names
     for page in ("annotator.html", "annotator.js", "annotator.css"):  # the annotator's page
         assert f"rliac_data/annotations/{page}" in names
+    assert recorded == commit()  # built from this checkout, so its commit
+    with tarfile.open(sdist) as t:
+        members = {m.split("/", 1)[1] for m in t.getnames() if "/" in m}
+    assert {"pyproject.toml", "setup.py", "README.md", "rliac_data/_commit.txt"} <= members
 
-    env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=False)
-    python = env_dir / "bin" / "python"
-    site = subprocess.run(
-        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout.strip()
-    # dependencies come from the project venv as a plain path (no .pth processing, so the
-    # editable install of rliac there stays invisible); rliac itself only from the wheel
-    Path(site, "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    with zipfile.ZipFile(wheel) as z:
-        z.extractall(site)
+
+def test_the_installed_wheel_imports_every_module(fresh_env: FreshEnv) -> None:
+    modules = sorted(_tree_modules())
     script = (
-        "import importlib, sys\n"
-        f"mods = {sorted(modules)!r}\n"
+        "import importlib\n"
+        f"mods = {modules!r}\n"
         "for m in mods: importlib.import_module(m)\n"
-        "import rliac_data, rliac_data.converters\n"
-        f"assert rliac_data.__file__.startswith({site!r}), rliac_data.__file__\n"
+        "import rliac_data\n"
         "from rliac_data.mcap.typestore import typestore\n"
         "assert 'vision_msgs/msg/Detection2DArray' in typestore().types\n"
         "from rliac_data.converters import ensta, washington, ciptadi, rliac_folder\n"
         "for fmt in (ensta, washington, ciptadi, rliac_folder): fmt.load_profile()\n"
         "from rliac_data.segmentation import SegmentationParams\n"
         "SegmentationParams.profile('floor'); SegmentationParams.profile('tabletop')\n"
-        "print(len(mods))\n"
+        "print(rliac_data.__file__, len(mods))\n"
     )
-    out = subprocess.run(
-        [str(python), "-I", "-c", script], capture_output=True, text=True, timeout=300, cwd=tmp_path
-    )
+    out = fresh_env.run(fresh_env.python, "-I", "-c", script)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert int(out.stdout.strip()) == len(modules)
+    where, count = out.stdout.split()
+    assert Path(where).is_relative_to(fresh_env.root) and int(count) == len(modules)
+
+
+def test_the_installed_wheel_runs_the_main_commands(fresh_env: FreshEnv) -> None:
+    data, evaluate = fresh_env.bin("rliac-data"), fresh_env.bin("rliac-eval")
+    for cli, prog in ((data, "rliac-data"), (evaluate, "rliac-eval")):
+        version = fresh_env.run(cli, "--version")
+        assert (
+            version.returncode == 0
+            and version.stdout.strip() == f"{prog} 0.1.0 (commit {commit()})"
+        )
+    small = ("--building", "room", "--frames", "6", "--size", "160x120", "-q")
+    steps = [
+        (data, "synth", "room.mcap", *small),
+        (data, "synth", "bag", *small, "--format", "ensta-rosbag"),
+        (data, "convert", "bag/desk_1.bag", "robot.mcap", "-q"),
+        (evaluate, "saliency", "room.mcap", "--builtin", "bms", "--out", "results", "-q"),
+    ]
+    for step in steps:
+        done = fresh_env.run(*step)
+        assert done.returncode == 0, (step, done.stdout[-1500:], done.stderr[-1500:])
+    assert list((fresh_env.cwd / "results").glob("*.json"))
+
+    proc = subprocess.Popen(
+        [str(data), "annotate", "robot.mcap", "--out", "a.json", "--select", "1",
+         "--bootstrap", "none", "--no-browser", "-q"],
+        cwd=fresh_env.cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        url = next(
+            (ln.split(" ", 1)[1].strip() for ln in proc.stdout if ln.startswith("annotator: ")), ""
+        )
+        assert re.fullmatch(r"http://127\.0\.0\.1:\d+/\?token=[\w-]+", url), url
+        with urllib.request.urlopen(url, timeout=20) as page:
+            html = page.read().decode()
+        script = re.search(r'src="([^"]*annotator\.js[^"]*)"', html)
+        assert script is not None, html[:500]
+        base = url.split("/?", 1)[0]
+        with urllib.request.urlopen(f"{base}/{script.group(1).lstrip('/')}", timeout=20) as js:
+            assert len(js.read()) > 1000  # the annotator's script is in the wheel and served
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
