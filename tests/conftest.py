@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 from fresh_env import FreshEnv, build_dists, make_fresh_env
+
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid

@@ -12,6 +12,7 @@ import zipfile
 from pathlib import Path
 
 from fresh_env import ROOT, SOURCE_PACKAGES, FreshEnv
+
 from rliac_data.version import commit
 
 
