@@ -16,6 +16,24 @@ _STYLES = ("plain", "lab")
 _DEFAULT_STYLE = "lab"
 
 
+#: Bytes a pixel of one frame takes on disk, by output format (measured: office, lab look,
+#: 40 frames at 320x240; rgb + depth + ground truth, the format's own compression).
+_BYTES_PER_PIXEL = {"ensta-rosbag": 5.6, "mcap": 2.8}
+_BYTES_PER_PIXEL_IMAGES = 2.6  # PNG folders (washington, ciptadi, rliac-folder)
+#: Generation rate on the quiet 2-core machine: 4000 frames of 640x480 in 363 s, plus set-up.
+_SECONDS_PER_PIXEL = 363 / (4000 * 640 * 480)
+_SETUP_SECONDS = 3.0
+#: Below these, nothing is announced.
+_ANNOUNCE_SECONDS, _ANNOUNCE_BYTES = 60.0, 2e9
+
+
+def expected_cost(fmt: str, frames: int, size: tuple[int, int]) -> tuple[float, float]:
+    """(bytes on disk, seconds) that generating ``frames`` of ``size`` px in ``fmt`` should take."""
+    pixels = frames * size[0] * size[1]
+    per_pixel = _BYTES_PER_PIXEL.get(fmt, _BYTES_PER_PIXEL_IMAGES)
+    return pixels * per_pixel, _SETUP_SECONDS + pixels * _SECONDS_PER_PIXEL
+
+
 def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in value.lower().split("x"))
@@ -122,6 +140,14 @@ def synth(
     keep_freed_memory()
     start = time.perf_counter()
     b = generate(building, frames=frames, seed=seed, size=size, style=style)
+    size_bytes, eta = expected_cost(fmt, b.frame_count, size)
+    if eta > _ANNOUNCE_SECONDS or size_bytes > _ANNOUNCE_BYTES:
+        click.echo(
+            f"synth: {b.frame_count} frames of {size[0]}x{size[1]} ({fmt}): expect about "
+            f"{size_bytes / 1e9:.1f} GB and {eta / 60:.0f} min on a quiet 2-core machine "
+            "(--frames and --size make it smaller)",
+            err=True,
+        )
     written = write_native(
         fmt,
         b,
