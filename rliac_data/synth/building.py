@@ -52,6 +52,9 @@ BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
 STYLES = ("plain", "lab")
 #: The look :func:`generate` and ``rliac-data synth`` use unless told.
 DEFAULT_STYLE = "lab"
+#: Training frames a region of the office's layout has at its default frame count, at least
+#: (issue 22: with fewer the per-region error measures memorisation).
+MIN_REGION_TRAIN_FRAMES = 25
 #: Bumped whenever the same seed would give different arrays.
 GENERATOR_VERSION = 1
 #: Stamp of the first frame (ns): 2017-07-14, about when the paper's data was recorded.
@@ -302,7 +305,10 @@ class SyntheticBuilding:
         The cut is the one the exploration benchmark makes from views
         (:class:`RegionBuilder`), here from one view of the whole floor plan
         (furniture does not split a region); regions without a frame are
-        dropped, the others numbered in order of their first frame.
+        dropped, a sliver the tour only crosses (fewer training frames than
+        :data:`MIN_REGION_TRAIN_FRAMES` at the building's default frame count,
+        in proportion at another) joins the region the robot drove to or
+        from most, and the others are numbered in order of their first frame.
         """
         grid = self.layout.plan.grid()  # walls only: furniture does not split regions
         builder = RegionBuilder(grid, REGION_SIZE_M)
@@ -314,11 +320,16 @@ class SyntheticBuilding:
                 xy[name] = s.positions_xy[i]
                 area_of[name] = s.areas[i]
         cells = grid.world_to_cell(np.array(list(xy.values())).reshape(-1, 2))
+        raw = [int(k) for k in regions_at(builder.labels_, cells)]
+        default = sum(max(s.spec.default_frames, s.spec.min_frames) for s in self.sequences)
+        least = MIN_REGION_TRAIN_FRAMES * self.frame_count / max(default, 1)
+        held_out = set(self.eval_split)
+        merged = _merge_slivers(raw, [n not in held_out for n in xy], least)
         ids: dict[int, int] = {}
         frame_region = {
-            name: ids.setdefault(int(k), len(ids))
-            for name, k in zip(xy, regions_at(builder.labels_, cells), strict=True)
+            name: ids.setdefault(merged[k], len(ids)) for name, k in zip(xy, raw, strict=True)
         }
+        ids = {k: ids[m] for k, m in merged.items()}
         centroids = centroids_of(frame_region, xy)
         votes: dict[int, dict[str, int]] = {}
         for name, r in frame_region.items():
@@ -557,6 +568,46 @@ def _sample_triangles(
     r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
     pts = a[pick] + r1[:, None] * (b - a)[pick] + r2[:, None] * (c - a)[pick]
     return pts, pick
+
+
+def _merge_slivers(route: list[int], train: list[bool], least: float) -> dict[int, int]:
+    """Raw region id -> the region it belongs to once slivers are merged.
+
+    Args:
+        route: raw region of every frame, in the order the robot drove.
+        train: whether each frame is a training frame (not held out).
+        least: training frames a region needs to stay on its own.
+
+    The smallest region under ``least`` joins the neighbour it shares most
+    consecutive frames with (the nearest in the route where it shares none),
+    until every region has ``least`` or only one is left.
+    """
+    owner = {k: k for k in route}
+    while True:
+        seq = [owner[k] for k in route]
+        counts: dict[int, int] = {}
+        for k, t in zip(seq, train, strict=True):
+            counts[k] = counts.get(k, 0) + int(t)
+        small = min(counts, key=lambda k: (counts[k], k))
+        if len(counts) < 2 or counts[small] >= least:
+            return owner
+        links: dict[int, int] = {}
+        for a, b in itertools.pairwise(seq):
+            if a != b and small in (a, b):
+                other = b if a == small else a
+                links[other] = links.get(other, 0) + 1
+        if links:
+            target = max(links, key=lambda k: (links[k], counts[k], -k))
+        else:
+            at = seq.index(small)
+            target = next(
+                seq[i]
+                for i in sorted(range(len(seq)), key=lambda i: abs(i - at))
+                if seq[i] != small
+            )
+        for k, v in owner.items():
+            if v == small:
+                owner[k] = target
 
 
 def _spread(n: int, m: int) -> list[int]:

@@ -122,15 +122,36 @@ def test_office_regions_are_the_floor_parts_of_each_proto_region(
             part[r0 : r0 + p, c0 : c0 + p] = np.where(lab > 0, lab + n, 0)
             n += k
     g = office.grid
-    ids: dict[int, int] = {}
-    expected = {}
+    assert office.regions is not None
+    got = office.regions.frame_region
+    part_region: dict[int, int] = {}
+    first: dict[int, int] = {}
     for s in office.sequences:
         rc = g.world_to_cell(s.positions_xy)
         for name, (r, c) in zip(s.frame_names, rc, strict=True):
             assert part[r, c] > 0  # every frame stands on the free floor
-            expected[name] = ids.setdefault(int(part[r, c]), len(ids))
-    assert office.regions is not None
-    assert office.regions.frame_region == expected
+            # a floor part lies in one region (slivers join a neighbour, never split)
+            assert part_region.setdefault(int(part[r, c]), got[name]) == got[name]
+            first.setdefault(got[name], len(first))
+    assert all(first[k] == k for k in first)  # numbered by first use
+    assert len(set(part_region.values())) < len(part_region)  # 120 frames: slivers merged
+
+
+@pytest.mark.parametrize("seed", [0, 2, 4])
+def test_office_regions_hold_enough_training_frames(seed: int) -> None:
+    """At the default 4000 frames every region has 25 training frames (issue 22); seeds 2 and
+    4 had slivers of 14 and 4 the tour only crossed."""
+    from collections import Counter
+
+    from rliac_data.synth.building import MIN_REGION_TRAIN_FRAMES
+
+    b = generate("office", seed=seed, size=(32, 24))
+    assert b.frame_count == 4000 and b.regions is not None
+    held_out = set(b.eval_split)
+    train = Counter(r for n, r in b.regions.frame_region.items() if n not in held_out)
+    assert min(train.values()) >= MIN_REGION_TRAIN_FRAMES == 25
+    assert len(train) >= 25  # still the 5 m cut, not a few big regions
+    assert set(b.regions.region_area.values()) == {"lab", "office", "corridor", "hall"}
 
 
 def test_corridor_regions_hold_no_salient_pixels(short_corridor: SyntheticBuilding) -> None:
