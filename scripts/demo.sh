@@ -69,7 +69,10 @@ step "exploration: RL-IAC against its baselines on the synthetic long corridor"
 # still in its R-MAX phase). The line under the table says whether RL-IAC leads and from
 # which step on. Drop the --learner-param flags for the paper's forest (about 80 ms a
 # step: 3000 steps x 8 runs do not fit the demo).
+# 300 frames at 160x120, not the building's own 2780 (the default since issue 22: the paper's
+# size, about 2 min more of generation and segmentation).
 $BIN/rliac-eval exploration long-corridor --strategy rliac,uniform,schmidhuber,random \
+  --frames 300 --size 160x120 \
   --runs 2 --steps "${DEMO_STEPS:-3000}" --seed 0 --jobs 2 --samples-per-frame 100 \
   --learner-param n_trees=10 --learner-param trees_per_update=1 --learner-param max_samples=5000 \
   --out "$OUT/results/exploration"

@@ -34,6 +34,37 @@ def expected_cost(fmt: str, frames: int, size: tuple[int, int]) -> tuple[float, 
     return pixels * per_pixel, _SETUP_SECONDS + pixels * _SECONDS_PER_PIXEL
 
 
+#: Segmentation and ISL features of the exploration's pixel cache (issue 22: 300 frames of the
+#: long corridor at 160x120 in 8.7 s of CPU).
+_PIXEL_CACHE_SECONDS_PER_PIXEL = 8.7 / (300 * 160 * 120)
+
+
+def announcement(
+    fmt: str,
+    frames: int,
+    size: tuple[int, int],
+    *,
+    with_pixel_cache: bool = False,
+    hint: str = "--frames and --size make it smaller",
+) -> str:
+    """What a long generation will cost, in words ("" when it is short and small).
+
+    ``with_pixel_cache`` adds the exploration's segmentation and features of every
+    frame; ``hint`` says how to make it smaller.
+    """
+    size_bytes, eta = expected_cost(fmt, frames, size)
+    if with_pixel_cache:
+        eta += frames * size[0] * size[1] * _PIXEL_CACHE_SECONDS_PER_PIXEL
+    if eta <= _ANNOUNCE_SECONDS and size_bytes <= _ANNOUNCE_BYTES:
+        return ""
+    what = "generation, segmentation and features" if with_pixel_cache else "generation"
+    return (
+        f"{frames} frames of {size[0]}x{size[1]} ({fmt}): expect about "
+        f"{size_bytes / 1e9:.1f} GB and {eta / 60:.0f} min of {what} on a quiet 2-core machine "
+        f"({hint})"
+    )
+
+
 def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in value.lower().split("x"))
@@ -140,14 +171,9 @@ def synth(
     keep_freed_memory()
     start = time.perf_counter()
     b = generate(building, frames=frames, seed=seed, size=size, style=style)
-    size_bytes, eta = expected_cost(fmt, b.frame_count, size)
-    if eta > _ANNOUNCE_SECONDS or size_bytes > _ANNOUNCE_BYTES:
-        click.echo(
-            f"synth: {b.frame_count} frames of {size[0]}x{size[1]} ({fmt}): expect about "
-            f"{size_bytes / 1e9:.1f} GB and {eta / 60:.0f} min on a quiet 2-core machine "
-            "(--frames and --size make it smaller)",
-            err=True,
-        )
+    text = announcement(fmt, b.frame_count, size)
+    if text:
+        click.echo(f"synth: {text}", err=True)
     written = write_native(
         fmt,
         b,

@@ -94,7 +94,14 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
     help="A reference program's log to plot beside the runs (repeatable).",
 )
-@click.option("--frames", default=300, show_default=True, help="Frames of a generated building.")
+@click.option(
+    "--frames",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Frames of a generated building [default: its layout's own, the paper's sizes: "
+    "short-corridor ~1050, long-corridor ~2780, office 4000 (5 Hz); at least 25 training "
+    "frames a region].",
+)
 @click.option(
     "--size",
     default="160x120",
@@ -195,7 +202,7 @@ def exploration(
     cost_model: str,
     log_format: str,
     import_logs: tuple[Path, ...],
-    frames: int,
+    frames: int | None,
     size: tuple[int, int],
     learner: str,
     learner_params: dict[str, Any],
@@ -219,7 +226,9 @@ def exploration(
 
     ENV is a dataset (.mcap with poses and a grid: regions are built from the
     map and the views, or taken from its region layout) or an artificial
-    building generated on the fly: short-corridor, long-corridor. The overall
+    building generated on the fly at its own size unless --frames says
+    otherwise: short-corridor, long-corridor, office (the ENSTA-like robot
+    tour). The overall
     error is measured against the ground truth (the dataset's or a
     --ground-truth layer's) or, for a recording without any, against the depth
     segmentation of held-out frames; every output says which (reference).
@@ -233,6 +242,8 @@ def exploration(
     Example:
       rliac-eval exploration long-corridor --strategy rliac,uniform,random \\
           --runs 5 --steps 500 --out results/explore --jobs 2
+      rliac-eval exploration short-corridor --frames 300 --runs 2 --steps 300 \\
+          --out results/small
       rliac-eval exploration ensta.mcap --ground-truth ensta.gt.mcap --out results/ensta
     """
     from rliac_data.progress import progress
@@ -284,6 +295,9 @@ def exploration(
         if not quiet:
             click.echo(f"[{text}]", err=True)
 
-    rep = run_experiment(options, on_stage=stage, on_run=tick)
+    def notice(text: str) -> None:
+        click.echo(f"exploration: {text}", err=True)
+
+    rep = run_experiment(options, on_stage=stage, on_run=tick, on_notice=notice)
     click.echo((out / "table.md").read_text(encoding="utf-8"), nl=False)
     click.echo(f"results: {rep.results_path}")

@@ -10,6 +10,40 @@ import click
 from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 
 
+def size_notes(sizes: Any, *, quick: bool) -> list[str]:
+    """What the run's sizes are: small ones said to be small, long generations announced.
+
+    Args:
+        sizes: the run's :class:`~rliac_eval.reproduce.plan.Sizes`.
+        quick: whether these are ``--quick``'s.
+    """
+    from rliac_data.cli.synth import announcement
+    from rliac_data.synth import generate
+    from rliac_eval.reproduce.plan import STAND_INS
+
+    explore = {
+        b: generate(b, frames=sizes.explore_frames, size=sizes.explore_size).frame_count
+        for b in ("short-corridor", "long-corridor")
+    }
+    if quick:
+        stand_ins = ", ".join(f"{s.name} {sizes.frames[s.name]}" for s in STAND_INS)
+        corridors = ", ".join(f"{b} {n}" for b, n in explore.items())
+        return [
+            f"--quick: small sizes, not the paper's (frames: {stand_ins}; exploration "
+            f"{corridors}, {sizes.explore_steps} steps); the full run uses the paper's"
+        ]
+    notes, hint = [], "--quick is minutes"
+    for s in STAND_INS:
+        text = announcement("mcap", sizes.frames[s.name], sizes.size, hint=hint)
+        if text:
+            notes.append(f"{s.name} ({s.building}): {text}")
+    for b, n in explore.items():
+        text = announcement("mcap", n, sizes.explore_size, with_pixel_cache=True, hint=hint)
+        if text:
+            notes.append(f"exploration {b}: {text}")
+    return notes
+
+
 @click.command()
 @click.option(
     "--out", required=True, type=click.Path(file_okay=False, path_type=Path), help="Output folder."
@@ -62,6 +96,8 @@ def reproduce(
         if not quiet:
             click.echo(f"[{text}]", err=True)
 
+    for line in size_notes(options.sizes, quick=quick):
+        click.echo(f"reproduce: {line}", err=True)
     t0 = time.perf_counter()
     summary = run(options, on_stage=stage, on_part=tick)
     click.echo(claims_markdown(summary.claims), nl=False)

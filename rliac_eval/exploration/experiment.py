@@ -48,8 +48,8 @@ from rliac_eval.exploration.simulator import CostModel, StepRecord
 
 #: Bumped whenever the content of a pixel cache changes for the same inputs.
 CACHE_VERSION = 3
-#: Artificial buildings generated on the fly.
-GENERATED = ("short-corridor", "long-corridor")
+#: Artificial buildings generated on the fly (the office is the ENSTA-like robot tour).
+GENERATED = ("short-corridor", "long-corridor", "office")
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class ExperimentOptions:
     cost_model: str = "fixed"
     log_format: str = "csv"
     import_logs: tuple[Path, ...] = ()
-    frames: int = 300
+    frames: int | None = None  # a generated building's own (its layout's frame counts)
     size: tuple[int, int] = (160, 120)
     learner: str = "isl"
     learner_params: dict[str, Any] = field(default_factory=dict)
@@ -90,21 +90,51 @@ class ExperimentOptions:
 
 
 def generated_dataset(
-    building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
+    building: str,
+    out_dir: Path,
+    *,
+    frames: int | None,
+    size: tuple[int, int],
+    seed: int,
+    quiet: bool,
+    announce: Callable[[str], None] | None = None,
 ) -> Path:
-    """The MCAP of an artificial building, generated into ``out_dir`` unless already there."""
+    """The MCAP of an artificial building, generated into ``out_dir`` unless already there.
+
+    Args:
+        frames: total frames, None for the building's own (its layout's counts:
+            the paper's sizes, see docs/synth.md).
+        announce: told the expected size and time before a long generation.
+    """
     from rliac_data.converters import write_native
     from rliac_data.synth import generate
 
+    b = generate(building, frames=frames, seed=seed, size=size)  # the plan only: cheap
+    frames = b.frame_count
     path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}.mcap"
     key = _generated_key(building, frames=frames, size=size, seed=seed, made="mcap")
     if not _made_with(key, path):
         out_dir.mkdir(parents=True, exist_ok=True)
         _key_path(path).unlink(missing_ok=True)
-        b = generate(building, frames=frames, seed=seed, size=size)
+        _announce(announce, building, frames, size, "mcap")
         write_native("mcap", b, path, force=True, quiet=quiet)
         _stamp(key, path)
     return path
+
+
+def _announce(
+    announce: Callable[[str], None] | None,
+    building: str,
+    frames: int,
+    size: tuple[int, int],
+    fmt: str,
+) -> None:
+    """Say what generating (and segmenting, featurising) a building will cost, when it is long."""
+    from rliac_data.cli.synth import announcement
+
+    text = announcement(fmt, frames, size, with_pixel_cache=True)
+    if announce is not None and text:
+        announce(f"{building}: {text}")
 
 
 def _generated_key(building: str, **params: Any) -> dict[str, Any]:
@@ -211,8 +241,13 @@ def depth_segmenter(camera: Any, profile: str) -> SegmentFn:
     return segment
 
 
-def dataset_paths(options: ExperimentOptions) -> list[Path]:
-    """The dataset file(s) of the experiment (generating a building if asked)."""
+def dataset_paths(
+    options: ExperimentOptions, announce: Callable[[str], None] | None = None
+) -> list[Path]:
+    """The dataset file(s) of the experiment (generating a building if asked).
+
+    ``announce`` is told the expected cost before a long generation.
+    """
     if options.env in GENERATED:
         base = generated_dataset(
             options.env,
@@ -221,6 +256,7 @@ def dataset_paths(options: ExperimentOptions) -> list[Path]:
             size=options.size,
             seed=options.seed,
             quiet=options.quiet,
+            announce=announce,
         )
     else:
         base = Path(options.env)
@@ -335,6 +371,7 @@ def run_experiment(
     on_stage: Callable[[str], None] | None = None,
     on_frame: Callable[[int], None] | None = None,
     on_run: Callable[[dict[str, Any]], None] | None = None,
+    on_notice: Callable[[str], None] | None = None,
 ) -> ExperimentReport:
     """Prepare, run (resumably) and report one experiment.
 
@@ -343,6 +380,8 @@ def run_experiment(
         on_stage: called with a short description of each stage.
         on_frame: called per frame while the pixel cache is computed.
         on_run: called with each finished run's summary.
+        on_notice: told the expected size and time before a long generation
+            (default: ``on_stage``).
     """
     stage = on_stage or (lambda _text: None)
     if options.jobs > 1 and options.scheduler:
@@ -353,7 +392,7 @@ def run_experiment(
         msg = "Expected at least one --strategy"
         raise EvaluationError(msg)
     stage("dataset")
-    paths = dataset_paths(options)
+    paths = dataset_paths(options, announce=on_notice or stage)
     stage("environment")
     env = environment_from_dataset(
         paths,

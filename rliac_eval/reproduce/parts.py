@@ -231,7 +231,7 @@ def run_exploration(part: Part, root: Path, *, jobs: int, scheduler: str | None)
         seed=0,
         jobs=jobs,
         scheduler=scheduler,
-        frames=int(p["frames"]),
+        frames=None if p["frames"] is None else int(p["frames"]),
         size=(int(p["size"][0]), int(p["size"][1])),
         learner_params=dict(p["learner_params"]),
         samples_per_frame=int(p["samples_per_frame"]),

@@ -70,7 +70,8 @@ class Sizes:
         frames: stand-in name -> generated frames.
         size: image size of the saliency stand-ins (px).
         checkpoints: training-frame counts of the saliency-evolution figure (ENSTA).
-        explore_frames, explore_size: the exploration buildings' frames and image size.
+        explore_frames, explore_size: the exploration buildings' frames (None: each
+            building's own, the paper's sizes) and image size.
         explore_steps: iterations of each exploration run.
         learner_params: ISL forest of the exploration runs.
         samples_per_frame: pixels learnt per exploration step.
@@ -79,7 +80,7 @@ class Sizes:
     frames: dict[str, int]
     size: tuple[int, int]
     checkpoints: tuple[int, ...]
-    explore_frames: int
+    explore_frames: int | None
     explore_size: tuple[int, int]
     explore_steps: int
     learner_params: dict[str, Any] = field(default_factory=dict)
@@ -90,6 +91,7 @@ class Sizes:
 #: `make demo`; it keeps a 3000-step run to minutes on this machine.
 LIGHT_FOREST = {"n_trees": 10, "trees_per_update": 1, "max_samples": 5000}
 
+#: Small sizes: minutes, not the paper's (2-4 training frames a corridor region; the CLI says so).
 QUICK = Sizes(
     frames={"ensta": 160, "rgbd-scenes": 140, "ciptadi": 40},
     size=(320, 240),
@@ -99,11 +101,13 @@ QUICK = Sizes(
     explore_steps=200,
     learner_params=LIGHT_FOREST,
 )
+#: The paper's sizes (issue 22): ENSTA's ~4000 frames at 5 Hz, RGB-D scenes' 5 room sequences
+#: and corridor (1055), the exploration buildings at their layouts' own counts.
 FULL = Sizes(
-    frames={"ensta": 800, "rgbd-scenes": 1055, "ciptadi": 80},
+    frames={"ensta": 4000, "rgbd-scenes": 1055, "ciptadi": 80},
     size=(320, 240),
     checkpoints=(25, 100, 200, 400, 700),
-    explore_frames=600,
+    explore_frames=None,
     explore_size=(160, 120),
     explore_steps=3000,  # the paper's iterations
     learner_params=LIGHT_FOREST,

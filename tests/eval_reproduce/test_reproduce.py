@@ -197,3 +197,16 @@ def test_cli_rejects_bad_options(tmp_path: Path) -> None:
         ["reproduce", "--out", str(tmp_path), "--jobs", "2", "--scheduler", "tcp://127.0.0.1:1"],
     )
     assert result.exit_code == 1 and "either --jobs or --scheduler" in result.output
+
+
+def test_full_sizes_are_the_papers_and_quick_says_it_is_small() -> None:
+    from rliac_eval.cli.reproduce import size_notes
+    from rliac_eval.reproduce.plan import FULL
+
+    assert FULL.frames["ensta"] == 4000 and FULL.explore_frames is None  # the layouts' own
+    (quick,) = size_notes(QUICK, quick=True)
+    assert quick.startswith("--quick: small sizes, not the paper's (frames: ensta 160, ")
+    assert "long-corridor 300, 200 steps" in quick
+    full = size_notes(FULL, quick=False)
+    assert any(n.startswith("ensta (office): 4000 frames of 320x240") for n in full), full
+    assert any(n.startswith("exploration long-corridor: 2780 frames of 160x120") for n in full)

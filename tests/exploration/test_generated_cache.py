@@ -44,3 +44,28 @@ def test_a_file_without_its_key_is_made_again(tmp_path: Path) -> None:
     generated_dataset("room", tmp_path, **ARGS)
     with open_dataset(path) as ds:
         assert ds.info.frame_count == 6
+
+
+def test_the_default_is_the_layouts_own_frame_count(tmp_path: Path) -> None:
+    """No --frames: the building's own size (issue 22), named by its count, announced if long."""
+    said: list[str] = []
+    path = generated_dataset(
+        "room", tmp_path, frames=None, size=(16, 12), seed=0, quiet=True, announce=said.append
+    )
+    assert path.name == "room-f300-s0-16x12.mcap" and said == []  # 300 tiny frames: short
+    with open_dataset(path) as ds:
+        assert ds.info.frame_count == 300
+
+
+def test_a_long_generation_is_announced_before_it_starts() -> None:
+    from rliac_data.cli.synth import announcement
+    from rliac_data.synth import generate
+
+    # the exploration's long corridor at the paper's size: generation and the pixel cache
+    frames = generate("long-corridor", size=(160, 120)).frame_count
+    text = announcement("mcap", frames, (160, 120), with_pixel_cache=True)
+    assert frames == 2780 and text.startswith("2780 frames of 160x120 (mcap): expect about ")
+    assert "min of generation, segmentation and features" in text and "--frames" in text
+    assert announcement("mcap", 40, (160, 120), with_pixel_cache=True) == ""
+    office = announcement("mcap", 4000, (320, 240), hint="--quick is minutes")
+    assert office.endswith("min of generation on a quiet 2-core machine (--quick is minutes)")
