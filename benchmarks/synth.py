@@ -14,6 +14,13 @@ wall-clock second.
 
 Run: ``.venv/bin/python benchmarks/synth.py`` (100 office frames per look) or
 ``--quick`` (25 frames); ``--style lab`` times one look only.
+
+``--colours`` instead prints the colour statistic of issue 22 on every
+building: the share of a frame's pixels that fall in its 50 most frequent
+colours (64 levels a channel), median over frames spread along the
+building's default recording (``--frames`` a building, 12 with ``--quick``).
+Real indoor RGB-D frames give 0.06-0.55 (median 0.35); target <= 0.50 on
+every building.
 """
 
 from __future__ import annotations
@@ -28,6 +35,45 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 TARGET_FPS = {"plain": 20.0, "lab": 10.0}
+#: The colour statistic: share of pixels in the TOP_COLOURS most frequent colours of LEVELS a channel.
+TOP_COLOURS, LEVELS, COLOUR_TARGET = 50, 64, 0.50
+
+
+def top_colour_share(rgb: object, top: int = TOP_COLOURS, levels: int = LEVELS) -> float:
+    """Share of the pixels of an HxWx3 uint8 image in its ``top`` most frequent colours."""
+    import numpy as np
+
+    q = np.asarray(rgb, dtype=np.uint8).reshape(-1, 3) // (256 // levels)
+    codes = (q[:, 0].astype(np.int64) * levels + q[:, 1]) * levels + q[:, 2]
+    counts = np.sort(np.bincount(codes))[::-1]
+    return float(counts[:top].sum() / max(len(codes), 1))
+
+
+def colour_statistics(frames: int, size: tuple[int, int], style: str) -> None:
+    """Print the per-building median (and range) of :func:`top_colour_share`."""
+    import numpy as np
+
+    from rliac_data.synth import BUILDINGS, generate
+
+    print(
+        f"share of pixels in the {TOP_COLOURS} most frequent colours ({LEVELS} levels a channel), "
+        f"{frames} frames a building at {size[0]}x{size[1]}, {style} look (real frames 0.06-0.55, "
+        f"median 0.35; target <= {COLOUR_TARGET})"
+    )
+    worst = 0.0
+    for building in BUILDINGS:
+        b = generate(building, frames=None, seed=0, size=size, threads=1, style=style)
+        names = [(s, i) for s in b.sequences for i in range(len(s))]
+        pick = np.linspace(0, len(names) - 1, frames).round().astype(int)
+        shares = [top_colour_share(names[k][0].view(names[k][1]).frame.rgb) for k in pick]
+        med = float(np.median(shares))
+        worst = max(worst, med)
+        print(
+            f"  {building:15s} median {med:.3f}  (min {min(shares):.3f}, max {max(shares):.3f})"
+            f"  ratio to target {med / COLOUR_TARGET:.2f}"
+        )
+    verdict = "met" if worst <= COLOUR_TARGET else "missed"
+    print(f"worst building median {worst:.3f}: target {verdict}")
 
 
 def time_style(building: str, style: str, frames: int, size: tuple[int, int]) -> dict[str, float]:
@@ -100,9 +146,16 @@ def main() -> None:
     parser.add_argument("--pin", action="store_true", help="bind the process to one CPU")
     parser.add_argument("--figure", type=Path, default=None, help="write sample frames (PNG)")
     parser.add_argument("--figure-size", default="320x240")
+    parser.add_argument(
+        "--colours", action="store_true", help="the colour statistic of every building instead"
+    )
     args = parser.parse_args()
     frames = 25 if args.quick else args.frames
     w, h = (int(v) for v in args.size.split("x"))
+    if args.colours:
+        style = "lab" if args.style == "both" else args.style
+        colour_statistics(12 if args.quick else min(frames, 40), (w, h), style)
+        return
     if args.pin and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
