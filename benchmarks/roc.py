@@ -110,7 +110,7 @@ def breakdown(maps: Path, annotations: Path) -> dict[str, float]:
     """CPU s of the evaluation's parts on the same files: decoding, then per-frame counting."""
     from rliac_eval.maps import read_map_png
     from rliac_eval.metrics.counts import histogram, to_codes
-    from rliac_eval.saliency import _is_constant, gt_labels
+    from rliac_eval.saliency import gt_labels, is_constant
 
     files = sorted((maps / "seq").glob("*.png"))
     gts = sorted((annotations.parent / "gt").glob("*.png"))
@@ -119,7 +119,7 @@ def breakdown(maps: Path, annotations: Path) -> dict[str, float]:
     c1 = time.process_time()
     for smap, gt in pairs:
         labels = gt_labels(gt)
-        _is_constant(smap)
+        is_constant(smap)
         codes, n_bins = to_codes(smap)
         histogram(codes, labels, n_bins)
     return {"decode": c1 - c0, "counts": time.process_time() - c1}

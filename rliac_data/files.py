@@ -196,6 +196,20 @@ def read_png(path: str | os.PathLike[str], *, kind: str) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+def file_hash(path: str | os.PathLike[str]) -> str:
+    """sha256 (hex) of a file's bytes, read in 1 MiB blocks (a model or weights file's identity).
+
+    Raises:
+        DatasetError: the file cannot be read.
+    """
+    try:
+        with Path(path).open("rb") as fh:
+            return hashlib.file_digest(fh, "sha256").hexdigest()
+    except OSError as err:
+        msg = f"{path}: cannot read the file to hash it ({err.strerror or err})"
+        raise DatasetError(msg) from err
+
+
 @functools.lru_cache(maxsize=8)
 def code_hash(*modules: str) -> str:
     """sha256 (hex) of the source files of ``modules``: an edited algorithm gets new cache keys."""
@@ -211,6 +225,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "code_hash",
+    "file_hash",
     "read_png",
     "remove_path",
     "replace_path",

@@ -9,7 +9,8 @@ with them; both parse, check and read them here.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,11 +22,10 @@ from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_eval.methods import METHODS, SaliencyMethod
 from rliac_eval.metrics.counts import to_codes
+from rliac_eval.shards import SHOW_MISSING, split_names
 
 #: Relative tolerance on the aspect ratio of a map against its frame.
 ASPECT_TOLERANCE = 0.02
-#: How many missing frame names an error message lists.
-SHOW_MISSING = 5
 
 
 @dataclass(frozen=True)
@@ -155,6 +155,56 @@ def fields_of(sources: Sequence[MapSource], methods: Mapping[str, SaliencyMethod
     return wanted
 
 
+@dataclass(frozen=True, eq=False)
+class JobInputs:
+    """What a job that reads maps learns from its open dataset (see :func:`open_inputs`).
+
+    Attributes:
+        dataset: the open Dataset (valid inside the ``with`` only).
+        paths: the files read: the dataset's and the ``layer`` sources' layers.
+        names: frames of the split, in stamp order.
+        methods: instances of the ``builtin`` sources' methods.
+        topics: every topic of those files.
+    """
+
+    dataset: Any
+    paths: tuple[str, ...]
+    names: tuple[str, ...]
+    methods: dict[str, SaliencyMethod]
+    topics: frozenset[str]
+
+    @property
+    def files(self) -> str:
+        """The files, comma-separated (for messages)."""
+        return ", ".join(self.paths)
+
+
+@contextmanager
+def open_inputs(
+    dataset_paths: Sequence[Any],
+    sources: Sequence[MapSource],
+    *,
+    split: str,
+    allow_missing: bool,
+) -> Iterator[JobInputs]:
+    """Open the dataset with the sources' layers and check the sources against it.
+
+    Refuses two sources of one name, a ``layer`` source without its topic and
+    (unless ``allow_missing``) a folder lacking maps of some frames of ``split``.
+    """
+    from rliac_data.mcap.reader import open_dataset
+
+    check_unique(sources)
+    paths = tuple(layer_files(dataset_paths, sources))
+    with open_dataset(list(paths)) as ds:
+        names = split_names(ds, split)
+        topics = frozenset(ds.topic_types())
+        check_layer_topics(sources, topics, ", ".join(paths))
+        if not allow_missing:
+            check_folders(sources, names)
+        yield JobInputs(ds, paths, names, builtin_methods(ds, sources), topics)
+
+
 # -- reading maps ----------------------------------------------------------------------
 
 
@@ -249,7 +299,7 @@ def to_png_array(smap: np.ndarray, bits: int = 8) -> np.ndarray:
 
 __all__ = [
     "ASPECT_TOLERANCE",
-    "SHOW_MISSING",
+    "JobInputs",
     "MapSource",
     "builtin_methods",
     "builtin_sources",
@@ -262,6 +312,7 @@ __all__ = [
     "load_map",
     "map_path",
     "missing_message",
+    "open_inputs",
     "parse_method_spec",
     "read_map_png",
     "to_png_array",

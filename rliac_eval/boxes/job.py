@@ -5,8 +5,8 @@ Each set (``eb``, ``eb+isl``, ``segboxes``, ``eb+isl+sb``, ...; see
 ``/ground_truth/boxes`` (of the base file, or of a ground-truth layer among
 the dataset files). Frames are read and scored in shards, in this process,
 in a process pool (``jobs > 1``) or on a Dask cluster (``scheduler``), on
-:func:`rliac_data.parallel.run_tasks`; each shard returns summable metric
-states and the top boxes of each set (for the layer and the mosaic).
+the shard skeleton of :mod:`rliac_eval.shards`; each shard returns summable
+metric states and the top boxes of each set (for the layer and the mosaic).
 Generated proposals are cached per frame (:mod:`rliac_eval.boxes.cache`), so
 re-ranking with another map reads EdgeBoxes from disk.
 """
@@ -14,41 +14,37 @@ re-ranking with another map reads EdgeBoxes from disk.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 import warnings
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
-from rliac_data import __version__, schema
+from rliac_data import schema
 from rliac_data.errors import EvaluationError, RliacWarning
+from rliac_data.files import file_hash
 from rliac_data.frame import Frame
 from rliac_eval.boxes.cache import ProposalCache, key_material
 from rliac_eval.boxes.generators import GENERATORS, ProposalGenerator, Proposals
 from rliac_eval.boxes.rerank import IntegralMap, Reranker
 from rliac_eval.boxes.sets import ProposalSet, parse_sets
 from rliac_eval.maps import (
-    SHOW_MISSING,
     MapSource,
-    builtin_methods,
     builtin_sources,
-    check_folders,
-    check_layer_topics,
     check_unique,
     fields_of,
     fit_to,
-    layer_files,
     load_map,
     missing_message,
+    open_inputs,
 )
 from rliac_eval.methods import BUILTIN_METHODS, SaliencyMethod
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics, ProposalScores
 from rliac_eval.results import Provenance, Results
-from rliac_eval.shards import plan_shards, run_shards, split_names, worker_dataset
+from rliac_eval.shards import Misses, Tally, read_frames, run_job, worker_dataset
 
 #: Number of proposals of the paper's headline figure (detection rate at 100).
 HEADLINE_N = 100
@@ -105,39 +101,32 @@ class SetState:
     """What one shard learnt about one set (summable)."""
 
     metrics: ProposalMetrics
-    missing: int = 0
-    missing_names: list[str] = field(default_factory=list)
+    missing: Misses = field(default_factory=Misses)
 
     def merge(self, other: SetState) -> None:
         """Add ``other``."""
         self.metrics.merge(other.metrics)
-        self.missing += other.missing
-        self.missing_names = (self.missing_names + other.missing_names)[:SHOW_MISSING]
+        self.missing.merge(other.missing)
 
 
 @dataclass
-class BoxShardResult:
+class BoxShardResult(Tally):
     """Per-set states of a shard, cache counts and the kept boxes of its frames."""
 
-    states: dict[str, SetState]
-    frames: int = 0
-    no_gt: int = 0
-    no_gt_names: list[str] = field(default_factory=list)
-    generated: dict[str, int] = field(default_factory=dict)
-    cached: dict[str, int] = field(default_factory=dict)
+    states: dict[str, SetState] = field(default_factory=dict)
+    generated: Counter[str] = field(default_factory=Counter)
+    cached: Counter[str] = field(default_factory=Counter)
     kept: dict[str, dict[str, Proposals]] = field(default_factory=dict)
 
-    def merge(self, other: BoxShardResult) -> None:
-        """Add ``other``."""
-        self.frames += other.frames
-        self.no_gt += other.no_gt
-        self.no_gt_names = (self.no_gt_names + other.no_gt_names)[:SHOW_MISSING]
+    def merge(self, other: Self) -> Self:
+        """Add ``other``; returns self."""
+        super().merge(other)
         for key, state in other.states.items():
             self.states[key].merge(state)
-        for counts, more in ((self.generated, other.generated), (self.cached, other.cached)):
-            for key, n in more.items():
-                counts[key] = counts.get(key, 0) + n
+        self.generated.update(other.generated)
+        self.cached.update(other.cached)
         self.kept.update(other.kept)
+        return self
 
 
 def rank_set(
@@ -190,11 +179,7 @@ def _frames(shard: BoxShard, cache: ProposalCache | None) -> Iterator[Frame]:
         ):
             to_run.append(g)
     fields = _fields(job, to_run)
-    if shard.sequential:
-        yield from ds.iter_frames(fields, names=shard.names)
-    else:
-        for name in shard.names:
-            yield ds.read(name, fields)
+    yield from read_frames(job.dataset_paths, shard.names, fields, sequential=shard.sequential)
 
 
 def _generate(
@@ -206,14 +191,14 @@ def _generate(
         material = job.material(name, frame.name, frame.stamp_ns)
         hit = cache.get(material)
         if hit is not None:
-            result.cached[name] = result.cached.get(name, 0) + 1
+            result.cached[name] += 1
             return hit
         if any(getattr(frame, f) is None for f in gen.fields):
             # The entry vanished since _frames looked: read the inputs now.
             ds = worker_dataset(job.dataset_paths)
             frame = ds.read(frame.name, gen.fields)
     proposals = gen.propose(frame)
-    result.generated[name] = result.generated.get(name, 0) + 1
+    result.generated[name] += 1
     if cache is not None and material is not None:
         cache.put(material, proposals)
     return proposals
@@ -228,7 +213,9 @@ def evaluate_box_shard(
     """
     job = shard.job
     result = BoxShardResult(
-        {s.name: SetState(ProposalMetrics(max_proposals=job.max_proposals)) for s in job.sets}
+        states={
+            s.name: SetState(ProposalMetrics(max_proposals=job.max_proposals)) for s in job.sets
+        }
     )
     cache = None if job.cache_dir is None else ProposalCache(job.cache_dir)
     generators, maps = _needed_generators(job), _needed_maps(job)
@@ -237,9 +224,7 @@ def evaluate_box_shard(
             on_frame(1)
         result.frames += 1
         if frame.gt_boxes is None:
-            result.no_gt += 1
-            if len(result.no_gt_names) < SHOW_MISSING:
-                result.no_gt_names.append(frame.name)
+            result.no_gt.add(frame.name)
             continue
         gt = np.array([b.as_xyxy() for b in frame.gt_boxes], dtype=np.float64).reshape(-1, 4)
         generated = {g: _generate(job, g, frame, cache, result) for g in generators}
@@ -260,9 +245,7 @@ def evaluate_box_shard(
             state = result.states[s.name]
             integral = None if s.saliency is None else integrals[s.saliency]
             if s.saliency is not None and integral is None:
-                state.missing += 1
-                if len(state.missing_names) < SHOW_MISSING:
-                    state.missing_names.append(frame.name)
+                state.missing.add(frame.name)
                 continue
             ranked = rank_set(s, generated, integral, job.reranker)
             state.metrics.update(ranked.boxes, gt, size=frame.size)
@@ -316,14 +299,6 @@ class BoxRun:
     dataset_name: str
 
 
-def _file_hash(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def _input_hashes(dataset: Any, generator: ProposalGenerator) -> dict[str, str]:
     """Input topic -> content hash of the file the reader takes it from (the last that has it)."""
     out: dict[str, str] = {}
@@ -331,7 +306,7 @@ def _input_hashes(dataset: Any, generator: ProposalGenerator) -> dict[str, str]:
         holders = [f for f in dataset.files if topic in f.topic_types]
         out[topic] = holders[-1].meta.get("content_hash", "") if holders else ""
     for path in generator.model_files():
-        out[f"file:{path.name}"] = _file_hash(path) if path.is_file() else ""
+        out[f"file:{path.name}"] = file_hash(path) if path.is_file() else ""
     return out
 
 
@@ -390,7 +365,6 @@ def evaluate_boxes(
         EvaluationError: an unknown set, generator or map; bad parameters;
             missing maps (unless ``allow_missing``); no ground-truth boxes in the split.
     """
-    from rliac_data.mcap.reader import open_dataset
 
     if max_proposals < HEADLINE_N:
         msg = (
@@ -409,55 +383,39 @@ def evaluate_boxes(
     used_maps = {s.saliency for s in parsed if s.saliency is not None}
     sources = [s for s in map_sources if s.name in used_maps]
     sources += builtin_sources(m for m in builtins if m in used_maps)
-    paths = layer_files(dataset_paths, sources)
     generator_names = sorted({g for s in parsed for g in s.generators})
     generators = make_generators(generator_names, generator_params or {}, candidates)
-    with open_dataset(paths) as ds:
-        names = split_names(ds, split)
+    with open_inputs(dataset_paths, sources, split=split, allow_missing=allow_missing) as opened:
+        ds, files = opened.dataset, opened.files
         info = ds.info
-        topics = set(ds.topic_types())
-        files = ", ".join(paths)
-        if schema.GT_BOXES.name not in topics:
+        if schema.GT_BOXES.name not in opened.topics:
             msg = f"no {schema.GT_BOXES.name} in {files}: no ground-truth boxes to score against"
             raise EvaluationError(msg)
         for gen in generators.values():
-            gen.check(topics, files)
-        methods = builtin_methods(ds, sources)
+            gen.check(set(opened.topics), files)
         inputs = {g: _input_hashes(ds, gen) for g, gen in generators.items()}
-    check_layer_topics(sources, topics, files)
-    if not allow_missing:
-        check_folders(sources, names)
+    names = opened.names
     job = BoxJob(
-        dataset_paths=tuple(paths),
+        dataset_paths=opened.paths,
         sets=tuple(parsed),
         generators=generators,
         sources={s.name: s for s in sources},
-        methods=methods,
+        methods=opened.methods,
         reranker=reranker,
         max_proposals=max_proposals,
         cache_dir=None if cache_dir is None else str(cache_dir),
         inputs=inputs,
         keep=keep,
     )
-    parallel, chunks = plan_shards(names, jobs=jobs, scheduler=scheduler)
-    shards = [BoxShard(job, chunk, sequential=not parallel) for chunk in chunks]
-    total: BoxShardResult | None = None
-    for part in run_shards(
+    total = run_job(
         evaluate_box_shard,
-        shards,
-        parallel=parallel,
-        frames=len(names),
-        frames_of=lambda r: r.frames,
+        names,
+        lambda chunk, sequential: BoxShard(job, chunk, sequential=sequential),
         desc="boxes",
         jobs=jobs,
         scheduler=scheduler,
         quiet=quiet,
-    ):
-        if total is None:
-            total = part
-        else:
-            total.merge(part)
-    assert total is not None
+    )
     return _finish(job, total, names, info, split, allow_missing, candidates)
 
 
@@ -470,7 +428,7 @@ def _finish(
     allow_missing: bool,
     candidates: int,
 ) -> BoxRun:
-    scored = total.frames - total.no_gt
+    scored = total.frames - total.no_gt.count
     boxes = max((s.metrics.ground_truth for s in total.states.values()), default=0)
     if scored == 0 or boxes == 0:
         what = "no frame has" if scored == 0 else f"its {scored} annotated frames hold no"
@@ -481,8 +439,8 @@ def _finish(
         raise EvaluationError(msg)
     if total.no_gt:
         warnings.warn(
-            f"{total.no_gt} frames of the {split} split have no ground-truth boxes and were skipped "
-            f"(first: {', '.join(total.no_gt_names)})",
+            f"{total.no_gt.count} frames of the {split} split have no ground-truth boxes and "
+            f"were skipped (first: {total.no_gt.first()})",
             BoxesWarning,
             stacklevel=3,
         )
@@ -491,7 +449,9 @@ def _finish(
         state = total.states[s.name]
         if state.missing and not allow_missing:
             raise EvaluationError(
-                missing_message(s.saliency or s.name, state.missing, scored, state.missing_names)
+                missing_message(
+                    s.saliency or s.name, state.missing.count, scored, state.missing.names
+                )
             )
         if state.metrics.ground_truth == 0:
             msg = f"proposal set {s.name}: no map for any of the {scored} frames with ground truth"
@@ -516,16 +476,14 @@ def _finish(
             "ground_truth": info.ground_truth,
             "ground_truth_hash": info.ground_truth_hash,
         }
-        results = scores_to_results(
+        results = boxes_results(
             scores,
             dataset=info.dataset_name,
             method=s.name,
-            content_hash=info.content_hash,
-            parameters=params,
-            frames_missing=state.missing,
-            ground_truth=(info.ground_truth, info.ground_truth_hash),
+            provenance=Provenance.of_dataset(info, parameters=params),
+            frames_missing=state.missing.count,
         )
-        out.append(SetEvaluation(s, scores, state.missing, results))
+        out.append(SetEvaluation(s, scores, state.missing.count, results))
     clipped = max((e.scores.gt_clipped for e in out), default=0)
     degenerate = max((e.scores.gt_degenerate for e in out), default=0)
     if clipped or degenerate:
@@ -546,19 +504,17 @@ def _finish(
     )
 
 
-def scores_to_results(
+def boxes_results(
     scores: ProposalScores,
     *,
     dataset: str,
     method: str,
-    content_hash: str,
-    parameters: Mapping[str, Any],
+    provenance: Provenance,
     frames_missing: int = 0,
-    ground_truth: tuple[str, str] = ("", ""),
 ) -> Results:
     """The results record of a proposal set (main metric: detection rate at 100).
 
-    ``ground_truth``: (``DatasetInfo.ground_truth``, ``ground_truth_hash``) of the boxes scored against.
+    ``provenance``: :meth:`Provenance.of_dataset` of the dataset whose boxes were scored against.
     """
     n = HEADLINE_N
     metrics: dict[str, Any] = {
@@ -596,13 +552,7 @@ def scores_to_results(
                 "average_recall": scores.average_recall.tolist(),
             }
         },
-        provenance=Provenance(
-            dataset_content_hash=content_hash,
-            tool_version=__version__,
-            parameters=parameters,
-            ground_truth=ground_truth[0],
-            ground_truth_hash=ground_truth[1],
-        ),
+        provenance=provenance,
     )
 
 
@@ -613,9 +563,9 @@ __all__ = [
     "BoxShard",
     "BoxesWarning",
     "SetEvaluation",
+    "boxes_results",
     "evaluate_box_shard",
     "evaluate_boxes",
     "make_generators",
     "rank_set",
-    "scores_to_results",
 ]

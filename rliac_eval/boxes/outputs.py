@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from rliac_data.errors import EvaluationError
+from rliac_data.files import write_png
 from rliac_data.frame import Box
 from rliac_eval.boxes.generators import Proposals
 from rliac_eval.boxes.job import HEADLINE_N, BoxRun, SetEvaluation
@@ -140,7 +140,6 @@ def _label(text: str, width: int, height: int = 22) -> np.ndarray:
 
 def write_mosaic(run: BoxRun, path: Path, *, frames: int = 4) -> Path | None:
     """Sample frames by set with the top boxes of each (PNG); None when nothing was kept."""
-    import cv2
 
     from rliac_data.mcap.reader import open_dataset
 
@@ -162,9 +161,7 @@ def write_mosaic(run: BoxRun, path: Path, *, frames: int = 4) -> Path | None:
     tile_w = (width - 4 * len(sets)) // len(sets)
     header = np.hstack([_label(s, tile_w + 4) for s in sets])
     image = np.vstack([header[:, :width], *rows])
-    if not cv2.imwrite(str(path), image):
-        msg = f"{path}: could not write the mosaic"
-        raise EvaluationError(msg)
+    write_png(path, np.ascontiguousarray(image[:, :, ::-1]))  # drawn in BGR, written as RGB
     return path
 
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 from rliac_data.errors import EvaluationError
 
 
@@ -42,7 +42,8 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     show_default=True,
     help="Frames to predict.",
 )
-@jobs_option()
+@jobs_option("Worker processes predicting and writing maps.")
+@scheduler_option()
 @click.option(
     "--bits",
     type=click.Choice(["8", "16"]),
@@ -75,6 +76,7 @@ def predict(
     out: str,
     split: str,
     jobs: int,
+    scheduler: str | None,
     bits: str,
     params: tuple[str, ...],
     weights: str | None,
@@ -103,6 +105,7 @@ def predict(
         out,
         split=split,
         jobs=jobs,
+        scheduler=scheduler,
         bits=int(bits),
         params=values,
         quiet=quiet,

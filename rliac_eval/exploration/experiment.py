@@ -11,7 +11,6 @@ per sequence).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import warnings
 from collections.abc import Callable, Iterator, Sequence
@@ -22,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError, RliacWarning
-from rliac_data.files import atomic_write_text
+from rliac_data.files import atomic_write_text, file_hash
 from rliac_data.frame import Frame
 from rliac_data.schema import SEG_MASK
 from rliac_eval.exploration.environment import Environment, environment_from_dataset
@@ -235,15 +234,6 @@ def dataset_paths(options: ExperimentOptions) -> list[Path]:
     return [base, *layers]
 
 
-def file_sha256(path: Path) -> str:
-    """sha256 of a file's bytes (a weights file's identity in the cache key)."""
-    h = hashlib.sha256()
-    with Path(path).open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def pixel_cache_key(paths: Sequence[Path], env: Environment, options: ExperimentOptions) -> str:
     """What a pixel cache depends on: reused only when all of it is the same.
 
@@ -258,7 +248,7 @@ def pixel_cache_key(paths: Sequence[Path], env: Environment, options: Experiment
     with open_dataset([str(p) for p in paths]) as ds:
         hashes = [f.meta.get("content_hash", "") for f in ds.files]
         profile = choose_profile(None, ds.info.segmentation_profile)
-    weights = file_sha256(options.weights) if options.weights is not None else "no weights"
+    weights = file_hash(options.weights) if options.weights is not None else "no weights"
     return cache_key(
         f"v{CACHE_VERSION}",
         env.fingerprint(),
@@ -418,7 +408,6 @@ __all__ = [
     "ExperimentOptions",
     "dataset_paths",
     "depth_segmenter",
-    "file_sha256",
     "generated_dataset",
     "imported_runs",
     "isl_features",

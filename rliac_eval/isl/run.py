@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import write_png
 from rliac_data.progress import progress
 from rliac_data.schema import SEG_MASK
 from rliac_data.segmentation.dataset import choose_profile
@@ -109,7 +110,6 @@ def write_maps(
     desc: str = "maps",
 ) -> float | None:
     """Predict ``names`` of ``dataset`` and write them as PNGs; returns their mean error."""
-    import cv2
 
     from rliac_eval.maps import map_path, to_png_array
 
@@ -119,11 +119,7 @@ def write_maps(
         smap = learner.predict(frame)
         if frame.segmentation is not None and frame.segmentation.size:
             errors.append(learner.error(frame))
-        path = map_path(out_dir, name)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not cv2.imwrite(str(path), to_png_array(smap, 8)):
-            msg = f"{path}: could not write the map of frame {name}"
-            raise EvaluationError(msg)
+        write_png(map_path(out_dir, name), to_png_array(smap, 8))
     return float(np.mean(errors)) if errors else None
 
 

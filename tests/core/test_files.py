@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from rliac_data.files import (
     atomic_path,
     atomic_write_bytes,
     atomic_write_text,
+    file_hash,
     read_png,
     temp_path,
     write_png,
@@ -143,3 +145,11 @@ def test_png_errors_name_the_file_and_what_was_expected(tmp_path: Path) -> None:
         read_png(tmp_path / "deep.png", kind="mono8")
     with pytest.raises(DatasetError, match="8-bit mask"):
         read_png(tmp_path / "deep.png", kind="mask")
+
+
+def test_file_hash_is_sha256_of_the_bytes(tmp_path: Path) -> None:
+    data = bytes(range(256)) * 5000  # over one 1 MiB block
+    (tmp_path / "w.bin").write_bytes(data)
+    assert file_hash(tmp_path / "w.bin") == hashlib.sha256(data).hexdigest()
+    with pytest.raises(DatasetError, match="cannot read"):
+        file_hash(tmp_path / "none.bin")

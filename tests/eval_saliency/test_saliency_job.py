@@ -16,7 +16,14 @@ from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.mcap.writer import DatasetWriter
-from rliac_eval.maps import MapSource, builtin_sources, fit_to, map_path, parse_method_spec
+from rliac_eval.maps import (
+    MapSource,
+    builtin_sources,
+    fit_to,
+    map_path,
+    parse_method_spec,
+    read_map_png,
+)
 from rliac_eval.results import load_results
 from rliac_eval.saliency import (
     SaliencyWarning,
@@ -26,7 +33,7 @@ from rliac_eval.saliency import (
     thin_curve,
     write_outputs,
 )
-from rliac_eval.shards import shard_names
+from rliac_eval.shards import SHOW_MISSING, Misses, Tally, shard_names
 
 
 def _reference_auc(frames: list[Frame], folder: Path, names: tuple[str, ...]) -> float:
@@ -81,8 +88,19 @@ def test_dask_local_cluster(dataset: tuple[Path, list[Frame]], tmp_path: Path) -
         n_workers=1, processes=True, threads_per_worker=1, dashboard_address=":0"
     ) as cluster:
         [remote] = evaluate_saliency([path], [source], scheduler=cluster.scheduler_address)
+        # predict runs on the same executor: the cluster writes the maps this process would.
+        address = cluster.scheduler_address
+        assert predict_maps([path], "bms", tmp_path / "far", scheduler=address) == len(EVAL)
     assert remote.scores.auc == local.scores.auc
     assert remote.frames_used == local.frames_used
+    assert predict_maps([path], "bms", tmp_path / "near") == len(EVAL)
+    far = sorted(p.relative_to(tmp_path / "far") for p in (tmp_path / "far").rglob("*.png"))
+    near = sorted(p.relative_to(tmp_path / "near") for p in (tmp_path / "near").rglob("*.png"))
+    assert far == near and len(far) == len(EVAL)
+    for rel in far:
+        np.testing.assert_array_equal(
+            read_map_png(tmp_path / "far" / rel), read_map_png(tmp_path / "near" / rel)
+        )
 
 
 def test_layer_maps_and_builtins(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> None:
@@ -207,6 +225,18 @@ def test_predict_then_evaluate(dataset: tuple[Path, list[Frame]], tmp_path: Path
     # The PNGs are 8-bit, the direct maps 16-bit quantised: nearly the same AUC.
     assert files.scores.auc == pytest.approx(direct.scores.auc, abs=2e-3)
     assert predict_maps([path], "spectral", tmp_path / "p2", split="all", jobs=2) == 6
+
+
+def test_tally_merge_keeps_counts_and_first_names() -> None:
+    a, b = Tally(frames=3), Tally(frames=4)
+    for k in range(4):
+        a.no_gt.add(f"a{k}")
+    for k in range(3):
+        b.no_gt.add(f"b{k}")
+    assert a.merge(b) is a
+    assert (a.frames, a.no_gt.count) == (7, 7)
+    assert a.no_gt.names == ["a0", "a1", "a2", "a3", "b0"][:SHOW_MISSING]
+    assert a.no_gt.first() == ", ".join(a.no_gt.names) and bool(a.no_gt) and not Misses()
 
 
 def test_helpers() -> None:
