@@ -179,7 +179,7 @@ class FrameAnnotation:
             "status": self.status,
             "salient": None if self.salient is None else dict(self.salient),
             "ignore": None if self.ignore is None else dict(self.ignore),
-            "boxes": None if self.boxes is None else [box_to_json(b) for b in self.boxes],
+            "boxes": None if self.boxes is None else [b.to_json() for b in self.boxes],
             "area": self.area,
             "history": [h.to_json() for h in self.history],
         }
@@ -194,7 +194,7 @@ class FrameAnnotation:
             status=str(obj.get("status", "todo")),
             salient=_rle_or_none(obj.get("salient")),
             ignore=_rle_or_none(obj.get("ignore")),
-            boxes=None if boxes is None else tuple(box_from_json(b) for b in boxes),
+            boxes=None if boxes is None else tuple(Box.from_json(b) for b in boxes),
             area=obj.get("area"),
             history=tuple(
                 HistoryEntry(
@@ -237,34 +237,6 @@ def split_mask(
         raise DatasetError(msg)
     ignore = mask == schema.GT_IGNORE
     return rle.encode(mask == schema.GT_SALIENT), (rle.encode(ignore) if ignore.any() else None)
-
-
-def box_to_json(box: Box) -> dict[str, Any]:
-    """A :class:`Box` as a JSON object (px)."""
-    return {
-        "x_min": box.x_min,
-        "y_min": box.y_min,
-        "x_max": box.x_max,
-        "y_max": box.y_max,
-        "label": box.label,
-        "instance": box.instance,
-    }
-
-
-def box_from_json(obj: Mapping[str, Any]) -> Box:
-    """The :class:`Box` of :func:`box_to_json`."""
-    try:
-        return Box(
-            float(obj["x_min"]),
-            float(obj["y_min"]),
-            float(obj["x_max"]),
-            float(obj["y_max"]),
-            label=str(obj.get("label", "")),
-            instance=str(obj.get("instance", "")),
-        )
-    except (KeyError, TypeError, ValueError) as err:
-        msg = f"Expected a box with x_min, y_min, x_max, y_max (px), but got {str(obj)[:80]}"
-        raise DatasetError(msg) from err
 
 
 def describe_change(old: FrameAnnotation, new: FrameAnnotation) -> str | None:
@@ -346,9 +318,9 @@ class DatasetRef:
         content hash of its segmentation layer when one was opened with it.
         """
         segmentation = [
-            f.meta.get("content_hash", "")
-            for f in dataset.files
-            if f.kind != "dataset" and f.meta.get("layer_name") == "segmentation"
+            f.content_hash
+            for f in dataset.file_records
+            if f.is_layer and f.layer_name == "segmentation"
         ]
         return cls(
             name=dataset.info.dataset_name,
@@ -579,8 +551,6 @@ __all__ = [
     "DatasetRef",
     "FrameAnnotation",
     "HistoryEntry",
-    "box_from_json",
-    "box_to_json",
     "describe_change",
     "editing",
     "now_iso",

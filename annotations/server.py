@@ -69,11 +69,10 @@ from rliac_data.annotations.bootstrap import (
 )
 from rliac_data.annotations.file import (
     AnnotationFile,
-    box_from_json,
-    box_to_json,
     editing,
 )
 from rliac_data.errors import AnnotationError, RliacError
+from rliac_data.frame import Box
 
 #: The only address the server binds.
 HOST = "127.0.0.1"
@@ -322,7 +321,7 @@ class AnnotationServer:
                 "status": f.status,
                 "width": w,
                 "height": h,
-                "boxes": None if f.boxes is None else [box_to_json(b) for b in f.boxes],
+                "boxes": None if f.boxes is None else [b.to_json() for b in f.boxes],
                 "area": f.area,
                 "salient": _counts(salient),
                 "ignore": _counts(ignore),
@@ -392,7 +391,7 @@ class AnnotationServer:
             raise _Refused(HTTPStatus.BAD_REQUEST, f"expected a status in {SAVE_STATUSES} or null")
         try:
             raw_boxes = body.get("boxes")
-            boxes = None if raw_boxes is None else [box_from_json(b) for b in raw_boxes]
+            boxes = None if raw_boxes is None else [Box.from_json(b) for b in raw_boxes]
             seconds = max(0.0, float(body.get("seconds", 0.0)))
         except (RliacError, TypeError, ValueError) as err:
             raise _Refused(HTTPStatus.BAD_REQUEST, f"bad boxes or seconds ({err})") from err
@@ -445,7 +444,7 @@ class AnnotationServer:
         del i
         salient = self._mask_of(body.get("salient"), "salient mask")
         mask = np.where(salient, schema.GT_SALIENT, 0).astype(np.uint8)
-        return _json({"boxes": [box_to_json(b) for b in boxes_from_mask(mask)]})
+        return _json({"boxes": [b.to_json() for b in boxes_from_mask(mask)]})
 
 
 def _handler_for(server: AnnotationServer) -> type[BaseHTTPRequestHandler]:

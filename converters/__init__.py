@@ -78,7 +78,9 @@ class Exporter(Protocol):
 
 
 #: Source formats of ``rliac-data convert --from``.
-CONVERTERS: Registry[SourceConverter] = Registry("source format", error=ConversionError)
+CONVERTERS: Registry[SourceConverter] = Registry(
+    "source format", error=ConversionError, group="rliac.converters"
+)
 CONVERTERS.lazy("ensta", "rliac_data.converters.ensta")
 CONVERTERS.lazy("washington", "rliac_data.converters.washington")
 CONVERTERS.lazy("ciptadi", "rliac_data.converters.ciptadi")
@@ -86,7 +88,7 @@ CONVERTERS.lazy("rliac-folder", "rliac_data.converters.rliac_folder")
 
 #: Native writers of ``rliac-data synth --format``; ``mcap`` (the unified schema) is the
 #: generator's own writer, no format's.
-WRITERS: Registry[NativeWriter] = Registry("format", error=DatasetError)
+WRITERS: Registry[NativeWriter] = Registry("format", error=DatasetError, group="rliac.writers")
 WRITERS.lazy("mcap", "rliac_data.synth.mcap:write")
 WRITERS.lazy("ensta-rosbag", "rliac_data.converters.ensta.write:write")
 WRITERS.lazy("washington-v1", "rliac_data.converters.washington.write_v1:write")
@@ -95,7 +97,9 @@ WRITERS.lazy("ciptadi", "rliac_data.converters.ciptadi.write:write")
 WRITERS.lazy("rliac-folder", "rliac_data.converters.rliac_folder.write:write")
 
 #: Folder formats of ``rliac-data export --format``.
-EXPORTERS: Registry[Exporter] = Registry("export format", error=DatasetError)
+EXPORTERS: Registry[Exporter] = Registry(
+    "export format", error=DatasetError, group="rliac.exporters"
+)
 EXPORTERS.lazy("png", "rliac_data.converters.png.write:export")
 EXPORTERS.lazy("rliac-folder", "rliac_data.converters.rliac_folder.write:export")
 

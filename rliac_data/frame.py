@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -59,6 +60,39 @@ class Box:
     def as_xyxy(self) -> tuple[float, float, float, float]:
         """(x_min, y_min, x_max, y_max) in pixels."""
         return self.x_min, self.y_min, self.x_max, self.y_max
+
+    def to_json(self) -> dict[str, Any]:
+        """The box as a JSON object: corners (px), label, score, instance (every field)."""
+        return {
+            "x_min": self.x_min,
+            "y_min": self.y_min,
+            "x_max": self.x_max,
+            "y_max": self.y_max,
+            "label": self.label,
+            "score": self.score,
+            "instance": self.instance,
+        }
+
+    @classmethod
+    def from_json(cls, obj: Mapping[str, Any]) -> Box:
+        """The box of :meth:`to_json`; label, score and instance may be absent (defaults).
+
+        Raises:
+            DatasetError: a corner is missing or a value is not a number.
+        """
+        try:
+            return cls(
+                float(obj["x_min"]),
+                float(obj["y_min"]),
+                float(obj["x_max"]),
+                float(obj["y_max"]),
+                label=str(obj.get("label", "")),
+                score=float(obj.get("score", 1.0)),
+                instance=str(obj.get("instance", "")),
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            msg = f"Expected a box with x_min, y_min, x_max, y_max (px), but got {str(obj)[:80]}"
+            raise DatasetError(msg) from err
 
 
 def _empty_layers() -> Mapping[str, np.ndarray]:

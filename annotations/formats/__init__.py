@@ -102,7 +102,7 @@ class Codec:
     suffix: str = ""
 
 
-FORMATS: Registry[Codec] = Registry("annotation format", error=DatasetError)
+FORMATS: Registry[Codec] = Registry("annotation format", error=DatasetError, group="rliac.codecs")
 FORMATS.lazy("coco", "rliac_data.annotations.formats.coco:CODEC")
 FORMATS.lazy("labelme", "rliac_data.annotations.formats.labelme:CODEC")
 FORMATS.lazy("cvat", "rliac_data.annotations.formats.cvat:CODEC")

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rliac_data.annotations.file import box_from_json, box_to_json, split_mask
+from rliac_data.annotations.file import split_mask
 from rliac_data.annotations.formats import Codec, Exported, Imported, read_json
 from rliac_data.errors import DatasetError
 from rliac_data.files import read_png, write_png
+from rliac_data.frame import Box
 
 INDEX = "annotations.json"
 
@@ -58,7 +59,7 @@ def read(path: Path) -> list[Imported]:
         mask = _read_mask(png)
         h, w = mask.shape
         raw = boxes.get(name)
-        found = None if raw is None else tuple(box_from_json(b) for b in raw)
+        found = None if raw is None else tuple(Box.from_json(b) for b in raw)
         out.append(Imported(name, w, h, mask, found, areas.get(name)))
     return out
 
@@ -72,7 +73,7 @@ def write(frames: Sequence[Exported], dataset: str, out: Path) -> None:
         write_png(out / rel, f.mask)
         masks[f.name] = rel
         if f.boxes is not None:
-            boxes[f.name] = [box_to_json(b) for b in f.boxes]
+            boxes[f.name] = [b.to_json() for b in f.boxes]
         if f.area:
             areas[f.name] = f.area
     doc = {"dataset": dataset, "masks": masks, "boxes": boxes, "areas": areas}

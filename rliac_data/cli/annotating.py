@@ -8,9 +8,10 @@ import signal
 
 import click
 
-from rliac_data.cli.base import RliacGroup, quiet_option
+from rliac_data.cli.base import RegistryChoice, RliacGroup, quiet_option
 
-_FORMATS = ("coco", "cvat", "labelme", "labelstudio", "png")
+#: The annotation codecs' registry (built-ins and ``rliac.codecs`` plug-ins).
+_CODECS = "rliac_data.annotations.formats:FORMATS"
 
 _dataset_option = click.option(
     "--dataset",
@@ -226,9 +227,9 @@ def status_command(annotation_file: str, as_json: bool) -> None:
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(_FORMATS),
+    type=RegistryChoice(_CODECS),
     required=True,
-    help="coco, cvat (CVAT for images 1.1), labelme (a folder), labelstudio, png (a folder).",
+    help="The tool's format (an annotation codec; some write a folder).",
 )
 @click.option("--force", is_flag=True, help="Replace OUT if it exists.")
 def export_command(annotation_file: str, out: str, fmt: str, force: bool) -> None:
@@ -260,7 +261,7 @@ def export_command(annotation_file: str, out: str, fmt: str, force: bool) -> Non
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(("auto", *_FORMATS)),
+    type=RegistryChoice(_CODECS, extra=("auto",)),
     default="auto",
     show_default=True,
     help="Format of SOURCE.",

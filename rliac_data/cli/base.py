@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import functools
+import importlib
+import json
 import sys
 import warnings
-from collections.abc import Callable
-from typing import Any, TypeVar
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from rliac_data.errors import RliacError, RliacWarning
+
+if TYPE_CHECKING:
+    from rliac_data.registry import Registry
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -73,13 +78,160 @@ def scheduler_option(
     return click.option("--scheduler", metavar="ADDRESS", default=None, help=help)
 
 
+class Size(click.ParamType):
+    """``WIDTHxHEIGHT`` in pixels -> ``(width, height)``, at least ``minimum``.
+
+    Args:
+        minimum: the smallest (width, height) accepted (px).
+    """
+
+    name = "WIDTHxHEIGHT"
+
+    def __init__(self, minimum: tuple[int, int] = (1, 1)) -> None:
+        self.minimum = minimum
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, tuple):
+            return value
+        try:
+            w, h = (int(v) for v in str(value).lower().split("x"))
+        except ValueError:
+            self.fail(
+                f"expected WIDTHxHEIGHT in pixels, e.g. 160x120, but got {value!r}", param, ctx
+            )
+        if w < self.minimum[0] or h < self.minimum[1]:
+            least = f"{self.minimum[0]}x{self.minimum[1]}"
+            self.fail(f"expected at least {least} pixels, but got {value!r}", param, ctx)
+        return w, h
+
+
+class KeyValue(click.ParamType):
+    """``KEY=VALUE`` -> ``(key, value)``; the value is parsed as JSON when it is JSON, else kept as text."""
+
+    name = "KEY=VALUE"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, tuple):
+            return value
+        key, sep, text = str(value).partition("=")
+        if not sep or not key.strip():
+            self.fail(f"expected KEY=VALUE, but got {value!r}", param, ctx)
+        try:
+            return key.strip(), json.loads(text)
+        except ValueError:
+            return key.strip(), text
+
+
+def params_option(*param_decls: str, help: str) -> Callable[[F], F]:
+    """A repeatable ``KEY=VALUE`` option whose value reaches the command as a dict."""
+    return click.option(
+        *param_decls,
+        type=KeyValue(),
+        multiple=True,
+        callback=lambda _ctx, _param, pairs: dict(pairs),
+        help=help,
+    )
+
+
+def registry(target: str) -> Registry[Any]:
+    """The registry at ``"module:ATTRIBUTE"``, imported only when asked for."""
+    module, _, attribute = target.partition(":")
+    found: Registry[Any] = getattr(importlib.import_module(module), attribute)
+    return found
+
+
+def registry_names(target: str) -> tuple[str, ...]:
+    """The names at ``"module:ATTRIBUTE"``: a registry's, or what a function of no argument returns."""
+    found: Any = registry(target)
+    return tuple(found.names() if hasattr(found, "names") else found())
+
+
+class RegistryChoice(click.Choice):
+    """A choice among a registry's names (built-ins and plug-ins), read when click needs them.
+
+    The registry is imported on first use (``--help`` or parsing), so that
+    building the CLI imports no heavy module and a plug-in installed later shows.
+
+    Args:
+        target: ``"module:ATTRIBUTE"`` of the :class:`~rliac_data.registry.Registry`.
+        extra: choices before the registry's (``"auto"``).
+    """
+
+    def __init__(self, target: str, *, extra: Sequence[str] = ()) -> None:
+        self.target = target
+        self.extra = tuple(extra)
+        super().__init__(())
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return (*self.extra, *registry(self.target).names())
+
+    @choices.setter
+    def choices(self, _value: Any) -> None:  # click.Choice.__init__ assigns it
+        pass
+
+
+class RegistryOption(click.Option):
+    """An option whose help names a registry's entries: ``{names}`` in the help is replaced.
+
+    Args:
+        registry: ``"module:ATTRIBUTE"`` of the registry (keyword of ``click.option``).
+    """
+
+    def __init__(self, *args: Any, registry: str, **kwargs: Any) -> None:
+        self.registry_target = registry
+        super().__init__(*args, **kwargs)
+        self.help_template = self.help or ""
+
+    def get_help_record(self, ctx: click.Context) -> tuple[str, str] | None:
+        names = ", ".join(registry_names(self.registry_target))
+        self.help = self.help_template.replace("{names}", names)
+        return super().get_help_record(ctx)
+
+
+def registry_option(
+    *param_decls: str, registry: str, choice: bool = True, **kwargs: Any
+) -> Callable[[F], F]:
+    """``click.option`` over a registry: its names are the choices (``choice``) and fill ``{names}``.
+
+    With ``choice=False`` the value is free text (a comma-separated list, say)
+    that the library checks against the registry; the help still lists the names.
+    """
+    if choice:
+        kwargs.setdefault("type", RegistryChoice(registry))
+    return click.option(*param_decls, cls=RegistryOption, registry=registry, **kwargs)
+
+
 class RliacGroup(click.Group):
-    """A click group whose commands all map RliacError to a one-line message."""
+    """A click group whose commands all map RliacError to a one-line message.
+
+    :class:`RliacWarning` warnings are one ``warning: ...`` line each while
+    the group runs, ``--help`` included (a plug-in left out says so there).
+    """
 
     def add_command(self, cmd: click.Command, name: str | None = None) -> None:
         if cmd.callback is not None:
             cmd.callback = fail_cleanly(cmd.callback)
         super().add_command(cmd, name)
 
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return super().main(*args, **kwargs)
 
-__all__ = ["RliacGroup", "fail_cleanly", "jobs_option", "quiet_option", "scheduler_option"]
+
+__all__ = [
+    "KeyValue",
+    "RegistryChoice",
+    "RegistryOption",
+    "RliacGroup",
+    "Size",
+    "fail_cleanly",
+    "jobs_option",
+    "params_option",
+    "quiet_option",
+    "registry",
+    "registry_names",
+    "registry_option",
+    "scheduler_option",
+]

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import quiet_option
-from rliac_data.converters import CONVERTERS
+from rliac_data.cli.base import RegistryChoice, quiet_option
 
 
 @click.command()
@@ -16,7 +15,7 @@ from rliac_data.converters import CONVERTERS
 @click.option(
     "--from",
     "source_format",
-    type=click.Choice(("auto", *CONVERTERS.names())),
+    type=RegistryChoice("rliac_data.converters:CONVERTERS", extra=("auto",)),
     default="auto",
     show_default=True,
     help="Source format; auto recognises the layout and says what it found.",

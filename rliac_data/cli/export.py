@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import quiet_option
-from rliac_data.converters import EXPORTERS
+from rliac_data.cli.base import RegistryChoice, quiet_option
 
 
 @click.command()
@@ -16,7 +15,7 @@ from rliac_data.converters import EXPORTERS
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(EXPORTERS.names()),
+    type=RegistryChoice("rliac_data.converters:EXPORTERS"),
     default="png",
     show_default=True,
     help="png: RGB frames as OUT_DIR/<frame name>.png (sub-folders where names hold '/'); "

@@ -7,25 +7,12 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import quiet_option
-from rliac_data.converters import WRITERS
+from rliac_data.cli.base import RegistryChoice, Size, quiet_option
 
 _BUILDINGS = ("room", "office", "short-corridor", "long-corridor")
 # The generator's STYLES and DEFAULT_STYLE (a test keeps them equal; importing it here is slow).
 _STYLES = ("plain", "lab")
 _DEFAULT_STYLE = "lab"
-
-
-def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
-        msg = f"expected WIDTHxHEIGHT in pixels, e.g. 640x480, but got {value!r}"
-        raise click.BadParameter(msg) from None
-    if w < 16 or h < 12:
-        msg = f"expected at least 16x12 pixels, but got {value!r}"
-        raise click.BadParameter(msg)
-    return w, h
 
 
 @click.command()
@@ -58,13 +45,13 @@ def _parse_size(_ctx: click.Context, _param: click.Parameter, value: str) -> tup
     "--size",
     default="640x480",
     show_default=True,
-    callback=_parse_size,
-    help="Image size WIDTHxHEIGHT (px); intrinsics are the Kinect's, scaled.",
+    type=Size(minimum=(16, 12)),
+    help="Image size (px); intrinsics are the Kinect's, scaled.",
 )
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(WRITERS.names()),
+    type=RegistryChoice("rliac_data.converters:WRITERS"),
     default="mcap",
     show_default=True,
     help="Output layout: the unified MCAP schema or a real dataset's native layout.",

@@ -12,7 +12,7 @@ import heapq
 import json
 import os
 import warnings
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -123,6 +123,32 @@ class _FrameMessages:
     topics: dict[str, tuple[str, bytes]] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class FileRecord:
+    """What one file of a dataset is, typed (its ``rliac`` metadata record, read once).
+
+    Attributes:
+        path: the file.
+        kind: ``dataset`` (frames) or ``layer`` (derived topics matched by frame name).
+        layer_name: what a layer holds (``segmentation``, ``ground-truth``, ...); "" for a base file.
+        content_hash: sha256 over the file's messages ("" when not recorded).
+        source_content_hash: a layer's: the content hash of the dataset it derives from.
+        topics: topic -> message type of the file's channels.
+    """
+
+    path: Path
+    kind: str
+    layer_name: str
+    content_hash: str
+    source_content_hash: str
+    topics: Mapping[str, str]
+
+    @property
+    def is_layer(self) -> bool:
+        """True for a layer file."""
+        return self.kind != "dataset"
+
+
 class McapFile:
     """One unified-schema MCAP file opened for indexed reading."""
 
@@ -170,6 +196,14 @@ class McapFile:
             raise DatasetError(msg)
         self.meta = meta
         self.kind = meta.get("kind", "dataset")
+        self.record = FileRecord(
+            path=path,
+            kind=self.kind,
+            layer_name=meta.get("layer_name", ""),
+            content_hash=meta.get("content_hash", ""),
+            source_content_hash=meta.get("source_content_hash", ""),
+            topics=MappingProxyType(dict(self.topic_types)),
+        )
         index = self.metadata.get(schema.INDEX_METADATA_NAME)
         if index is not None:
             pairs = json.loads(index["frames"])
@@ -462,6 +496,11 @@ class Dataset:
         """The open files, base files first."""
         return (*self._base, *self._layers)
 
+    @property
+    def file_records(self) -> tuple[FileRecord, ...]:
+        """What each open file is (kind, layer name, content hashes, topics), base files first."""
+        return tuple(f.record for f in self.files)
+
     def metadata(self, name: str) -> dict[str, str] | None:
         """An extra metadata record (e.g. ``rliac.regions``) of the first file that has it."""
         for f in self.files:
@@ -651,4 +690,12 @@ def open_dataset(paths: str | os.PathLike[str] | Sequence[str | os.PathLike[str]
         raise
 
 
-__all__ = ["ALL_FIELDS", "FIELD_TOPICS", "Dataset", "DatasetInfo", "McapFile", "open_dataset"]
+__all__ = [
+    "ALL_FIELDS",
+    "FIELD_TOPICS",
+    "Dataset",
+    "DatasetInfo",
+    "FileRecord",
+    "McapFile",
+    "open_dataset",
+]

@@ -38,7 +38,7 @@ import numpy as np
 from rliac_data.camera import Camera
 from rliac_data.errors import DatasetError
 from rliac_data.files import atomic_write_text
-from rliac_data.frame import Box, Frame
+from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
 
 MANIFEST_NAME = "manifest.json"
@@ -106,32 +106,6 @@ def array_digest(array: np.ndarray) -> str:
     return h.hexdigest()
 
 
-def box_to_json(box: Box) -> dict[str, Any]:
-    """A :class:`Box` as a JSON object (px)."""
-    return {
-        "x_min": box.x_min,
-        "y_min": box.y_min,
-        "x_max": box.x_max,
-        "y_max": box.y_max,
-        "label": box.label,
-        "score": box.score,
-        "instance": box.instance,
-    }
-
-
-def box_from_json(obj: Mapping[str, Any]) -> Box:
-    """The :class:`Box` of :func:`box_to_json`."""
-    return Box(
-        float(obj["x_min"]),
-        float(obj["y_min"]),
-        float(obj["x_max"]),
-        float(obj["y_max"]),
-        label=str(obj.get("label", "")),
-        score=float(obj.get("score", 1.0)),
-        instance=str(obj.get("instance", "")),
-    )
-
-
 def grid_to_json(grid: OccupancyGrid) -> dict[str, Any]:
     """Geometry and digest of an :class:`OccupancyGrid` (m, map frame)."""
     return {
@@ -160,7 +134,7 @@ def frame_record(frame: Frame, *, name: str | None = None, **extra: Any) -> dict
         "stamp_ns": int(frame.stamp_ns),
         "pose_map_camera": None if pose is None else np.asarray(pose, dtype=float).tolist(),
         "area": frame.area,
-        "boxes": [box_to_json(b) for b in frame.gt_boxes or ()],
+        "boxes": [b.to_json() for b in frame.gt_boxes or ()],
         "width": frame.width,
         "height": frame.height,
         "rgb_sha256": array_digest(frame.need("rgb")),
@@ -273,8 +247,6 @@ __all__ = [
     "BuildingLike",
     "NativeOutput",
     "array_digest",
-    "box_from_json",
-    "box_to_json",
     "building_record",
     "frame_record",
     "grid_to_json",

@@ -29,6 +29,7 @@ import numpy as np
 from rliac_data import schema
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
+from rliac_data.mcap.reader import FIELD_TOPICS
 from rliac_data.opencv import contrib
 from rliac_data.registry import Registry
 from rliac_eval.boxes.edges import EdgeDetector, EdgeSettings
@@ -104,10 +105,22 @@ class ProposalGenerator(ABC):
         return ("rgb",)
 
     def input_topics(self) -> tuple[str, ...]:
-        """Topics those fields come from (their files' content hashes key the cache)."""
-        topics = {"rgb": schema.RGB.name, "depth_mm": schema.DEPTH.name}
-        topics["seg_boxes"] = schema.SEG_BOXES.name
-        return tuple(topics[f] for f in self.fields)
+        """Topics those fields come from (their files' content hashes key the cache).
+
+        Any field the reader decodes (``rliac_data.mcap.reader.FIELD_TOPICS``)
+        may be read; ``saliency`` (every ``/saliency/<method>`` topic) names none.
+
+        Raises:
+            EvaluationError: a field the reader does not know.
+        """
+        unknown = [f for f in self.fields if f not in FIELD_TOPICS]
+        if unknown:
+            msg = (
+                f"proposal generator {self.name or type(self).__name__}: unknown frame fields "
+                f"{', '.join(unknown)}; expected some of: {', '.join(FIELD_TOPICS)}"
+            )
+            raise EvaluationError(msg)
+        return tuple(t for f in self.fields for t in FIELD_TOPICS[f])
 
     def model_files(self) -> tuple[Path, ...]:
         """Files the generator loads (a trained model): their content keys the cache too."""
@@ -145,7 +158,7 @@ class ProposalGenerator(ABC):
 
 #: Proposal generators by name.
 GENERATORS: Registry[type[ProposalGenerator]] = Registry(
-    "proposal generator", error=EvaluationError
+    "proposal generator", error=EvaluationError, group="rliac.generators"
 )
 
 

@@ -41,7 +41,7 @@ from rliac_eval.maps import (
     missing_message,
     open_inputs,
 )
-from rliac_eval.methods import BUILTIN_METHODS, SaliencyMethod
+from rliac_eval.methods import SaliencyMethod, ready_methods
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics, ProposalScores
 from rliac_eval.results import Provenance, Results
 from rliac_eval.shards import Misses, Tally, read_frames, run_job, worker_dataset
@@ -303,8 +303,8 @@ def _input_hashes(dataset: Any, generator: ProposalGenerator) -> dict[str, str]:
     """Input topic -> content hash of the file the reader takes it from (the last that has it)."""
     out: dict[str, str] = {}
     for topic in generator.input_topics():
-        holders = [f for f in dataset.files if topic in f.topic_types]
-        out[topic] = holders[-1].meta.get("content_hash", "") if holders else ""
+        holders = [f for f in dataset.file_records if topic in f.topics]
+        out[topic] = holders[-1].content_hash if holders else ""
     for path in generator.model_files():
         out[f"file:{path.name}"] = file_hash(path) if path.is_file() else ""
     return out
@@ -377,7 +377,7 @@ def evaluate_boxes(
     reranker = Reranker(variant)
     check_unique(map_sources)
     given = {s.name for s in map_sources}
-    builtins = [m for m in BUILTIN_METHODS if m not in given]
+    builtins = [m for m in ready_methods() if m not in given]
     names_of_sets = sets.split(",") if isinstance(sets, str) else list(sets)
     parsed = parse_sets(",".join(names_of_sets), [*given, *builtins])
     used_maps = {s.saliency for s in parsed if s.saliency is not None}

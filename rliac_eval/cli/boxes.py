@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, registry_option, scheduler_option
 from rliac_eval.boxes.edges import EDGE_SOURCES, EdgeSettings
 from rliac_eval.boxes.generators import EdgeBoxes, SelectiveSearch
 
@@ -42,25 +42,29 @@ def _int(name: str, help: str, defaults: dict[str, Any] = _EDGES) -> Any:
 
 @click.command()
 @click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
-@click.option(
+@registry_option(
     "--proposals",
     "-p",
     "sets",
+    registry="rliac_eval.boxes.generators:GENERATORS",
+    choice=False,
     required=True,
     metavar="SETS",
-    help="Comma-separated proposal sets: a generator (eb = edgeboxes, sb = segboxes, "
-    "ss = selective-search, bing), then a map that re-ranks it, then 'sb' to put the "
-    "SegBoxes it keeps first: eb,eb+isl,eb+bms,segboxes,eb+isl+sb.",
+    help="Comma-separated proposal sets: a generator ({names}; eb, sb, ss for short), "
+    "then a map that re-ranks it, then 'sb' to put the SegBoxes it keeps first: "
+    "eb,eb+isl,eb+bms,segboxes,eb+isl+sb.",
 )
-@click.option(
+@registry_option(
     "--method",
     "-m",
     "methods",
+    registry="rliac_eval.methods:ready_methods",
+    choice=False,
     multiple=True,
     metavar="NAME=PATH",
     help="A map named in the sets: a folder of <frame name>.png, a layer .mcap with "
-    "/saliency/NAME, or NAME for a /saliency/NAME topic of DATASET. Built-in methods "
-    "(bms, spectral, finegrained, segmentation) need none. Repeatable.",
+    "/saliency/NAME, or NAME for a /saliency/NAME topic of DATASET. Methods that need "
+    "no parameter ({names}) need none. Repeatable.",
 )
 @click.option(
     "--split",

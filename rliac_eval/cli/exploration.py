@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
-
-
-def _size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in value.lower().split("x"))
-    except ValueError:
-        msg = f"expected WIDTHxHEIGHT in pixels, e.g. 160x120, but got {value!r}"
-        raise click.BadParameter(msg) from None
-    return w, h
+from rliac_data.cli.base import (
+    Size,
+    jobs_option,
+    params_option,
+    quiet_option,
+    registry_option,
+    scheduler_option,
+)
 
 
 def _strategies(
@@ -33,32 +30,19 @@ def _strategies(
     return names
 
 
-def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in value:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            msg = f"expected KEY=VALUE, but got {item!r}"
-            raise click.BadParameter(msg)
-        try:
-            out[key.strip()] = json.loads(text)
-        except json.JSONDecodeError:
-            out[key.strip()] = text
-    return out
-
-
 @click.command()
 @click.argument("env")
-@click.option(
+@registry_option(
     "--strategy",
     "-s",
     "strategies",
+    registry="rliac_eval.exploration.strategies:STRATEGIES",
+    choice=False,
     multiple=True,
     default=("rliac,uniform,schmidhuber,random",),
     show_default=True,
     callback=_strategies,
-    help="Strategies (repeat or comma-separate): rliac, iac, uniform, schmidhuber, random, "
-    "offline, or any registered one.",
+    help="Strategies (repeat or comma-separate): {names}.",
 )
 @click.option("--runs", default=10, show_default=True, help="Runs (seeds) per strategy.")
 @click.option("--steps", default=3000, show_default=True, help="Iterations per run.")
@@ -97,18 +81,22 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
 @click.option("--frames", default=300, show_default=True, help="Frames of a generated building.")
 @click.option(
     "--size",
+    type=Size(),
     default="160x120",
     show_default=True,
-    callback=_size,
-    help="Image size of a generated building.",
+    help="Image size of a generated building (px).",
 )
-@click.option("--learner", default="isl", show_default=True, help="Learner: isl, sgd, nb.")
-@click.option(
+@registry_option(
+    "--learner",
+    registry="rliac_eval.exploration.learners:LEARNERS",
+    default="isl",
+    show_default=True,
+    help="Pixel learner of the regions' error.",
+)
+@params_option(
     "--learner-param",
     "learner_params",
-    multiple=True,
-    callback=_params,
-    help="Learner hyperparameter KEY=VALUE (repeatable), e.g. n_trees=10 for the ISL forest.",
+    help="Learner hyperparameter (JSON value; repeatable), e.g. n_trees=10 for the ISL forest.",
 )
 @click.option(
     "--evaluation",
@@ -117,12 +105,12 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     show_default=True,
     help="Region error: predict the frame before training on it, or re-predict stored frames.",
 )
-@click.option(
+@registry_option(
     "--features",
-    type=click.Choice(["make3d", "cnn"]),
+    registry="rliac_eval.isl.features:FEATURES",
     default="make3d",
     show_default=True,
-    help="ISL feature extractor: hand-crafted Make3D-like, or GoogLeNet-CAM (needs --weights).",
+    help="ISL feature extractor; one that runs a network needs --weights.",
 )
 @click.option(
     "--weights",

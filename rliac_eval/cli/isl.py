@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli.base import quiet_option
+from rliac_data.cli.base import quiet_option, registry_option
 from rliac_data.errors import EvaluationError
 
 
@@ -31,12 +31,12 @@ def _checkpoints(text: str | None) -> tuple[int, ...]:
     type=click.Path(file_okay=False),
     help="Folder for <frame name>.png of the eval frames (names with / make subfolders).",
 )
-@click.option(
+@registry_option(
     "--features",
-    type=click.Choice(["make3d", "cnn"]),
+    registry="rliac_eval.isl.features:FEATURES",
     default="make3d",
     show_default=True,
-    help="Feature extractor: hand-crafted Make3D-like, or GoogLeNet-CAM (needs --weights).",
+    help="Feature extractor; one that runs a network needs --weights.",
 )
 @click.option(
     "--weights",

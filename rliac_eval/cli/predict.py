@@ -2,32 +2,29 @@
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
-from rliac_data.errors import EvaluationError
-
-
-def _params(items: tuple[str, ...]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            msg = f"Expected --param KEY=VALUE, but got {item!r}"
-            raise EvaluationError(msg)
-        try:
-            out[key] = json.loads(value)
-        except ValueError:
-            out[key] = value
-    return out
+from rliac_data.cli.base import (
+    jobs_option,
+    params_option,
+    quiet_option,
+    registry_option,
+    scheduler_option,
+)
 
 
 @click.command()
 @click.argument("dataset", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
-@click.option("--method", "-m", required=True, help="Registered method (bms, spectral, ...).")
+@registry_option(
+    "--method",
+    "-m",
+    registry="rliac_eval.methods:METHODS",
+    choice=False,
+    required=True,
+    help="Registered method: {names}.",
+)
 @click.option(
     "--out",
     "-o",
@@ -51,13 +48,8 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     show_default=True,
     help="PNG depth of the maps.",
 )
-@click.option(
-    "--param",
-    "-p",
-    "params",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Method parameter (JSON value), e.g. -p opening=5. Repeatable.",
+@params_option(
+    "--param", "-p", "params", help="Method parameter (JSON value), e.g. -p opening=5. Repeatable."
 )
 @click.option(
     "--weights",
@@ -78,7 +70,7 @@ def predict(
     jobs: int,
     scheduler: str | None,
     bits: str,
-    params: tuple[str, ...],
+    params: dict[str, Any],
     weights: str | None,
     classes: str | None,
     quiet: bool,
@@ -94,7 +86,7 @@ def predict(
     """
     from rliac_eval.saliency import predict_maps
 
-    values = _params(params)
+    values = dict(params)
     if weights is not None:
         values["weights"] = weights
     if classes is not None:

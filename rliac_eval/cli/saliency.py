@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, registry_option, scheduler_option
 
 
 @click.command()
@@ -21,13 +21,15 @@ from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
     help="A method's maps: a folder of <frame name>.png (8/16-bit, any size), a layer .mcap "
     "with /saliency/NAME, or just NAME for a /saliency/NAME topic of DATASET. Repeatable.",
 )
-@click.option(
+@registry_option(
     "--builtin",
     "-b",
+    registry="rliac_eval.methods:METHODS",
+    choice=False,
     default="",
     metavar="NAMES",
-    help="Comma-separated registered methods run on the fly "
-    "(bms, spectral, finegrained, segmentation; 'all' = these four).",
+    help="Comma-separated registered methods run on the fly ({names}; 'all' = every one "
+    "that needs no parameter).",
 )
 @click.option(
     "--split",
@@ -80,12 +82,12 @@ def saliency(
           --builtin segmentation --jobs 2 --out results/
     """
     from rliac_eval.maps import builtin_sources, parse_method_spec
-    from rliac_eval.methods import BUILTIN_METHODS
+    from rliac_eval.methods import ready_methods
     from rliac_eval.saliency import evaluate_saliency, summary_table, write_outputs
 
     names = [n.strip() for n in builtin.split(",") if n.strip()]
     if names == ["all"]:
-        names = list(BUILTIN_METHODS)
+        names = list(ready_methods())
     sources = [parse_method_spec(spec) for spec in methods] + builtin_sources(names)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -246,7 +246,7 @@ def pixel_cache_key(paths: Sequence[Path], env: Environment, options: Experiment
     from rliac_data.segmentation.dataset import choose_profile
 
     with open_dataset([str(p) for p in paths]) as ds:
-        hashes = [f.meta.get("content_hash", "") for f in ds.files]
+        hashes = [f.content_hash for f in ds.file_records]
         profile = choose_profile(None, ds.info.segmentation_profile)
     weights = file_hash(options.weights) if options.weights is not None else "no weights"
     return cache_key(

@@ -81,7 +81,9 @@ def _isl(seed: int, **params: Any) -> PixelLearner:
 
 
 #: Learner builders ``build(seed, **params)`` by name.
-LEARNERS: Registry[Callable[..., PixelLearner]] = Registry("learner", error=EvaluationError)
+LEARNERS: Registry[Callable[..., PixelLearner]] = Registry(
+    "learner", error=EvaluationError, group="rliac.learners"
+)
 LEARNERS.add("isl", _isl)
 LEARNERS.add("sgd", _sgd)
 LEARNERS.add("nb", _nb)

@@ -79,7 +79,9 @@ class Strategy(ABC):
 
 
 #: Exploration strategies by name.
-STRATEGIES: Registry[type[Strategy]] = Registry("strategy", error=EvaluationError)
+STRATEGIES: Registry[type[Strategy]] = Registry(
+    "strategy", error=EvaluationError, group="rliac.strategies"
+)
 
 
 def make_strategy(

@@ -3,19 +3,19 @@
 Importing this package registers the built-ins ``bms``, ``spectral``,
 ``finegrained`` and ``segmentation``, and names the learnt methods ``isl``
 and ``cam``, which load (with their heavy dependencies) on first use.
+:func:`ready_methods` names those that run with no parameter (no model or
+weights file). Installed distributions add methods as ``rliac.methods``
+entry points (docs/plugins.md).
 """
 
 from __future__ import annotations
 
 from rliac_eval.methods import bms, opencv, segmentation_method
-from rliac_eval.methods.registry import METHODS, SaliencyMethod, get_method
-
-#: Methods that need no weights (``--builtin`` of ``rliac-eval saliency``).
-BUILTIN_METHODS: tuple[str, ...] = ("bms", "spectral", "finegrained", "segmentation")
+from rliac_eval.methods.registry import METHODS, SaliencyMethod, get_method, ready_methods
 
 METHODS.lazy("isl", "rliac_eval.isl.methods:IslMethod")
 METHODS.lazy("cam", "rliac_eval.isl.methods:CamMethod")
 
 del bms, opencv, segmentation_method
 
-__all__ = ["BUILTIN_METHODS", "METHODS", "SaliencyMethod", "get_method"]
+__all__ = ["METHODS", "SaliencyMethod", "get_method", "ready_methods"]

@@ -72,12 +72,29 @@ class SaliencyMethod(ABC):
 
 
 #: Saliency methods by name.
-METHODS: Registry[type[SaliencyMethod]] = Registry("saliency method", error=EvaluationError)
+METHODS: Registry[type[SaliencyMethod]] = Registry(
+    "saliency method", error=EvaluationError, group="rliac.methods"
+)
 
 
 def get_method(name: str, **params: Any) -> SaliencyMethod:
     """A new instance of the method registered as ``name``, with ``params``."""
     return METHODS.get(name).create(**params)
+
+
+def ready_methods() -> tuple[str, ...]:
+    """Methods that run with no parameter at all (no model or weights file), sorted.
+
+    The ``--builtin all`` of ``rliac-eval saliency`` and the maps ``rliac-eval
+    boxes`` runs on the fly; a plug-in whose ``__init__`` needs nothing joins them.
+    """
+    return tuple(n for n in METHODS.names() if _needs_nothing(METHODS.get(n)))
+
+
+def _needs_nothing(cls: type) -> bool:
+    params = inspect.signature(cls).parameters.values()
+    variadic = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+    return all(p.default is not p.empty or p.kind in variadic for p in params)
 
 
 def as_unit_float(smap: np.ndarray) -> np.ndarray:
@@ -89,4 +106,4 @@ def as_unit_float(smap: np.ndarray) -> np.ndarray:
     return np.clip((smap - lo) / (hi - lo), 0.0, 1.0)
 
 
-__all__ = ["METHODS", "SaliencyMethod", "as_unit_float", "get_method"]
+__all__ = ["METHODS", "SaliencyMethod", "as_unit_float", "get_method", "ready_methods"]

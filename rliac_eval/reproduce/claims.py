@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rliac_eval.leaderboard import Entry, Summary
-from rliac_eval.reproduce.plan import BOTTOM_UP, STRATEGIES
+from rliac_eval.reproduce.plan import BOTTOM_UP, PAPER_STRATEGIES
 
 
 @dataclass(frozen=True)
@@ -179,10 +179,12 @@ def exploration_claims(entries: Sequence[Entry]) -> list[Claim]:
         ("synthetic-short-corridor", "short corridor"),
         ("synthetic-long-corridor", "long corridor"),
     ):
-        err = {s: _metric(entries, "exploration", building, s, "auc_mean") for s in STRATEGIES}
+        err = {
+            s: _metric(entries, "exploration", building, s, "auc_mean") for s in PAPER_STRATEGIES
+        }
         if any(v is None for v in err.values()):
             continue
-        observed = sorted(STRATEGIES, key=lambda s: _mean(err[s]))
+        observed = sorted(PAPER_STRATEGIES, key=lambda s: _mean(err[s]))
         ours = ", ".join(f"{s} {_fmt(err[s])}" for s in observed)
         out.append(
             Claim(
@@ -197,18 +199,21 @@ def exploration_claims(entries: Sequence[Entry]) -> list[Claim]:
                 "error order RL-IAC < uniform < Schmidhuber < random",
                 f"fig:RLIACExplorationStratgy ({panel})",
                 "observed: " + " < ".join(observed),
-                tuple(observed) == STRATEGIES,
+                tuple(observed) == PAPER_STRATEGIES,
             )
         )
         share = {
-            s: _metric(entries, "exploration", building, s, "share_corridor") for s in STRATEGIES
+            s: _metric(entries, "exploration", building, s, "share_corridor")
+            for s in PAPER_STRATEGIES
         }
         if share["rliac"] is not None and share["random"] is not None:
             out.append(
                 Claim(
                     "RL-IAC spends less time in the corridors than random exploration",
                     f"fig:perCluster ({panel})",
-                    ", ".join(f"{s} {_fmt(share[s])}" for s in STRATEGIES if share[s] is not None),
+                    ", ".join(
+                        f"{s} {_fmt(share[s])}" for s in PAPER_STRATEGIES if share[s] is not None
+                    ),
                     bool(_mean(share["rliac"]) < _mean(share["random"])),
                 )
             )

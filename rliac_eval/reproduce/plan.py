@@ -30,7 +30,7 @@ BOTTOM_UP = ("bms", "spectral", "finegrained")
 STATIC_SETS = ("eb", "eb+bms", "segboxes")
 ISL_SETS = ("eb+isl", "eb+isl+sb")
 #: The exploration strategies of the paper's figure, in the order it ranks them.
-STRATEGIES = ("rliac", "uniform", "schmidhuber", "random")
+PAPER_STRATEGIES = ("rliac", "uniform", "schmidhuber", "random")
 
 
 @dataclass(frozen=True)
@@ -242,7 +242,7 @@ def plan(sizes: Sizes, seeds: int) -> dict[str, list[Part]]:
                 "size": list(sizes.explore_size),
                 "learner_params": sizes.learner_params,
                 "samples_per_frame": sizes.samples_per_frame,
-                "strategies": list(STRATEGIES),
+                "strategies": list(PAPER_STRATEGIES),
             },
         )
         for building in ("short-corridor", "long-corridor")
@@ -260,10 +260,10 @@ __all__ = [
     "FULL",
     "ISL_SETS",
     "LIGHT_FOREST",
+    "PAPER_STRATEGIES",
     "QUICK",
     "STAND_INS",
     "STATIC_SETS",
-    "STRATEGIES",
     "Part",
     "Sizes",
     "StandIn",

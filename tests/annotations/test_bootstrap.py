@@ -114,7 +114,7 @@ def test_a_stored_segmentation_layer_is_used_and_recorded(bare_room: Path, tmp_p
     segment_dataset(bare_room, layer, quiet=True)
     with open_dataset([bare_room, layer]) as ds:
         ann = AnnotationFile.new(ds, ds.names[10:12])
-        assert ann.dataset.segmentation_hash == ds.files[1].meta["content_hash"] != ""
+        assert ann.dataset.segmentation_hash == ds.file_records[1].content_hash != ""
         bootstrap_file(ann, ds, "seg", save=False)
         for name in ann.frames:
             stored = ds.read(name, fields=("segmentation",)).segmentation

@@ -15,9 +15,10 @@ from rliac_data.annotations.truth import sidecar_path
 from rliac_data.converters import write_native
 from rliac_data.converters.run import run_conversion
 from rliac_data.errors import RliacWarning
+from rliac_data.frame import Box
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @cache
@@ -53,5 +54,5 @@ def test_native_output_has_its_truth_beside_and_commit_restores_it(
         for frame in ds:
             entry = truth[frame.name]
             assert array_digest(frame.gt_saliency) == entry["gt_sha256"]
-            assert frame.gt_boxes == tuple(box_from_json(b) for b in entry["boxes"])
+            assert frame.gt_boxes == tuple(Box.from_json(b) for b in entry["boxes"])
             assert frame.area == entry["area"]

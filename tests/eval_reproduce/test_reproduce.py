@@ -14,7 +14,7 @@ from rliac_eval.cli import main
 from rliac_eval.leaderboard import build_entries
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
-from rliac_eval.reproduce.plan import QUICK, STRATEGIES, plan
+from rliac_eval.reproduce.plan import PAPER_STRATEGIES, QUICK, plan
 from rliac_eval.results import Provenance, Results, load_results
 
 TINY = replace(QUICK, frames={"ensta": 60, "rgbd-scenes": 60, "ciptadi": 20}, size=(80, 60))
@@ -126,7 +126,7 @@ def test_claims_hold_or_not_from_the_numbers() -> None:
             runs=5,
             auc_std=0.01,
         )
-        for s in STRATEGIES
+        for s in PAPER_STRATEGIES
     ]
     entries = build_entries([(Path(f"{k}.json"), r) for k, r in enumerate(rows)])
     claims = {

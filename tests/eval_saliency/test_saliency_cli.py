@@ -69,7 +69,7 @@ def test_predict_command(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> N
     smap = cv2.imread(str(out / "room" / "room_1.png"), cv2.IMREAD_UNCHANGED)
     assert smap.dtype.name == "uint16" and smap.shape == (120, 160)
     result = CliRunner().invoke(main, ["predict", str(path), "-m", "bms", "-p", "x", "-o", "o"])
-    assert result.exit_code == 1 and "KEY=VALUE" in result.output
+    assert result.exit_code == 2 and "expected KEY=VALUE" in result.output  # a usage error
     result = CliRunner().invoke(
         main, ["predict", str(path), "-m", "bms", "-p", "sigma=2", "-o", "o"]
     )

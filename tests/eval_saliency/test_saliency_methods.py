@@ -10,10 +10,10 @@ import pytest
 from rliac_data.errors import EvaluationError
 from rliac_data.frame import Frame
 from rliac_eval.methods import (
-    BUILTIN_METHODS,
     METHODS,
     SaliencyMethod,
     get_method,
+    ready_methods,
 )
 from rliac_eval.methods.segmentation_method import DepthSegmentation, mask_to_saliency
 from rliac_eval.metrics import roc_auc
@@ -35,7 +35,8 @@ def _frame(rgb: np.ndarray, **kw: object) -> Frame:
 
 
 def test_builtins_registered() -> None:
-    assert set(BUILTIN_METHODS) <= set(METHODS.names())
+    assert set(ready_methods()) == {"bms", "spectral", "finegrained", "segmentation"}
+    assert set(ready_methods()) < set(METHODS.names())
     with pytest.raises(EvaluationError, match=r"expected one of: .*bms"):
         get_method("nope")
 

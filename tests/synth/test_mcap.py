@@ -21,8 +21,6 @@ from rliac_data.synth import generate
 from rliac_data.synth import mcap as mcap_format
 from rliac_data.synth.manifest import (
     array_digest,
-    box_from_json,
-    box_to_json,
     read_manifest,
 )
 from rliac_data.verify import verify
@@ -50,7 +48,7 @@ def test_frames_grid_split_and_regions_equal_the_manifest(tmp_path: Path) -> Non
             assert frame.gt_saliency is not None
             assert array_digest(frame.gt_saliency) == entry["gt_sha256"]
             np.testing.assert_allclose(frame.pose_map_camera, entry["pose_map_camera"], atol=1e-9)
-            assert frame.gt_boxes == tuple(box_from_json(x) for x in entry["boxes"])
+            assert frame.gt_boxes == tuple(Box.from_json(x) for x in entry["boxes"])
             assert frame.area == entry["area"]
         grid = ds.occupancy_grid()
         assert (
@@ -90,6 +88,6 @@ def test_manifest_box_and_camera_json_roundtrip(
     x: float, y: float, w: float, h: float, label: str, instance: str
 ) -> None:
     box = Box(x, y, x + w, y + h, label=label, instance=instance, score=0.5)
-    assert box_from_json(json.loads(json.dumps(box_to_json(box)))) == box
+    assert Box.from_json(json.loads(json.dumps(box.to_json()))) == box
     cam = Camera(width=int(w) + 1, height=int(h) + 1, fx=w, fy=h, cx=x, cy=y)
     assert Camera.from_dict(json.loads(json.dumps(cam.to_dict()))) == cam

@@ -65,7 +65,9 @@ def check_rgb(rgb: np.ndarray) -> np.ndarray:
 
 
 #: Feature extractors by name.
-FEATURES: Registry[type[FeatureExtractor]] = Registry("feature extractor", error=EvaluationError)
+FEATURES: Registry[type[FeatureExtractor]] = Registry(
+    "feature extractor", error=EvaluationError, group="rliac.features"
+)
 
 
 def get_features(name: str, **params: Any) -> FeatureExtractor:

@@ -22,7 +22,7 @@ from rliac_data.errors import ConversionError
 from rliac_data.frame import Box
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, box_from_json, read_manifest
+from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 
@@ -65,7 +65,7 @@ def test_frames_equal_the_manifest(source: Path, tmp_path: Path) -> None:
             assert array_digest(frame.rgb) == rec["rgb_sha256"]
             assert array_digest(frame.depth_mm) == rec["depth_sha256"]
             assert frame.pose_map_camera is None
-            assert frame.gt_boxes == tuple(box_from_json(b) for b in rec["boxes"])
+            assert frame.gt_boxes == tuple(Box.from_json(b) for b in rec["boxes"])
         assert ds.eval_split == ()
 
 
@@ -173,7 +173,7 @@ def test_release_nesting_and_mat_beside_the_scene_are_found(source: Path, tmp_pa
     with open_dataset(tmp_path / "o.mcap") as ds:
         assert len(ds) == summary.frames_written == 5
         rec = next(r for r in manifest["frames"] if r["name"] == "desk_1/desk_1_3")
-        assert ds["desk_1/desk_1_3"].gt_boxes == tuple(box_from_json(b) for b in rec["boxes"])
+        assert ds["desk_1/desk_1_3"].gt_boxes == tuple(Box.from_json(b) for b in rec["boxes"])
 
 
 def test_profile_keys_override_the_default_and_errors_name_the_file(tmp_path: Path) -> None:
