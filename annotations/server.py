@@ -276,7 +276,8 @@ class AnnotationServer:
 
     # -- API -------------------------------------------------------------------------
 
-    def _index(self, text: str) -> int:
+    def index_of(self, text: str) -> int:
+        """The frame index of a URL part (``/api/frame/<i>``), refused when out of range."""
         i = int(text)
         if i >= len(self.names):
             raise _Refused(HTTPStatus.NOT_FOUND, f"no frame {i} (the file has {len(self.names)})")
@@ -516,7 +517,7 @@ class _Handler(BaseHTTPRequestHandler):
         match = _FRAME_ROUTE.match(route)
         if match is None:
             raise _Refused(HTTPStatus.NOT_FOUND, "no such route")
-        i = app._index(match.group(1))
+        i = app.index_of(match.group(1))
         sub = match.group(2)
         handlers_get: dict[str | None, Callable[[int], _Answer]] = {
             None: app.frame,

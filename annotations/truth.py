@@ -16,7 +16,8 @@ their own annotations::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -154,4 +155,54 @@ def dataset_truth(
     return out
 
 
-__all__ = ["SIDECAR_SUFFIX", "dataset_truth", "sidecar_path", "truth_file", "truth_frame"]
+class TruthRecorder:
+    """A building whose views leave their exact ground truth behind as a native writer renders them.
+
+    Native writers render each view once; the recorder keeps the view's
+    ground truth (as RLE, a few hundred bytes a frame) on the way, so the
+    annotation file costs no second rendering. ``save`` writes it beside the
+    writer's output (:func:`sidecar_path`) under the converted frame names.
+
+    Args:
+        building: a generated building (``views()``, ``camera``, ``name``).
+    """
+
+    def __init__(self, building: Any) -> None:
+        self._building = building
+        self._frames: dict[str, FrameAnnotation] = {}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._building, name)
+
+    def views(self) -> Iterator[Any]:
+        """The building's views, each one's truth recorded as it passes."""
+        for view in self._building.views():
+            self._frames[view.frame.name] = truth_frame(view.frame)
+            yield view
+
+    def save(self, output: Any) -> Path:
+        """Write the truth file beside ``output`` (a ``NativeOutput``); returns its path."""
+        names = output.frame_names
+        frames = [replace(f, name=names.get(f.name, f.name)) for f in self._frames.values()]
+        eval_split = [n for n in output.eval_split if n in {f.name for f in frames}]
+        camera = self._building.camera
+        ann = truth_file(
+            self._building.name,
+            (camera.width, camera.height),
+            frames,
+            eval_split=eval_split,
+            selection={"method": "generator", "frames": "all", "eval_split": "building"},
+        )
+        path = sidecar_path(output.path)
+        ann.save(path)
+        return path
+
+
+__all__ = [
+    "SIDECAR_SUFFIX",
+    "TruthRecorder",
+    "dataset_truth",
+    "sidecar_path",
+    "truth_file",
+    "truth_frame",
+]

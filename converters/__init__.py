@@ -39,9 +39,9 @@ from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.registry import Registry
 
 if TYPE_CHECKING:
+    from rliac_data.manifest import NativeOutput
     from rliac_data.mcap.reader import Dataset
     from rliac_data.mcap.writer import DatasetWriter
-    from rliac_data.synth.manifest import NativeOutput
 
 
 class SourceConverter(Protocol):
@@ -139,54 +139,15 @@ def write_native(
     Raises:
         DatasetError: unknown format, existing output without ``force``, bad option.
     """
+    from rliac_data.annotations.truth import TruthRecorder
+
     writer = WRITERS.get(format)
     if format == "mcap":
         return writer(building, Path(out), force=force, quiet=quiet, **options)
-    recorder = _TruthRecorder(building)
+    recorder = TruthRecorder(building)
     output = writer(recorder, Path(out), force=force, quiet=quiet, **options)
     recorder.save(output)
     return output
-
-
-class _TruthRecorder:
-    """A building whose views leave their exact ground truth behind as they are written.
-
-    Native writers render each view once; the recorder keeps the view's
-    ground truth (as RLE, a few hundred bytes a frame) on the way, so the
-    annotation file costs no second rendering.
-    """
-
-    def __init__(self, building: Any) -> None:
-        self._building = building
-        self._frames: dict[str, Any] = {}
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._building, name)
-
-    def views(self) -> Any:
-        from rliac_data.annotations.truth import truth_frame
-
-        for view in self._building.views():
-            self._frames[view.frame.name] = truth_frame(view.frame)
-            yield view
-
-    def save(self, output: NativeOutput) -> None:
-        from dataclasses import replace
-
-        from rliac_data.annotations.truth import sidecar_path, truth_file
-
-        names = output.frame_names
-        frames = [replace(f, name=names.get(f.name, f.name)) for f in self._frames.values()]
-        eval_split = [n for n in output.eval_split if n in {f.name for f in frames}]
-        camera = self._building.camera
-        ann = truth_file(
-            self._building.name,
-            (camera.width, camera.height),
-            frames,
-            eval_split=eval_split,
-            selection={"method": "generator", "frames": "all", "eval_split": "building"},
-        )
-        ann.save(sidecar_path(output.path))
 
 
 def export(

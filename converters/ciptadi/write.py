@@ -25,8 +25,8 @@ import numpy as np
 
 from rliac_data.converters._common import atomic_folder
 from rliac_data.files import write_png
+from rliac_data.manifest import NativeOutput, array_digest, frame_record, write_manifest
 from rliac_data.progress import progress
-from rliac_data.synth.manifest import NativeOutput, array_digest, frame_record, write_manifest
 
 FORMAT = "ciptadi"
 FOLDERS = ("RGB", "depth", "GT")

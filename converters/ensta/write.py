@@ -45,9 +45,9 @@ import numpy as np
 from rliac_data.errors import DatasetError
 from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.geometry import BODY_FROM_OPTICAL, invert, make_transform
+from rliac_data.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 from rliac_data.mcap.images import encode_compressed_depth, encode_compressed_rgb, image_fields
 from rliac_data.progress import progress
-from rliac_data.synth.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 
 RGB_TOPIC = "/camera/rgb/image_color"
 RGB_COMPRESSED_TOPIC = "/camera/rgb/image_color/compressed"

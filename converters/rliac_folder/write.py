@@ -60,6 +60,7 @@ from rliac_data.converters.rliac_folder.files import (
 from rliac_data.errors import DatasetError
 from rliac_data.files import write_png
 from rliac_data.frame import Frame
+from rliac_data.manifest import NativeOutput, array_digest, frame_record, write_manifest
 from rliac_data.mcap.reader import Dataset
 from rliac_data.progress import progress
 from rliac_data.regions import (
@@ -78,7 +79,6 @@ from rliac_data.schema import (
     UNDETERMINED,
 )
 from rliac_data.segmentation.sequence import sequence_of
-from rliac_data.synth.manifest import NativeOutput, array_digest, frame_record, write_manifest
 
 FORMAT = "rliac-folder"
 #: Topics of the unified schema the format holds (the ground truth as ``_GT``

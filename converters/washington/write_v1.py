@@ -36,8 +36,8 @@ from rliac_data.converters._common import atomic_folder
 from rliac_data.converters.washington.scenes import V1_SCENES
 from rliac_data.files import write_png
 from rliac_data.frame import Box
+from rliac_data.manifest import NativeOutput, frame_record, write_manifest
 from rliac_data.progress import progress
-from rliac_data.synth.manifest import NativeOutput, frame_record, write_manifest
 
 FORMAT = "washington-v1"
 #: Fewest frames per scene for a single sequence to be cut into the 8 real scenes.

@@ -31,8 +31,8 @@ from rliac_data.converters._common import atomic_folder
 from rliac_data.converters.washington.read import load_profile
 from rliac_data.files import write_png
 from rliac_data.geometry import to_quaternion
+from rliac_data.manifest import NativeOutput, frame_record, write_manifest
 from rliac_data.progress import progress
-from rliac_data.synth.manifest import NativeOutput, frame_record, write_manifest
 
 FORMAT = "washington-v2"
 

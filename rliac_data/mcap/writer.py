@@ -1,8 +1,11 @@
 """Atomic writer of unified-schema MCAP files (datasets and derived layers).
 
-The file is written to a temporary sibling and renamed onto the target only
-when the writer closes without error, so an exception or Ctrl-C never leaves
-a truncated file at the target path.
+A path target is written to a temporary sibling and renamed onto the target
+only when the writer closes without error, so an exception or Ctrl-C never
+leaves a truncated file at the target path. The writer validates its options
+when made and acquires its file when opened (``with`` or :meth:`open`), as
+rosbags' writers do; like mcap's, it also writes into any binary stream
+(``io.BytesIO``, an open file), which it leaves open for its owner.
 """
 
 from __future__ import annotations
@@ -50,7 +53,10 @@ class DatasetWriter:
     """Writes one bare ``.mcap`` file of the unified schema.
 
     Args:
-        path: target file; must end in ``.mcap``.
+        path: target file, which must end in ``.mcap``; or a binary stream
+            (``io.BytesIO``, a file opened ``wb``), empty: the file's offsets
+            count from its start. The overwrite refusal and the atomic rename
+            apply to paths only; a stream is flushed, not closed.
         dataset_name: name of the dataset.
         camera: intrinsics of the rgb camera (depth is registered to it).
         source_format: format the data came from (``synthetic``, ``ensta-rosbag``, ...).
@@ -70,6 +76,9 @@ class DatasetWriter:
     Chunks are compressed, checksummed and hashed on a worker thread
     (:class:`rliac_data.mcap.chunked.ChunkedWriter`) while frames keep coming.
 
+    The file is acquired by :meth:`open` (which ``with`` calls); writing
+    without it opens the file on the first record.
+
     Example:
         >>> with DatasetWriter("out.mcap", dataset_name="demo", camera=cam) as w:
         ...     w.write_frame(frame)
@@ -77,7 +86,7 @@ class DatasetWriter:
 
     def __init__(
         self,
-        path: str | os.PathLike[str],
+        path: str | os.PathLike[str] | IO[bytes],
         *,
         dataset_name: str,
         camera: Camera,
@@ -96,8 +105,14 @@ class DatasetWriter:
         compression: str = "zstd",
         chunk_size: int = schema.CHUNK_SIZE_BYTES,
     ) -> None:
-        self.path = Path(path)
-        if self.path.suffix != ".mcap":
+        if isinstance(path, str | os.PathLike):
+            self._target: Path | None = Path(path)
+            self._given: IO[bytes] | None = None
+            self.path = self._target
+        else:
+            self._target, self._given = None, path
+            self.path = Path(str(getattr(path, "name", "<stream>")))
+        if self._target is not None and self._target.suffix != ".mcap":
             msg = f"{self.path}: expected a file name ending in .mcap"
             raise DatasetError(msg)
         if poses not in ("measured", "estimated", "none"):
@@ -106,16 +121,11 @@ class DatasetWriter:
         if intrinsics not in ("calibrated", "assumed"):
             msg = f"Expected intrinsics to be calibrated or assumed, but got {intrinsics!r}"
             raise DatasetError(msg)
-        if self.path.exists() and not force:
+        if self._target is not None and self._target.exists() and not force:
             msg = f"{self.path}: exists; pass force=True (--force) to overwrite it"
             raise DatasetError(msg)
-        try:  # a missing output folder is created, as for every output of the toolkit
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            msg = (
-                f"{self.path}: cannot create the folder {self.path.parent} ({err.strerror or err})"
-            )
-            raise DatasetError(msg) from err
+        check_chunking(compression, chunk_size)
+        self._compression, self._chunk_size = compression, chunk_size
         self.camera = camera
         self._meta: dict[str, str] = {
             "schema_version": schema.SCHEMA_VERSION,
@@ -145,19 +155,60 @@ class DatasetWriter:
         self._schemas: dict[str, int] = {}
         self._last_stamp: int | None = None
         self._started_frames = False
-        self._tmp = temp_path(self.path)
-        check_chunking(compression, chunk_size)  # before the file is opened
-        self._stream: IO[bytes] | None = open(self._tmp, "wb")  # noqa: SIM115
-        self._writer = ChunkedWriter(
-            self._stream, compression=compression, chunk_size=chunk_size, content_hash=True
-        )
-        self._writer.start(profile=schema.PROFILE, library=f"rliac {__version__}")
+        self._tmp: Path | None = None
+        self._stream: IO[bytes] | None = None
+        self._chunked: ChunkedWriter | None = None
         self._closed = False
+
+    def open(self) -> DatasetWriter:
+        """Acquire the file: a temporary sibling of a path target, or the given stream.
+
+        A missing output folder is created, as for every output of the toolkit.
+        Opening an open writer does nothing.
+
+        Raises:
+            DatasetError: the folder or the temporary file cannot be made, or the writer is closed.
+        """
+        if self._chunked is not None:
+            return self
+        if self._closed:
+            msg = f"{self.path}: the writer is closed"
+            raise DatasetError(msg)
+        if self._target is None:
+            assert self._given is not None
+            if self._given.tell() != 0:
+                msg = f"{self.path}: expected an empty stream at position 0 (MCAP offsets count from it)"
+                raise DatasetError(msg)
+            self._stream = self._given
+        else:
+            try:
+                self._target.parent.mkdir(parents=True, exist_ok=True)
+                self._tmp = temp_path(self._target)
+                self._stream = open(self._tmp, "wb")  # noqa: SIM115
+            except OSError as err:
+                msg = f"{self.path}: cannot write in {self._target.parent} ({err.strerror or err})"
+                raise DatasetError(msg) from err
+        self._chunked = ChunkedWriter(
+            self._stream,
+            compression=self._compression,
+            chunk_size=self._chunk_size,
+            content_hash=True,
+        )
+        self._chunked.start(profile=schema.PROFILE, library=f"rliac {__version__}")
+        return self
+
+    @property
+    def _writer(self) -> ChunkedWriter:
+        """The open chunk writer (the file is acquired on first use)."""
+        if self._chunked is None:
+            self.open()
+        assert self._chunked is not None
+        return self._chunked
 
     @classmethod
     def layer(
         cls,
-        path: str | os.PathLike[str],
+        path: str | os.PathLike[str] | IO[bytes],
         *,
         source: Any,
         layer_name: str,
@@ -166,7 +217,7 @@ class DatasetWriter:
         """A writer of derived topics for the frames of dataset ``source``.
 
         Args:
-            path: target file (``.mcap``).
+            path: target file (``.mcap``) or binary stream.
             source: the :class:`rliac_data.mcap.reader.Dataset` the layer derives from.
             layer_name: what the layer holds, e.g. ``segmentation`` or ``saliency-isl``.
             force: overwrite an existing file.
@@ -457,25 +508,34 @@ class DatasetWriter:
         for name, data in self._extra:
             self._writer.add_metadata(name, data)
         self._writer.finish()
-        assert self._stream is not None
-        self._stream.close()
-        self._stream = None
         self._closed = True
-        replace_path(self._tmp, self.path)
+        if self._tmp is not None and self._target is not None:
+            assert self._stream is not None
+            self._stream.close()
+            replace_path(self._tmp, self._target)
+        else:
+            assert self._stream is not None
+            self._stream.flush()  # the owner's stream: flushed, left open
+        self._stream = None
 
     def abort(self) -> None:
-        """Drop the temporary file; the target path is left as it was."""
+        """Drop the temporary file; the target path is left as it was.
+
+        A given stream is left open, holding what was written so far.
+        """
         if self._closed:
             return
         self._closed = True
-        self._writer.abort()
-        if self._stream is not None:
-            self._stream.close()
-            self._stream = None
-        remove_path(self._tmp)
+        if self._chunked is not None:
+            self._chunked.abort()
+        if self._tmp is not None:
+            if self._stream is not None:
+                self._stream.close()
+            remove_path(self._tmp)
+        self._stream = None
 
     def __enter__(self) -> DatasetWriter:
-        return self
+        return self.open()
 
     def __exit__(
         self,

@@ -7,7 +7,7 @@ for the buildings that have one, the region layout as the metadata record
 ``rliac.regions`` (``{"json": RegionLayout.to_json()}``), and the generator's
 settings as ``rliac.synth`` (building, seed, style, generator version).
 ``<file name>.manifest.json`` beside the file holds the same ground truth
-(:mod:`rliac_data.synth.manifest`). The unified schema needs no converter,
+(:mod:`rliac_data.manifest`). The unified schema needs no converter,
 so this writer is the generator's own; ``rliac_data.converters.WRITERS``
 names it ``mcap``.
 """
@@ -21,8 +21,8 @@ import numpy as np
 
 from rliac_data import __version__, schema
 from rliac_data.errors import DatasetError
+from rliac_data.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 from rliac_data.progress import progress
-from rliac_data.synth.manifest import NativeOutput, frame_record, manifest_path, write_manifest
 
 #: Metadata record of the generator's settings (building, seed, style, version).
 SYNTH_METADATA_NAME = "rliac.synth"

@@ -25,6 +25,7 @@ from rliac_data.files import write_png
 from rliac_data.frame import Box
 from rliac_eval.boxes.generators import Proposals
 from rliac_eval.boxes.job import HEADLINE_N, BoxRun, SetEvaluation
+from rliac_eval.plotting import pyplot
 from rliac_eval.results import results_filename
 
 #: Boxes of each set drawn in the mosaic.
@@ -61,11 +62,7 @@ def plot_detection_rate(
     evaluations: Sequence[SetEvaluation], path: Path, *, title: str = ""
 ) -> Path:
     """Detection rate (IoU > 0.5) against N, one line per set, DR@100 in the legend (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 4.0), dpi=150)
     try:
         ranked = sorted(evaluations, key=lambda e: -e.scores.at(HEADLINE_N))

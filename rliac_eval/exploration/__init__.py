@@ -24,7 +24,6 @@ __all__ = [
     "CostModel",
     "Environment",
     "MetaLearner",
-    "RegionBuilder",
     "SimulationConfig",
     "Strategy",
     "learning_progress",

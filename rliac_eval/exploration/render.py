@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 import networkx as nx
 import numpy as np
@@ -16,16 +15,7 @@ import numpy as np
 from rliac_data.grid import OccupancyGrid
 from rliac_eval.exploration.curves import Curve, time_allocation
 from rliac_eval.exploration.simulator import StepRecord
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
+from rliac_eval.plotting import pyplot
 
 #: Line style of each edge rule of :func:`~rliac_eval.exploration.navigation.navigation_graph`.
 _EDGE_STYLE = {
@@ -64,7 +54,7 @@ def render_regions(
         region_area: area name per region, written under its index.
         title: figure title.
     """
-    plt = _pyplot()
+    plt = pyplot()
     pos = {n: graph.nodes[n]["pos"] for n in graph.nodes}
     box = None  # x0, x1, y0, y1 (m)
     if grid is not None:
@@ -165,7 +155,7 @@ def plot_error_curves(
     ylabel: str = "overall error (mean 1 - F1)",
 ) -> None:
     """Mean overall error over time per strategy, with a band of +-1 std over runs."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     colours = plt.get_cmap("tab10")
     for k, (name, curve) in enumerate(curves.items()):
@@ -196,7 +186,7 @@ def plot_time_allocation(
     horizon_s: float | None = None,
 ) -> None:
     """Share of frames per area in sliding windows, one panel per strategy."""
-    plt = _pyplot()
+    plt = pyplot()
     names = [n for n, rs in runs.items() if rs and any(r.region >= 0 for run in rs for r in run)]
     fig, axes = plt.subplots(
         len(names) or 1, 1, figsize=(9, 2.2 * max(len(names), 1)), dpi=100, squeeze=False

@@ -25,7 +25,7 @@ import pickle
 import platform
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -454,11 +454,6 @@ def report(
     return ExperimentReport(curves, table, path)
 
 
-def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:
-    """The same runs with another step count."""
-    return [replace(s, config=replace(s.config, steps=steps)) for s in specs]
-
-
 __all__ = [
     "ENV_FILE",
     "PIXELS_FILE",
@@ -477,5 +472,4 @@ __all__ = [
     "run_one",
     "run_seed",
     "warm_up",
-    "with_steps",
 ]

@@ -20,25 +20,17 @@ import numpy as np
 
 from rliac_eval.leaderboard import Entry
 from rliac_eval.leaderboard.stats import pool
+from rliac_eval.plotting import pyplot
 
 #: Grid of the averaged curves (FPR, recall), in [0, 1].
 GRID = np.linspace(0.0, 1.0, 201)
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def svg(fig: Any) -> str:
     """The figure as standalone SVG text (glyphs as paths, no external reference)."""
     import matplotlib
 
-    plt = _pyplot()
+    plt = pyplot()
     buf = io.StringIO()
     with matplotlib.rc_context({"svg.fonttype": "path", "svg.hashsalt": "rliac"}):
         fig.savefig(buf, format="svg", metadata={"Date": None})
@@ -88,7 +80,7 @@ def _line_figure(
     logx: bool = False,
     higher: bool = True,
 ) -> str | None:
-    plt = _pyplot()
+    plt = pyplot()
     drawn = [(e, s) for e in entries if (s := series(e)) is not None]
     if not drawn:
         return None
@@ -225,7 +217,7 @@ def error_figure(entries: Sequence[Entry], title: str) -> str | None:
 
 def area_figure(entries: Sequence[Entry], title: str) -> str | None:
     """Share of the frames each strategy spent in each area (stacked bars), from ``share_<area>``."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = [e for e in entries if any(m.startswith("share_") for m in e.metrics)]
     if not rows:
         return None

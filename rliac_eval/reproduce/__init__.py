@@ -84,7 +84,8 @@ def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, st
     import numpy as np
 
     from rliac_eval.maps import map_path, read_map_png
-    from rliac_eval.report.figures import _pyplot, svg
+    from rliac_eval.plotting import pyplot
+    from rliac_eval.report.figures import svg
     from rliac_eval.report.gallery import png_uri
 
     runs = sorted((p for p in parts if p["kind"] == "evolution"), key=lambda p: p["seed"])
@@ -92,7 +93,7 @@ def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, st
         return None
     frames = np.array([n for n, _ in runs[0]["points"]], dtype=float)
     aucs = np.array([[a for _, a in p["points"]] for p in runs])
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 3.4), dpi=100)
     mean = aucs.mean(axis=0)
     ax.plot(frames, mean, marker="o", linewidth=1.5, label=f"ISL, mean of {len(runs)} seeds")

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from rliac_eval.plotting import pyplot
 from rliac_eval.results import results_filename
 from rliac_eval.saliency.job import MethodEvaluation
 
@@ -35,11 +36,7 @@ def write_roc_csv(evaluations: Sequence[MethodEvaluation], path: Path) -> Path:
 
 def plot_roc(evaluations: Sequence[MethodEvaluation], path: Path, *, title: str = "") -> Path:
     """All ROC curves on one plot with the AUC in the legend (PNG, matplotlib Agg)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(4.5, 4.5), dpi=150)
     try:
         ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", linewidth=0.8)

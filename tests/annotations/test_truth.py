@@ -16,9 +16,9 @@ from rliac_data.converters import write_native
 from rliac_data.converters.run import run_conversion
 from rliac_data.errors import RliacWarning
 from rliac_data.frame import Box
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @cache

@@ -205,3 +205,64 @@ def test_iter_frames_of_named_frames_reads_only_their_span(write_dataset) -> Non
         assert list(ds.iter_frames(names=[])) == []
         with pytest.raises(DatasetError, match="no frame named"):
             list(ds.iter_frames(names=["nope"]))
+
+
+def _write_into(target: object, camera: Camera, frames: list[Frame], **kw: object) -> None:
+    with DatasetWriter(target, dataset_name="small", camera=camera, **kw) as w:  # type: ignore[arg-type]
+        for f in frames:
+            w.write_frame(f)
+        w.set_eval_split([frames[-1].name])
+
+
+def test_a_bytesio_round_trip_is_the_file_a_path_gets(tmp_path: Path, small_camera: Camera) -> None:
+    import io
+
+    from mcap.reader import make_reader
+
+    frames = make_frames(4, width=64, height=48)
+    buffer = io.BytesIO()
+    _write_into(buffer, small_camera, frames)
+    assert not buffer.closed  # the owner's stream: flushed, left open
+    _write_into(tmp_path / "same.mcap", small_camera, frames)
+    assert buffer.getvalue() == (tmp_path / "same.mcap").read_bytes()
+    # read back from memory by the mcap library, and by our reader from the bytes on disk
+    reader = make_reader(io.BytesIO(buffer.getvalue()))
+    meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert meta[schema.METADATA_NAME]["frame_count"] == "4"
+    topics = [c.topic for _, c, _ in reader.iter_messages(topics=[schema.FRAME.name])]
+    assert len(topics) == 4
+    (tmp_path / "back.mcap").write_bytes(buffer.getvalue())
+    with open_dataset(tmp_path / "back.mcap") as ds:
+        assert ds.names == tuple(f.name for f in frames)
+        np.testing.assert_array_equal(ds[2].rgb, frames[2].rgb)
+
+
+def test_the_file_is_acquired_on_enter_and_path_rules_apply_to_paths_only(
+    tmp_path: Path, small_camera: Camera
+) -> None:
+    import io
+
+    target = tmp_path / "out" / "late.mcap"
+    writer = DatasetWriter(target, dataset_name="x", camera=small_camera)
+    assert not (tmp_path / "out").exists()  # validated, nothing acquired yet
+    with writer as w:
+        assert [p.name for p in target.parent.iterdir()] != []  # the temporary file
+        assert not target.exists()
+        w.write_frame(make_frames(1)[0])
+    assert sorted(os.listdir(target.parent)) == ["late.mcap"]
+    with pytest.raises(DatasetError, match="exists; pass force=True"):
+        DatasetWriter(target, dataset_name="x", camera=small_camera)
+    # a stream has no name to refuse nor to rename onto; an abort leaves it open
+    buffer = io.BytesIO()
+    with (
+        pytest.raises(DatasetError, match="stamps must not decrease"),
+        DatasetWriter(buffer, dataset_name="x", camera=small_camera) as w,
+    ):
+        first, second = make_frames(2)
+        w.write_frame(second)
+        w.write_frame(first)
+    assert not buffer.closed and buffer.getvalue().startswith(b"\x89MCAP0\r\n")
+    used = io.BytesIO(b"junk")
+    used.seek(4)
+    with pytest.raises(DatasetError, match="expected an empty stream"):
+        DatasetWriter(used, dataset_name="x", camera=small_camera).open()

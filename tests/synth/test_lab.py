@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rliac_data.manifest import array_digest
 from rliac_data.synth import (
     DEFAULT_STYLE,
     DISTRACTOR,
@@ -17,7 +18,6 @@ from rliac_data.synth import (
     SyntheticBuilding,
     generate,
 )
-from rliac_data.synth.manifest import array_digest
 
 SIZE = (160, 120)
 

@@ -15,14 +15,14 @@ from rliac_data.camera import Camera
 from rliac_data.converters import WRITERS
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
+from rliac_data.manifest import (
+    array_digest,
+    read_manifest,
+)
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.regions import RegionLayout
 from rliac_data.synth import generate
 from rliac_data.synth import mcap as mcap_format
-from rliac_data.synth.manifest import (
-    array_digest,
-    read_manifest,
-)
 from rliac_data.verify import verify
 
 

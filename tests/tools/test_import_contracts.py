@@ -59,6 +59,20 @@ VIOLATIONS: dict[str, tuple[dict[str, str], list[str]]] = {
             "rliac_data.converters.probe_fmt.read -> rliac_data.converters.probe_fmt.helpers (l.2)",
         ],
     ),
+    "generator": (
+        {
+            "rliac_data.mcap.probe_gen": "from rliac_data.synth import generate\n",
+            "rliac_data.annotations.probe_gen": "def f():\n    import rliac_data.synth.labels\n",
+            # the generator itself, the CLI and native writers may
+            "rliac_data.synth.probe_ok": "import rliac_data.synth.labels\n",
+            "rliac_data.cli.probe_gen": "import rliac_data.synth\n",
+            "rliac_data.converters.probe_gen.write": "import rliac_data.synth\n",
+        },
+        [
+            "rliac_data.annotations.probe_gen -> rliac_data.synth.labels (l.2)",
+            "rliac_data.mcap.probe_gen -> rliac_data.synth (l.1)",
+        ],
+    ),
     "no-dev-code": (
         {
             "rliac_data.probe_dev": "import tests.conftest\nimport benchmarks._common\n",

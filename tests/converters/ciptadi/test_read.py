@@ -14,9 +14,9 @@ from rliac_data.converters import ConvertOptions, write_native
 from rliac_data.converters.ciptadi.read import binarise
 from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.errors import ConversionError
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 

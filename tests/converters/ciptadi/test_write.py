@@ -11,8 +11,8 @@ import pytest
 
 from rliac_data.converters import write_native
 from rliac_data.converters.ciptadi.write import binary_gt, normalise_depth
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")

@@ -21,10 +21,10 @@ from rliac_data.converters import CONVERTERS, ConvertOptions, read_eval_split, w
 from rliac_data.converters.ensta import load_profile
 from rliac_data.converters.ensta.read import BagProfile
 from rliac_data.converters.run import recognise, run_conversion
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 FRAMES = 20

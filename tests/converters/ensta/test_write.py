@@ -15,6 +15,7 @@ from rliac_data.converters import WRITERS, write_native
 from rliac_data.converters.ensta import write as ensta_write
 from rliac_data.errors import DatasetError
 from rliac_data.geometry import invert
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.images import (
     compressed_depth_mm_array,
     compressed_rgb_array,
@@ -23,7 +24,6 @@ from rliac_data.mcap.images import (
 )
 from rliac_data.ros.tf import TfBuffer, stamp_to_ns
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 FRAMES = 20
 

@@ -15,10 +15,10 @@ from rliac_data.converters.rliac_folder import load_profile
 from rliac_data.converters.rliac_folder.write import segmentation_from_gt
 from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.errors import ConversionError, DatasetError
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.schema import REGIONS_METADATA_NAME
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 # -- the converter and the export round trip --------------------------------------------

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from rliac_data.converters import write_native
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.regions import read_input_region_map, read_region_map
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")

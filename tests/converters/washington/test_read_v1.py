@@ -20,9 +20,9 @@ from rliac_data.converters.washington.read import load_profile, read_bboxes
 from rliac_data.converters.washington.write_v1 import bboxes_cell
 from rliac_data.errors import ConversionError
 from rliac_data.frame import Box
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 

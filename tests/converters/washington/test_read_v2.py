@@ -18,9 +18,9 @@ from rliac_data.converters.run import recognise, run_conversion
 from rliac_data.converters.washington.read import read_pose_file
 from rliac_data.converters.washington.write_v2 import pose_line
 from rliac_data.errors import ConversionError
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 from rliac_data.verify import verify
 
 

@@ -15,8 +15,8 @@ from rliac_data.converters.washington import V1_SCENES
 from rliac_data.converters.washington.write_v1 import ScenePlan, matlab_box
 from rliac_data.errors import DatasetError
 from rliac_data.frame import Box
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")

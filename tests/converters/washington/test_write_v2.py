@@ -13,8 +13,8 @@ from scipy.spatial.transform import Rotation
 
 from rliac_data.converters import write_native
 from rliac_data.converters.washington.write_v2 import categories, pose_line
+from rliac_data.manifest import array_digest, read_manifest
 from rliac_data.synth import generate
-from rliac_data.synth.manifest import array_digest, read_manifest
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""``manifest.json``: the generator's record of what a native-format writer wrote.
+"""``manifest.json``: the record of what a native-format writer wrote (the tests' oracle).
 
 A folder output holds ``manifest.json``; a file output has
 ``<file name>.manifest.json`` beside it (see :func:`manifest_path`).
