@@ -25,7 +25,7 @@ from rliac_data.files import write_png
 from rliac_data.frame import Box
 from rliac_eval.boxes.generators import Proposals
 from rliac_eval.boxes.job import HEADLINE_N, BoxRun, SetEvaluation
-from rliac_eval.plotting import pyplot
+from rliac_eval.plotting import line_figure
 from rliac_eval.results import results_filename
 
 #: Boxes of each set drawn in the mosaic.
@@ -62,30 +62,27 @@ def plot_detection_rate(
     evaluations: Sequence[SetEvaluation], path: Path, *, title: str = ""
 ) -> Path:
     """Detection rate (IoU > 0.5) against N, one line per set, DR@100 in the legend (PNG)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(5.0, 4.0), dpi=150)
-    try:
-        ranked = sorted(evaluations, key=lambda e: -e.scores.at(HEADLINE_N))
-        for ev in ranked:
-            s = ev.scores
-            label = f"{ev.proposal_set.name} ({s.at(HEADLINE_N):.3f})"
-            ax.plot(s.n, s.detection_rate, linewidth=1.5, label=label)
-        top = max(len(e.scores.n) for e in evaluations)
-        if top > HEADLINE_N:
-            ax.set_xscale("log")
-        ax.set_xlim(1, top)
-        ax.set_ylim(0, 1)
-        ax.set_xlabel("Number of proposals")
-        ax.set_ylabel("Detection rate (IoU > 0.5)")
-        if title:
-            ax.set_title(title)
-        ax.grid(True, linewidth=0.4, alpha=0.5)
-        ax.legend(loc="lower right", fontsize=8, title="set (DR@100)", title_fontsize=8)
-        fig.tight_layout()
-        fig.savefig(path)
-    finally:
-        plt.close(fig)
-    return path
+    ranked = sorted(evaluations, key=lambda e: -e.scores.at(HEADLINE_N))
+    lines = [
+        (
+            e.scores.n,
+            e.scores.detection_rate,
+            f"{e.proposal_set.name} ({e.scores.at(HEADLINE_N):.3f})",
+        )
+        for e in ranked
+    ]
+    top = max(len(e.scores.n) for e in evaluations)
+    return line_figure(
+        path,
+        lines,
+        xlabel="Number of proposals",
+        ylabel="Detection rate (IoU > 0.5)",
+        legend_title="set (DR@100)",
+        title=title,
+        xlim=(1, top),
+        size_in=(5.0, 4.0),
+        log_x=top > HEADLINE_N,
+    )
 
 
 def sample_frames(run: BoxRun, count: int) -> list[str]:

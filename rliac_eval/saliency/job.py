@@ -16,7 +16,7 @@ import json
 import os
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Self
 
@@ -282,18 +282,11 @@ def evaluate_saliency(
     truth = (info.ground_truth, info.ground_truth_hash)
     if annotations is not None and gt_files is not None:
         truth = ("annotations", annotations_hash(annotations, gt_files))
+    every = ShardTask(paths, (), tuple(sources), methods, gt_files, beta2)  # what shards share
     total = run_job(
         evaluate_shard,
         names,
-        lambda chunk, sequential: ShardTask(
-            dataset_paths=paths,
-            names=chunk,
-            sources=tuple(sources),
-            methods=methods,
-            annotations=gt_files,
-            beta2=beta2,
-            sequential=sequential,
-        ),
+        lambda chunk, sequential: replace(every, names=chunk, sequential=sequential),
         desc="saliency",
         jobs=jobs,
         scheduler=scheduler,

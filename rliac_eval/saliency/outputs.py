@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from rliac_eval.plotting import pyplot
+from rliac_eval.plotting import line_figure
 from rliac_eval.results import results_filename
 from rliac_eval.saliency.job import MethodEvaluation
 
@@ -36,30 +36,20 @@ def write_roc_csv(evaluations: Sequence[MethodEvaluation], path: Path) -> Path:
 
 def plot_roc(evaluations: Sequence[MethodEvaluation], path: Path, *, title: str = "") -> Path:
     """All ROC curves on one plot with the AUC in the legend (PNG, matplotlib Agg)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(4.5, 4.5), dpi=150)
-    try:
-        ax.plot([0, 1], [0, 1], color="0.6", linestyle="--", linewidth=0.8)
-        ranked = sorted(evaluations, key=lambda e: -np.nan_to_num(e.scores.auc, nan=-1.0))
-        for ev in ranked:
-            roc = ev.scores.roc
-            ax.plot(
-                roc.fpr, roc.tpr, linewidth=1.5, label=f"{ev.source.name} ({ev.scores.auc:.3f})"
-            )
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1)
-        ax.set_aspect("equal")
-        ax.set_xlabel("False positive rate")
-        ax.set_ylabel("True positive rate")
-        if title:
-            ax.set_title(title)
-        ax.grid(True, linewidth=0.4, alpha=0.5)
-        ax.legend(loc="lower right", fontsize=8, title="method (AUC)", title_fontsize=8)
-        fig.tight_layout()
-        fig.savefig(path)
-    finally:
-        plt.close(fig)
-    return path
+    ranked = sorted(evaluations, key=lambda e: -np.nan_to_num(e.scores.auc, nan=-1.0))
+    lines = [
+        (ev.scores.roc.fpr, ev.scores.roc.tpr, f"{ev.source.name} ({ev.scores.auc:.3f})")
+        for ev in ranked
+    ]
+    return line_figure(
+        path,
+        lines,
+        xlabel="False positive rate",
+        ylabel="True positive rate",
+        legend_title="method (AUC)",
+        title=title,
+        chance=True,
+    )
 
 
 def write_outputs(evaluations: Sequence[MethodEvaluation], out_dir: Path) -> list[Path]:

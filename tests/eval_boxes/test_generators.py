@@ -155,3 +155,30 @@ def test_cache_round_trip_and_keys(tmp_path: Path) -> None:
     got = cache.get(material)
     assert got is not None and got.labels == ("object",) and got.scores is None
     assert cache.hits == 2
+
+
+def test_a_generator_reads_any_field_the_reader_maps() -> None:
+    import dataclasses
+
+    from rliac_data import schema
+    from rliac_data.mcap.reader import FIELD_TOPICS
+    from rliac_eval.boxes.generators import ProposalGenerator, Proposals
+
+    @dataclasses.dataclass(frozen=True)
+    class FromMask(ProposalGenerator):
+        wanted: tuple[str, ...] = ("segmentation", "pose_map_camera", "saliency")
+
+        @property
+        def fields(self) -> tuple[str, ...]:
+            return self.wanted
+
+        def propose(self, frame: Frame) -> Proposals:
+            return Proposals(np.zeros((0, 4)))
+
+    gen = FromMask()
+    assert gen.input_topics() == (schema.SEG_MASK.name, schema.POSE.name)  # saliency: no one topic
+    assert set(FIELD_TOPICS) >= set(gen.fields)
+    with pytest.raises(EvaluationError, match=r"no topic /camera/pose in a\.mcap"):
+        gen.check({schema.SEG_MASK.name}, "a.mcap")
+    with pytest.raises(EvaluationError, match="unknown frame fields colour"):
+        FromMask(wanted=("colour",)).input_topics()
