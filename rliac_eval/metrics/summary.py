@@ -6,10 +6,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rliac_eval.metrics.counts import histogram_of, totals
+from rliac_eval.metrics.counts import PooledCounts, histogram_of, totals
 from rliac_eval.metrics.mae import MAE
-from rliac_eval.metrics.pr import DEFAULT_BETA2, FMeasure, PrCurve, PrecisionRecall
-from rliac_eval.metrics.roc import ROC, FrameAUC, RocCurve
+from rliac_eval.metrics.pr import (
+    DEFAULT_BETA2,
+    FMeasure,
+    PrCurve,
+    f_measure_from_counts,
+    pr_from_counts,
+)
+from rliac_eval.metrics.roc import FrameAUC, RocCurve, roc_from_counts
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,8 +49,10 @@ class SaliencyScores:
 class SaliencyMetrics:
     """Pooled ROC and PR, mean frame AUC and MAE, sharing one histogram per frame.
 
-    Memory is one (2, 65536) histogram at most, whatever the number of
-    frames; :meth:`merge` combines shards evaluated elsewhere.
+    The pooled state is one (2, n_bins) histogram (``pooled``, at most 65536
+    bins), whatever the number of frames: the ROC, the PR curve and the
+    F-measure are all computed from it; :meth:`merge` combines shards
+    evaluated elsewhere.
     """
 
     def __init__(self, beta2: float = DEFAULT_BETA2) -> None:
@@ -53,8 +61,7 @@ class SaliencyMetrics:
 
     def reset(self) -> None:
         """Forget every update."""
-        self.roc = ROC()
-        self.pr = PrecisionRecall(self.beta2)
+        self.pooled = PooledCounts()
         self.frame_auc = FrameAUC()
         self.mae = MAE()
         self.frames = 0
@@ -65,32 +72,30 @@ class SaliencyMetrics:
 
     def update_counts(self, counts: np.ndarray) -> None:
         """Add one frame's confusion histogram."""
-        self.roc.update_counts(counts)
-        self.pr.update_counts(counts)
+        self.pooled.update_counts(counts)
         self.frame_auc.update_counts(counts)
         self.mae.update_counts(counts)
         self.frames += 1
 
     def merge(self, other: SaliencyMetrics) -> None:
         """Add the state of ``other``."""
-        self.roc.merge(other.roc)
-        self.pr.merge(other.pr)
+        self.pooled.merge(other.pooled)
         self.frame_auc.merge(other.frame_auc)
         self.mae.merge(other.mae)
         self.frames += other.frames
 
     def compute(self) -> SaliencyScores:
         """All scores of the frames added so far."""
-        roc = self.roc.compute()
-        counts = self.roc._require_counts()
+        counts = self.pooled._require_counts()
+        roc = roc_from_counts(counts)
         n_pos, n_neg = totals(counts)
         return SaliencyScores(
             auc=roc.auc,
             mean_frame_auc=self.frame_auc.compute(),
-            f_measure=self.pr.compute_f_measure(),
+            f_measure=f_measure_from_counts(counts, self.beta2),
             mae=self.mae.compute(),
             roc=roc,
-            pr=self.pr.compute(),
+            pr=pr_from_counts(counts),
             frames=self.frames,
             frames_single_class=self.frame_auc.skipped,
             positives=n_pos,

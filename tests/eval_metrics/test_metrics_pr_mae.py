@@ -63,6 +63,12 @@ def test_summary_combines_all() -> None:
     assert scores.auc == pytest.approx(roc_auc(np.stack(preds), np.stack(targets)), abs=1e-12)
     assert scores.positives == int(np.stack(targets).sum())
     assert 0 < scores.mae < 1
+    # One pooled histogram behind the ROC, the PR curve and the F-measure.
+    held = [v for v in vars(metric).values() if hasattr(v, "counts")]
+    assert held == [metric.pooled]
+    stacked = (np.stack(preds), np.stack(targets))
+    assert np.array_equal(scores.pr.precision, pr_curve(*stacked).precision)
+    assert scores.f_measure == max_f_measure(*stacked)
     other = SaliencyMetrics()
     other.update(preds[0], targets[0])
     metric.merge(other)
