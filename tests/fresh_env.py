@@ -90,6 +90,20 @@ class FreshEnv:
         )  # fmt: skip
 
 
+def dependency_paths() -> list[Path]:
+    """The project venv's site-packages, and the plain folder lines of its ``.pth`` files (a
+    venv whose dependencies live in another venv's site-packages); ``import`` lines, such as
+    the editable rliac's finder, are left out."""
+    purelib = Path(sysconfig.get_paths()["purelib"])
+    paths = [purelib]
+    for pth in sorted(purelib.glob("*.pth")):
+        for line in pth.read_text().splitlines():
+            folder = line.strip()
+            if folder and not line.startswith(("#", "import")) and Path(folder).is_dir():
+                paths.append(Path(folder))
+    return paths
+
+
 def make_fresh_env(where: Path, wheel: Path) -> FreshEnv:
     """A new venv under ``where`` (outside the checkout) with ``wheel`` installed."""
     root = where / "venv"
@@ -97,7 +111,7 @@ def make_fresh_env(where: Path, wheel: Path) -> FreshEnv:
     env = FreshEnv(root=root, cwd=where / "work")
     env.cwd.mkdir()
     env.site_packages().joinpath("rliac_deps.pth").write_text(
-        sysconfig.get_paths()["purelib"] + "\n"
+        "".join(f"{p}\n" for p in dependency_paths())
     )
     env.install(wheel)
     return env

@@ -3,14 +3,18 @@
 The example distribution (tests/plugins/example: a saliency method, a
 proposal generator, a strategy, an annotation codec, a converter) is loaded
 here through ``importlib.metadata.entry_points`` as its pyproject.toml
-declares them, in this process; the same commands run against it installed
-for real in a fresh environment where the fixture for that exists.
+declares them, in this process; the same commands then run against it installed
+for real with pip, beside the rliac wheel, in a fresh environment outside the
+checkout (tests/fresh_env.py, the wheel test's kind of environment).
 """
 
 from __future__ import annotations
 
 import importlib.metadata
 import re
+import shutil
+import subprocess
+import sys
 import tomllib
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -19,6 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from fresh_env import FreshEnv, make_fresh_env
 
 from rliac_data.cli import main as data_main
 from rliac_data.mcap.reader import open_dataset
@@ -188,6 +193,40 @@ def test_plugins_in_process(in_process: Cli, building: Path, tmp_path: Path) -> 
         for a, b in zip(src, conv, strict=True):
             np.testing.assert_array_equal(a.rgb, b.rgb)
             np.testing.assert_array_equal(a.gt_saliency, b.gt_saliency)
+
+
+@pytest.fixture(scope="module")
+def installed(
+    tmp_path_factory: pytest.TempPathFactory, built_dists: tuple[Path, Path]
+) -> Iterator[Cli]:
+    """The rliac wheel and the example distribution installed with pip into a new venv
+    (its own, so the wheel test's environment stays plug-in free); commands run there."""
+    where = tmp_path_factory.mktemp("plugin-env")
+    env: FreshEnv = make_fresh_env(where, built_dists[0])
+    source = shutil.copytree(EXAMPLE, where / "example")  # the build writes beside its sources
+    built = subprocess.run(
+        [sys.executable, "-m", "build", "--no-isolation", "--wheel", "-o", str(where / "dist"),
+         str(source)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert built.returncode == 0, built.stdout[-2000:] + built.stderr[-2000:]
+    (wheel,) = (where / "dist").glob("rliac_example_plugin-*.whl")
+    env.install(wheel)
+
+    def cli(program: str, *args: str) -> tuple[int, str]:
+        done = env.run(env.bin(program), *args)
+        return done.returncode, done.stdout + done.stderr
+
+    yield cli
+
+
+def test_plugins_installed_in_a_fresh_environment(
+    installed: Cli, building: Path, tmp_path: Path
+) -> None:
+    code, text = installed("rliac-eval", "saliency", "--help")
+    assert code == 0, text
+    assert not [line for line in text.splitlines() if line.startswith("warning: ")], text
+    run_every_plugin(installed, building, tmp_path)
 
 
 def test_a_broken_plugin_is_one_warning_line_and_the_rest_runs(
