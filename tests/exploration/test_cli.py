@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from rliac_data.converters import write_native
@@ -97,8 +98,6 @@ def test_runs_are_reused_only_from_the_same_inputs(tmp_path: Path) -> None:
 def test_cnn_features_need_weights_and_a_library_call_without_them_says_so(
     tmp_path: Path,
 ) -> None:
-    import pytest
-
     from rliac_data.errors import RliacWarning
     from rliac_eval.exploration.experiment import ExperimentOptions, run_experiment
 
@@ -121,3 +120,22 @@ def test_cnn_features_need_weights_and_a_library_call_without_them_says_so(
     # a second call reuses the cache, and still says it
     with pytest.warns(RliacWarning, match="random initialisation"):
         run_experiment(options)
+
+
+def test_a_generated_building_at_its_own_size_is_announced_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No --frames: the office's own 4000 frames; the cost is said before anything is written."""
+    import rliac_data.converters as converters
+
+    def stop(*_args: object, **_kwargs: object) -> None:
+        raise SystemExit(3)  # the generation would start here
+
+    monkeypatch.setattr(converters, "write_native", stop)
+    res = CliRunner().invoke(
+        main, ["exploration", "office", "--size", "640x480", "--out", str(tmp_path), "-q"]
+    )
+    assert res.exit_code == 3
+    assert res.output.startswith("exploration: office: 4000 frames of 640x480 (mcap): expect ")
+    assert "min of generation, segmentation and features" in res.output
+    assert not list(tmp_path.glob("*.mcap"))
