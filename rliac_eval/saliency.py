@@ -238,7 +238,7 @@ def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = Non
                 codes, n_bins = to_codes(smap)
             except EvaluationError as err:
                 raise EvaluationError(f"{where}: {err}") from err
-            state.metrics.update_counts(histogram(codes, labels, n_bins))
+            state.metrics.update_counts(histogram(codes, labels, n_bins), frame=frame.name)
     return result
 
 

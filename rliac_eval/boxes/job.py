@@ -265,7 +265,7 @@ def evaluate_box_shard(
                     state.missing_names.append(frame.name)
                 continue
             ranked = rank_set(s, generated, integral, job.reranker)
-            state.metrics.update(ranked.boxes, gt, size=frame.size)
+            state.metrics.update(ranked.boxes, gt, size=frame.size, frame=frame.name)
             if job.keep:
                 kept[s.name] = ranked.take(np.arange(min(len(ranked), job.keep)))
         if job.keep:

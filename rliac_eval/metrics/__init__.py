@@ -3,7 +3,9 @@
 Streaming objects follow torchmetrics: ``update(pred, target, mask)``,
 ``compute()``, ``reset()``, plus ``merge(other)`` for shards. Maps are scored
 exactly through 256-bin (8-bit) or 65536-bin (16-bit, and quantised float)
-confusion histograms.
+confusion histograms; :class:`SaliencyMetrics` keeps one per frame
+(:class:`FrameCounts`), the one state behind its curves, its per-frame means
+and the frame bootstrap of :mod:`rliac_eval.stats`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from rliac_eval.metrics.detection import (
     detection_rate,
 )
 from rliac_eval.metrics.f1 import f1_error
+from rliac_eval.metrics.frames import FrameCounts
 from rliac_eval.metrics.mae import MAE, mae
 from rliac_eval.metrics.pr import (
     FMeasure,
@@ -31,6 +34,7 @@ __all__ = [
     "ROC",
     "FMeasure",
     "FrameAUC",
+    "FrameCounts",
     "PrCurve",
     "PrecisionRecall",
     "ProposalMetrics",

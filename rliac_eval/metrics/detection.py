@@ -197,7 +197,10 @@ class ProposalMetrics:
     State (summable, so shards :meth:`merge`): per N the count of detected
     and recalled ground-truth boxes, the sum of ``2 max(0, IoU - 0.5)``, the
     sum of per-frame detection rates; and counts of frames, boxes and
-    proposals. Memory does not grow with the number of frames. The two sums
+    proposals. Beside them, each frame with ground-truth boxes keeps its
+    detected count per N (int32, 4 * max_proposals bytes a frame), its number
+    of boxes and its name (:meth:`frame_table`): what a frame bootstrap
+    (:mod:`rliac_eval.stats`) resamples. The two sums
     are kept in fixed point (int64, units of ``2**-FIXED_POINT_BITS``, each
     term rounded once: at most 7e-12 off a term), so that merging shards in
     any order, or scoring in one process, gives the same figures bit for bit
@@ -238,6 +241,9 @@ class ProposalMetrics:
         self.gt_clipped = 0
         self.gt_degenerate = 0
         self.proposals_clipped = 0
+        self.frame_names: list[str | None] = []
+        self.frame_detected: list[np.ndarray] = []
+        self.frame_ground_truth: list[int] = []
 
     def update(
         self,
@@ -245,6 +251,7 @@ class ProposalMetrics:
         ground_truth: np.ndarray,
         *,
         size: tuple[int, int] | None = None,
+        frame: str | None = None,
     ) -> FrameProposalScore:
         """Add one frame: ranked proposals (Kx4, best first) and ground-truth boxes (Mx4).
 
@@ -253,6 +260,7 @@ class ProposalMetrics:
                 ``max_proposals`` count).
             ground_truth: its ground-truth boxes (0 rows: annotated, no object).
             size: (width, height) of the image (px); boxes are clipped to it.
+            frame: the frame's name, which pairs it with other sets' frames.
         """
         props = as_boxes(proposals, "proposals")[: self.max_proposals]
         gt = as_boxes(ground_truth, "ground_truth")
@@ -276,6 +284,9 @@ class ProposalMetrics:
         self.frame_rate_sum += _fixed(detected / len(gt))
         self.frames_with_ground_truth += 1
         self.ground_truth += len(gt)
+        self.frame_names.append(frame)
+        self.frame_detected.append(detected.astype(np.int32))
+        self.frame_ground_truth.append(len(gt))
         return FrameProposalScore(
             len(gt), len(props), int(detected[-1]), tuple(float(v) for v in best[:, -1])
         )
@@ -298,6 +309,26 @@ class ProposalMetrics:
         self.gt_clipped += other.gt_clipped
         self.gt_degenerate += other.gt_degenerate
         self.proposals_clipped += other.proposals_clipped
+        self.frame_names.extend(other.frame_names)
+        self.frame_detected.extend(other.frame_detected)
+        self.frame_ground_truth.extend(other.frame_ground_truth)
+
+    def frame_table(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """Per frame with ground-truth boxes: names, detected counts and box counts.
+
+        Returns:
+            (names, detected, boxes): names as added (unnamed ones as
+            ``#<position>``); detected (frames, max_proposals) int64, the
+            ground-truth boxes found by the first N proposals in column N - 1;
+            boxes (frames,) int64. Their column sums are the pooled state.
+        """
+        names = [n if n is not None else f"#{k}" for k, n in enumerate(self.frame_names)]
+        detected = (
+            np.stack(self.frame_detected).astype(np.int64)
+            if self.frame_detected
+            else np.zeros((0, self.max_proposals), dtype=np.int64)
+        )
+        return names, detected, np.asarray(self.frame_ground_truth, dtype=np.int64)
 
     def compute(self) -> ProposalScores:
         """Every figure over the frames added so far.

@@ -164,3 +164,23 @@ def test_against_a_brute_force_loop(seed: int) -> None:
     # The reference integrates over a grid of 2001 thresholds: exact to ~1e-3.
     np.testing.assert_allclose(scores.average_recall, ref["ar"], atol=2e-3)
     assert scores.auc == pytest.approx(ref["dr"].mean())
+
+
+def test_frame_table_sums_to_the_pooled_state_and_survives_merge() -> None:
+    rng = np.random.default_rng(4)
+    one, a, b = (ProposalMetrics(max_proposals=20) for _ in range(3))
+    for k in range(6):
+        gt = rng.uniform(0, 50, (int(rng.integers(0, 3)), 2))
+        gt = np.hstack([gt, gt + rng.uniform(5, 30, gt.shape)])
+        props = rng.uniform(0, 60, (25, 2))
+        props = np.hstack([props, props + rng.uniform(5, 30, props.shape)])
+        one.update(props, gt, frame=f"f{k}")
+        (a if k < 3 else b).update(props, gt, frame=f"f{k}")
+    a.merge(b)
+    for metric in (one, a):
+        names, detected, boxes = metric.frame_table()
+        assert len(names) == metric.frames_with_ground_truth
+        assert all(n.startswith("f") for n in names)
+        np.testing.assert_array_equal(detected.sum(axis=0), metric.detected)
+        assert boxes.sum() == metric.ground_truth
+    assert one.frame_table()[0] == a.frame_table()[0]
