@@ -7,12 +7,22 @@ One file per task x dataset x method::
      "main_metric": "auc", "higher_is_better": true,
      "metrics": {"auc": 0.81, ...},
      "curves": {"roc": {"fpr": [...], "tpr": [...], "thresholds": [...]}},
+     "intervals": {"auc": {"estimate": 0.81, "low": 0.78, "high": 0.84,
+                           "level": 0.95, "resamples": 1000, "n": 40,
+                           "unit": "frame", "seed": 0, "method": "..."}},
+     "comparisons": {"sr": {"auc": {"difference": 0.05, "low": 0.01,
+                                    "high": 0.09, "p": 0.012, "p_min": 0.002,
+                                    "n": 40, "resamples": 1000, ...}}},
      "provenance": {"dataset_content_hash": "...", "tool": "rliac",
                     "tool_version": "0.1.0", "parameters": {...}, "seed": null,
                     "created": "2026-01-01T00:00:00Z",
                     "ground_truth_hash": "...", "ground_truth": "layer"}}
 
-NaN and infinities are written as ``null`` (strict JSON).
+``intervals`` (optional) holds a metric's interval over the evaluated
+frames (:mod:`rliac_eval.stats.bootstrap`); ``comparisons`` (optional) the
+paired difference of this method minus another one scored in the same run,
+on the frames both have (``n``), per metric: the leaderboard's significance
+marks come from them. NaN and infinities are written as ``null`` (strict JSON).
 """
 
 from __future__ import annotations
@@ -168,6 +178,11 @@ class Results:
         main_metric: key of ``metrics`` that ranks methods, for tasks no module
             registered with :func:`register_task` ("" = the registered one).
         higher_is_better: direction of ``main_metric``.
+        intervals: metric -> its interval record (estimate, low, high, level,
+            resamples, n, unit, seed, method); empty when none was computed.
+        comparisons: other method -> metric -> paired difference record
+            (difference = this method minus the other, low, high, p, p_min,
+            n, resamples, level, test).
     """
 
     task: str
@@ -178,6 +193,8 @@ class Results:
     provenance: Provenance
     main_metric: str = ""
     higher_is_better: bool = True
+    intervals: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    comparisons: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN and infinities as None)."""
@@ -195,6 +212,8 @@ class Results:
                 name: {col: [_clean(x) for x in vals] for col, vals in cols.items()}
                 for name, cols in self.curves.items()
             },
+            **({"intervals": _clean_tree(self.intervals)} if self.intervals else {}),
+            **({"comparisons": _clean_tree(self.comparisons)} if self.comparisons else {}),
             "provenance": {
                 "dataset_content_hash": prov.dataset_content_hash,
                 "tool": prov.tool,
@@ -232,6 +251,11 @@ class Results:
             curves={k: dict(v) for k, v in data.get("curves", {}).items()},
             main_metric=str(data.get("main_metric", "")),
             higher_is_better=bool(data.get("higher_is_better", True)),
+            intervals={str(k): dict(v) for k, v in (data.get("intervals") or {}).items()},
+            comparisons={
+                str(k): {str(m): dict(r) for m, r in v.items()}
+                for k, v in (data.get("comparisons") or {}).items()
+            },
             provenance=Provenance(
                 dataset_content_hash=str(prov.get("dataset_content_hash", "")),
                 tool=str(prov.get("tool", "rliac")),

@@ -16,7 +16,7 @@ import json
 import os
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +56,7 @@ from rliac_eval.shards import (
     split_names,
     worker_dataset,
 )
+from rliac_eval.stats import saliency_sample, with_frame_statistics
 
 
 class SaliencyWarning(RliacWarning):
@@ -403,7 +404,10 @@ def evaluate_saliency(
                 results=results,
             )
         )
-    return out
+    # intervals over frames and paired comparisons (the same resampled frames for every method)
+    samples = {ev.source.name: saliency_sample(total.states[ev.source.name].metrics) for ev in out}
+    records = with_frame_statistics({ev.source.name: ev.results for ev in out}, samples)
+    return [replace(ev, results=records[ev.source.name]) for ev in out]
 
 
 def _add_shard(total: ShardResult | None, part: ShardResult) -> ShardResult:

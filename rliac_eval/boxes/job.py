@@ -49,6 +49,7 @@ from rliac_eval.methods import BUILTIN_METHODS, SaliencyMethod
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics, ProposalScores
 from rliac_eval.results import Provenance, Results
 from rliac_eval.shards import plan_shards, run_shards, split_names, worker_dataset
+from rliac_eval.stats import boxes_sample, with_frame_statistics
 
 #: Number of proposals of the paper's headline figure (detection rate at 100).
 HEADLINE_N = 100
@@ -526,6 +527,12 @@ def _finish(
             ground_truth=(info.ground_truth, info.ground_truth_hash),
         )
         out.append(SetEvaluation(s, scores, state.missing, results))
+    # intervals over frames and paired comparisons (the same resampled frames for every set)
+    samples = {
+        e.proposal_set.name: boxes_sample(total.states[e.proposal_set.name].metrics) for e in out
+    }
+    records = with_frame_statistics({e.proposal_set.name: e.results for e in out}, samples)
+    out = [dataclasses.replace(e, results=records[e.proposal_set.name]) for e in out]
     clipped = max((e.scores.gt_clipped for e in out), default=0)
     degenerate = max((e.scores.gt_degenerate for e in out), default=0)
     if clipped or degenerate:

@@ -27,6 +27,7 @@ from rliac_eval.stats.bootstrap import (
 )
 from rliac_eval.stats.delong import DeLongTest, delong_covariance, delong_test
 from rliac_eval.stats.multiple import holm
+from rliac_eval.stats.records import with_frame_statistics
 from rliac_eval.stats.seeds import SeedTest, permutation_test, sign_flip_test, smallest_p
 
 __all__ = [
@@ -50,4 +51,5 @@ __all__ = [
     "saliency_sample",
     "sign_flip_test",
     "smallest_p",
+    "with_frame_statistics",
 ]

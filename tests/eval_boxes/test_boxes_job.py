@@ -71,6 +71,14 @@ def test_sets_against_an_independent_recomputation(lab: Lab, tmp_path: Path) -> 
     assert results.task == "boxes" and results.main_metric == "dr_100"
     assert results.provenance.parameters["set"]["segboxes_first"] is True
     assert results.provenance.parameters["generators"]["edgeboxes"]["beta"] == 0.7
+    # intervals over the 4 frames and paired comparisons, in the results record
+    iv = results.intervals["dr_auc"]
+    assert iv["n"] == 4 and iv["low"] <= results.metrics["dr_auc"] <= iv["high"]
+    assert iv["estimate"] == pytest.approx(results.metrics["dr_auc"], abs=1e-12)
+    vs = results.comparisons["eb"]["dr_auc"]
+    eb_auc = evs["eb"].results.metrics["dr_auc"]  # type: ignore[attr-defined]
+    assert vs["difference"] == pytest.approx(results.metrics["dr_auc"] - eb_auc, abs=1e-12)
+    assert vs["n"] == 4 and vs["p_min"] == pytest.approx(2 / 1001)
 
 
 def test_cache_serves_a_rerun_with_another_map(lab: Lab, tmp_path: Path) -> None:

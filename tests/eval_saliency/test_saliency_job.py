@@ -225,3 +225,30 @@ def test_helpers() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert parse_method_spec("isl").kind == "layer"
+
+
+def test_results_carry_frame_intervals_and_paired_comparisons(
+    dataset: tuple[Path, list[Frame]], tmp_path: Path
+) -> None:
+    path, frames = dataset
+    write_maps(tmp_path / "good", frames, noise=30.0)
+    write_maps(tmp_path / "poor", frames, noise=90.0, seed=2)
+    (tmp_path / "poor" / "room" / "room_2.png").unlink()
+    sources = [
+        MapSource("good", "folder", tmp_path / "good"),
+        MapSource("poor", "folder", tmp_path / "poor"),
+    ]
+    good, poor = evaluate_saliency([path], sources, allow_missing=True)
+    iv = good.results.intervals["auc"]
+    assert iv["n"] == len(EVAL) and iv["resamples"] == 1000 and iv["unit"] == "frame"
+    assert iv["low"] <= good.scores.auc <= iv["high"]
+    assert iv["estimate"] == pytest.approx(good.scores.auc, abs=1e-12)
+    assert set(good.results.intervals) == {"auc", "max_f", "mae"}
+    vs = good.results.comparisons["poor"]["auc"]
+    assert vs["n"] == len(EVAL) - 1  # paired on the frames both have
+    back = poor.results.comparisons["good"]["auc"]
+    assert back["difference"] == pytest.approx(-vs["difference"]) and back["p"] == vs["p"]
+    written = write_outputs([good, poor], tmp_path / "out")
+    again = load_results(next(p for p in written if p.name.endswith("good.json")))
+    assert again.intervals["auc"]["high"] == pytest.approx(iv["high"])
+    assert again.comparisons["poor"]["auc"]["n"] == len(EVAL) - 1
