@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from rliac_data.errors import EvaluationError
-from rliac_eval.leaderboard.stats import Summary, pool, summarize
+from rliac_eval.leaderboard.stats import FRAME_CI_METHOD, Summary, pool, summarize
 from rliac_eval.results import RESULTS_FORMAT, Results, load_results, task_spec
 
 #: Metric holding the number of runs a file already summarises.
@@ -148,7 +148,13 @@ def _metric_summary(name: str, rows: Sequence[Results]) -> Summary:
             for r in rows
         ]
         return pool(groups)
-    return summarize(_float(r.metrics.get(name)) for r in rows)
+    summary = summarize(_float(r.metrics.get(name)) for r in rows)
+    interval = rows[0].intervals.get(name) if len(rows) == 1 else None
+    if interval is not None and summary.n == 1:
+        low, high = _float(interval.get("low")), _float(interval.get("high"))
+        if math.isfinite(low) and math.isfinite(high):
+            return Summary(summary.mean, math.nan, 1, low, high, FRAME_CI_METHOD)
+    return summary
 
 
 def build_entries(results: Sequence[tuple[Path, Results]]) -> list[Entry]:

@@ -246,7 +246,7 @@ def long_csv(entries: Sequence[Entry], metrics: Sequence[str] | None = None) -> 
                     e.created,
                     _csv_float(s.ci_low),
                     _csv_float(s.ci_high),
-                    CI_METHOD,
+                    s.ci_method if math.isfinite(s.ci_low) else CI_METHOD,
                     _joined(sorted({r.provenance.ground_truth for r in e.results})),
                     e.reference,
                 ]

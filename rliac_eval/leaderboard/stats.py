@@ -4,8 +4,10 @@ The interval is Student's t: ``mean +/- t_{0.975, n-1} * std / sqrt(n)`` with
 the sample standard deviation (``ddof=1``). It assumes the runs are
 independent draws (one seed each) of a roughly normal metric; with 5-10 runs
 that is the usual reporting choice and, unlike a bootstrap, it does not
-collapse to a zero-width interval on tiny samples. One run has no spread:
-``std`` and the interval are NaN.
+collapse to a zero-width interval on tiny samples. One run has no spread over
+seeds: ``std`` is NaN, and so is the interval unless the run's results file
+carries an interval over its frames (the paired frame bootstrap of
+:mod:`rliac_eval.stats`), which :attr:`Summary.ci_method` then names.
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ import numpy as np
 
 #: Confidence level of :attr:`Summary.ci_low` / :attr:`Summary.ci_high`.
 CONFIDENCE = 0.95
-#: How the interval is computed (shown in tables and the CSV).
+#: How the interval over seeds is computed (shown in tables and the CSV).
 CI_METHOD = "t"
+#: How an interval over the frames of one run is computed.
+FRAME_CI_METHOD = "frame bootstrap"
 
 
 @dataclass(frozen=True)
@@ -30,7 +34,10 @@ class Summary:
         mean: sample mean.
         std: sample standard deviation (ddof=1); NaN for one run.
         n: number of runs.
-        ci_low, ci_high: the 95 % t interval of the mean; NaN for one run.
+        ci_low, ci_high: the 95 % t interval of the mean; for one run, the
+            interval over its frames when its file has one, else NaN.
+        ci_method: what the interval is (:data:`CI_METHOD` over seeds,
+            :data:`FRAME_CI_METHOD` over frames).
     """
 
     mean: float
@@ -38,6 +45,7 @@ class Summary:
     n: int
     ci_low: float = math.nan
     ci_high: float = math.nan
+    ci_method: str = CI_METHOD
 
     @property
     def half_width(self) -> float:
@@ -99,4 +107,12 @@ def pool(
     return t_interval(mean, std, total) if interval else Summary(mean, std, total)
 
 
-__all__ = ["CI_METHOD", "CONFIDENCE", "Summary", "pool", "summarize", "t_interval"]
+__all__ = [
+    "CI_METHOD",
+    "CONFIDENCE",
+    "FRAME_CI_METHOD",
+    "Summary",
+    "pool",
+    "summarize",
+    "t_interval",
+]

@@ -19,7 +19,8 @@ from rliac_eval.leaderboard.entries import (
     main_metric,
     mismatch_notes,
 )
-from rliac_eval.leaderboard.stats import CI_METHOD, CONFIDENCE, Summary
+from rliac_eval.leaderboard.pairwise import beats, table_tests, tests_note
+from rliac_eval.leaderboard.stats import CI_METHOD, CONFIDENCE, FRAME_CI_METHOD, Summary
 from rliac_eval.results import task_spec
 
 BEST = "best"
@@ -97,12 +98,35 @@ def _is_count(entries: Sequence[Entry], metric: str) -> bool:
     return bool(present) and all(isinstance(v, int) and not isinstance(v, bool) for v in present)
 
 
-def _spread_note(ns: set[int]) -> str:
+def _spread_note(ns: set[int], frames: str = "") -> str:
+    """The table's note on spread; ``frames`` describes intervals over frames ("" = none)."""
     pct = f"{CONFIDENCE:.0%}"
     if ns == {1}:
+        if frames:
+            return f"One run per cell; {pct} intervals over frames: {frames}."
         return "One run per cell: no spread."
     runs = f"n = {next(iter(ns))} runs" if len(ns) == 1 else "n runs in parentheses"
-    return f"Mean ± sample std over seeds ({runs}); {pct} intervals: Student's {CI_METHOD}."
+    note = f"Mean ± sample std over seeds ({runs}); {pct} intervals: Student's {CI_METHOD}"
+    return note + (f"; single runs: intervals over frames, {frames}." if frames else ".")
+
+
+def _frames_note(entries: Sequence[Entry], metric: str) -> str:
+    """How the frame intervals of ``metric`` in ``entries`` were drawn ("" = none)."""
+    records = [
+        r.intervals[metric]
+        for e in entries
+        if len(e.results) == 1
+        and e.metrics.get(metric) is not None
+        and e.metrics[metric].ci_method == FRAME_CI_METHOD
+        for r in e.results
+    ]
+    if not records:
+        return ""
+    resamples = sorted({int(r.get("resamples") or 0) for r in records})
+    ns = sorted({int(r.get("n") or 0) for r in records})
+    n = str(ns[0]) if len(ns) == 1 else f"{ns[0]}-{ns[-1]}"
+    what = str(records[0].get("method", "frame bootstrap"))
+    return f"{what}, {'/'.join(map(str, resamples))} resamples of n = {n} frames"
 
 
 def _shown_metrics(task: str, entries: Sequence[Entry], main: str) -> list[str]:
@@ -144,7 +168,11 @@ def task_table(task: str, dataset: str, entries: Sequence[Entry]) -> Grid:
         for m in metrics
         if m not in counts
     }
+    tests = table_tests(rows_in, main)
+    better = beats(tests, higher)
     header = ["method", "n", *metrics, f"{CONFIDENCE:.0%} CI of {main}"]
+    if tests:
+        header.append("better than")
     if reference:
         header.append("reference")
     missing = Summary(math.nan, math.nan, 0)
@@ -160,10 +188,14 @@ def task_table(task: str, dataset: str, entries: Sequence[Entry]) -> Grid:
                 )
             )
         cells.append(Cell(value=e.metrics.get(main, missing), interval=True))
+        if tests:
+            cells.append(Cell(text=", ".join(better.get(e.method, [])) or "-"))
         if reference:
             cells.append(Cell(text=e.reference or "-"))
         rows.append(tuple(cells))
-    notes = [_spread_note(ns), *mismatch_notes(rows_in)]
+    notes = [_spread_note(ns, _frames_note(rows_in, main))]
+    notes += [n for n in (tests_note(tests, main),) if n]
+    notes += mismatch_notes(rows_in)
     sense = "higher" if higher else "lower"
     return Grid(
         title=f"{task} — {dataset}",
@@ -220,7 +252,7 @@ def pivot_table(task: str, metric: str, entries: Sequence[Entry]) -> Grid:
         for d in datasets:
             cells.append(Cell(value=value(m, d), count=count, mark=marks[d][i], show_n=len(ns) > 1))
         rows.append(tuple(cells))
-    notes = [_spread_note(ns)]
+    notes = [_spread_note(ns, _frames_note(mine, metric))]
     if higher is None:
         notes.append(f"No best marked: {metric} does not rank methods.")
     else:
