@@ -16,6 +16,7 @@ import numpy as np
 from rliac_data.grid import OccupancyGrid
 from rliac_eval.exploration.curves import Curve, time_allocation
 from rliac_eval.exploration.simulator import StepRecord
+from rliac_eval.stats.seeds import t_half_width
 
 
 def _pyplot() -> Any:
@@ -164,7 +165,7 @@ def plot_error_curves(
     title: str = "",
     ylabel: str = "overall error (mean 1 - F1)",
 ) -> None:
-    """Mean overall error over time per strategy, with a band of +-1 std over runs."""
+    """Mean overall error over time per strategy, with the 95 % t interval of the mean over runs."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     colours = plt.get_cmap("tab10")
@@ -174,13 +175,15 @@ def plot_error_curves(
         if curve.constant:
             ax.axhline(curve.mean[-1], color=c, ls="--", lw=1.5, label=label)
             continue
-        m, s = curve.mean, curve.std
-        ax.fill_between(curve.time_s, m - s, m + s, color=c, alpha=0.2, lw=0)
+        m, n = curve.mean, curve.runs.shape[0]
+        if n > 1:  # curve.std is numpy's population std (ddof=0)
+            half = t_half_width(curve.std, n, ddof=0)
+            ax.fill_between(curve.time_s, m - half, m + half, color=c, alpha=0.2, lw=0)
         ax.plot(curve.time_s, m, color=c, lw=2, label=label)
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(title="band: 95% t interval of the mean over runs", title_fontsize=8)
     ax.set_title(title or "Error rate evolution")
     fig.tight_layout()
     fig.savefig(path)

@@ -35,6 +35,7 @@ from rliac_data.errors import EvaluationError
 from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
+from rliac_eval.exploration.compare import comparison_markdown
 from rliac_eval.exploration.curves import Curve, error_curves, format_table, lead, summary_table
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.learners import LearnerSpec
@@ -393,7 +394,13 @@ def report(
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"
     (out_dir / "table.md").write_text(
-        caption + "\n" + format_table(table, target_error) + leads, encoding="utf-8"
+        caption
+        + "\n"
+        + format_table(table, target_error)
+        + leads
+        + "\n"
+        + comparison_markdown(curves),
+        encoding="utf-8",
     )
     results = {
         "task": "exploration",
@@ -429,7 +436,9 @@ def report(
                     "time_s": curve.time_s.tolist(),
                     "mean": curve.mean.tolist(),
                     "std": curve.std.tolist(),
-                }
+                },
+                # one value a run: what the tests over seeds compare
+                "runs": {"auc": np.asarray(curve.areas()).tolist()},
             },
             provenance=Provenance(
                 dataset_content_hash=env.source_hash,

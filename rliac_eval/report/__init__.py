@@ -2,7 +2,7 @@
 
 The page holds, per dataset, the figures the results have curves for (ROC
 and PR, detection rate against the number of proposals, error against
-simulated time with a one-std band, time per area) with the leaderboard
+simulated time with a 95 % t-interval band, time per area) with the leaderboard
 tables of :mod:`rliac_eval.leaderboard`, a gallery of sample frames when a
 dataset is given, and the provenance of every file. Figures are inline SVG,
 tiles PNG data URIs; the page makes no request and opens from disk.

@@ -3,10 +3,11 @@
 Each function takes leaderboard entries (one method on one dataset over its
 seeds) and draws what the results JSON holds: ROC and PR curves (saliency),
 detection rate against the number of proposals (boxes), error against
-simulated time with a one-std band and the share of time per area
+simulated time with a band (the 95 % t interval of the mean over runs) and the share of time per area
 (exploration). Several seeds of a method are averaged on a common grid:
 ROC vertically (mean TPR at each FPR, Fawcett 2006), PR as mean precision
-at each recall, detection rates at each N; the band is one sample std.
+at each recall, detection rates at each N; the band is the 95 % Student's t
+interval of the mean over seeds (:data:`BAND`).
 """
 
 from __future__ import annotations
@@ -20,9 +21,12 @@ import numpy as np
 
 from rliac_eval.leaderboard import Entry
 from rliac_eval.leaderboard.stats import pool
+from rliac_eval.stats.seeds import t_half_width
 
 #: Grid of the averaged curves (FPR, recall), in [0, 1].
 GRID = np.linspace(0.0, 1.0, 201)
+#: What the band around a line over seeds is (named on every figure that has one).
+BAND = "95% t interval of the mean over seeds"
 
 
 def _pyplot() -> Any:
@@ -99,13 +103,16 @@ def _line_figure(
     # one colour per method, the same in every figure of these entries (ROC and PR alike)
     names = sorted({e.method for e in entries})
     cmap = plt.get_cmap("tab10")
+    banded = False
     for e, (xs, mean, std, n) in drawn:
         label = f"{e.method} ({score(e):.3f})" + (f", n={n}" if n > 1 else "")
         colour = cmap(names.index(e.method) % 10)
         (line,) = ax.plot(xs, mean, linewidth=1.5, label=label, color=colour)
         if n > 1 and np.any(std > 0):
+            half = t_half_width(std, n)  # the band is the 95 % t interval of the mean, not one std
+            banded = True
             ax.fill_between(
-                xs, mean - std, mean + std, color=line.get_color(), alpha=0.18, linewidth=0
+                xs, mean - half, mean + half, color=line.get_color(), alpha=0.18, linewidth=0
             )
     if logx:
         ax.set_xscale("log")
@@ -113,7 +120,8 @@ def _line_figure(
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(True, linewidth=0.4, alpha=0.5)
-    ax.legend(fontsize=7, title=legend, title_fontsize=7, loc="best")
+    title_text = legend + (f"; band: {BAND}" if banded else "")
+    ax.legend(fontsize=7, title=title_text, title_fontsize=7, loc="best")
     if square:
         ax.set_xlim(0, 1)
         ax.set_ylim(0, 1)
@@ -210,7 +218,7 @@ def error_series(entry: Entry) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]
 
 
 def error_figure(entries: Sequence[Entry], title: str) -> str | None:
-    """Overall error against simulated time, one line per strategy, a one-std band."""
+    """Overall error against simulated time, one line per strategy, a 95 % t interval band."""
     return _line_figure(
         entries,
         error_series,
@@ -218,7 +226,7 @@ def error_figure(entries: Sequence[Entry], title: str) -> str | None:
         title=title,
         xlabel="Simulated time (s)",
         ylabel="Error (1 - F1)",
-        legend="strategy (mean error); band: ±1 std",
+        legend="strategy (mean error)",
         higher=False,
     )
 

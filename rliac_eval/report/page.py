@@ -89,7 +89,7 @@ def task_figures(task: str, dataset: str, entries: Sequence[Entry]) -> list[Figu
         made.append(
             (
                 "error",
-                f"Overall error against simulated time on {dataset}, band of one std over the runs",
+                f"Overall error against simulated time on {dataset}, band: 95 % t interval of the mean over the runs",
                 figures.error_figure(entries, f"{dataset}: error rate evolution"),
             )
         )

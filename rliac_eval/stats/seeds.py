@@ -140,6 +140,27 @@ def smallest_p(n_a: int, n_b: int | None = None) -> float:
     return min(1.0, (2.0 if n_a == n_b else 1.0) / count)
 
 
+def t_half_width(std: ArrayLike, n: int, *, ddof: int = 1, level: float = 0.95) -> np.ndarray:
+    """Half width of Student's t interval of a mean of ``n`` runs, from their std.
+
+    Args:
+        std: standard deviation(s) of the runs (any shape).
+        n: runs.
+        ddof: of ``std`` (0: numpy's population std, rescaled to the sample std).
+        level: confidence level.
+
+    Returns:
+        ``t_{(1 + level) / 2, n - 1} * s / sqrt(n)``; NaN for fewer than two runs.
+    """
+    from scipy.special import stdtrit
+
+    s = np.asarray(std, dtype=np.float64)
+    if n < 2:
+        return np.full(s.shape, np.nan)
+    sample = s * math.sqrt((n - ddof) / (n - 1))
+    return np.asarray(float(stdtrit(n - 1, 0.5 + level / 2.0)) * sample / math.sqrt(n))
+
+
 def mean_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
     """(mean, low, high): Student's t interval of the mean of runs (NaN bounds for one run)."""
     from rliac_eval.leaderboard.stats import summarize, t_interval
@@ -157,4 +178,5 @@ __all__ = [
     "permutation_test",
     "sign_flip_test",
     "smallest_p",
+    "t_half_width",
 ]

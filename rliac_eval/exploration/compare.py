@@ -1,0 +1,94 @@
+"""Strategies compared over their runs: intervals of the error area and pairwise tests.
+
+Each run of a strategy (one seed) gives one area under its error curve
+(:meth:`~rliac_eval.exploration.curves.Curve.areas`, lower is better). Over
+the runs: the mean with Student's t interval (95 %), and for every pair of
+exploring strategies the exact two-sample permutation test of the means
+(:func:`rliac_eval.stats.permutation_test`), Holm-corrected over the pairs
+of the table. The permutation test rather than Welch's t: it assumes no
+normal distribution of the areas, which a few runs cannot check, and its
+smallest reachable p-value (``p_min``, 2/252 for 5 runs against 5) says how
+much a given number of runs can show. Runs of two strategies are treated
+as independent samples, not paired by seed: a seed fixes a run's draws, not
+a common condition that two strategies would share.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from rliac_eval.exploration.curves import Curve
+from rliac_eval.stats import holm, permutation_test
+from rliac_eval.stats.seeds import mean_interval
+
+#: Family-wise error rate of the "significant" column.
+ALPHA = 0.05
+
+
+@dataclass(frozen=True)
+class StrategyTest:
+    """Strategy a against b on the area under the error curve (difference a - b)."""
+
+    a: str
+    b: str
+    difference: float
+    p: float
+    p_holm: float
+    p_min: float
+    n: str
+    test: str
+
+    @property
+    def significant(self) -> bool:
+        """Holm-adjusted p below :data:`ALPHA`."""
+        return math.isfinite(self.p_holm) and self.p_holm < ALPHA
+
+
+def area_tests(curves: Mapping[str, Curve]) -> list[StrategyTest]:
+    """Every pair of exploring strategies (constant curves left out), Holm-corrected."""
+    names = [k for k, c in curves.items() if not c.constant]
+    raw = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            raw.append((a, b, permutation_test(curves[a].areas(), curves[b].areas())))
+    adjusted = holm([t.p for _, _, t in raw])
+    return [
+        StrategyTest(a, b, t.difference, t.p, float(q), t.p_min, t.n, t.test)
+        for (a, b, t), q in zip(raw, adjusted, strict=True)
+    ]
+
+
+def comparison_markdown(curves: Mapping[str, Curve]) -> str:
+    """Markdown: each strategy's area with its 95 % t interval, then the pairwise tests."""
+    lines = [
+        "Area under the error curve over runs: mean and 95 % Student's t interval of the mean.",
+        "",
+        "| strategy | runs | area | 95% t interval |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, curve in curves.items():
+        mean, low, high = mean_interval(np.asarray(curve.areas()).tolist())
+        ci = f"[{low:.4g}, {high:.4g}]" if math.isfinite(low) else "-"
+        lines.append(f"| {name} | {curve.runs.shape[0]} | {mean:.4g} | {ci} |")
+    tests = area_tests(curves)
+    if tests:
+        lines += [
+            "",
+            f"Pairwise tests of the area (lower is better), Holm-corrected over these {len(tests)} pairs:",
+            "",
+            "| a | b | a - b | test | n | p | p (Holm) | smallest p at n | significant |",
+            "|---|---|---:|---|---:|---:|---:|---:|---|",
+        ]
+        for t in tests:
+            lines.append(
+                f"| {t.a} | {t.b} | {t.difference:+.4g} | {t.test} | {t.n} | {t.p:.3g} | "
+                f"{t.p_holm:.3g} | {t.p_min:.3g} | {'yes' if t.significant else 'no'} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+__all__ = ["ALPHA", "StrategyTest", "area_tests", "comparison_markdown"]

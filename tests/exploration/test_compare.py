@@ -1,0 +1,50 @@
+"""Strategies over runs: t intervals of the error area and Holm-corrected permutation tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from rliac_eval.exploration.compare import area_tests, comparison_markdown
+from rliac_eval.exploration.curves import Curve
+from rliac_eval.stats import holm, permutation_test
+
+
+def _curve(name: str, level: float, runs: int, seed: int) -> Curve:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 100.0, 11)
+    errors = level + 0.1 * np.exp(-t / 30.0)[None, :] + rng.normal(0, 0.004, (runs, 1))
+    return Curve(name, t, errors)
+
+
+def test_tests_and_intervals_against_scipy() -> None:
+    curves = {
+        "rliac": _curve("rliac", 0.30, 5, 0),
+        "random": _curve("random", 0.40, 5, 1),
+        "uniform": _curve("uniform", 0.401, 5, 2),
+        "offline": Curve("offline", np.linspace(0, 100, 11), np.full((1, 11), 0.2), constant=True),
+    }
+    tests = area_tests(curves)
+    assert [(t.a, t.b) for t in tests] == [
+        ("rliac", "random"),
+        ("rliac", "uniform"),
+        ("random", "uniform"),
+    ]
+    first = tests[0]
+    direct = permutation_test(curves["rliac"].areas(), curves["random"].areas())
+    assert first.p == direct.p == pytest.approx(2 / 252) and first.p_min == pytest.approx(2 / 252)
+    np.testing.assert_allclose([t.p_holm for t in tests], holm([t.p for t in tests]))
+    assert first.significant and first.difference < 0
+    md = comparison_markdown(curves)
+    areas = curves["rliac"].areas()
+    low, high = stats.t.interval(0.95, len(areas) - 1, loc=areas.mean(), scale=stats.sem(areas))
+    assert f"[{low:.4g}, {high:.4g}]" in md
+    assert "exact permutation" in md and "Holm-corrected over these 3 pairs" in md
+    assert "| offline | 1 |" in md  # the constant line gets its row, no test
+
+
+def test_two_runs_cannot_be_significant() -> None:
+    curves = {"a": _curve("a", 0.3, 2, 0), "b": _curve("b", 0.5, 2, 1)}
+    [t] = area_tests(curves)
+    assert t.p == pytest.approx(1 / 3) == t.p_min and not t.significant
