@@ -31,10 +31,10 @@ import json
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from rliac_data import __version__
 from rliac_data.errors import EvaluationError
@@ -42,8 +42,18 @@ from rliac_data.files import atomic_write_text
 
 RESULTS_FORMAT = "rliac-results"
 RESULTS_VERSION = 1
+#: Suffix of the per-frame file written beside a results JSON (``<stem>.frames.npz``).
+FRAMES_SUFFIX = ".frames.npz"
 
 Scalar = float | int | str | bool | None
+
+
+class FramesFile(Protocol):
+    """What a results record may carry beside it: its per-frame state (a ``FrameSample``)."""
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write it to ``path``."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -183,6 +193,9 @@ class Results:
         comparisons: other method -> metric -> paired difference record
             (difference = this method minus the other, low, high, p, p_min,
             n, resamples, level, test).
+        frames: the per-frame state behind ``intervals`` (written beside the
+            JSON by :meth:`save`, as ``<stem>.frames.npz``), or None.
+        frames_file: name of that file next to the JSON ("" = none), as read.
     """
 
     task: str
@@ -195,6 +208,8 @@ class Results:
     higher_is_better: bool = True
     intervals: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     comparisons: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(default_factory=dict)
+    frames: FramesFile | None = field(default=None, compare=False, repr=False)
+    frames_file: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN and infinities as None)."""
@@ -214,6 +229,7 @@ class Results:
             },
             **({"intervals": _clean_tree(self.intervals)} if self.intervals else {}),
             **({"comparisons": _clean_tree(self.comparisons)} if self.comparisons else {}),
+            **({"frames_file": self.frames_file} if self.frames_file else {}),
             "provenance": {
                 "dataset_content_hash": prov.dataset_content_hash,
                 "tool": prov.tool,
@@ -256,6 +272,7 @@ class Results:
                 str(k): {str(m): dict(r) for m, r in v.items()}
                 for k, v in (data.get("comparisons") or {}).items()
             },
+            frames_file=str(data.get("frames_file") or ""),
             provenance=Provenance(
                 dataset_content_hash=str(prov.get("dataset_content_hash", "")),
                 tool=str(prov.get("tool", "rliac")),
@@ -270,9 +287,13 @@ class Results:
         )
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the JSON file (atomically: temporary file, then rename)."""
+        """Write the JSON file (atomically: temporary file, then rename), and ``frames`` beside it."""
         target = Path(path)
-        atomic_write_text(target, json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
+        record = self
+        if self.frames is not None:
+            sidecar = self.frames.save(target.with_name(f"{target.stem}{FRAMES_SUFFIX}"))
+            record = replace(self, frames_file=sidecar.name)
+        atomic_write_text(target, json.dumps(record.to_dict(), indent=1, allow_nan=False) + "\n")
         return target
 
 
@@ -337,8 +358,10 @@ def _clean_tree(value: Any) -> Any:
 
 
 __all__ = [
+    "FRAMES_SUFFIX",
     "RESULTS_FORMAT",
     "RESULTS_VERSION",
+    "FramesFile",
     "Provenance",
     "Results",
     "TaskSpec",

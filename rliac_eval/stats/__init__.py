@@ -27,7 +27,7 @@ from rliac_eval.stats.bootstrap import (
 )
 from rliac_eval.stats.delong import DeLongTest, delong_covariance, delong_test
 from rliac_eval.stats.multiple import holm
-from rliac_eval.stats.records import with_frame_statistics
+from rliac_eval.stats.records import frames_of, with_frame_statistics
 from rliac_eval.stats.seeds import SeedTest, permutation_test, sign_flip_test, smallest_p
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "delong_covariance",
     "delong_test",
     "frame_bootstrap",
+    "frames_of",
     "holm",
     "permutation_test",
     "resample_weights",

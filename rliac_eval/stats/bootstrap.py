@@ -27,15 +27,20 @@ never below ``2 / (B + 1)`` (0.002 for 1000 resamples).
 
 from __future__ import annotations
 
+import io
+import json
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from rliac_data.errors import EvaluationError
+from rliac_data.files import atomic_write_bytes
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics
 from rliac_eval.metrics.frames import auc_rows, frame_mae, max_f_rows
 from rliac_eval.metrics.summary import SaliencyMetrics
@@ -46,6 +51,8 @@ DEFAULT_RESAMPLES = 1000
 DEFAULT_SEED = 0
 #: Confidence level of the intervals.
 DEFAULT_LEVEL = 0.95
+#: ``format`` of a frames file (:meth:`FrameSample.save`).
+FRAMES_FORMAT = "rliac-frames"
 #: What the intervals are, in tables and results files.
 BOOTSTRAP_METHOD = "paired frame bootstrap, percentile"
 
@@ -62,12 +69,64 @@ class FrameSample:
         names: frame names, one per row of ``columns``.
         columns: (frames, k) float64; any figure of a set of frames is a
             function of the (weighted) sum of their rows.
-        statistic: maps (rows, k) sums to metric name -> (rows,) figures.
+        kind: ``saliency`` or ``boxes``: which figures the sums give.
+        params: what those figures need (saliency: ``codes``, ``beta2``;
+            boxes: ``top``, ``headline``).
     """
 
     names: tuple[str, ...]
     columns: np.ndarray
-    statistic: Statistic
+    kind: str
+    params: Mapping[str, Any]
+
+    @property
+    def statistic(self) -> Statistic:
+        """Maps (rows, k) sums to metric name -> (rows,) figures."""
+        if self.kind == "saliency":
+            return partial(
+                _saliency_statistic,
+                codes=int(self.params["codes"]),
+                beta2=float(self.params["beta2"]),
+            )
+        if self.kind == "boxes":
+            return partial(
+                _boxes_statistic, top=int(self.params["top"]), headline=int(self.params["headline"])
+            )
+        msg = f"Expected a frame sample of kind saliency or boxes, but got {self.kind!r}"
+        raise EvaluationError(msg)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the sample as a compressed ``.npz`` (names, columns, kind and params)."""
+        target = Path(path)
+        meta = json.dumps({"format": FRAMES_FORMAT, "kind": self.kind, "params": dict(self.params)})
+        buf = io.BytesIO()
+        names = np.array(self.names, dtype=str)
+        np.savez_compressed(buf, names=names, columns=self.columns, meta=np.array(meta))
+        atomic_write_bytes(target, buf.getvalue())
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> FrameSample:
+        """Read a sample written by :meth:`save`.
+
+        Raises:
+            EvaluationError: missing or not a frames file.
+        """
+        p = Path(path)
+        try:
+            with np.load(p, allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                names, columns = tuple(str(n) for n in data["names"]), np.asarray(data["columns"])
+        except FileNotFoundError:
+            msg = f"{p}: no such frames file"
+            raise EvaluationError(msg) from None
+        except (OSError, ValueError, KeyError) as err:
+            msg = f"{p}: not a frames file ({err})"
+            raise EvaluationError(msg) from err
+        if not isinstance(meta, dict) or meta.get("format") != FRAMES_FORMAT:
+            msg = f"{p}: expected a frames file (format {FRAMES_FORMAT!r})"
+            raise EvaluationError(msg)
+        return cls(names, columns, str(meta["kind"]), dict(meta["params"]))
 
     def __post_init__(self) -> None:
         if len(self.names) != self.columns.shape[0]:
@@ -338,9 +397,7 @@ def saliency_sample(metrics: SaliencyMetrics, beta2: float | None = None) -> Fra
         ]
     )
     b2 = metrics.beta2 if beta2 is None else beta2
-    return FrameSample(
-        tuple(names), columns, partial(_saliency_statistic, codes=len(codes), beta2=b2)
-    )
+    return FrameSample(tuple(names), columns, "saliency", {"codes": len(codes), "beta2": b2})
 
 
 def _boxes_statistic(sums: np.ndarray, *, top: int, headline: int) -> dict[str, np.ndarray]:
@@ -363,9 +420,7 @@ def boxes_sample(metrics: ProposalMetrics, headline: int = DEFAULT_MAX_PROPOSALS
     names, detected, boxes = metrics.frame_table()
     columns = np.hstack([detected.astype(np.float64), boxes.astype(np.float64)[:, None]])
     return FrameSample(
-        tuple(names),
-        columns,
-        partial(_boxes_statistic, top=metrics.max_proposals, headline=headline),
+        tuple(names), columns, "boxes", {"top": metrics.max_proposals, "headline": headline}
     )
 
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping
+from pathlib import Path
 
 from rliac_eval.results import Results
 from rliac_eval.stats.bootstrap import (
@@ -31,8 +33,9 @@ def with_frame_statistics(
         resamples, seed, level: of the paired frame bootstrap.
 
     Returns:
-        method -> the record with ``intervals`` (metric -> interval) and
-        ``comparisons`` (other method -> metric -> this minus the other).
+        method -> the record with ``intervals`` (metric -> interval),
+        ``comparisons`` (other method -> metric -> this minus the other) and
+        ``frames`` (its sample, saved beside the JSON by ``Results.save``).
     """
     boot = frame_bootstrap(samples, resamples=resamples, seed=seed, level=level)
     out = {}
@@ -49,8 +52,22 @@ def with_frame_statistics(
             if per_metric:
                 comparisons[other] = per_metric
         intervals = {k: iv.as_dict() for k, iv in boot.intervals.get(method, {}).items()}
-        out[method] = dataclasses.replace(record, intervals=intervals, comparisons=comparisons)
+        out[method] = dataclasses.replace(
+            record, intervals=intervals, comparisons=comparisons, frames=samples.get(method)
+        )
     return out
 
 
-__all__ = ["with_frame_statistics"]
+def frames_of(results: Results, path: str | os.PathLike[str]) -> FrameSample | None:
+    """The per-frame state of a results record: carried, or read from beside its file ``path``.
+
+    None when the record has none (older files, exploration results).
+    """
+    if isinstance(results.frames, FrameSample):
+        return results.frames
+    if not results.frames_file:
+        return None
+    return FrameSample.load(Path(path).with_name(results.frames_file))
+
+
+__all__ = ["frames_of", "with_frame_statistics"]

@@ -82,3 +82,42 @@ def test_seeds_are_compared_by_an_exact_permutation_test(tmp_path: Path) -> None
     assert ab.significant and not by_pair[("b", "c")].significant
     md = render(entries, "md")
     assert "Student's t" in md and "exact permutation" in md
+
+
+def test_runs_scored_apart_are_paired_through_their_frames_files(tmp_path: Path) -> None:
+    strong, weak = _scored(0.5, 1), _scored(0.05, 2, frames=20)  # weak misses 5 frames
+    paths = []
+    for method, metric in (("strong", strong), ("weak", weak)):
+        [rec] = with_frame_statistics(
+            {method: _record(method, metric)}, {method: saliency_sample(metric)}
+        ).values()
+        assert not rec.comparisons  # scored alone
+        paths.append(rec.save(tmp_path / f"{method}.json"))
+        assert (tmp_path / f"{method}.frames.npz").is_file()
+    entries = build_entries(load_all(paths))
+    [t] = table_tests(entries, "auc")
+    assert t.test == "paired frame bootstrap" and t.n == "20" and t.significant
+    assert t.winner(True) == "strong"
+
+
+def test_seeds_against_one_run_need_every_seed(tmp_path: Path) -> None:
+    fixed = _scored(0.05, 2)
+    paths = [
+        next(
+            iter(
+                with_frame_statistics(
+                    {"bms": _record("bms", fixed)}, {"bms": saliency_sample(fixed)}
+                ).values()
+            )
+        ).save(tmp_path / "bms.json")
+    ]
+    for seed in range(3):
+        m = _scored(0.5, 10 + seed)
+        rec = with_frame_statistics(
+            {"isl": _record("isl", m, seed=seed)}, {"isl": saliency_sample(m)}
+        )
+        paths.append(rec["isl"].save(tmp_path / f"isl{seed}.json"))
+    entries = build_entries(load_all(paths))
+    [t] = table_tests(entries, "auc")
+    assert t.test == "paired frame bootstrap, every seed" and t.n == "3 seeds x 25 frames"
+    assert t.a == "bms" and t.difference < 0 and t.significant

@@ -27,6 +27,7 @@ from rliac_eval.saliency import (
     write_outputs,
 )
 from rliac_eval.shards import shard_names
+from rliac_eval.stats import FrameSample
 
 
 def _reference_auc(frames: list[Frame], folder: Path, names: tuple[str, ...]) -> float:
@@ -252,3 +253,8 @@ def test_results_carry_frame_intervals_and_paired_comparisons(
     again = load_results(next(p for p in written if p.name.endswith("good.json")))
     assert again.intervals["auc"]["high"] == pytest.approx(iv["high"])
     assert again.comparisons["poor"]["auc"]["n"] == len(EVAL) - 1
+    # the per-frame state beside it: the same figures, for tests against runs scored apart
+    assert again.frames_file.endswith("_good.frames.npz")
+    sample = FrameSample.load(tmp_path / "out" / again.frames_file)
+    assert sample.estimate()["auc"] == pytest.approx(good.scores.auc, abs=1e-12)
+    assert len(sample.names) == len(EVAL)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from sklearn.metrics import roc_auc_score
@@ -158,3 +160,19 @@ def test_boxes_sample_matches_the_pooled_metrics() -> None:
 def test_bad_level_is_refused() -> None:
     with pytest.raises(EvaluationError, match="confidence level"):
         frame_bootstrap({}, level=1.5)
+
+
+def test_frames_file_round_trip(tmp_path: Path) -> None:
+    from rliac_eval.stats import FrameSample
+
+    sample = saliency_sample(_metrics(_maps(6, 0.3, seed=4)))
+    path = sample.save(tmp_path / "x.frames.npz")
+    back = FrameSample.load(path)
+    assert back.names == sample.names and back.kind == "saliency"
+    np.testing.assert_array_equal(back.columns, sample.columns)
+    assert back.estimate() == sample.estimate()
+    (tmp_path / "bad.npz").write_bytes(b"nope")
+    with pytest.raises(EvaluationError, match="not a frames file"):
+        FrameSample.load(tmp_path / "bad.npz")
+    with pytest.raises(EvaluationError, match="no such frames file"):
+        FrameSample.load(tmp_path / "missing.npz")
