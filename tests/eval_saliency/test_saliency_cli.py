@@ -27,7 +27,9 @@ def test_saliency_command(dataset: tuple[Path, list[Frame]], tmp_path: Path) -> 
         "roc.csv",
         "roc.png",
         "saliency_boxes_noisy.json",
+        "saliency_boxes_noisy.frames.npz",
         "saliency_boxes_spectral.json",
+        "saliency_boxes_spectral.frames.npz",
     }
     assert load_results(out / "saliency_boxes_noisy.json").metrics["frames_used"] == 4
     result = CliRunner().invoke(main, [*args, "--out", str(out), "-q", "--json"])
