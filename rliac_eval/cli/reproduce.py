@@ -65,9 +65,14 @@ def reproduce(
     t0 = time.perf_counter()
     summary = run(options, on_stage=stage, on_part=tick)
     click.echo(claims_markdown(summary.claims), nl=False)
-    held = sum(1 for c in summary.claims if c.holds)
+    verdicts = [c.verdict for c in summary.claims]
+    counts = ", ".join(
+        f"{verdicts.count(v)} {v}"
+        for v in ("holds", "does not hold", "inconclusive", "not tested")
+        if v in verdicts
+    )
     click.echo(
-        f"{held} of {len(summary.claims)} claims hold; {summary.reused} of {len(summary.parts)} parts reused; "
+        f"claims: {counts}; {summary.reused} of {len(summary.parts)} parts reused; "
         f"{time.perf_counter() - t0:.0f} s"
     )
     click.echo(f"claims: {out / CLAIMS_FILE}")

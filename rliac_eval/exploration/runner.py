@@ -36,7 +36,14 @@ from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
 from rliac_eval.exploration.compare import comparison_markdown
-from rliac_eval.exploration.curves import Curve, error_curves, format_table, lead, summary_table
+from rliac_eval.exploration.curves import (
+    Curve,
+    area_share,
+    error_curves,
+    format_table,
+    lead,
+    summary_table,
+)
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.learners import LearnerSpec
 from rliac_eval.exploration.logs import read_csv, write_csv, write_reference_log
@@ -438,7 +445,7 @@ def report(
                     "std": curve.std.tolist(),
                 },
                 # one value a run: what the tests over seeds compare
-                "runs": {"auc": np.asarray(curve.areas()).tolist()},
+                "runs": _per_run(curve, runs.get(name, ()), env.areas),
             },
             provenance=Provenance(
                 dataset_content_hash=env.source_hash,
@@ -461,6 +468,17 @@ def report(
     path.parent.mkdir(exist_ok=True)
     atomic_write_text(path, json.dumps(results, indent=1, default=str))
     return ExperimentReport(curves, table, path)
+
+
+def _per_run(
+    curve: Curve, runs: Sequence[Sequence[StepRecord]], areas: Sequence[str]
+) -> dict[str, list[float]]:
+    """One value a run: the error area, and the share of each area when every run is there."""
+    out = {"auc": np.asarray(curve.areas()).tolist()}
+    if len(runs) == curve.runs.shape[0]:
+        for area in areas:
+            out[f"share_{area}"] = [area_share([run], area) for run in runs]
+    return out
 
 
 def with_steps(specs: Sequence[RunSpec], steps: int) -> list[RunSpec]:

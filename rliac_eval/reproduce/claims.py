@@ -1,22 +1,42 @@
-"""The paper's findings checked against the reproduced numbers.
+"""The paper's findings checked against the reproduced numbers, with tests.
 
 Each :class:`Claim` names a finding of the paper's evaluation, the figure it
-comes from, what we measured (mean ± sample std over the seeds, n) and
-whether it holds. "Holds" compares means; the spread is shown so a reader
-sees when a margin is within the noise of the seeds.
+comes from, what we measured (mean ± sample std over the seeds, n) and a
+verdict with three values, from a test:
+
+- ``holds``: significant in the paper's direction after Holm's correction
+  over the claims table (the table is one family);
+- ``does not hold``: significant the other way;
+- ``inconclusive``: neither (too few runs or frames, or a gap within the noise);
+- ``not tested``: no result or no test applies (named in ``ours``).
+
+A claim is one or several comparisons "a better than b" on one metric, each
+tested as the leaderboard tests a pair (:func:`rliac_eval.leaderboard.pairwise.pair_test`):
+the paired frame bootstrap for saliency and boxes (several ISL seeds against
+a fixed map: every seed, intersection-union), the exact permutation test over
+runs for the exploration, the exact sign-flip test over seeds for the
+saliency evolution. A claim of several comparisons holds when every one
+favours the paper (its p-value: the largest, intersection-union) and does
+not hold when one goes against it (the smallest p of those, times the
+comparisons: Bonferroni). Each claim names the test, n, its p-value before
+and after Holm, and the smallest p-value the test can give at that n: a
+test whose floor is above 0.05 (2 seeds) can only say ``inconclusive``.
 """
 
 from __future__ import annotations
 
 import html
+import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from rliac_eval.leaderboard import Entry, Summary
+from rliac_eval.leaderboard.pairwise import ALPHA, FrameStore, RawTest, pair_test
 from rliac_eval.reproduce.plan import BOTTOM_UP, STRATEGIES
+from rliac_eval.stats import holm, sign_flip_test
 
 
 @dataclass(frozen=True)
@@ -27,18 +47,42 @@ class Claim:
         finding: what the paper says.
         figure: the paper's figure (its LaTeX label) and panel.
         ours: what we measured.
-        holds: True / False, or None when it could not be tested.
+        holds: True (holds), False (does not hold), None (inconclusive or not tested).
+        test: the test behind the verdict ("" = not tested).
+        n: frames, seeds or runs behind it.
+        p: the claim's p-value before correction.
+        p_holm: after Holm's correction over the claims table.
+        p_min: the smallest p-value the test can give at this n.
+        against: the tests point against the paper (the p-value is of that).
     """
 
     finding: str
     figure: str
     ours: str
     holds: bool | None
+    test: str = ""
+    n: str = ""
+    p: float = math.nan
+    p_holm: float = math.nan
+    p_min: float = math.nan
+    against: bool = False
 
     @property
     def verdict(self) -> str:
-        """``holds``, ``does not hold`` or ``not tested``."""
-        return {True: "holds", False: "does not hold", None: "not tested"}[self.holds]
+        """``holds``, ``does not hold``, ``inconclusive`` or ``not tested``."""
+        if not self.test:
+            return "not tested"
+        return {True: "holds", False: "does not hold", None: "inconclusive"}[self.holds]
+
+
+@dataclass(frozen=True)
+class _Part:
+    """One comparison of a claim: a better than b (higher: on a metric where higher is better)."""
+
+    a: Entry | None
+    b: Entry | None
+    metric: str
+    higher: bool
 
 
 def _fmt(s: Summary | None, digits: int = 3) -> str:
@@ -70,41 +114,78 @@ def _mean(s: Summary | None) -> float:
     return s.mean if s is not None else math.nan
 
 
-def saliency_claims(entries: Sequence[Entry]) -> list[Claim]:
+def _tested(claim: Claim, parts: Sequence[_Part], store: FrameStore) -> Claim:
+    """``claim`` with the combined test of its comparisons (verdict set later, after Holm)."""
+    tests: list[RawTest | None] = [
+        None if p.a is None or p.b is None else pair_test(p.a, p.b, p.metric, store) for p in parts
+    ]
+    done = [(p, t) for p, t in zip(parts, tests, strict=True) if t is not None]
+    if not done:
+        return claim
+    # a - b in the paper's direction is positive
+    favour = [(t, t.difference * (1 if p.higher else -1)) for p, t in done]
+    against = [t for t, d in favour if d < 0]
+    names = sorted({t.test for t, _ in favour})
+    ns = sorted({t.n for t, _ in favour})
+    if against:
+        k = len(parts)
+        p = min(1.0, k * min(t.p for t in against))
+        p_min = min(1.0, k * min(t.p_min for t in against))
+        return replace(
+            claim, test=", ".join(names), n="; ".join(ns), p=p, p_min=p_min, against=True
+        )
+    if len(done) < len(parts):  # a comparison without a test: the claim cannot hold
+        return replace(claim, test=", ".join(names), n="; ".join(ns), p=1.0, p_min=1.0)
+    return replace(
+        claim,
+        test=", ".join(names),
+        n="; ".join(ns),
+        p=max(t.p for t, _ in favour),
+        p_min=max(t.p_min for t, _ in favour),
+    )
+
+
+def saliency_claims(entries: Sequence[Entry], store: FrameStore | None = None) -> list[Claim]:
     """ISL above the bottom-up maps on each stand-in, CAM untested, all above the segmentation."""
+    store = store or FrameStore()
     out = []
     panels = {"ensta": "ENSTA", "rgbd-scenes": "RGB-D scenes", "ciptadi": "Ciptadi"}
     for name, panel in panels.items():
-        isl = _metric(entries, "saliency", name, "isl", "auc")
+        isl_entry = _find(entries, "saliency", name, "isl")
+        isl = None if isl_entry is None else isl_entry.metrics.get("auc")
         others = {m: _metric(entries, "saliency", name, m, "auc") for m in BOTTOM_UP}
         best = max(
             others, key=lambda m: _mean(others[m]) if math.isfinite(_mean(others[m])) else -1
         )
-        seg = _metric(entries, "saliency", name, "segmentation", "auc")
+        seg_entry = _find(entries, "saliency", name, "segmentation")
+        seg = None if seg_entry is None else seg_entry.metrics.get("auc")
         trained = " (trained on RGB-D scenes only)" if name == "ciptadi" else ""
-        holds = None if isl is None else bool(_mean(isl) > max(_mean(s) for s in others.values()))
-        out.append(
-            Claim(
-                f"ISL{trained} above the bottom-up maps (BMS, spectral residual, fine-grained), pooled AUC",
-                f"fig:saliencyROC ({panel})",
-                f"ISL {_fmt(isl)}; best bottom-up {best} {_fmt(others[best])}",
-                holds,
-            )
+        claim = Claim(
+            f"ISL{trained} above the bottom-up maps (BMS, spectral residual, fine-grained), pooled AUC",
+            f"fig:saliencyROC ({panel})",
+            f"ISL {_fmt(isl)}; best bottom-up {best} {_fmt(others[best])}",
+            None,
         )
+        parts = [
+            _Part(isl_entry, _find(entries, "saliency", name, m), "auc", True) for m in BOTTOM_UP
+        ]
+        out.append(_tested(claim, parts, store) if isl_entry is not None else claim)
         below = [
             m
             for m in ("isl", *BOTTOM_UP)
             if _mean(_metric(entries, "saliency", name, m, "auc")) <= _mean(seg)
         ]
-        out.append(
-            Claim(
-                "every map above the depth segmentation (unknown counted not salient)",
-                f"fig:saliencyROC ({panel})",
-                f"segmentation {_fmt(seg)}"
-                + (f"; not above it: {', '.join(below)}" if below else ""),
-                None if seg is None else not below,
-            )
+        claim = Claim(
+            "every map above the depth segmentation (unknown counted not salient)",
+            f"fig:saliencyROC ({panel})",
+            f"segmentation {_fmt(seg)}" + (f"; not above it: {', '.join(below)}" if below else ""),
+            None,
         )
+        parts = [
+            _Part(_find(entries, "saliency", name, m), seg_entry, "auc", True)
+            for m in ("isl", *BOTTOM_UP)
+        ]
+        out.append(_tested(claim, parts, store) if seg_entry is not None else claim)
     out.append(
         Claim(
             "ISL above the CAM maps",
@@ -116,40 +197,46 @@ def saliency_claims(entries: Sequence[Entry]) -> list[Claim]:
     return out
 
 
-def boxes_claims(entries: Sequence[Entry]) -> list[Claim]:
+def boxes_claims(entries: Sequence[Entry], store: FrameStore | None = None) -> list[Claim]:
     """EB+ISL above EB and EB+BMS; EB+ISL+SB the highest (area under the detection-rate curve)."""
+    store = store or FrameStore()
     out = []
+    sets = ("eb", "eb+bms", "eb+isl", "segboxes", "eb+isl+sb")
     for name, panel in (("rgbd-scenes", "(a) RGB-D scenes"), ("ensta", "(b) ENSTA")):
-        auc = {
-            m: _metric(entries, "boxes", name, m, "dr_auc")
-            for m in ("eb", "eb+bms", "eb+isl", "segboxes", "eb+isl+sb")
-        }
+        found = {m: _find(entries, "boxes", name, m) for m in sets}
+        auc = {m: None if e is None else e.metrics.get("dr_auc") for m, e in found.items()}
         dr10 = {m: _metric(entries, "boxes", name, m, "dr_10") for m in ("eb", "eb+bms", "eb+isl")}
         if auc["eb+isl"] is None:
             continue
-        out.append(
-            Claim(
-                "EB+ISL above EB and EB+BMS (area under detection rate vs proposals, IoU > 0.5)",
-                f"fig:detectionrate {panel}",
-                f"EB+ISL {_fmt(auc['eb+isl'])}, EB {_fmt(auc['eb'])}, EB+BMS {_fmt(auc['eb+bms'])}; "
-                f"DR@10: {_fmt(dr10['eb+isl'])} vs {_fmt(dr10['eb'])} and {_fmt(dr10['eb+bms'])}",
-                bool(_mean(auc["eb+isl"]) > max(_mean(auc["eb"]), _mean(auc["eb+bms"]))),
-            )
+        claim = Claim(
+            "EB+ISL above EB and EB+BMS (area under detection rate vs proposals, IoU > 0.5)",
+            f"fig:detectionrate {panel}",
+            f"EB+ISL {_fmt(auc['eb+isl'])}, EB {_fmt(auc['eb'])}, EB+BMS {_fmt(auc['eb+bms'])}; "
+            f"DR@10: {_fmt(dr10['eb+isl'])} vs {_fmt(dr10['eb'])} and {_fmt(dr10['eb+bms'])}",
+            None,
         )
+        parts = [_Part(found["eb+isl"], found[m], "dr_auc", True) for m in ("eb", "eb+bms")]
+        out.append(_tested(claim, parts, store))
         ranked = sorted((m for m in auc if auc[m] is not None), key=lambda m: -_mean(auc[m]))
-        out.append(
-            Claim(
-                "EB+ISL+SB the highest detection rate",
-                f"fig:detectionrate {panel}",
-                "order: " + " > ".join(f"{m} {_mean(auc[m]):.3f}" for m in ranked),
-                bool(ranked and ranked[0] == "eb+isl+sb"),
-            )
+        claim = Claim(
+            "EB+ISL+SB the highest detection rate",
+            f"fig:detectionrate {panel}",
+            "order: " + " > ".join(f"{m} {_mean(auc[m]):.3f}" for m in ranked),
+            None,
         )
+        parts = [
+            _Part(found["eb+isl+sb"], found[m], "dr_auc", True) for m in sets if m != "eb+isl+sb"
+        ]
+        out.append(_tested(claim, parts, store) if found["eb+isl+sb"] is not None else claim)
     return out
 
 
 def evolution_claim(points: Sequence[Sequence[tuple[int, float]]]) -> list[Claim]:
-    """ISL gets better as frames are observed: AUC after the last checkpoint above the first."""
+    """ISL gets better as frames are observed: AUC after the last checkpoint above the first.
+
+    Tested over the seeds by the exact sign-flip test of (last - first):
+    with n seeds it cannot go below 2 / 2^n (0.0625 for 5).
+    """
     if not points:
         return []
     frames = [n for n, _ in points[0]]
@@ -158,12 +245,18 @@ def evolution_claim(points: Sequence[Sequence[tuple[int, float]]]) -> list[Claim
         Summary(float(aucs[:, 0].mean()), _std(aucs[:, 0]), len(aucs)),
         Summary(float(aucs[:, -1].mean()), _std(aucs[:, -1]), len(aucs)),
     )
+    t = sign_flip_test(aucs[:, -1] - aucs[:, 0])
     return [
         Claim(
             "the saliency model improves as frames are observed (chronological order)",
             "fig:saliencyEvolution (ENSTA)",
             f"pooled AUC {_fmt(first)} after {frames[0]} frames, {_fmt(last)} after {frames[-1]}",
-            bool(last.mean > first.mean),
+            None,
+            test=t.test,
+            n=f"{t.n_a} seeds",
+            p=t.p,
+            p_min=t.p_min,
+            against=t.difference < 0,
         )
     ]
 
@@ -172,82 +265,120 @@ def _std(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else math.nan
 
 
-def exploration_claims(entries: Sequence[Entry]) -> list[Claim]:
+def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None) -> list[Claim]:
     """Error order of the strategies, RL-IAC lowest, less time in corridors than random."""
+    store = store or FrameStore()
     out = []
     for building, panel in (
         ("synthetic-short-corridor", "short corridor"),
         ("synthetic-long-corridor", "long corridor"),
     ):
-        err = {s: _metric(entries, "exploration", building, s, "auc_mean") for s in STRATEGIES}
+        found = {s: _find(entries, "exploration", building, s) for s in STRATEGIES}
+        err = {s: None if e is None else e.metrics.get("auc_mean") for s, e in found.items()}
         if any(v is None for v in err.values()):
             continue
         observed = sorted(STRATEGIES, key=lambda s: _mean(err[s]))
         ours = ", ".join(f"{s} {_fmt(err[s])}" for s in observed)
-        out.append(
-            Claim(
-                "RL-IAC's error the lowest over time (mean overall error over the run)",
-                f"fig:RLIACExplorationStratgy ({panel})",
-                ours,
-                observed[0] == "rliac",
-            )
+        claim = Claim(
+            "RL-IAC's error the lowest over time (mean overall error over the run)",
+            f"fig:RLIACExplorationStratgy ({panel})",
+            ours,
+            None,
         )
-        out.append(
-            Claim(
-                "error order RL-IAC < uniform < Schmidhuber < random",
-                f"fig:RLIACExplorationStratgy ({panel})",
-                "observed: " + " < ".join(observed),
-                tuple(observed) == STRATEGIES,
-            )
+        parts = [_Part(found["rliac"], found[s], "auc_mean", False) for s in STRATEGIES[1:]]
+        out.append(_tested(claim, parts, store))
+        claim = Claim(
+            "error order RL-IAC < uniform < Schmidhuber < random",
+            f"fig:RLIACExplorationStratgy ({panel})",
+            "observed: " + " < ".join(observed),
+            None,
         )
+        chain = list(itertools.pairwise(STRATEGIES))
+        parts = [_Part(found[a], found[b], "auc_mean", False) for a, b in chain]
+        out.append(_tested(claim, parts, store))
         share = {
             s: _metric(entries, "exploration", building, s, "share_corridor") for s in STRATEGIES
         }
         if share["rliac"] is not None and share["random"] is not None:
-            out.append(
-                Claim(
-                    "RL-IAC spends less time in the corridors than random exploration",
-                    f"fig:perCluster ({panel})",
-                    ", ".join(f"{s} {_fmt(share[s])}" for s in STRATEGIES if share[s] is not None),
-                    bool(_mean(share["rliac"]) < _mean(share["random"])),
-                )
+            claim = Claim(
+                "RL-IAC spends less time in the corridors than random exploration",
+                f"fig:perCluster ({panel})",
+                ", ".join(f"{s} {_fmt(share[s])}" for s in STRATEGIES if share[s] is not None),
+                None,
             )
+            parts = [_Part(found["rliac"], found["random"], "share_corridor", False)]
+            out.append(_tested(claim, parts, store))
+    return out
+
+
+def with_verdicts(claims: Sequence[Claim]) -> list[Claim]:
+    """The claims with Holm's correction over the table and their verdicts."""
+    adjusted = holm([c.p if c.test else math.nan for c in claims])
+    out = []
+    for c, q in zip(claims, adjusted, strict=True):
+        significant = bool(c.test) and math.isfinite(q) and q < ALPHA
+        holds = None if not significant else not c.against
+        out.append(replace(c, p_holm=float(q), holds=holds))
     return out
 
 
 def all_claims(
     entries: Sequence[Entry], evolution: Sequence[Sequence[tuple[int, float]]] = ()
 ) -> list[Claim]:
-    """Every claim, in the paper's order."""
-    return [
-        *saliency_claims(entries),
-        *boxes_claims(entries),
-        *evolution_claim(evolution),
-        *exploration_claims(entries),
-    ]
+    """Every claim, in the paper's order, tested and Holm-corrected over the table."""
+    store = FrameStore()
+    return with_verdicts(
+        [
+            *saliency_claims(entries, store),
+            *boxes_claims(entries, store),
+            *evolution_claim(evolution),
+            *exploration_claims(entries, store),
+        ]
+    )
+
+
+def _p(value: float) -> str:
+    return f"{value:.3g}" if math.isfinite(value) else "-"
 
 
 def claims_markdown(claims: Sequence[Claim]) -> str:
-    """The claims as a Markdown table."""
-    lines = ["| finding | paper | ours | verdict |", "|---|---|---|---|"]
+    """The claims as a Markdown table, with each verdict's test, n and p-values."""
+    lines = [
+        "| finding | paper | ours | test | n | p | p (Holm) | smallest p | verdict |",
+        "|---|---|---|---|---|---:|---:|---:|---|",
+    ]
     for c in claims:
-        cells = [c.finding, c.figure, c.ours, c.verdict]
+        cells = [
+            c.finding, c.figure, c.ours, c.test or "-", c.n or "-",
+            _p(c.p), _p(c.p_holm), _p(c.p_min), c.verdict,
+        ]  # fmt: skip
         lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
+    tested = sum(1 for c in claims if c.test)
+    lines += [
+        "",
+        f"Verdicts: significant at {ALPHA:g} after Holm's correction over the {tested} tested "
+        "claims of this table; 'inconclusive' when neither direction is.",
+    ]
     return "\n".join(lines) + "\n"
 
 
 def claims_html(claims: Sequence[Claim]) -> str:
     """The claims as an HTML table (holds green, does not hold red)."""
-    colour = {True: "#1a7f37", False: "#cf222e", None: "#6e7781"}
+    colour = {"holds": "#1a7f37", "does not hold": "#cf222e"}
     rows = "".join(
         f"<tr><td>{html.escape(c.finding)}</td><td>{html.escape(c.figure)}</td>"
-        f"<td>{html.escape(c.ours)}</td>"
-        f"<td style='color:{colour[c.holds]};font-weight:600'>{c.verdict}</td></tr>"
+        f"<td>{html.escape(c.ours)}</td><td>{html.escape(c.test or '-')}</td>"
+        f"<td>{html.escape(c.n or '-')}</td><td>{_p(c.p)}</td><td>{_p(c.p_holm)}</td>"
+        f"<td>{_p(c.p_min)}</td>"
+        f"<td style='color:{colour.get(c.verdict, '#6e7781')};font-weight:600'>{c.verdict}</td></tr>"
         for c in claims
     )
     return (
         '<table class="prov"><thead><tr><th>finding</th><th>paper</th><th>ours (mean ± std, n)</th>'
+        "<th>test</th><th>n</th><th>p</th><th>p (Holm)</th><th>smallest p</th>"
         f"<th>verdict</th></tr></thead><tbody>{rows}</tbody></table>"
+        f"<p>Verdicts: significant at {ALPHA:g} after Holm's correction over the tested claims "
+        "of this table; 'inconclusive' when neither direction is.</p>"
     )
 
 
@@ -260,4 +391,5 @@ __all__ = [
     "evolution_claim",
     "exploration_claims",
     "saliency_claims",
+    "with_verdicts",
 ]

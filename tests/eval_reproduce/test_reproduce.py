@@ -3,19 +3,23 @@
 from __future__ import annotations
 
 import json
+import zlib
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from rliac_data.errors import EvaluationError
 from rliac_eval.cli import main
 from rliac_eval.leaderboard import build_entries
+from rliac_eval.metrics import ProposalMetrics, SaliencyMetrics
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
 from rliac_eval.reproduce.plan import QUICK, STRATEGIES, plan
 from rliac_eval.results import Provenance, Results, load_results
+from rliac_eval.stats import boxes_sample, holm, saliency_sample, with_frame_statistics
 
 TINY = replace(QUICK, frames={"ensta": 60, "rgbd-scenes": 60, "ciptadi": 20}, size=(80, 60))
 
@@ -98,94 +102,122 @@ def _result(task: str, dataset: str, method: str, seed: int | None, **metrics: f
     )
 
 
-def test_claims_hold_or_not_from_the_numbers() -> None:
-    rows = []
-    for k, v in enumerate((0.95, 0.97)):
-        rows.append(_result("saliency", "ensta (synthetic-office)", "isl", k, auc=v))
-    rows += [
-        _result("saliency", "ensta (synthetic-office)", "bms", None, auc=0.70),
-        _result("saliency", "ensta (synthetic-office)", "spectral", None, auc=0.60),
-        _result("saliency", "ensta (synthetic-office)", "finegrained", None, auc=0.75),
-        _result("saliency", "ensta (synthetic-office)", "segmentation", None, auc=0.65),
-        _result("boxes", "ensta (synthetic-office)", "eb", None, dr_auc=0.3, dr_10=0.1),
-        _result("boxes", "ensta (synthetic-office)", "eb+bms", None, dr_auc=0.2, dr_10=0.1),
-        _result("boxes", "ensta (synthetic-office)", "segboxes", None, dr_auc=0.2),
-        _result("boxes", "ensta (synthetic-office)", "eb+isl", 0, dr_auc=0.4, dr_10=0.3),
-        _result("boxes", "ensta (synthetic-office)", "eb+isl+sb", 0, dr_auc=0.35),
-    ]
-    errors = {"rliac": 0.30, "uniform": 0.32, "schmidhuber": 0.31, "random": 0.40}
-    shares = {"rliac": 0.1, "uniform": 0.2, "schmidhuber": 0.3, "random": 0.4}
-    rows += [
+ENSTA = "ensta (synthetic-office)"
+
+
+def _saliency(method: str, seed: int | None, shift: float) -> Results:
+    """A saliency result on 30 shared frames whose maps separate the truth by ``shift``."""
+    rng = np.random.default_rng(zlib.crc32(f"{method}{seed}".encode()))
+    truth = np.random.default_rng(0)
+    metric = SaliencyMetrics()
+    for k in range(30):
+        target = truth.random((6, 8)) < 0.4
+        score = np.clip(rng.normal(0.4, 0.2, target.shape) + shift * target, 0, 1)
+        metric.update((score * 255).astype(np.uint8), target, frame=f"f{k}")
+    s = metric.compute()
+    record = _result("saliency", ENSTA, method, seed, auc=s.auc)
+    return with_frame_statistics({method: record}, {method: saliency_sample(metric)})[method]
+
+
+def _boxes(method: str, seed: int | None, hit: float) -> Results:
+    """A boxes result on 30 shared frames: the first proposal is the object with chance ``hit``."""
+    rng = np.random.default_rng(zlib.crc32(f"{method}{seed}".encode()))
+    metric = ProposalMetrics(max_proposals=100)
+    for k in range(30):
+        gt = np.array([[10.0, 10.0, 30.0, 30.0]])
+        props = np.tile([[60.0, 60.0, 70.0, 70.0]], (100, 1))
+        if rng.random() < hit:
+            props[0] = gt[0]
+        metric.update(props, gt, frame=f"f{k}")
+    s = metric.compute()
+    record = _result("boxes", ENSTA, method, seed, dr_auc=s.auc, dr_10=s.at(10))
+    return with_frame_statistics({method: record}, {method: boxes_sample(metric)})[method]
+
+
+def _exploration(strategy: str, base: float, share: float) -> Results:
+    aucs = [base + 0.001 * k for k in range(5)]
+    shares = [share + 0.01 * k for k in range(5)]
+    return replace(
         _result(
             "exploration",
             "synthetic-long-corridor",
-            s,
+            strategy,
             0,
-            auc_mean=errors[s],
-            share_corridor=shares[s],
+            auc_mean=float(np.mean(aucs)),
+            auc_std=float(np.std(aucs)),
+            share_corridor=float(np.mean(shares)),
             runs=5,
-            auc_std=0.01,
-        )
-        for s in STRATEGIES
+        ),
+        curves={"runs": {"auc": aucs, "share_corridor": shares}},
+    )
+
+
+def test_claims_have_three_verdicts_from_their_tests() -> None:
+    rows = [_saliency("isl", k, 0.5) for k in range(2)]
+    rows += [
+        _saliency("bms", None, 0.2),
+        _saliency("spectral", None, 0.0),
+        _saliency("finegrained", None, 0.25),
+        _saliency("segmentation", None, 0.1),
+        _boxes("eb", None, 0.2),
+        _boxes("eb+bms", None, 0.2),
+        _boxes("segboxes", None, 0.1),
+        _boxes("eb+isl", 0, 0.9),
+        _boxes("eb+isl+sb", 0, 0.9),
     ]
+    errors = {"rliac": 0.30, "uniform": 0.32, "schmidhuber": 0.34, "random": 0.40}
+    shares = {"rliac": 0.1, "uniform": 0.2, "schmidhuber": 0.3, "random": 0.4}
+    rows += [_exploration(s, errors[s], shares[s]) for s in STRATEGIES]
     entries = build_entries([(Path(f"{k}.json"), r) for k, r in enumerate(rows)])
-    claims = {
-        (c.finding, c.figure): c
-        for c in all_claims(entries, [[(10, 0.6), (80, 0.9)], [(10, 0.7), (80, 0.8)]])
-    }
+    evolution = [[(10, 0.6), (80, 0.9)], [(10, 0.7), (80, 0.8)]]
+    claims = {(c.finding, c.figure): c for c in all_claims(entries, evolution)}
     isl = claims[
         (
             "ISL above the bottom-up maps (BMS, spectral residual, fine-grained), pooled AUC",
             "fig:saliencyROC (ENSTA)",
         )
     ]
-    assert (
-        isl.holds is True
-        and isl.ours == "ISL 0.960 ± 0.014 (n=2); best bottom-up finegrained 0.750 (n=1)"
-    )
+    assert isl.verdict == "holds" and isl.test == "paired frame bootstrap, every seed"
+    assert isl.n == "2 seeds x 30 frames" and isl.p == pytest.approx(2 / 1001)
+    assert isl.p_min == pytest.approx(2 / 1001) and isl.p_holm >= isl.p
     seg = claims[
         (
             "every map above the depth segmentation (unknown counted not salient)",
             "fig:saliencyROC (ENSTA)",
         )
     ]
-    assert seg.holds is False and seg.ours.endswith("not above it: spectral")
-    assert claims[("ISL above the CAM maps", "fig:saliencyROC")].holds is None
+    assert seg.verdict == "does not hold" and seg.against  # spectral is below it
+    assert seg.ours.endswith("not above it: spectral")
+    assert claims[("ISL above the CAM maps", "fig:saliencyROC")].verdict == "not tested"
     rerank = claims[
         (
             "EB+ISL above EB and EB+BMS (area under detection rate vs proposals, IoU > 0.5)",
             "fig:detectionrate (b) ENSTA",
         )
     ]
-    assert rerank.holds is True
+    assert rerank.verdict == "holds" and rerank.n == "30"
     best = claims[("EB+ISL+SB the highest detection rate", "fig:detectionrate (b) ENSTA")]
-    assert best.holds is False and best.ours.startswith("order: eb+isl 0.400 > eb+isl+sb 0.350")
-    lowest = claims[
-        (
-            "RL-IAC's error the lowest over time (mean overall error over the run)",
-            "fig:RLIACExplorationStratgy (long corridor)",
-        )
-    ]
-    assert lowest.holds is True
-    order = claims[
-        (
-            "error order RL-IAC < uniform < Schmidhuber < random",
-            "fig:RLIACExplorationStratgy (long corridor)",
-        )
-    ]
-    assert order.holds is False and order.ours == "observed: rliac < schmidhuber < uniform < random"
-    corridor = claims[
-        (
-            "RL-IAC spends less time in the corridors than random exploration",
-            "fig:perCluster (long corridor)",
-        )
-    ]
-    assert corridor.holds is True
+    assert best.verdict == "inconclusive"  # as good as EB+ISL: no significant gap
+    long = "fig:RLIACExplorationStratgy (long corridor)"
+    lowest = claims[("RL-IAC's error the lowest over time (mean overall error over the run)", long)]
+    assert lowest.test == "exact permutation" and lowest.n == "5"
+    assert lowest.p == pytest.approx(2 / 252) == lowest.p_min
+    assert lowest.verdict == ("holds" if lowest.p_holm < 0.05 else "inconclusive")
+    order = claims[("error order RL-IAC < uniform < Schmidhuber < random", long)]
+    assert order.p == pytest.approx(2 / 252)
     assert not any("short corridor" in c.figure for c in claims.values())  # no results, no claim
-    [evo] = evolution_claim([[(10, 0.6), (80, 0.9)], [(10, 0.7), (80, 0.8)]])
-    assert evo.holds is True and "0.650 ± 0.071 (n=2) after 10 frames" in evo.ours
+    [evo] = evolution_claim(evolution)
+    assert evo.test == "exact sign-flip" and evo.p_min == pytest.approx(0.5)
+    assert claims[("the saliency model improves as frames are observed (chronological order)",
+                   "fig:saliencyEvolution (ENSTA)")].verdict == "inconclusive"  # fmt: skip
+    # Holm over the table: every tested claim's adjusted p from the raw ones
+    tested = [c for c in claims.values() if c.test]
+    np.testing.assert_allclose([c.p_holm for c in tested], holm([c.p for c in tested]))
     table = claims_markdown(list(claims.values()))
-    assert table.startswith("| finding | paper | ours | verdict |") and "| does not hold |" in table
+    assert table.startswith(
+        "| finding | paper | ours | test | n | p | p (Holm) | smallest p | verdict |"
+    )
+    assert "| does not hold |" in table and "| inconclusive |" in table and "| holds |" in table
 
 
 def test_cli_rejects_bad_options(tmp_path: Path) -> None:
