@@ -34,9 +34,10 @@ def reproduce(
     saliency (ROC), box proposals (detection rate) and the saliency
     evolution, runs the exploration strategies on the short and the long
     corridor, then writes OUT/report.html and the claims table (OUT/claims.md:
-    each finding of the paper, its figure, ours with its spread, whether it
-    holds). Finished parts whose inputs are unchanged are reused, so a
-    stopped run resumes.
+    each finding of the paper, its figure, ours with its spread, the test
+    with n and its p-values, and a verdict: holds, does not hold or
+    inconclusive, after Holm's correction over the table). Finished parts
+    whose inputs are unchanged are reused, so a stopped run resumes.
 
     \b
     Example:
