@@ -75,7 +75,7 @@ def report(
     """One self-contained HTML report of RESULTS (results JSON files or folders).
 
     Per dataset: ROC and PR curves, detection rate against the number of
-    proposals, exploration error against simulated time (band: one std), time
+    proposals, exploration error against simulated time (band: 95 % t interval of the mean over seeds), time
     per area, and the leaderboard tables (mean ± std over seeds, 95 % t
     intervals); a gallery of sample frames when --gallery-dataset is given;
     the provenance of every file. No network request; it opens from disk.

@@ -77,6 +77,23 @@ class ReproduceSummary:
         return sum(1 for p in self.parts if p.get("reused"))
 
 
+def evolution_band(aucs: Any) -> tuple[Any, Any]:
+    """Mean AUC at each checkpoint over the seeds (rows of ``aucs``) and the half width of its band.
+
+    The band is the 95 % Student's t interval of the mean over the seeds
+    (:data:`rliac_eval.report.figures.BAND`), not one standard deviation;
+    NaN for a single seed.
+    """
+    import numpy as np
+
+    from rliac_eval.stats.seeds import t_half_width
+
+    values = np.asarray(aucs, dtype=np.float64)
+    n = values.shape[0]
+    std = values.std(axis=0, ddof=1) if n > 1 else np.full(values.shape[1:], np.nan)
+    return values.mean(axis=0), t_half_width(std, n)
+
+
 def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, str, str] | None:
     """The saliency-evolution figure: AUC against training frames, and one frame's maps."""
     import html
@@ -84,7 +101,7 @@ def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, st
     import numpy as np
 
     from rliac_eval.maps import map_path, read_map_png
-    from rliac_eval.report.figures import _pyplot, svg
+    from rliac_eval.report.figures import BAND, _pyplot, svg
     from rliac_eval.report.gallery import png_uri
 
     runs = sorted((p for p in parts if p["kind"] == "evolution"), key=lambda p: p["seed"])
@@ -94,11 +111,10 @@ def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, st
     aucs = np.array([[a for _, a in p["points"]] for p in runs])
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 3.4), dpi=100)
-    mean = aucs.mean(axis=0)
+    mean, half = evolution_band(aucs)
     ax.plot(frames, mean, marker="o", linewidth=1.5, label=f"ISL, mean of {len(runs)} seeds")
     if len(runs) > 1:
-        std = aucs.std(axis=0, ddof=1)
-        ax.fill_between(frames, mean - std, mean + std, alpha=0.2, linewidth=0, label="±1 std")
+        ax.fill_between(frames, mean - half, mean + half, alpha=0.2, linewidth=0, label=BAND)
     ax.set_xlabel("Training frames observed (chronological order)")
     ax.set_ylabel("Pooled AUC on the eval frames")
     ax.set_title("ENSTA stand-in: evolution of the saliency", fontsize=10)
@@ -124,7 +140,7 @@ def _evolution_section(root: Path, parts: list[dict[str, Any]]) -> tuple[str, st
     body = (
         f'<figure class="fig" id="fig-evolution" data-figure="fig-evolution">{figure}'
         "<figcaption>Pooled AUC of ISL on the ENSTA stand-in's eval frames after each number "
-        "of training frames (band: one std over the seeds)</figcaption></figure>"
+        f"of training frames (band: {BAND})</figcaption></figure>"
         f"<p>ISL map of eval frame {html.escape(name)} as learning goes on (seed 0):</p>"
         f'<table class="gallery"><tr>{strip}</tr></table>'
     )
@@ -235,5 +251,6 @@ __all__ = [
     "Part",
     "ReproduceOptions",
     "ReproduceSummary",
+    "evolution_band",
     "reproduce",
 ]

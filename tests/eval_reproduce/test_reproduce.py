@@ -15,6 +15,7 @@ from rliac_data.errors import EvaluationError
 from rliac_eval.cli import main
 from rliac_eval.leaderboard import build_entries
 from rliac_eval.metrics import ProposalMetrics, SaliencyMetrics
+from rliac_eval.reproduce import evolution_band
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
 from rliac_eval.reproduce.plan import QUICK, STRATEGIES, plan
@@ -218,6 +219,20 @@ def test_claims_have_three_verdicts_from_their_tests() -> None:
         "| finding | paper | ours | test | n | p | p (Holm) | smallest p | verdict |"
     )
     assert "| does not hold |" in table and "| inconclusive |" in table and "| holds |" in table
+
+
+def test_evolution_band_is_the_t_interval_of_the_mean_over_seeds() -> None:
+    from scipy import stats as sps
+
+    aucs = [[0.6, 0.9, 0.95], [0.7, 0.8, 0.93], [0.65, 0.85, 0.97]]
+    mean, half = evolution_band(aucs)
+    np.testing.assert_allclose(mean, np.mean(aucs, axis=0))
+    sem = np.std(aucs, axis=0, ddof=1) / np.sqrt(3)
+    np.testing.assert_allclose(half, sps.t.ppf(0.975, 2) * sem)  # 4.30 standard errors, not 1 std
+    assert np.all(half > np.std(aucs, axis=0, ddof=1))
+    one_mean, one_half = evolution_band([[0.6, 0.9]])
+    np.testing.assert_allclose(one_mean, [0.6, 0.9])
+    assert np.isnan(one_half).all()  # one seed: no band
 
 
 def test_cli_rejects_bad_options(tmp_path: Path) -> None:
