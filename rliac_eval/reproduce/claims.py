@@ -35,7 +35,7 @@ import numpy as np
 
 from rliac_eval.leaderboard import Entry, Summary
 from rliac_eval.leaderboard.pairwise import ALPHA, FrameStore, RawTest, pair_test
-from rliac_eval.reproduce.plan import BOTTOM_UP, STRATEGIES
+from rliac_eval.reproduce.plan import BOTTOM_UP, PAPER_STRATEGIES
 from rliac_eval.stats import holm, sign_flip_test
 
 
@@ -273,11 +273,11 @@ def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None
         ("synthetic-short-corridor", "short corridor"),
         ("synthetic-long-corridor", "long corridor"),
     ):
-        found = {s: _find(entries, "exploration", building, s) for s in STRATEGIES}
+        found = {s: _find(entries, "exploration", building, s) for s in PAPER_STRATEGIES}
         err = {s: None if e is None else e.metrics.get("auc_mean") for s, e in found.items()}
         if any(v is None for v in err.values()):
             continue
-        observed = sorted(STRATEGIES, key=lambda s: _mean(err[s]))
+        observed = sorted(PAPER_STRATEGIES, key=lambda s: _mean(err[s]))
         ours = ", ".join(f"{s} {_fmt(err[s])}" for s in observed)
         claim = Claim(
             "RL-IAC's error the lowest over time (mean overall error over the run)",
@@ -285,7 +285,7 @@ def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None
             ours,
             None,
         )
-        parts = [_Part(found["rliac"], found[s], "auc_mean", False) for s in STRATEGIES[1:]]
+        parts = [_Part(found["rliac"], found[s], "auc_mean", False) for s in PAPER_STRATEGIES[1:]]
         out.append(_tested(claim, parts, store))
         claim = Claim(
             "error order RL-IAC < uniform < Schmidhuber < random",
@@ -293,17 +293,20 @@ def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None
             "observed: " + " < ".join(observed),
             None,
         )
-        chain = list(itertools.pairwise(STRATEGIES))
+        chain = list(itertools.pairwise(PAPER_STRATEGIES))
         parts = [_Part(found[a], found[b], "auc_mean", False) for a, b in chain]
         out.append(_tested(claim, parts, store))
         share = {
-            s: _metric(entries, "exploration", building, s, "share_corridor") for s in STRATEGIES
+            s: _metric(entries, "exploration", building, s, "share_corridor")
+            for s in PAPER_STRATEGIES
         }
         if share["rliac"] is not None and share["random"] is not None:
             claim = Claim(
                 "RL-IAC spends less time in the corridors than random exploration",
                 f"fig:perCluster ({panel})",
-                ", ".join(f"{s} {_fmt(share[s])}" for s in STRATEGIES if share[s] is not None),
+                ", ".join(
+                    f"{s} {_fmt(share[s])}" for s in PAPER_STRATEGIES if share[s] is not None
+                ),
                 None,
             )
             parts = [_Part(found["rliac"], found["random"], "share_corridor", False)]

@@ -18,7 +18,7 @@ from rliac_eval.metrics import ProposalMetrics, SaliencyMetrics
 from rliac_eval.reproduce import evolution_band
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
-from rliac_eval.reproduce.plan import QUICK, STRATEGIES, plan
+from rliac_eval.reproduce.plan import PAPER_STRATEGIES, QUICK, plan
 from rliac_eval.results import Provenance, Results, load_results
 from rliac_eval.stats import boxes_sample, holm, saliency_sample, with_frame_statistics
 
@@ -168,7 +168,7 @@ def test_claims_have_three_verdicts_from_their_tests() -> None:
     ]
     errors = {"rliac": 0.30, "uniform": 0.32, "schmidhuber": 0.34, "random": 0.40}
     shares = {"rliac": 0.1, "uniform": 0.2, "schmidhuber": 0.3, "random": 0.4}
-    rows += [_exploration(s, errors[s], shares[s]) for s in STRATEGIES]
+    rows += [_exploration(s, errors[s], shares[s]) for s in PAPER_STRATEGIES]
     entries = build_entries([(Path(f"{k}.json"), r) for k, r in enumerate(rows)])
     evolution = [[(10, 0.6), (80, 0.9)], [(10, 0.7), (80, 0.8)]]
     claims = {(c.finding, c.figure): c for c in all_claims(entries, evolution)}
