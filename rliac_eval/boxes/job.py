@@ -45,6 +45,7 @@ from rliac_eval.methods import SaliencyMethod, ready_methods
 from rliac_eval.metrics.detection import DEFAULT_MAX_PROPOSALS, ProposalMetrics, ProposalScores
 from rliac_eval.results import Provenance, Results
 from rliac_eval.shards import Misses, Tally, read_frames, run_job, worker_dataset
+from rliac_eval.stats import boxes_sample, with_frame_statistics
 
 #: Number of proposals of the paper's headline figure (detection rate at 100).
 HEADLINE_N = 100
@@ -248,7 +249,7 @@ def evaluate_box_shard(
                 state.missing.add(frame.name)
                 continue
             ranked = rank_set(s, generated, integral, job.reranker)
-            state.metrics.update(ranked.boxes, gt, size=frame.size)
+            state.metrics.update(ranked.boxes, gt, size=frame.size, frame=frame.name)
             if job.keep:
                 kept[s.name] = ranked.take(np.arange(min(len(ranked), job.keep)))
         if job.keep:
@@ -484,6 +485,12 @@ def _finish(
             frames_missing=state.missing.count,
         )
         out.append(SetEvaluation(s, scores, state.missing.count, results))
+    # intervals over frames and paired comparisons (the same resampled frames for every set)
+    samples = {
+        e.proposal_set.name: boxes_sample(total.states[e.proposal_set.name].metrics) for e in out
+    }
+    records = with_frame_statistics({e.proposal_set.name: e.results for e in out}, samples)
+    out = [dataclasses.replace(e, results=records[e.proposal_set.name]) for e in out]
     clipped = max((e.scores.gt_clipped for e in out), default=0)
     degenerate = max((e.scores.gt_degenerate for e in out), default=0)
     if clipped or degenerate:

@@ -34,9 +34,10 @@ def reproduce(
     saliency (ROC), box proposals (detection rate) and the saliency
     evolution, runs the exploration strategies on the short and the long
     corridor, then writes OUT/report.html and the claims table (OUT/claims.md:
-    each finding of the paper, its figure, ours with its spread, whether it
-    holds). Finished parts whose inputs are unchanged are reused, so a
-    stopped run resumes.
+    each finding of the paper, its figure, ours with its spread, the test
+    with n and its p-values, and a verdict: holds, does not hold or
+    inconclusive, after Holm's correction over the table). Finished parts
+    whose inputs are unchanged are reused, so a stopped run resumes.
 
     \b
     Example:
@@ -65,9 +66,14 @@ def reproduce(
     t0 = time.perf_counter()
     summary = run(options, on_stage=stage, on_part=tick)
     click.echo(claims_markdown(summary.claims), nl=False)
-    held = sum(1 for c in summary.claims if c.holds)
+    verdicts = [c.verdict for c in summary.claims]
+    counts = ", ".join(
+        f"{verdicts.count(v)} {v}"
+        for v in ("holds", "does not hold", "inconclusive", "not tested")
+        if v in verdicts
+    )
     click.echo(
-        f"{held} of {len(summary.claims)} claims hold; {summary.reused} of {len(summary.parts)} parts reused; "
+        f"claims: {counts}; {summary.reused} of {len(summary.parts)} parts reused; "
         f"{time.perf_counter() - t0:.0f} s"
     )
     click.echo(f"claims: {out / CLAIMS_FILE}")

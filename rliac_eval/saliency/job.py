@@ -40,6 +40,7 @@ from rliac_eval.metrics.counts import histogram, to_codes
 from rliac_eval.metrics.pr import DEFAULT_BETA2
 from rliac_eval.results import Provenance, Results
 from rliac_eval.shards import Misses, Tally, read_frames, run_job, worker_dataset
+from rliac_eval.stats import saliency_sample, with_frame_statistics
 
 
 class SaliencyWarning(RliacWarning):
@@ -214,7 +215,7 @@ def evaluate_shard(task: ShardTask, on_frame: Callable[[int], None] | None = Non
                 codes, n_bins = to_codes(smap)
             except EvaluationError as err:
                 raise EvaluationError(f"{where}: {err}") from err
-            state.metrics.update_counts(histogram(codes, labels, n_bins))
+            state.metrics.update_counts(histogram(codes, labels, n_bins), frame=frame.name)
     return result
 
 
@@ -356,7 +357,10 @@ def evaluate_saliency(
                 results=results,
             )
         )
-    return out
+    # intervals over frames and paired comparisons (the same resampled frames for every method)
+    samples = {ev.source.name: saliency_sample(total.states[ev.source.name].metrics) for ev in out}
+    records = with_frame_statistics({ev.source.name: ev.results for ev in out}, samples)
+    return [replace(ev, results=records[ev.source.name]) for ev in out]
 
 
 def thin_curve(*columns: np.ndarray) -> np.ndarray:
