@@ -13,6 +13,7 @@ from __future__ import annotations
 from rliac_data.camera import Camera
 from rliac_data.errors import (
     ConversionError,
+    DamagedFileError,
     DatasetError,
     EvaluationError,
     RliacError,
@@ -29,6 +30,7 @@ __all__ = [
     "Box",
     "Camera",
     "ConversionError",
+    "DamagedFileError",
     "Dataset",
     "DatasetError",
     "DatasetInfo",

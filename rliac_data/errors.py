@@ -17,6 +17,11 @@ class DatasetError(RliacError):
     """A dataset file is missing, unreadable, malformed or not ours."""
 
 
+class DamagedFileError(DatasetError):
+    """A dataset file is damaged: a chunk fails its CRC or does not decompress, its
+    summary or footer is damaged, or it was cut short (``rliac-data recover`` helps)."""
+
+
 class ConversionError(RliacError):
     """A source recording cannot be converted into the unified schema."""
 
@@ -40,6 +45,7 @@ class RliacWarning(UserWarning):
 __all__ = [
     "AnnotationError",
     "ConversionError",
+    "DamagedFileError",
     "DatasetError",
     "EvaluationError",
     "RliacError",

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.reader import SeekingReader
+from mcap.records import Channel, McapRecord, Message, Metadata, Schema
 
 from rliac_data import schema
 from rliac_data.errors import DatasetError
 from rliac_data.mcap import messages
+from rliac_data.mcap.damage import MAGIC, Damage, check_end, walk
 from rliac_data.mcap.images import image_array
 
 _IMAGE_TOPICS = (schema.RGB.name, schema.DEPTH.name, schema.GT_SALIENCY.name, schema.SEG_MASK.name)
@@ -133,89 +135,146 @@ def verify(path: str | os.PathLike[str]) -> VerifyReport:
     frames: list[_FrameCheck] = []  # checked at the end: the metadata (kind) comes last
     names: set[str] = set()
     decoders = _Decoders(report)
+    damage: list[Damage] = []
     with open(p, "rb") as stream:
-        try:
-            for record in StreamReader(stream, validate_crcs=True).records:
-                if isinstance(record, Schema):
-                    if record.id not in schemas:
-                        decoders.add_schema(record)
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Metadata):
-                    if record.name == schema.METADATA_NAME:
-                        meta = dict(record.metadata)
-                    elif record.name == schema.INDEX_METADATA_NAME:
-                        index = json.loads(record.metadata.get("frames", "[]"))
-                elif isinstance(record, Message):
-                    report.messages += 1
-                    channel = channels.get(record.channel_id)
-                    if channel is None:
-                        report.problems.append(f"message on unknown channel {record.channel_id}")
-                        continue
-                    if record.log_time < last_time:
-                        report.problems.append(
-                            f"{channel.topic} at {record.log_time} ns: stamps decrease"
-                        )
-                    last_time = record.log_time
-                    sch = schemas.get(channel.schema_id)
-                    if sch is None:
-                        report.problems.append(f"{channel.topic}: channel without schema")
-                        continue
+        for record in _records(p, stream, damage, schemas, channels, decoders):
+            if isinstance(record, Schema):
+                if record.id not in schemas:
+                    decoders.add_schema(record)
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+            elif isinstance(record, Metadata):
+                if record.name == schema.METADATA_NAME:
+                    meta = dict(record.metadata)
+                elif record.name == schema.INDEX_METADATA_NAME:
                     try:
-                        message: Any = decoders.decode(channel, sch, record.data)
-                    except Exception as err:
-                        report.problems.append(
-                            f"{channel.topic} at {record.log_time} ns: does not decode as "
-                            f"{sch.name} ({err})"
-                        )
-                        continue
-                    if message is None:
-                        continue
-                    hdr = getattr(message, "header", None)
-                    if hdr is not None and messages.stamp_ns(hdr.stamp) != record.log_time:
-                        report.problems.append(
-                            f"{channel.topic} at {record.log_time} ns: header stamp "
-                            f"{messages.stamp_ns(hdr.stamp)} ns differs from log time"
-                        )
-                    if channel.topic == schema.FRAME.name:
-                        name = str(message.data)
-                        if name in names:
-                            report.problems.append(f"frame name {name!r} appears twice")
-                        names.add(name)
-                        report.frames += 1
-                        frame = _FrameCheck(name, record.log_time)
-                        frames.append(frame)
-                    elif frame is not None and record.log_time == frame.stamp:
-                        if channel.topic in _IMAGE_TOPICS or channel.topic.startswith(
-                            schema.SALIENCY_PREFIX
-                        ):
-                            try:
-                                arr = image_array(message)
-                            except DatasetError as err:
-                                report.problems.append(
-                                    f"frame {frame.name}: {channel.topic}: {err}"
-                                )
-                                continue
-                            frame.sizes[channel.topic] = (arr.shape[1], arr.shape[0])
-                        elif channel.topic == schema.CAMERA_INFO.name:
-                            frame.sizes[channel.topic] = (int(message.width), int(message.height))
-        except Exception as err:  # a corrupt record, a CRC mismatch, a truncated file
-            report.problems.append(f"unreadable MCAP data: {type(err).__name__}: {err}")
+                        index = json.loads(record.metadata.get("frames", "[]"))
+                    except ValueError:
+                        report.problems.append(f"{record.name}: its frame list does not parse")
+            elif isinstance(record, Message):
+                report.messages += 1
+                channel = channels.get(record.channel_id)
+                if channel is None:
+                    report.problems.append(f"message on unknown channel {record.channel_id}")
+                    continue
+                if record.log_time < last_time:
+                    report.problems.append(
+                        f"{channel.topic} at {record.log_time} ns: stamps decrease"
+                    )
+                last_time = record.log_time
+                sch = schemas.get(channel.schema_id)
+                if sch is None:
+                    report.problems.append(f"{channel.topic}: channel without schema")
+                    continue
+                try:
+                    message: Any = decoders.decode(channel, sch, record.data)
+                except Exception as err:
+                    report.problems.append(
+                        f"{channel.topic} at {record.log_time} ns: does not decode as "
+                        f"{sch.name} ({err})"
+                    )
+                    continue
+                if message is None:
+                    continue
+                hdr = getattr(message, "header", None)
+                if hdr is not None and messages.stamp_ns(hdr.stamp) != record.log_time:
+                    report.problems.append(
+                        f"{channel.topic} at {record.log_time} ns: header stamp "
+                        f"{messages.stamp_ns(hdr.stamp)} ns differs from log time"
+                    )
+                if channel.topic == schema.FRAME.name:
+                    name = str(message.data)
+                    if name in names:
+                        report.problems.append(f"frame name {name!r} appears twice")
+                    names.add(name)
+                    report.frames += 1
+                    frame = _FrameCheck(name, record.log_time)
+                    frames.append(frame)
+                elif frame is not None and record.log_time == frame.stamp:
+                    if channel.topic in _IMAGE_TOPICS or channel.topic.startswith(
+                        schema.SALIENCY_PREFIX
+                    ):
+                        try:
+                            arr = image_array(message)
+                        except DatasetError as err:
+                            report.problems.append(f"frame {frame.name}: {channel.topic}: {err}")
+                            continue
+                        frame.sizes[channel.topic] = (arr.shape[1], arr.shape[0])
+                    elif channel.topic == schema.CAMERA_INFO.name:
+                        frame.sizes[channel.topic] = (int(message.width), int(message.height))
+    lost = [(d.start_ns, d.end_ns) for d in damage if d.start_ns is not None]
+    truncated = bool(damage) and damage[-1].what == "truncated"
+    # The last frame before a cut may have lost its last messages.
+    cut = frames[-1].stamp if truncated and frames else None
     for each in frames:
+        if any(a <= each.stamp <= b for a, b in lost if b is not None) or each.stamp == cut:
+            continue  # its messages are in the damage, named first
         _check_frame(each, meta_kind(meta), report)
-    if meta is None:  # first: it says why the rest does not look like a dataset
+    if damage:  # first: the damage explains what follows
+        origin = frames[0].stamp if frames else None
+        lines = [f"damaged: {d.describe(origin)}" for d in damage]
+        lines.append(
+            f"`rliac-data recover {p} OUT.mcap` keeps the intact part and rebuilds the rest"
+        )
+        if meta is None:
+            lines.append("no 'rliac' metadata record could be read (lost with the damaged part)")
+        report.problems[:0] = lines
+    elif meta is None:  # first: it says why the rest does not look like a dataset
         report.problems.insert(
             0,
             "no 'rliac' metadata record: not a unified dataset (rliac-data convert makes one)",
         )
-    elif int(meta.get("frame_count", "-1")) != report.frames:
+    if meta is not None and not damage and int(meta.get("frame_count", "-1")) != report.frames:
         report.problems.append(
             f"metadata frame_count {meta.get('frame_count')} but {report.frames} frames found"
         )
-    if index is not None and len(index) != report.frames:
+    if index is not None and not damage and len(index) != report.frames:
         report.problems.append(f"frame index lists {len(index)} frames, file has {report.frames}")
     return report
+
+
+def _records(
+    path: Path,
+    stream: IO[bytes],
+    damage: list[Damage],
+    schemas: dict[int, Schema],
+    channels: dict[int, Channel],
+    decoders: _Decoders,
+) -> Iterator[McapRecord]:
+    """The records of ``path`` in file order, damage collected into ``damage``.
+
+    The footer and summary are checked first; an intact summary's schemas and
+    channels are known from the start (a damaged first chunk does not hide them).
+    """
+    size = path.stat().st_size
+    end = check_end(stream, size)
+    summary = None
+    if end is not None:
+        if end.what != "truncated":  # a cut is found by the walk, at its place
+            damage.append(end)
+    else:
+        try:
+            stream.seek(0)
+            summary = SeekingReader(stream).get_summary()
+        except Exception as err:  # the mcap library raises assorted errors on garbage
+            damage.append(Damage("summary", f"it does not parse ({type(err).__name__}: {err})"))
+    if summary is not None:
+        for sch in summary.schemas.values():
+            decoders.add_schema(sch)
+            schemas[sch.id] = sch
+        channels.update(summary.channels)
+    stream.seek(0)
+    if stream.read(8) != MAGIC:
+        damage.append(Damage("header", "the file does not start with the MCAP magic bytes"))
+        return
+    for item in walk(stream, size, summary=summary):
+        if isinstance(item, Damage):
+            damage.append(item)
+        else:
+            yield item
+    if end is not None and end.what == "truncated" and not any(d.what == end.what for d in damage):
+        damage.append(end)  # cut in the summary section, after the data
 
 
 def meta_kind(meta: dict[str, str] | None) -> str:

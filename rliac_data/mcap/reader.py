@@ -19,15 +19,15 @@ from types import MappingProxyType
 from typing import IO, Any
 
 import numpy as np
-from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
+from mcap.records import ChunkIndex, Message
 
 from rliac_data import schema
 from rliac_data.camera import Camera
-from rliac_data.errors import DatasetError, RliacError, RliacWarning
+from rliac_data.errors import DamagedFileError, DatasetError, RliacError, RliacWarning
 from rliac_data.frame import Frame
 from rliac_data.grid import OccupancyGrid
-from rliac_data.mcap import messages
+from rliac_data.mcap import damage, messages
 from rliac_data.mcap.images import depth_mm_array, image_array, rgb_array
 from rliac_data.mcap.typestore import deserialize
 
@@ -71,6 +71,9 @@ class DatasetInfo:
             ``dataset`` (the base files) or ``layer`` (a ground-truth layer).
         ground_truth_hash: content hash of the file(s) holding the ground
             truth ("" when none), recorded by every result computed on it.
+        lost_frames: frames skipped because a chunk holding their messages is
+            damaged (``--skip-damaged``); the content hash then ends in
+            ``~lost<N>``, so nothing computed on the whole file is mistaken for it.
     """
 
     schema_version: str
@@ -91,6 +94,7 @@ class DatasetInfo:
     layers: tuple[str, ...] = ()
     ground_truth: str = ""
     ground_truth_hash: str = ""
+    lost_frames: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -113,6 +117,7 @@ class DatasetInfo:
             "layers": list(self.layers),
             "ground_truth": self.ground_truth,
             "ground_truth_hash": self.ground_truth_hash,
+            "lost_frames": list(self.lost_frames),
         }
 
 
@@ -124,9 +129,16 @@ class _FrameMessages:
 
 
 class McapFile:
-    """One unified-schema MCAP file opened for indexed reading."""
+    """One unified-schema MCAP file opened for indexed reading.
 
-    def __init__(self, path: Path) -> None:
+    Every chunk is read through :func:`rliac_data.mcap.damage.read_chunk`:
+    a chunk that fails its CRC or does not decompress raises
+    :class:`~rliac_data.errors.DamagedFileError`, as do a file cut short and
+    a damaged footer or summary. With ``skip_damaged`` every chunk is checked
+    when the file opens and the damaged ones are skipped (:attr:`damaged`).
+    """
+
+    def __init__(self, path: Path, *, skip_damaged: bool = False) -> None:
         self.path = path
         if not path.exists():
             msg = f"{path}: no such file"
@@ -134,53 +146,83 @@ class McapFile:
         if path.is_dir():
             msg = f"{path}: is a folder, expected an .mcap file"
             raise DatasetError(msg)
-        if path.stat().st_size == 0:
+        size = path.stat().st_size
+        if size == 0:
             msg = f"{path}: empty file, expected an MCAP file"
             raise DatasetError(msg)
         self._stream: IO[bytes] = open(path, "rb")  # noqa: SIM115
-        if self._stream.read(8) != MCAP_MAGIC:
+        try:
+            self._open(size, skip_damaged=skip_damaged)
+        except BaseException:
             self._stream.close()
+            raise
+
+    def _open(self, size: int, *, skip_damaged: bool) -> None:
+        path = self.path
+        if self._stream.read(8) != MCAP_MAGIC:
             msg = f"{path}: not an MCAP file (it does not start with the MCAP magic bytes)"
             raise DatasetError(msg)
+        end = damage.check_end(self._stream, size)
+        if end is not None:
+            raise damage.damaged_file_error(path, [end], skippable=False)
         self._stream.seek(0)
         try:
             self._reader = SeekingReader(self._stream)
             summary = self._reader.get_summary()
-        except (McapError, ValueError, EOFError, OSError) as err:
-            self._stream.close()
-            msg = f"{path}: not a readable MCAP file ({err}); was it truncated?"
-            raise DatasetError(msg) from err
         except Exception as err:  # the mcap library raises assorted errors on garbage
-            self._stream.close()
-            msg = f"{path}: not a readable MCAP file ({type(err).__name__}: {err})"
-            raise DatasetError(msg) from err
+            reason = f"it does not parse: {type(err).__name__}: {err}"
+            raise damage.damaged_file_error(
+                path, [damage.Damage("summary", reason)], skippable=False
+            ) from err
         if summary is None:
-            self._stream.close()
-            msg = f"{path}: MCAP file without a summary section (truncated or not finished)"
-            raise DatasetError(msg)
+            msg = f"{path}: MCAP file without a summary section (not finished); `rliac-data recover {path} OUT.mcap` rebuilds it"
+            raise DamagedFileError(msg)
         self.summary = summary
-        self.topic_types = {
-            c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()
-        }
+        try:
+            self.topic_types = {
+                c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()
+            }
+        except KeyError as err:
+            reason = f"channel of unknown schema {err}"
+            raise damage.damaged_file_error(
+                path, [damage.Damage("summary", reason)], skippable=False
+            ) from err
+        stats = summary.statistics
+        self.origin_ns: int | None = stats.message_start_time if stats is not None else None
         self.metadata = self._read_metadata()
         meta = self.metadata.get(schema.METADATA_NAME)
         if meta is None:
-            self._stream.close()
             msg = f"{path}: MCAP file without the 'rliac' metadata record; convert it with rliac-data convert"
             raise DatasetError(msg)
         self.meta = meta
         self.kind = meta.get("kind", "dataset")
+        self._bad: set[int] = set()  # chunk offsets skipped
+        self.damaged: list[damage.Damage] = []
+        self.names: list[str] = []
+        self.stamps: list[int] = []
         index = self.metadata.get(schema.INDEX_METADATA_NAME)
         if index is not None:
-            pairs = json.loads(index["frames"])
-            self.names: list[str] = [str(n) for n, _ in pairs]
-            self.stamps: list[int] = [int(s) for _, s in pairs]
-        else:
-            self.names, self.stamps = [], []
-            for _, channel, message in self._reader.iter_messages(topics=[schema.FRAME.name]):
-                del channel
-                self.names.append(str(deserialize(message.data, schema.FRAME.msgtype).data))
-                self.stamps.append(int(message.log_time))
+            try:
+                pairs = json.loads(index["frames"])
+                self.names = [str(n) for n, _ in pairs]
+                self.stamps = [int(s) for _, s in pairs]
+            except (KeyError, ValueError, TypeError) as err:
+                reason = f"{schema.INDEX_METADATA_NAME} does not parse ({err})"
+                raise damage.damaged_file_error(
+                    path, [damage.Damage("metadata", reason)], skippable=False
+                ) from err
+        if skip_damaged:
+            self.damaged = damage.check_chunks(
+                self._stream,
+                summary,
+                frame_topic=schema.FRAME.name,
+                frame_names=list(zip(self.names, self.stamps, strict=True)),
+            )
+            self._bad = {d.offset for d in self.damaged}
+        if index is None:
+            for stamp, _, data in self._messages([schema.FRAME.name]):
+                self.names.append(str(deserialize(data, schema.FRAME.msgtype).data))
+                self.stamps.append(stamp)
         self.stamp_of = dict(zip(self.names, self.stamps, strict=True))
         if self.kind == "dataset":
             missing = [t for t in (schema.RGB.name, schema.DEPTH.name) if t not in self.topic_types]
@@ -188,14 +230,24 @@ class McapFile:
                 msg = f"{path}: required topics missing: {', '.join(missing)}"
                 raise DatasetError(msg)
 
+    def lost_ranges(self) -> list[tuple[int, int]]:
+        """[start, end] log-time ranges (ns) of the damaged chunks skipped."""
+        return [
+            (d.start_ns, d.end_ns)
+            for d in self.damaged
+            if d.start_ns is not None and d.end_ns is not None
+        ]
+
     def _read_metadata(self) -> dict[str, dict[str, str]]:
         out: dict[str, dict[str, str]] = {}
         try:
             for record in self._reader.iter_metadata():
                 out[record.name] = dict(record.metadata)
-        except Exception as err:
-            msg = f"{self.path}: unreadable metadata ({err})"
-            raise DatasetError(msg) from err
+        except Exception as err:  # a metadata record the index points at does not parse
+            reason = f"a metadata record does not parse ({type(err).__name__}: {err})"
+            raise damage.damaged_file_error(
+                self.path, [damage.Damage("metadata", reason)], skippable=False
+            ) from err
         return out
 
     def close(self) -> None:
@@ -206,25 +258,103 @@ class McapFile:
         """Intrinsics from the metadata (px)."""
         return Camera.from_dict(json.loads(self.meta["camera"]))
 
+    def _chunks(
+        self, wanted: set[int] | None, start: int | None, end: int | None
+    ) -> list[tuple[int, ChunkIndex]]:
+        """(position, index) of the chunks that may hold ``wanted`` channels in [start, end)."""
+        out = []
+        for position, index in enumerate(self.summary.chunk_indexes):
+            if start is not None and index.message_end_time < start:
+                continue
+            if end is not None and index.message_start_time >= end:
+                continue
+            if index.chunk_start_offset in self._bad:
+                continue
+            offsets = index.message_index_offsets
+            if wanted is not None and offsets and not wanted & set(offsets):
+                continue
+            out.append((position, index))
+        return out
+
+    def _chunk_messages(self, position: int, index: ChunkIndex) -> list[Message]:
+        """The messages of one chunk, checked (see :func:`rliac_data.mcap.damage.read_chunk`)."""
+        try:
+            records = damage.read_chunk(self._stream, index)
+        except damage.Unreadable as err:
+            found = damage.chunk_damage(
+                self._stream,
+                self.summary,
+                position,
+                str(err),
+                frame_topic=schema.FRAME.name,
+                frame_names=list(zip(self.names, self.stamps, strict=True)),
+            )
+            raise damage.damaged_file_error(self.path, [found], origin_ns=self.origin_ns) from err
+        return [r for r in records if isinstance(r, Message)]
+
+    def _messages(
+        self,
+        topics: Sequence[str] | None,
+        start: int | None = None,
+        end: int | None = None,
+        *,
+        reverse: bool = False,
+    ) -> Iterator[tuple[int, int, bytes]]:
+        """(log time ns, channel id, data) of ``topics`` in [start, end), in log-time order.
+
+        Chunks are read one at a time as their time comes (a heap merges
+        chunks whose times overlap); ties keep file order.
+        """
+        channels = self.summary.channels
+        wanted = None if topics is None else {i for i, c in channels.items() if c.topic in topics}
+        if not self.summary.chunk_indexes:  # an unchunked file: the library reads it in order
+            for _, channel, message in self._reader.iter_messages(
+                topics=topics, starting_at=start, ending_before=end, reverse=reverse
+            ):
+                yield int(message.log_time), channel.id, bytes(message.data)
+            return
+        sign = -1 if reverse else 1
+        chunks = sorted(
+            self._chunks(wanted, start, end),
+            key=lambda c: sign * (c[1].message_end_time if reverse else c[1].message_start_time),
+        )
+        heap: list[tuple[int, int, int, Message]] = []
+        k = 0
+        while k < len(chunks) or heap:
+            if k < len(chunks):
+                index = chunks[k][1]
+                first = index.message_end_time if reverse else index.message_start_time
+                if not heap or sign * first <= heap[0][0]:
+                    for n, m in enumerate(self._chunk_messages(*chunks[k])):
+                        if wanted is not None and m.channel_id not in wanted:
+                            continue
+                        if (start is not None and m.log_time < start) or (
+                            end is not None and m.log_time >= end
+                        ):
+                            continue
+                        key = (sign * m.log_time, sign * index.chunk_start_offset, sign * n, m)
+                        heapq.heappush(heap, key)
+                    k += 1
+                    continue
+            _, _, _, message = heapq.heappop(heap)
+            yield int(message.log_time), message.channel_id, bytes(message.data)
+
     def iter_raw(
         self, topics: Sequence[str] | None, start: int | None = None, end: int | None = None
     ) -> Iterator[tuple[str, str, int, bytes]]:
-        """(topic, msgtype, log_time ns, cdr bytes) in log-time order."""
+        """(topic, msgtype, log_time ns, cdr bytes) in log-time order.
+
+        Raises:
+            DamagedFileError: a chunk read fails its CRC or does not decompress.
+        """
         wanted = None if topics is None else [t for t in topics if t in self.topic_types]
         if wanted is not None and not wanted:
             return
-        kwargs: dict[str, Any] = {}
-        if start is not None:
-            kwargs["starting_at"] = start
-        if end is not None:
-            kwargs["ending_before"] = end
-        try:
-            for sch, channel, message in self._reader.iter_messages(topics=wanted, **kwargs):
-                name = sch.name if sch is not None else ""
-                yield channel.topic, name, int(message.log_time), bytes(message.data)
-        except McapError as err:
-            msg = f"{self.path}: corrupt MCAP data ({err})"
-            raise DatasetError(msg) from err
+        channels, schemas = self.summary.channels, self.summary.schemas
+        for stamp, channel_id, data in self._messages(wanted, start, end):
+            channel = channels[channel_id]
+            sch = schemas.get(channel.schema_id)
+            yield channel.topic, sch.name if sch is not None else "", stamp, data
 
     def frame_topics(self, fields: Iterable[str]) -> list[str]:
         """Topics of this file that carry ``fields``."""
@@ -319,10 +449,16 @@ class Dataset:
             raise DatasetError(msg)
         self.camera: Camera = self._base[0].camera()
         self._check_bases()
-        entries = sorted(
+        lost = [r for f in files for r in f.lost_ranges()]
+        everything = sorted(
             (stamp, i, name)
             for i, f in enumerate(self._base)
             for name, stamp in zip(f.names, f.stamps, strict=True)
+        )
+        entries = [e for e in everything if not any(a <= e[0] <= b for a, b in lost)]
+        #: Frames skipped because a damaged chunk holds some of their messages.
+        self.lost_frames: tuple[str, ...] = tuple(
+            name for stamp, _, name in everything if any(a <= stamp <= b for a, b in lost)
         )
         self._order: list[tuple[int, int, str]] = entries
         self._file_of: dict[str, int] = {}
@@ -416,13 +552,15 @@ class Dataset:
             poses=first.get("poses", "none"),
             eval_split=tuple(split),
             areas=tuple(areas),
-            content_hash="+".join(f.meta.get("content_hash", "") for f in self._base),
+            content_hash="+".join(f.meta.get("content_hash", "") for f in self._base)
+            + (f"~lost{len(self.lost_frames)}" if self.lost_frames else ""),
             segmentation_profile=first.get("segmentation_profile", ""),
             intrinsics=first.get("intrinsics", "calibrated"),
             files=tuple(str(f.path) for f in [*self._base, *self._layers]),
             layers=tuple(layer_topics),
             ground_truth=truth,
             ground_truth_hash=truth_hash,
+            lost_frames=self.lost_frames,
         )
 
     # -- container protocol ---------------------------------------------------------
@@ -567,8 +705,8 @@ class Dataset:
         layer_iters = [iter(lay.iter_frames(fields, start, end)) for lay in self._layers]
         pending: list[_FrameMessages | None] = [next(it, None) for it in layer_iters]
         for _, _, part in heapq.merge(*streams, key=lambda e: (e[0], e[1])):
-            if wanted is not None and part.name not in wanted:
-                continue
+            if (wanted is not None and part.name not in wanted) or part.name not in self._position:
+                continue  # not asked for, or lost to a damaged chunk that was skipped
             parts = [part]
             for j, lay in enumerate(self._layers):
                 if part.name not in lay.stamp_of:
@@ -596,8 +734,9 @@ class Dataset:
         for f in self._base:
             if schema.MAP.name not in f.topic_types:
                 continue
-            for sch, _, message in f._reader.iter_messages(topics=[schema.MAP.name], reverse=True):
-                grid = messages.grid_from_msg(deserialize(message.data, sch.name if sch else ""))
+            msgtype = f.topic_types[schema.MAP.name]
+            for _, _, data in f._messages([schema.MAP.name], reverse=True):
+                grid = messages.grid_from_msg(deserialize(data, msgtype))
                 if last is None or grid.stamp_ns >= last.stamp_ns:
                     last = grid
                 break
@@ -629,26 +768,64 @@ def _check_fields(fields: Sequence[str]) -> None:
         raise DatasetError(msg)
 
 
-def open_dataset(paths: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> Dataset:
+def open_dataset(
+    paths: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+    *,
+    skip_damaged: bool | None = None,
+) -> Dataset:
     """Open one or several unified MCAP files as one :class:`Dataset`.
 
     Args:
         paths: a file, or files: dataset files and layer files in any order.
+        skip_damaged: check every chunk now and leave out the frames that a
+            damaged chunk holds messages of (:attr:`Dataset.lost_frames`, a
+            warning names them); None = the process's choice
+            (:func:`rliac_data.mcap.damage.set_skip_default`, ``--skip-damaged``).
+
+    Raises:
+        DamagedFileError: a file is cut short or its summary is damaged (also
+            with ``skip_damaged``: ``rliac-data recover`` first), or, without
+            ``skip_damaged``, a chunk read later fails its CRC or does not decompress.
     """
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
     if not paths:
         msg = "Expected at least one .mcap file"
         raise DatasetError(msg)
+    skip = damage.skip_default() if skip_damaged is None else skip_damaged
     files: list[McapFile] = []
     try:
         for p in paths:
-            files.append(McapFile(Path(p)))
-        return Dataset(files)
+            files.append(McapFile(Path(p), skip_damaged=skip))
+        ds = Dataset(files)
     except BaseException:
         for f in files:
             f.close()
         raise
+    if ds.lost_frames:
+        _warn_lost(ds, [f for f in files if f.damaged])
+    return ds
+
+
+_WARNED: set[tuple[int, str, int]] = set()
+
+
+def _warn_lost(ds: Dataset, damaged: Sequence[McapFile]) -> None:
+    """One warning per file and process: which chunks were skipped, how many frames lost."""
+    for f in damaged:
+        key = (os.getpid(), str(f.path), len(ds.lost_frames))
+        if key in _WARNED:
+            continue
+        _WARNED.add(key)
+        first = f.damaged[0].describe(f.origin_ns)
+        more = f" and {len(f.damaged) - 1} more" if len(f.damaged) > 1 else ""
+        warnings.warn(
+            f"{f.path}: skipping damaged data: {len(ds.lost_frames)} of "
+            f"{len(ds.lost_frames) + len(ds)} frames lost ({first}{more}); "
+            f"results record it (content hash ...~lost{len(ds.lost_frames)})",
+            RliacWarning,
+            stacklevel=3,
+        )
 
 
 __all__ = ["ALL_FIELDS", "FIELD_TOPICS", "Dataset", "DatasetInfo", "McapFile", "open_dataset"]
