@@ -19,6 +19,7 @@ one machine the same tasks go to ``distributed``.
 from __future__ import annotations
 
 import itertools
+import os
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -126,6 +127,34 @@ def _in_order(
         yield result
 
 
+#: Environment variables a task takes with it to a Dask worker (process-wide
+#: choices such as ``--skip-damaged``; a local pool inherits the environment).
+FORWARDED_ENV = ("RLIAC_SKIP_DAMAGED",)
+
+
+class _WithEnv:
+    """``func`` run with the caller's :data:`FORWARDED_ENV` (picklable: a module-level class)."""
+
+    def __init__(self, func: Callable[[Any], Any]) -> None:
+        self.func = func
+        self.env = {k: os.environ[k] for k in FORWARDED_ENV if k in os.environ}
+
+    def __call__(self, task: Any) -> Any:
+        saved = {k: os.environ.get(k) for k in FORWARDED_ENV}
+        os.environ.update(self.env)
+        for k in FORWARDED_ENV:
+            if k not in self.env:
+                os.environ.pop(k, None)
+        try:
+            return self.func(task)
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
 def _run_dask(
     func: Callable[[T], R],
     tasks: Iterable[T],
@@ -153,7 +182,7 @@ def _run_dask(
 
 def _dask_submit(client: Any) -> Callable[..., Future[Any]]:
     def submit(func: Callable[[Any], Any], task: Any) -> Any:
-        return client.submit(func, task, pure=False)
+        return client.submit(_WithEnv(func), task, pure=False)
 
     return submit
 

@@ -73,6 +73,28 @@ def scheduler_option(
     return click.option("--scheduler", metavar="ADDRESS", default=None, help=help)
 
 
+def _set_skip_damaged(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    from rliac_data.mcap.damage import set_skip_default
+
+    del param
+    set_skip_default(value)
+    ctx.call_on_close(lambda: set_skip_default(False))  # the choice is the command's only
+
+
+#: ``--skip-damaged``: datasets opened by the command (here and in its worker
+#: processes) leave out the frames of damaged chunks instead of failing; the
+#: lost frames are named in a warning and recorded in the content hash
+#: (``...~lost<N>``) that every result and layer keeps.
+skip_damaged_option = click.option(
+    "--skip-damaged",
+    is_flag=True,
+    expose_value=False,
+    callback=_set_skip_damaged,
+    help="Leave out the frames of damaged chunks (counted, and recorded in the results) "
+    "instead of failing; `rliac-data recover` repairs the file once for all.",
+)
+
+
 class RliacGroup(click.Group):
     """A click group whose commands all map RliacError to a one-line message."""
 
@@ -82,4 +104,11 @@ class RliacGroup(click.Group):
         super().add_command(cmd, name)
 
 
-__all__ = ["RliacGroup", "fail_cleanly", "jobs_option", "quiet_option", "scheduler_option"]
+__all__ = [
+    "RliacGroup",
+    "fail_cleanly",
+    "jobs_option",
+    "quiet_option",
+    "scheduler_option",
+    "skip_damaged_option",
+]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import quiet_option
+from rliac_data.cli.base import quiet_option, skip_damaged_option
 from rliac_data.converters import EXPORTERS
 
 
@@ -24,6 +24,7 @@ from rliac_data.converters import EXPORTERS
 )
 @click.option("--force", is_flag=True, help="Replace OUT_DIR if it exists and is not empty.")
 @quiet_option
+@skip_damaged_option
 def export(files: tuple[str, ...], out_dir: str, fmt: str, force: bool, quiet: bool) -> None:
     """Write the frames of FILES (a dataset and its layers) into OUT_DIR.
 

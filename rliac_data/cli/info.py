@@ -13,7 +13,9 @@ import click
 def info(files: tuple[str, ...], as_json: bool) -> None:
     """Frames, duration, topics, camera, poses, grid and ground truth of FILES.
 
-    Several files (a dataset and its layers) are shown as one dataset.
+    Several files (a dataset and its layers) are shown as one dataset. Every
+    chunk is checked (decompressed, its CRC compared): a damaged file is named
+    on one line with what to do (exit 1).
 
     \b
     Example:
@@ -24,5 +26,6 @@ def info(files: tuple[str, ...], as_json: bool) -> None:
     from rliac_data.summary import dataset_summary, format_summary
 
     with open_dataset(list(files)) as ds:
+        ds.check_chunks()
         summary = dataset_summary(ds)
     click.echo(json.dumps(summary, indent=2) if as_json else format_summary(summary))

@@ -6,7 +6,7 @@ import json
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option, skip_damaged_option
 
 
 @click.command()
@@ -29,6 +29,7 @@ from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @quiet_option
+@skip_damaged_option
 def segment(
     file: str,
     output: str,

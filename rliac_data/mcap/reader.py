@@ -11,6 +11,7 @@ from __future__ import annotations
 import heapq
 import json
 import os
+import re
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -492,7 +493,8 @@ class Dataset:
         """Refuse a layer made from another version of the dataset (no base file in common)."""
         hashes = [f.meta.get("content_hash", "") for f in self._base]
         for lay in self._layers:
-            made_from = lay.meta.get("source_content_hash", "")
+            # A layer made with --skip-damaged records "<hash>~lost<N>": the same base file.
+            made_from = re.sub(r"~lost\d+$", "", lay.meta.get("source_content_hash", ""))
             if made_from and not set(made_from.split("+")) & set(hashes):
                 msg = (
                     f"{lay.path}: a layer of another version of the dataset (made from content "
@@ -721,6 +723,26 @@ class Dataset:
                 else:
                     parts.append(lay.read_frame(part.name, fields))
             yield _decode_frame(parts, self.camera)
+
+    def check_chunks(self) -> None:
+        """Read every chunk of every file once (decompress, CRC, parse); nothing is decoded.
+
+        Chunks already skipped (``skip_damaged``) are not read again.
+
+        Raises:
+            DamagedFileError: naming the first damaged file, its first damaged
+                chunk and how many more there are.
+        """
+        for f in self.files:
+            found = damage.check_chunks(
+                f._stream,
+                f.summary,
+                frame_topic=schema.FRAME.name,
+                frame_names=list(zip(f.names, f.stamps, strict=True)),
+            )
+            found = [d for d in found if d.offset not in f._bad]
+            if found:
+                raise damage.damaged_file_error(f.path, found, origin_ns=f.origin_ns)
 
     def occupancy_grids(self) -> Iterator[OccupancyGrid]:
         """Every /map grid, in stamp order."""

@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option, skip_damaged_option
 from rliac_eval.boxes.edges import EDGE_SOURCES, EdgeSettings
 from rliac_eval.boxes.generators import EdgeBoxes, SelectiveSearch
 
@@ -171,6 +171,7 @@ def _int(name: str, help: str, defaults: dict[str, Any] = _EDGES) -> Any:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the table as JSON records.")
 @quiet_option
+@skip_damaged_option
 def boxes(
     dataset: tuple[str, ...],
     sets: str,

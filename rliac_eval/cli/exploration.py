@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option, skip_damaged_option
 
 
 def _size(_ctx: click.Context, _param: click.Parameter, value: str) -> tuple[int, int]:
@@ -182,6 +182,7 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     help="--out holds runs of another environment: delete them and run this one.",
 )
 @quiet_option
+@skip_damaged_option
 def exploration(
     env: str,
     strategies: tuple[str, ...],

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli.base import quiet_option
+from rliac_data.cli.base import quiet_option, skip_damaged_option
 from rliac_data.errors import EvaluationError
 
 
@@ -82,6 +82,7 @@ def _checkpoints(text: str | None) -> tuple[int, ...]:
     help="Learn over the training frames [default: yes, or no with --model].",
 )
 @quiet_option
+@skip_damaged_option
 def isl(
     dataset: tuple[str, ...],
     out: str,

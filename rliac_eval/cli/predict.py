@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option
+from rliac_data.cli.base import jobs_option, quiet_option, skip_damaged_option
 from rliac_data.errors import EvaluationError
 
 
@@ -69,6 +69,7 @@ def _params(items: tuple[str, ...]) -> dict[str, Any]:
     help="Class list for methods that take one (e.g. cam); passed as parameter `classes`.",
 )
 @quiet_option
+@skip_damaged_option
 def predict(
     dataset: tuple[str, ...],
     method: str,

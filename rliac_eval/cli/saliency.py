@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
+from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option, skip_damaged_option
 
 
 @click.command()
@@ -54,6 +54,7 @@ from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the table as JSON records.")
 @quiet_option
+@skip_damaged_option
 def saliency(
     dataset: tuple[str, ...],
     methods: tuple[str, ...],
