@@ -10,7 +10,7 @@ from __future__ import annotations
 import click
 
 from rliac_data import __version__
-from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
+from rliac_data.cli import annotating, convert, export, info, recover, segment, synth, verify
 from rliac_data.cli.base import RliacGroup
 
 
@@ -32,6 +32,7 @@ COMMANDS: tuple[click.Command, ...] = (
     convert.convert,
     info.info,
     verify.verify,
+    recover.recover,
     segment.segment,
     export.export,
     annotating.annotate,

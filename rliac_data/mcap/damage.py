@@ -452,7 +452,14 @@ def walk(
             if not later:
                 yield Damage("records", reason + ": nothing after it can be read", offset=pos)
                 return
-            yield Damage("records", reason + f": passed over up to byte {later[0]}", offset=pos)
+            passed = [o for o in starts if pos <= o < later[0]]
+            for o in passed:  # the chunk whose head is damaged
+                assert summary is not None  # only a summary gives chunk starts
+                yield chunk_damage(
+                    stream, summary, positions[o], "does not parse", frame_topic=frame_topic
+                )
+            if not passed:
+                yield Damage("records", reason + f": passed over up to byte {later[0]}", offset=pos)
             pos = later[0]
             continue
         if pos + 9 + length > size:
