@@ -143,7 +143,7 @@ def recover(
 
     Raises:
         DatasetError: ``source`` is missing or no MCAP file, ``output`` exists
-            without ``force``, or nothing at all can be read.
+            without ``force``, or no whole frame is left (no output is written).
     """
     src, out = Path(source), Path(output)
     if not src.is_file():
@@ -166,6 +166,9 @@ def recover(
             raise DatasetError(msg)
         summary = _open_summary(stream, size)
         scan = _scan(stream, size, summary)
+        end = damage.check_end(stream, size)
+        if end is not None and not any(d.what == end.what for d in scan.damage):
+            scan.damage.append(end)  # after the data (a cut summary): no message is lost
         report.damage = scan.damage
         if summary is not None and summary.statistics is not None:
             report.origin_ns = summary.statistics.message_start_time
@@ -249,6 +252,10 @@ class _Copy:
                     self.metadata.append(record)
                 elif isinstance(record, Message):
                     self._message(writer, record)
+            if not self.frames:
+                found = "; ".join(d.describe(self.report.origin_ns) for d in self.report.damage)
+                msg = f"{self.report.source}: nothing to recover: no whole frame is left ({found or 'no frames'})"
+                raise DatasetError(msg)
             writer.flush()
             for name, data in self._metadata(writer.content_hash):
                 writer.add_metadata(name, data)

@@ -1,0 +1,126 @@
+"""Damage is named: one line naming the file, the chunk and ``rliac-data recover``; never a traceback."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from core.damage_files import chunk_indexes, flip, write_ours
+
+from rliac_data.cli import main as data_main
+from rliac_data.errors import DamagedFileError
+from rliac_data.mcap.reader import open_dataset
+from rliac_data.verify import verify
+from rliac_eval.cli import main as eval_main
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A sound file, one with a bit flipped in its third chunk, one cut short, one with its summary hit."""
+    root = tmp_path_factory.mktemp("damage")
+    good = write_ours(root / "good.mcap", "zstd")
+    data = good.read_bytes()
+    third = chunk_indexes(good)[2]
+    out = {"good": good}
+    out["flipped"] = root / "flipped.mcap"
+    out["flipped"].write_bytes(flip(data, third, 0.5, 0x10))
+    out["cut"] = root / "cut.mcap"
+    out["cut"].write_bytes(data[: len(data) * 2 // 3])
+    summary_hit = bytearray(data)
+    summary_hit[-200] ^= 0x01  # inside the summary section (chunk indexes)
+    out["summary"] = root / "summary.mcap"
+    out["summary"].write_bytes(bytes(summary_hit))
+    return out
+
+
+def _one_error_line(output: str) -> str:
+    assert "Traceback" not in output
+    errors = [line for line in output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1, output
+    return errors[0]
+
+
+def test_a_flipped_bit_is_named_with_its_chunk(files: dict[str, Path]) -> None:
+    with open_dataset(files["flipped"]) as ds, pytest.raises(DamagedFileError) as err:
+        for _ in ds:
+            pass
+    text = str(err.value)
+    index = chunk_indexes(files["good"])[2]
+    assert str(files["flipped"]) in text
+    assert f"chunk 3 of {len(chunk_indexes(files['good']))}" in text
+    assert f"stamps {index.message_start_time}-{index.message_end_time} ns" in text
+    assert "fails its CRC" in text or "does not decompress" in text
+    assert "rliac-data recover" in text
+    assert "\n" not in text
+
+
+def test_cut_and_summary_damage_are_named_at_open(files: dict[str, Path]) -> None:
+    with pytest.raises(DamagedFileError, match=r"cut short.*rliac-data recover"):
+        open_dataset(files["cut"])
+    with pytest.raises(DamagedFileError, match=r"summary is damaged.*CRC.*rliac-data recover"):
+        open_dataset(files["summary"])
+
+
+@pytest.mark.parametrize("case", ["flipped", "cut", "summary"])
+def test_data_commands_print_one_line_and_exit_1(
+    files: dict[str, Path], tmp_path: Path, case: str
+) -> None:
+    path = str(files[case])
+    runner = CliRunner()
+    for args in (
+        ["info", path],
+        ["export", path, str(tmp_path / "png")],
+        ["segment", path, "-o", str(tmp_path / "seg.mcap"), "-q"],
+    ):
+        result = runner.invoke(data_main, args)
+        assert result.exit_code == 1, (args, result.output)
+        line = _one_error_line(result.output)
+        assert path in line and "rliac-data recover" in line
+
+
+def test_eval_saliency_fails_on_damage_and_skips_with_the_option(
+    files: dict[str, Path], tmp_path: Path
+) -> None:
+    path = str(files["flipped"])
+    runner = CliRunner()
+    args = ["saliency", path, "--builtin", "bms", "--split", "all", "-q"]
+    result = runner.invoke(eval_main, [*args, "--out", str(tmp_path / "a")])
+    assert result.exit_code == 1
+    assert "rliac-data recover" in _one_error_line(result.output)
+
+    result = runner.invoke(eval_main, [*args, "--out", str(tmp_path / "b"), "--skip-damaged"])
+    assert result.exit_code == 0, result.output
+    with open_dataset(files["flipped"], skip_damaged=True) as ds:
+        lost = ds.lost_frames
+        kept = len(ds)
+    assert lost and kept + len(lost) == 10
+    assert f"{len(lost)} of 10 frames lost" in result.output
+    (saved,) = (tmp_path / "b").glob("*.json")
+    prov = json.loads(saved.read_text())["provenance"]
+    assert prov["dataset_content_hash"].endswith(f"~lost{len(lost)}")
+    # the choice belonged to that command only
+    result = runner.invoke(data_main, ["info", path])
+    assert result.exit_code == 1
+
+
+def test_skip_damaged_drops_exactly_the_frames_in_the_damaged_chunk(files: dict[str, Path]) -> None:
+    index = chunk_indexes(files["good"])[2]
+    with open_dataset(files["good"]) as ds:
+        every = {n: ds.stamp_ns(n) for n in ds.names}
+    with open_dataset(files["flipped"], skip_damaged=True) as ds:
+        expected = [
+            n for n, s in every.items() if index.message_start_time <= s <= index.message_end_time
+        ]
+        assert list(ds.lost_frames) == expected
+        assert [f.name for f in ds] == [n for n in every if n not in expected]
+        assert ds.info.content_hash.endswith(f"~lost{len(expected)}")
+
+
+def test_verify_puts_damage_first(files: dict[str, Path]) -> None:
+    for case in ("flipped", "cut", "summary"):
+        report = verify(files[case])
+        assert report.problems[0].startswith("damaged:"), (case, report.problems)
+        assert not any("not a unified dataset" in p for p in report.problems), case
+    assert verify(files["good"]).ok
