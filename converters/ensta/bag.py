@@ -16,6 +16,7 @@ its ROS version.
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import queue
 import struct
@@ -159,6 +160,8 @@ class BagReader:
         connections: connections whose messages can be decoded.
         unparsed: topic -> why its messages cannot be decoded (they are left out).
         message_count: messages in the recording, all topics.
+        reindexed: one line per ROS 1 bag read without its index (cut short or
+            never indexed), saying how much was read.
     """
 
     def __init__(self, source: Path, paths: Sequence[Path]) -> None:
@@ -169,6 +172,7 @@ class BagReader:
         self.connections: list[Any] = []
         self.unparsed: dict[str, str] = {}
         self.message_count = 0
+        self.reindexed: list[str] = []
         self._store: Any = None
 
     def open(self) -> BagReader:
@@ -182,10 +186,10 @@ class BagReader:
                     if p.suffix == ".mcap":
                         _check_mcap(p)
                 self._readers = [Reader2(p) for p in self.paths]
+                for reader in self._readers:
+                    reader.open()
             else:
-                self._readers = [Reader1(p) for p in self.paths]
-            for reader in self._readers:
-                reader.open()
+                self._readers = [self._open_ros1(Reader1, p) for p in self.paths]
             self.message_count = sum(int(r.message_count) for r in self._readers)
             if self.message_count == 0:
                 kind = "ROS 2 bag" if self.is2 else "ROS 1 bag"
@@ -199,6 +203,42 @@ class BagReader:
             self.close()
             raise bag_error(self.source, err, ros2=self.is2) from err
         return self
+
+    def _open_ros1(self, reader_class: Any, path: Path) -> Any:
+        """rosbags' reader of ``path``; for a bag cut short or never indexed, the reindexing one.
+
+        The bag is then read in order up to its last whole record, as
+        ``rosbag reindex`` would, and :attr:`reindexed` says so.
+        """
+        from rliac_data.converters.ensta.reindex import ReindexingReader
+
+        reader = reader_class(path)
+        try:
+            reader.open()
+        except reader_errors() as err:
+            again = ReindexingReader(path)
+            try:
+                again.open()
+            except reader_errors():
+                with contextlib.suppress(Exception):
+                    again.close()
+                raise err from None
+            if again.message_count == 0:
+                again.close()
+                raise
+            if again.cut:
+                line = (
+                    f"{path}: cut short at byte {again.size}, without its index; read the "
+                    f"{again.message_count} whole messages before the cut in order"
+                )
+            else:
+                line = (
+                    f"{path}: not indexed (its recorder never closed it); read its "
+                    f"{again.message_count} messages in order"
+                )
+            self.reindexed.append(line + ", as `rosbag reindex` would")
+            return again
+        return reader
 
     def _build_types(self) -> None:
         from rosbags.interfaces import MessageDefinitionFormat

@@ -555,6 +555,7 @@ class _Converter:
         self.last_written_map: OccupancyGrid | None = None
         self.end_stamp = 0  # newest stamp given to the writer (ns)
         self.unparsed: dict[str, str] = {}  # topics of the bag that cannot be decoded
+        self.reindexed: list[str] = []  # bags read without their index (cut short)
 
     def _write_map(self, grid: OccupancyGrid) -> None:
         # The writer needs stamps in order: a grid older than the last frame moves up.
@@ -587,6 +588,7 @@ class _Converter:
         profile, writer, options, log = self.profile, self.writer, self.options, self.log
         topics = _select(reader, profile, self.source)
         self.unparsed = dict(reader.unparsed)
+        self.reindexed = list(reader.reindexed)
         stream = _BagStream(reader, topics, profile, strict=options.strict)
         camera = writer.camera
         has_poses = bool(topics.tf or topics.slam_pose)
@@ -682,6 +684,7 @@ class _Converter:
                 f"warning: {len(stream.bad_maps)} grids skipped as unreadable "
                 f"(first: {stream.bad_maps[0]})"
             )
+        notes += [f"warning: {line}" for line in self.reindexed]
         for topic, why in sorted(self.unparsed.items()):
             notes.append(f"warning: topic {topic} left out: {why}")
         return self.log.finish(self.writer, notes=notes)

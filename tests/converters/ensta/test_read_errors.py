@@ -39,6 +39,8 @@ def craft_bag(
     tf_every: int = 1,
     tf_delay_ns: int = 0,
     mount: np.ndarray | None = None,
+    compression: str = "none",
+    chunk_bytes: int | None = None,
 ) -> Path:
     """A small ROS 1 bag with openni topic names, written with rosbags."""
     from rliac_data.camera import Camera
@@ -46,7 +48,12 @@ def craft_bag(
     m = BagMessages(1, "tf2_msgs/msg/TFMessage")
     image = m.t["sensor_msgs/msg/Image"]
     rng = np.random.default_rng(0)
-    with Writer(path) as w:
+    writer = Writer(path)
+    if compression != "none":
+        writer.set_compression(Writer.CompressionFormat[compression.upper()])
+    if chunk_bytes is not None:
+        writer.chunk_threshold = chunk_bytes  # rosbags has no setter; default 1 MiB
+    with writer as w:
         c_rgb = w.add_connection(
             "/camera/rgb/image_color", "sensor_msgs/msg/Image", typestore=m.store
         )
@@ -190,23 +197,65 @@ def test_rgb_depth_size_mismatch(tmp_path: Path) -> None:
         convert(bag, tmp_path / "o.mcap")
 
 
-def test_truncated_and_unindexed_bags_say_how_to_reindex(tmp_path: Path) -> None:
-    bag = craft_bag(tmp_path / "full.bag", frames=8)
+@pytest.mark.parametrize("compression", ["none", "bz2", "lz4"])
+def test_cut_and_unindexed_bags_are_read_up_to_the_cut_as_reindex_would(
+    tmp_path: Path, compression: str
+) -> None:
+    bag = craft_bag(tmp_path / "full.bag", frames=12, compression=compression, chunk_bytes=6000)
+    summary, _ = convert(bag, tmp_path / "full.mcap")  # type: ignore[misc]
+    with open_dataset(tmp_path / "full.mcap") as ds:
+        full = list(ds)
     data = bag.read_bytes()
     cut = tmp_path / "cut.bag"
     cut.write_bytes(data[: int(len(data) * 0.6)])
-    with pytest.raises(
-        ConversionError, match=rf"cut.bag: cannot read the bag .*rosbag reindex {cut.resolve()}"
-    ):
-        convert(cut, tmp_path / "o.mcap")
+    summary, _ = convert(cut, tmp_path / "cut.mcap")  # type: ignore[misc]
+    notes = " ".join(summary.notes)
+    assert "cut short" in notes and "as `rosbag reindex` would" in notes
+    with open_dataset(tmp_path / "cut.mcap") as ds:
+        part = list(ds)
+    # the frames up to the cut, each as the whole bag gives it
+    assert 0 < len(part) < len(full)
+    for a, b in zip(part, full, strict=False):
+        assert a.name.rsplit("_", 1)[1] == b.name.rsplit("_", 1)[1] and a.stamp_ns == b.stamp_ns
+        np.testing.assert_array_equal(a.rgb, b.rgb)
+        np.testing.assert_array_equal(a.depth_mm, b.depth_mm)
+        np.testing.assert_allclose(a.pose_map_camera, b.pose_map_camera)
+    # rosbags itself reads the messages of the whole chunks before the cut
+    from rosbags.rosbag1 import Reader
+
+    with Reader(bag) as whole:
+        starts = [c.pos for c in whole.chunk_infos]
+        ends = [*starts[1:], len(data)]  # a chunk ends where the next record starts, or later
+        whole_chunks = [
+            info
+            for info, end in zip(whole.chunk_infos, ends, strict=True)
+            if end <= len(data) * 0.6
+        ]
+        at_least = sum(sum(i.connection_counts.values()) for i in whole_chunks)
+    from rliac_data.converters.ensta.reindex import ReindexingReader
+
+    with ReindexingReader(cut) as reader:
+        assert reader.cut
+        assert reader.message_count >= at_least
     # A recorder killed before closing leaves index_pos = 0 in the bag header.
     pos = data.index(b"index_pos=") + len(b"index_pos=")
     unindexed = tmp_path / "unindexed.bag"
     unindexed.write_bytes(data[:pos] + bytes(8) + data[pos + 8 :])
+    summary, _ = convert(unindexed, tmp_path / "unindexed.mcap")  # type: ignore[misc]
+    assert any("not indexed" in n for n in summary.notes)
+    with open_dataset(tmp_path / "unindexed.mcap") as ds:
+        assert [f.stamp_ns for f in ds] == [f.stamp_ns for f in full]
+
+
+def test_bags_with_nothing_readable_say_how_to_reindex(tmp_path: Path) -> None:
+    bag = craft_bag(tmp_path / "full.bag", frames=8)
+    data = bag.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[:200])  # the bag header and nothing else
     with pytest.raises(
-        ConversionError, match=rf"not indexed.*rosbag reindex {unindexed.resolve()}"
+        ConversionError, match=rf"cut.bag: cannot read the bag .*rosbag reindex {cut.resolve()}"
     ):
-        convert(unindexed, tmp_path / "o.mcap")
+        convert(cut, tmp_path / "o.mcap")
     junk = tmp_path / "junk.bag"
     junk.write_bytes(b"not a bag at all")
     with pytest.raises(ConversionError, match="not a ROS 1 bag"):
