@@ -218,7 +218,7 @@ def export_annotations(
     if not frames:
         msg = f"{ann.path or 'the annotation file'}: no frame holds a mask yet; nothing to export"
         raise DatasetError(msg)
-    with atomic_path(out) as tmp:  # a file or a folder, as the codec writes
+    with atomic_path(out, clean=True) as tmp:  # a file or a folder, as the codec writes
         codec.write(frames, ann.dataset.name, tmp)
     return len(frames)
 

@@ -292,7 +292,7 @@ def atomic_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
     """
     out = Path(out)
     check_output(out, force=force)
-    with atomic_path(out) as tmp:
+    with atomic_path(out, clean=True) as tmp:
         tmp.mkdir()
         yield tmp
 

@@ -1,10 +1,19 @@
 """Files on disk, written once: atomic replacement and lossless PNG images.
 
 A write goes to a temporary path beside the target (same folder, so the
-rename is atomic; named ``.<target name>.<pid>.<random>.part``, so parallel
-workers writing the same target never share one) and is renamed onto the
-target only when it succeeded; on an error (Ctrl-C included) the temporary
-path is removed and the target keeps its old content, or stays absent.
+rename is atomic; named ``.<target name>.<host>-<pid>.<random>.part``, so
+parallel workers writing the same target never share one) and is renamed
+onto the target only when it succeeded; on an error (Ctrl-C included) the
+temporary path is removed and the target keeps its old content, or stays
+absent.
+
+A process killed outright (SIGKILL, a power cut) cannot remove its
+temporary path. The writers of datasets, conversions and exports start with
+:func:`remove_stale` (``temp_path(..., clean=True)``): the temporary paths of
+the same target whose name says they belong to a process of this machine
+that no longer runs are removed, with one warning line. Those of live
+processes, of other machines (a shared folder) and a ``.part.old`` holding
+the only copy of a target that a killed rename left absent are kept.
 
 - :func:`atomic_path`: a context manager yielding that temporary path, for
   writers that want a path (``np.savez``, a rosbag writer, a folder of files).
@@ -22,31 +31,122 @@ import hashlib
 import importlib
 import inspect
 import os
+import re
 import secrets
 import shutil
+import socket
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from rliac_data.errors import DatasetError
+from rliac_data.errors import DatasetError, RliacWarning
 
 #: The ``kind`` values of :func:`read_png`.
 PNG_KINDS = ("rgb", "depth", "mask", "mono8")
 
 
-def temp_path(path: str | os.PathLike[str], *, suffix: str = "") -> Path:
+#: This machine, as temporary names carry it: a pid means something only on its host.
+_HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:6]
+
+
+def temp_path(path: str | os.PathLike[str], *, suffix: str = "", clean: bool = False) -> Path:
     """A fresh temporary path beside ``path``, not created.
 
     Args:
         path: the target.
         suffix: appended after ``.part``, for writers that pick the format
             from the name (``.npz`` for ``np.savez``, which adds it otherwise).
+        clean: first :func:`remove_stale` the temporary paths of ``path`` left by
+            dead processes (a writer that starts; not per-file writes in a loop,
+            which would list the folder each time).
     """
     target = Path(path)
+    if clean:
+        remove_stale(target)
     token = secrets.token_hex(4)  # threads of one process share the pid
-    return target.with_name(f".{target.name}.{os.getpid()}.{token}.part{suffix}")
+    return target.with_name(f".{target.name}.{_HOST}-{os.getpid()}.{token}.part{suffix}")
+
+
+def _pid_runs(pid: int) -> bool:
+    """Whether process ``pid`` runs on this machine (a zombie, or another user's, counts)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OSError:  # e.g. pid out of range
+        return False
+    return True
+
+
+def stale_paths(path: str | os.PathLike[str]) -> list[Path]:
+    """The temporary paths of target ``path`` left by processes that no longer run.
+
+    A name ``.<target name>.<host>-<pid>.<random>.part[<suffix>]`` (or, as
+    older versions wrote it, ``.<target name>.<pid>.<random>.part...``) is
+    stale when its host is this machine and process ``pid`` does not run. A
+    ``.part.old`` is kept while the target is absent: a rename killed
+    half-way left the old content there only.
+    """
+    target = Path(path)
+    prefix = f".{target.name}."
+    try:
+        entries = list(os.scandir(target.parent))
+    except OSError:
+        return []
+    stale = []
+    for entry in entries:
+        if not entry.name.startswith(prefix):
+            continue
+        found = _TEMP_NAME.fullmatch(entry.name[len(prefix) :])
+        if found is None:
+            continue
+        host, pid = found["host"], int(found["pid"])
+        if (host is not None and host != _HOST) or pid == os.getpid() or _pid_runs(pid):
+            continue
+        if found["suffix"] == ".old" and not target.exists():
+            continue
+        stale.append(target.parent / entry.name)
+    return sorted(stale)
+
+
+_TEMP_NAME = re.compile(r"(?:(?P<host>[0-9a-f]{6})-)?(?P<pid>\d+)\.[0-9a-f]{8}\.part(?P<suffix>.*)")
+
+
+def _size(path: Path) -> int:
+    if path.is_dir() and not path.is_symlink():
+        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    return path.lstat().st_size
+
+
+def _megabytes(size: int) -> str:
+    return f"{size / 2**20:.1f} MiB" if size >= 2**20 else f"{size / 2**10:.0f} KiB"
+
+
+def remove_stale(path: str | os.PathLike[str]) -> list[Path]:
+    """Remove :func:`stale_paths` of ``path``, saying so in one warning line; what was removed."""
+    removed, size = [], 0
+    for stale in stale_paths(path):
+        try:
+            size += _size(stale)
+            remove_path(stale)
+        except OSError:
+            continue  # another process removed it first
+        if not stale.exists():
+            removed.append(stale)
+    if removed:
+        what = "file" if len(removed) == 1 else "files"
+        warnings.warn(
+            f"{path}: removed {len(removed)} stale temporary {what} ({_megabytes(size)}) "
+            f"of processes that no longer run: {', '.join(p.name for p in removed)}",
+            RliacWarning,
+            stacklevel=3,
+        )
+    return removed
 
 
 def remove_path(path: Path) -> None:
@@ -79,7 +179,9 @@ def replace_path(tmp: Path, path: str | os.PathLike[str]) -> None:
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike[str], *, suffix: str = "") -> Iterator[Path]:
+def atomic_path(
+    path: str | os.PathLike[str], *, suffix: str = "", clean: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` that replaces ``path`` on success.
 
     The caller creates a file or a folder there. On an exception the
@@ -88,9 +190,9 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str = "") -> Iterator[P
 
     Args:
         path: the target; its folder must exist.
-        suffix: as :func:`temp_path`'s.
+        suffix, clean: as :func:`temp_path`'s.
     """
-    tmp = temp_path(path, suffix=suffix)
+    tmp = temp_path(path, suffix=suffix, clean=clean)
     try:
         yield tmp
         if tmp.exists():
@@ -213,7 +315,9 @@ __all__ = [
     "code_hash",
     "read_png",
     "remove_path",
+    "remove_stale",
     "replace_path",
+    "stale_paths",
     "temp_path",
     "write_png",
 ]

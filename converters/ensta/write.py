@@ -449,7 +449,7 @@ def write(
     stem = out.stem if not ros2 else out.name
     msgs = BagMessages(2 if ros2 else 1, tf_type)
     records: list[dict[str, Any]] = []
-    with atomic_path(out) as tmp:  # a bag file (ROS 1) or folder (ROS 2)
+    with atomic_path(out, clean=True) as tmp:  # a bag file (ROS 1) or folder (ROS 2)
         sink = _BagSink(tmp, 2 if ros2 else 1, compression, storage)
         try:
             pending: list[tuple[int, int, str, str, bool, Any]] = []

@@ -173,7 +173,7 @@ def recover(
         if summary is not None and summary.statistics is not None:
             report.origin_ns = summary.statistics.message_start_time
         out.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(out) as tmp, open(tmp, "wb") as sink:
+        with atomic_path(out, clean=True) as tmp, open(tmp, "wb") as sink:
             _Copy(stream, size, summary, scan, report).run(sink)
     return report
 

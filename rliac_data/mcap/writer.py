@@ -145,7 +145,7 @@ class DatasetWriter:
         self._schemas: dict[str, int] = {}
         self._last_stamp: int | None = None
         self._started_frames = False
-        self._tmp = temp_path(self.path)
+        self._tmp = temp_path(self.path, clean=True)
         check_chunking(compression, chunk_size)  # before the file is opened
         self._stream: IO[bytes] | None = open(self._tmp, "wb")  # noqa: SIM115
         self._writer = ChunkedWriter(

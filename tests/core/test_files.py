@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import os
+import re
+import subprocess
+import sys
+import warnings
 from pathlib import Path
 
 import cv2
@@ -16,6 +20,8 @@ from rliac_data.files import (
     atomic_write_bytes,
     atomic_write_text,
     read_png,
+    remove_stale,
+    stale_paths,
     temp_path,
     write_png,
 )
@@ -66,7 +72,9 @@ def test_temporary_names_are_beside_the_target_and_unique_per_process(tmp_path: 
     names = {temp_path(target) for _ in range(50)}
     assert len(names) == 50
     for name in names:
-        assert name.parent == tmp_path and name.name.startswith(f".out.json.{os.getpid()}.")
+        assert name.parent == tmp_path and re.fullmatch(
+            rf"\.out\.json\.[0-9a-f]{{6}}-{os.getpid()}\.[0-9a-f]{{8}}\.part", name.name
+        )
 
 
 def test_a_folder_replaces_a_folder_whole_or_not_at_all(tmp_path: Path) -> None:
@@ -143,3 +151,73 @@ def test_png_errors_name_the_file_and_what_was_expected(tmp_path: Path) -> None:
         read_png(tmp_path / "deep.png", kind="mono8")
     with pytest.raises(DatasetError, match="8-bit mask"):
         read_png(tmp_path / "deep.png", kind="mask")
+
+
+def dead_pid() -> int:
+    """The pid of a process that ran and is gone (reaped)."""
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
+
+
+def test_stale_temporary_paths_are_those_of_dead_processes_of_this_machine(
+    tmp_path: Path,
+) -> None:
+    target = tmp_path / "out.mcap"
+    mine = temp_path(target)
+    host, pid = mine.name.split(".")[3].split("-")
+    assert int(pid) == os.getpid()
+    dead = dead_pid()
+    names = {
+        "dead": f".out.mcap.{host}-{dead}.0123abcd.part",
+        "dead_folder": f".out.mcap.{host}-{dead}.4567abcd.part",
+        "legacy": f".out.mcap.{dead}.89abcdef.part.npz",  # before the host was in the name
+        "live": f".out.mcap.{host}-{os.getppid()}.0123abcd.part",
+        "mine": mine.name,
+        "other_host": f".out.mcap.{'0' if host[0] != '0' else '1'}{host[1:]}-{dead}.0123abcd.part",
+        "old": f".out.mcap.{host}-{dead}.0123abcd.part.old",
+        "other_target": f".out.mcap.layer.mcap.{host}-{dead}.0123abcd.part",
+        "not_temporary": f".out.mcap.{dead}.notes",
+    }
+    for key, name in names.items():
+        if key == "dead_folder":
+            (tmp_path / name).mkdir()
+            (tmp_path / name / "x.db3").write_bytes(bytes(2048))
+        else:
+            (tmp_path / name).write_bytes(bytes(1024))
+    # a .part.old with the target absent is the only copy of the old content
+    expected = sorted(tmp_path / names[k] for k in ("dead", "dead_folder", "legacy"))
+    assert stale_paths(target) == expected
+    target.write_bytes(b"new")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        removed = remove_stale(target)
+    assert removed == sorted([*expected, tmp_path / names["old"]])
+    assert [str(w.message) for w in caught] == [
+        f"{target}: removed 4 stale temporary files (5 KiB) of processes that no longer run: "
+        + ", ".join(p.name for p in removed)
+    ]
+    left = {p.name for p in tmp_path.iterdir()}
+    assert left == {"out.mcap"} | {
+        names[k] for k in ("live", "mine", "other_host", "other_target", "not_temporary")
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert remove_stale(target) == []  # nothing left to say
+        assert remove_stale(tmp_path / "missing" / "x.mcap") == []
+
+
+def test_a_writer_that_cleans_removes_the_stale_parts_before_its_own(tmp_path: Path) -> None:
+    target = tmp_path / "a.json"
+    host = temp_path(target).name.split(".")[3].split("-")[0]
+    stale = tmp_path / f".a.json.{host}-{dead_pid()}.0123abcd.part"
+    stale.write_text("half")
+    with atomic_path(target) as tmp:  # not asked to clean: a write among many
+        tmp.write_text("1")
+    assert stale.exists()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with atomic_path(target, clean=True) as tmp:
+            tmp.write_text("2")
+    assert len(caught) == 1 and stale.name in str(caught[0].message)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json"]
