@@ -11,6 +11,7 @@ from core.damage_files import chunk_indexes, flip, write_ours
 
 from rliac_data.cli import main as data_main
 from rliac_data.errors import DamagedFileError
+from rliac_data.mcap import reader
 from rliac_data.mcap.reader import open_dataset
 from rliac_data.verify import verify
 from rliac_eval.cli import main as eval_main
@@ -33,6 +34,12 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     out["summary"] = root / "summary.mcap"
     out["summary"].write_bytes(bytes(summary_hit))
     return out
+
+
+@pytest.fixture(autouse=True)
+def warn_afresh() -> None:
+    """Damage is warned of once a process; each test here stands for its own run."""
+    reader._WARNED.clear()
 
 
 def _one_error_line(output: str) -> str:
@@ -78,6 +85,97 @@ def test_data_commands_print_one_line_and_exit_1(
         assert result.exit_code == 1, (args, result.output)
         line = _one_error_line(result.output)
         assert path in line and "rliac-data recover" in line
+
+
+@pytest.mark.parametrize("case", ["flipped", "cut"])
+def test_every_command_that_reads_a_dataset_names_the_damage_in_one_line(
+    files: dict[str, Path], tmp_path: Path, case: str
+) -> None:
+    path = str(files[case])
+    runner = CliRunner()
+    good = runner.invoke(
+        eval_main,
+        [
+            "saliency",
+            str(files["good"]),
+            "--builtin",
+            "bms",
+            "--split",
+            "all",
+            "-q",
+            "--out",
+            str(tmp_path / "results"),
+        ],
+    )
+    assert good.exit_code == 0, good.output
+    out = str(tmp_path / "out")
+    for main, args in (
+        (data_main, ["annotate", path, "--out", f"{out}.json", "--no-serve", "-q"]),
+        (eval_main, ["isl", path, "-o", out, "-q"]),
+        (eval_main, ["predict", path, "-m", "bms", "--split", "all", "-o", out, "-q"]),
+        (eval_main, ["boxes", path, "--proposals", "eb", "-o", out, "-q"]),
+        (
+            eval_main,
+            [
+                "exploration",
+                path,
+                "-s",
+                "random",
+                "--runs",
+                "1",
+                "--steps",
+                "5",
+                "--out",
+                out,
+                "-q",
+            ],
+        ),
+        (
+            eval_main,
+            [
+                "report",
+                str(tmp_path / "results"),
+                "-o",
+                f"{out}.html",
+                "--gallery-dataset",
+                path,
+                "--gallery-map",
+                "bms",
+            ],
+        ),
+    ):
+        result = runner.invoke(main, args)
+        assert result.exit_code == 1, (args, result.output)
+        line = _one_error_line(result.output)
+        assert path in line and "rliac-data recover" in line, (args, line)
+    result = runner.invoke(data_main, ["verify", path])
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    assert result.output.startswith(f"{path}: damaged: "), result.output
+
+
+def test_skip_damaged_commands_count_the_lost_frames(
+    files: dict[str, Path], tmp_path: Path
+) -> None:
+    path = str(files["flipped"])
+    runner = CliRunner()
+    for main, args in (
+        (data_main, ["export", path, str(tmp_path / "png")]),
+        (data_main, ["segment", path, "-o", str(tmp_path / "seg.mcap"), "-q"]),
+        (eval_main, ["isl", path, "-o", str(tmp_path / "isl"), "-q"]),
+        (
+            eval_main,
+            ["predict", path, "-m", "bms", "--split", "all", "-q", "-o", str(tmp_path / "bms")],
+        ),
+        (eval_main, ["boxes", path, "--proposals", "eb", "-o", str(tmp_path / "boxes"), "-q"]),
+    ):
+        reader._WARNED.clear()  # warned once a process: each command here is its own run
+        result = runner.invoke(main, [*args, "--skip-damaged"])
+        assert result.exit_code == 0, (args, result.output)
+        assert f"{path}: skipping damaged data: 2 of 10 frames lost" in result.output, args
+    assert len(list((tmp_path / "bms").rglob("*.png"))) == 8
+    (saved,) = (tmp_path / "boxes").glob("*.json")
+    prov = json.loads(saved.read_text())["provenance"]
+    assert prov["dataset_content_hash"].endswith("~lost2")
 
 
 def test_eval_saliency_fails_on_damage_and_skips_with_the_option(

@@ -4,12 +4,15 @@ Files come from our DatasetWriter and from the mcap library's own Writer,
 with zstd, lz4 and no compression. Every command gives one line or works;
 ``recover`` keeps exactly the frames whose records are intact, checked
 frame by frame against the original (read by the mcap library), and its
-output passes ``verify`` and opens in rosbags and in the mcap library.
+output passes ``verify`` and opens in rosbags, in the mcap library and in
+Foxglove's TypeScript readers.
 """
 
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -37,6 +40,7 @@ from rliac_data.mcap.recover import recover
 from rliac_data.verify import verify
 
 WRITERS = ("ours", "mcap")
+INTEROP = Path(__file__).parents[1] / "interop"
 SETTINGS = settings(
     max_examples=25,
     deadline=None,
@@ -233,6 +237,22 @@ def test_recover_cli_prints_kept_and_lost_per_topic(
     )
     result = CliRunner().invoke(main, ["verify", str(out)])
     assert result.exit_code == 0, result.output
+    # Foxglove's own readers (@mcap/core's indexed reader, as the app opens a file)
+    node = shutil.which("node")
+    assert node is not None, "node is needed: make test installs the interop packages"
+    assert (INTEROP / "node_modules" / "@mcap" / "core").is_dir(), "run scripts/setup.sh"
+    decoded = subprocess.run(
+        [node, str(INTEROP / "decode_mcap.mjs"), str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    foxglove = json.loads(decoded.stdout)
+    assert foxglove["problems"] == []
+    assert foxglove["counts"]["/frame"] == FRAMES - lost
+    assert sum(foxglove["counts"].values()) == verify(out).messages
+    assert "rliac" in foxglove["metadata"]
     # a new content hash: nothing computed on the damaged file is taken for the recovered one
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
