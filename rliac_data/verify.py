@@ -259,22 +259,39 @@ def _records(
             summary = SeekingReader(stream).get_summary()
         except Exception as err:  # the mcap library raises assorted errors on garbage
             damage.append(Damage("summary", f"it does not parse ({type(err).__name__}: {err})"))
+    frame_names: list[tuple[str, int]] = []
     if summary is not None:
         for sch in summary.schemas.values():
             decoders.add_schema(sch)
             schemas[sch.id] = sch
         channels.update(summary.channels)
+        frame_names = _frame_names(stream)
     stream.seek(0)
     if stream.read(8) != MAGIC:
         damage.append(Damage("header", "the file does not start with the MCAP magic bytes"))
         return
-    for item in walk(stream, size, summary=summary):
+    for item in walk(stream, size, summary=summary, frame_names=frame_names):
         if isinstance(item, Damage):
             damage.append(item)
         else:
             yield item
     if end is not None and end.what == "truncated" and not any(d.what == end.what for d in damage):
         damage.append(end)  # cut in the summary section, after the data
+
+
+def _frame_names(stream: IO[bytes]) -> list[tuple[str, int]]:
+    """(name, stamp ns) of the frames from ``rliac.index``, as the reader has them; [] when unreadable.
+
+    A damaged chunk then names the frames it loses as every other command does.
+    """
+    try:
+        stream.seek(0)
+        for record in SeekingReader(stream).iter_metadata():
+            if record.name == schema.INDEX_METADATA_NAME:
+                return [(str(n), int(t)) for n, t in json.loads(record.metadata["frames"])]
+    except Exception:  # a damaged metadata record: the walk reports it at its place
+        return []
+    return []
 
 
 def meta_kind(meta: dict[str, str] | None) -> str:

@@ -409,7 +409,11 @@ _DATA_RECORDS = {
 
 
 def walk(
-    stream: IO[bytes], size: int, *, summary: Summary | None = None
+    stream: IO[bytes],
+    size: int,
+    *,
+    summary: Summary | None = None,
+    frame_names: Sequence[tuple[str, int]] = (),
 ) -> Iterator[McapRecord | Damage]:
     """The records of the data section in file order, and the damage met on the way.
 
@@ -427,6 +431,8 @@ def walk(
         stream: the file, any position.
         size: its size (bytes).
         summary: the file's summary when it is intact, else None.
+        frame_names: (name, stamp ns) of every frame, from ``rliac.index``: a
+            damaged chunk then names the frames it loses, as the reader does.
     """
     positions = {}
     if summary is not None:
@@ -456,7 +462,12 @@ def walk(
             for o in passed:  # the chunk whose head is damaged
                 assert summary is not None  # only a summary gives chunk starts
                 yield chunk_damage(
-                    stream, summary, positions[o], "does not parse", frame_topic=frame_topic
+                    stream,
+                    summary,
+                    positions[o],
+                    "does not parse",
+                    frame_topic=frame_topic,
+                    frame_names=frame_names,
                 )
             if not passed:
                 yield Damage("records", reason + f": passed over up to byte {later[0]}", offset=pos)
@@ -490,7 +501,14 @@ def walk(
                     records = chunk_records(parse_chunk(body))
             except Unreadable as err:
                 if summary is not None and position is not None:
-                    yield chunk_damage(stream, summary, position, str(err), frame_topic=frame_topic)
+                    yield chunk_damage(
+                        stream,
+                        summary,
+                        position,
+                        str(err),
+                        frame_topic=frame_topic,
+                        frame_names=frame_names,
+                    )
                 else:
                     yield _header_damage(body, pos, number, str(err))
             else:

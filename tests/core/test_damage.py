@@ -222,3 +222,10 @@ def test_verify_puts_damage_first(files: dict[str, Path]) -> None:
         assert report.problems[0].startswith("damaged:"), (case, report.problems)
         assert not any("not a unified dataset" in p for p in report.problems), case
     assert verify(files["good"]).ok
+    # verify names the chunk, and the frames it loses, as the commands do
+    with open_dataset(files["flipped"]) as ds, pytest.raises(DamagedFileError) as err:
+        for _ in ds:
+            pass
+    chunk = str(err.value).split(": damaged: ")[1].split("; `rliac-data recover")[0]
+    assert "2 frames seq/seq_0..seq/seq_1" in chunk
+    assert verify(files["flipped"]).problems[0] == f"damaged: {chunk}"
