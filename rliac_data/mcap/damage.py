@@ -48,8 +48,9 @@ from rliac_data.errors import DamagedFileError
 MAGIC = b"\x89MCAP0\r\n"
 #: Opcode (1), length (8), summary start (8), summary offset start (8), summary CRC (4).
 FOOTER_SIZE = 1 + 8 + 8 + 8 + 4
-#: Environment variable holding the process's ``--skip-damaged`` choice ("1" = skip);
-#: worker processes inherit it (see :func:`rliac_data.parallel.run_tasks`).
+#: Environment variable holding the process's ``--skip-damaged`` choice: the pid
+#: of the command that made it (any value = skip); worker processes inherit it
+#: (see :func:`rliac_data.parallel.run_tasks`) and leave the warning to that command.
 SKIP_ENV = "RLIAC_SKIP_DAMAGED"
 
 
@@ -136,13 +137,19 @@ def damaged_file_error(
 
 def skip_default() -> bool:
     """The process's ``--skip-damaged`` choice (environment :data:`SKIP_ENV`)."""
-    return os.environ.get(SKIP_ENV, "") == "1"
+    return os.environ.get(SKIP_ENV, "") not in ("", "0")
+
+
+def skip_inherited() -> bool:
+    """Whether the choice came from another process: a worker of the command that warns."""
+    value = os.environ.get(SKIP_ENV, "")
+    return value.isdigit() and value not in ("0", "1") and value != str(os.getpid())
 
 
 def set_skip_default(skip: bool) -> None:
     """Set the process's ``--skip-damaged`` choice (inherited by worker processes)."""
     if skip:
-        os.environ[SKIP_ENV] = "1"
+        os.environ[SKIP_ENV] = str(os.getpid())
     else:
         os.environ.pop(SKIP_ENV, None)
 
@@ -603,5 +610,6 @@ __all__ = [
     "read_chunk",
     "set_skip_default",
     "skip_default",
+    "skip_inherited",
     "walk",
 ]

@@ -833,7 +833,12 @@ _WARNED: set[tuple[int, str, int]] = set()
 
 
 def _warn_lost(ds: Dataset, damaged: Sequence[McapFile]) -> None:
-    """One warning per file and process: which chunks were skipped, how many frames lost."""
+    """One warning per file and process: which chunks were skipped, how many frames lost.
+
+    A worker of a command run with ``--skip-damaged`` leaves it to the command.
+    """
+    if damage.skip_inherited():
+        return
     for f in damaged:
         key = (os.getpid(), str(f.path), len(ds.lost_frames))
         if key in _WARNED:

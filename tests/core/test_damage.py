@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -176,6 +178,28 @@ def test_skip_damaged_commands_count_the_lost_frames(
     (saved,) = (tmp_path / "boxes").glob("*.json")
     prov = json.loads(saved.read_text())["provenance"]
     assert prov["dataset_content_hash"].endswith("~lost2")
+
+
+def test_workers_leave_the_warning_to_the_command(files: dict[str, Path], tmp_path: Path) -> None:
+    path = str(files["flipped"])
+    args = ["predict", path, "-m", "bms", "--split", "all", "-q", "-j", "2", "--skip-damaged"]
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from rliac_eval.cli import main; main()",
+            *args,
+            "-o",
+            str(tmp_path / "bms"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    lines = [line for line in result.stderr.splitlines() if "skipping damaged data" in line]
+    assert len(lines) == 1, result.stderr  # not once more per worker process
+    assert len(list((tmp_path / "bms").rglob("*.png"))) == 8
 
 
 def test_eval_saliency_fails_on_damage_and_skips_with_the_option(
