@@ -35,15 +35,25 @@ _DEFAULT_SHOW = warnings.showwarning
 def fail_cleanly(func: F) -> F:
     """Turn an :class:`RliacError` into one line on stderr and exit code 1.
 
-    :class:`RliacWarning` warnings are printed as ``warning: ...`` lines.
+    :class:`RliacWarning` warnings are printed as ``warning: ...`` lines. A
+    command that left out damaged frames (``--skip-damaged``) ends with one
+    line per file counting them.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
+            _lost_frames()  # none yet: the count is this command's
             with warnings.catch_warnings():
                 warnings.showwarning = _show_warning
-                return func(*args, **kwargs)
+                result = func(*args, **kwargs)
+            for path, (lost, total) in _lost_frames().items():
+                click.echo(
+                    f"skipped damaged data: {lost} of {total} frames of {path} left out; "
+                    f"results record it (content hash ...~lost{lost})",
+                    err=True,
+                )
+            return result
         except RliacError as err:
             click.echo(f"error: {err}", err=True)
             sys.exit(1)
@@ -52,6 +62,12 @@ def fail_cleanly(func: F) -> F:
             sys.exit(130)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _lost_frames() -> dict[str, tuple[int, int]]:
+    """(lost, total) frames per file left out since the last call (none when no dataset was read)."""
+    damage = sys.modules.get("rliac_data.mcap.damage")
+    return {} if damage is None else damage.take_lost()
 
 
 quiet_option = click.option(

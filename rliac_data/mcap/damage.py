@@ -146,6 +146,21 @@ def skip_inherited() -> bool:
     return value.isdigit() and value not in ("0", "1") and value != str(os.getpid())
 
 
+_LOST: dict[str, tuple[int, int]] = {}
+
+
+def note_lost(path: str | os.PathLike[str], lost: int, total: int) -> None:
+    """Record that a dataset read here left out ``lost`` of ``total`` frames of ``path``."""
+    _LOST[str(path)] = (lost, total)
+
+
+def take_lost() -> dict[str, tuple[int, int]]:
+    """The :func:`note_lost` records since the last call (path -> (lost, total)), then forget them."""
+    out = dict(_LOST)
+    _LOST.clear()
+    return out
+
+
 def set_skip_default(skip: bool) -> None:
     """Set the process's ``--skip-damaged`` choice (inherited by worker processes)."""
     if skip:
@@ -606,10 +621,12 @@ __all__ = [
     "chunk_damage",
     "chunk_records",
     "damaged_file_error",
+    "note_lost",
     "parse_chunk",
     "read_chunk",
     "set_skip_default",
     "skip_default",
     "skip_inherited",
+    "take_lost",
     "walk",
 ]

@@ -840,6 +840,7 @@ def _warn_lost(ds: Dataset, damaged: Sequence[McapFile]) -> None:
     if damage.skip_inherited():
         return
     for f in damaged:
+        damage.note_lost(f.path, len(ds.lost_frames), len(ds.lost_frames) + len(ds))
         key = (os.getpid(), str(f.path), len(ds.lost_frames))
         if key in _WARNED:
             continue

@@ -174,6 +174,11 @@ def test_skip_damaged_commands_count_the_lost_frames(
         result = runner.invoke(main, [*args, "--skip-damaged"])
         assert result.exit_code == 0, (args, result.output)
         assert f"{path}: skipping damaged data: 2 of 10 frames lost" in result.output, args
+        # and its summary ends with the count
+        assert result.output.rstrip().endswith(
+            f"skipped damaged data: 2 of 10 frames of {path} left out; "
+            "results record it (content hash ...~lost2)"
+        ), (args, result.output)
     assert len(list((tmp_path / "bms").rglob("*.png"))) == 8
     (saved,) = (tmp_path / "boxes").glob("*.json")
     prov = json.loads(saved.read_text())["provenance"]
@@ -199,6 +204,9 @@ def test_workers_leave_the_warning_to_the_command(files: dict[str, Path], tmp_pa
     assert result.returncode == 0, result.stderr
     lines = [line for line in result.stderr.splitlines() if "skipping damaged data" in line]
     assert len(lines) == 1, result.stderr  # not once more per worker process
+    assert result.stderr.rstrip().endswith(
+        f"2 of 10 frames of {path} left out; results record it (content hash ...~lost2)"
+    )
     assert len(list((tmp_path / "bms").rglob("*.png"))) == 8
 
 
