@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from core.damage_files import chunk_indexes, flip
 
-from rliac_data.errors import EvaluationError
+from rliac_data.errors import DamagedFileError, EvaluationError
 from rliac_eval.cli import main
 from rliac_eval.leaderboard import build_entries
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
@@ -197,3 +198,15 @@ def test_cli_rejects_bad_options(tmp_path: Path) -> None:
         ["reproduce", "--out", str(tmp_path), "--jobs", "2", "--scheduler", "tcp://127.0.0.1:1"],
     )
     assert result.exit_code == 1 and "either --jobs or --scheduler" in result.output
+
+
+def test_a_part_reading_a_damaged_dataset_names_the_damage(tmp_path: Path) -> None:
+    waves = plan(TINY, 1)
+    data, scores = _part(waves, "data-ciptadi"), _part(waves, "saliency-ciptadi-bottom-up")
+    run_part(PartTask(data, str(tmp_path)))
+    dataset = data.folder(tmp_path) / "dataset.mcap"
+    chunks = chunk_indexes(dataset)
+    dataset.write_bytes(flip(dataset.read_bytes(), chunks[len(chunks) // 2], 0.5, 0x04))
+    with pytest.raises(DamagedFileError, match=rf"{dataset}: damaged: chunk .*rliac-data recover"):
+        run_part(PartTask(scores, str(tmp_path)))
+    assert finished(scores, tmp_path) is None  # no stamp: the part is not taken as done
