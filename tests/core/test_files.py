@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import subprocess
@@ -19,6 +20,7 @@ from rliac_data.files import (
     atomic_path,
     atomic_write_bytes,
     atomic_write_text,
+    file_hash,
     read_png,
     remove_stale,
     stale_paths,
@@ -221,3 +223,11 @@ def test_a_writer_that_cleans_removes_the_stale_parts_before_its_own(tmp_path: P
             tmp.write_text("2")
     assert len(caught) == 1 and stale.name in str(caught[0].message)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json"]
+
+
+def test_file_hash_is_sha256_of_the_bytes(tmp_path: Path) -> None:
+    data = bytes(range(256)) * 5000  # over one 1 MiB block
+    (tmp_path / "w.bin").write_bytes(data)
+    assert file_hash(tmp_path / "w.bin") == hashlib.sha256(data).hexdigest()
+    with pytest.raises(DatasetError, match="cannot read"):
+        file_hash(tmp_path / "none.bin")
