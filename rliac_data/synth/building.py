@@ -360,6 +360,25 @@ class SyntheticBuilding:
             seed=self._seed_list(4),
         )
 
+    def true_depth_m(self, pose_map_camera: np.ndarray, camera: Camera) -> np.ndarray:
+        """Exact depth (m) along the optical axis that ``camera`` sees at ``pose_map_camera``.
+
+        Any camera, not only the building's own: a depth sensor beside the
+        colour camera with other intrinsics, say. One ray per pixel centre
+        (pinhole, no distortion, no sensor model); HxW float32, 0 = nothing hit.
+        """
+        renderer = Renderer(
+            self.geometry,
+            camera,
+            self.layout.lighting,
+            self.kinect,
+            threads=self.threads,
+            seed=self._seed_list(4),
+            sparse=False,
+        )
+        _, z, _ = renderer.trace(np.asarray(pose_map_camera, dtype=np.float64))
+        return z.reshape(camera.height, camera.width)
+
     def _render(self, seq: SyntheticSequence, index: int) -> SyntheticView:
         rng = np.random.default_rng(self._seed_list(2, seq.number, index))
         pose = seq.poses[index]
