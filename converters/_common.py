@@ -345,6 +345,7 @@ _KINDS: dict[Any, str] = {
     float: "a number",
     bool: "true or false",
     tuple[str, ...]: "a string or a list of strings",
+    tuple[float, ...]: "a list of numbers",
 }
 
 
@@ -357,8 +358,9 @@ def load_profile(
     every attribute; a user's profile sets any of them, the others keep the
     default's values. Unknown sections and keys are errors, so every key a
     file holds is honoured. A value must have its attribute's type: ``str``,
-    ``int``, ``float`` (an integer is accepted), ``bool`` or ``tuple[str,
-    ...]`` (one string or a list of strings).
+    ``int``, ``float`` (an integer is accepted), ``bool``, ``tuple[str,
+    ...]`` (one string or a list of strings) or ``tuple[float, ...]`` (a
+    list of numbers).
 
     Args:
         cls: the profile dataclass, built with one keyword argument per attribute.
@@ -438,6 +440,11 @@ def _typed(value: Any, kind: Any, what: str, where: str) -> Any:
             return (value,)
         if isinstance(value, list) and all(isinstance(v, str) for v in value):
             return tuple(value)
+    numbers = isinstance(value, list) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    )
+    if kind == tuple[float, ...] and numbers:
+        return tuple(float(v) for v in value)
     msg = f"Profile {where}: expected {what} to be {_KINDS[kind]}, but got {value!r}"
     raise ConversionError(msg)
 

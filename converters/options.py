@@ -42,6 +42,9 @@ class ConvertOptions:
         quiet: no progress bar.
         compression: chunk compression of the output, ``zstd`` (level 1), ``lz4`` or ``none``.
         chunk_size: bytes of messages per output chunk.
+        register_depth: reproject depth recorded in another optical frame or
+            with other intrinsics into the rgb camera (False = ``--no-register``:
+            depth kept as recorded).
     """
 
     profile: Path | None = None
@@ -53,6 +56,7 @@ class ConvertOptions:
     quiet: bool = False
     compression: str = "zstd"
     chunk_size: int = CHUNK_SIZE_BYTES
+    register_depth: bool = True
 
     def __post_init__(self) -> None:
         try:
@@ -184,6 +188,8 @@ class ConversionSummary:
         notes: other facts worth a line (e.g. ``"3 /map grids kept"``).
         duration_s: wall time of the conversion (s), set by the caller.
         output_bytes: size of the written file (bytes), set by the caller.
+        recognised: what the converter took the source for, the first line
+            (``recognised: RealSense (realsense-ros 4.x topics)``); "" = none.
     """
 
     source: Path
@@ -194,6 +200,7 @@ class ConversionSummary:
     notes: tuple[str, ...] = field(default=())
     duration_s: float = 0.0
     output_bytes: int = 0
+    recognised: str = ""
 
     def skipped_by_reason(self) -> dict[str, int]:
         """Number of skipped frames per reason, most frequent first."""
@@ -206,7 +213,8 @@ class ConversionSummary:
     def lines(self, *, max_names: int = 5) -> list[str]:
         """Human-readable summary, one fact per line."""
         rate = self.frames_written / self.duration_s if self.duration_s > 0 else 0.0
-        out = [
+        out = [self.recognised] if self.recognised else []
+        out += [
             f"source: {self.source} ({self.source_format})",
             f"frames written: {self.frames_written}",
         ]

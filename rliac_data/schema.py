@@ -191,6 +191,8 @@ INDEX_METADATA_NAME = "rliac.index"
 REGIONS_METADATA_NAME = "rliac.regions"
 #: Metadata record of a ground-truth layer: where its truth came from.
 GROUND_TRUTH_METADATA_NAME = "rliac.ground_truth"
+#: Metadata record of a converted recording: whether and how depth was registered to rgb.
+DEPTH_METADATA_NAME = "rliac.depth"
 #: ``layer_name`` of a ground-truth layer (``rliac-data annotations commit``).
 GROUND_TRUTH_LAYER = "ground-truth"
 
@@ -240,6 +242,7 @@ __all__ = [
     "COMPRESSION",
     "DEPTH",
     "DEPTH_ENCODING",
+    "DEPTH_METADATA_NAME",
     "DEPTH_UNIT",
     "FRAME",
     "GROUND_TRUTH_LAYER",

@@ -25,15 +25,14 @@ import struct
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rliac_data import schema
 from rliac_data.camera import Camera
-from rliac_data.converters._common import ConversionLog, ProfileKeys, scale_depth_mm
-from rliac_data.converters._common import load_profile as _load_profile
+from rliac_data.converters._common import ConversionLog, scale_depth_mm
 from rliac_data.converters.ensta.bag import (
     ROS1_MAGIC,
     bag_error,
@@ -42,15 +41,23 @@ from rliac_data.converters.ensta.bag import (
     open_bag,
     reader_errors,
 )
+from rliac_data.converters.ensta.profiles import (
+    BagProfile,
+    is_file_value,
+    load_profile,
+    recognise,
+)
 from rliac_data.converters.options import ConversionSummary, ConvertOptions, SourceInfo
 from rliac_data.errors import ConversionError, DatasetError
 from rliac_data.frame import Frame
+from rliac_data.geometry import from_quaternion
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap import images
 from rliac_data.mcap.messages import camera_from_info, grid_from_msg, pose_matrix
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_data.progress import progress
 from rliac_data.ros.pairing import Pair, StreamPairer
+from rliac_data.ros.registration import DepthRegistration, registered_topic, same_intrinsics
 from rliac_data.ros.tf import TfBuffer, TfLookupError, normalize_frame
 
 NAME = "ensta"
@@ -66,76 +73,6 @@ DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 MAX_PENDING_FRAMES = 64
 #: Batches of 16 messages the bag reader thread reads ahead of the decoding.
 READ_AHEAD = 4
-
-
-@dataclass(frozen=True)
-class BagProfile:
-    """Topic and frame names of a robot, from a TOML profile (``ensta/profile.toml``).
-
-    Attributes:
-        name: dataset name ("" = the bag's stem).
-        source_format: ``source_format`` metadata value.
-        rgb, depth, camera_info, tf, tf_static, map, slam_pose: candidate
-            topics, first one present wins.
-        map_frame, base_frame: tf frame names of the map and of the robot base.
-        camera_frame: rgb optical frame ("" = camera_info's / the images' frame_id).
-        float_scale_m: metres per unit of 32FC1 depth.
-        uint16_scale_mm: millimetres per unit of 16UC1 depth.
-        tolerance_ms: rgb/depth pairing tolerance (ms).
-        tf_extrapolation_ms: how far (ms) a pose lookup may pass the tf samples.
-        map_keep_every_s: keep one /map per this period (s), 0 = only the last.
-        fx, fy, cx, cy: intrinsics (px) when the bag has no camera_info (0 = Kinect).
-    """
-
-    name: str
-    source_format: str
-    rgb: tuple[str, ...]
-    depth: tuple[str, ...]
-    camera_info: tuple[str, ...]
-    tf: tuple[str, ...]
-    tf_static: tuple[str, ...]
-    map: tuple[str, ...]
-    slam_pose: tuple[str, ...]
-    map_frame: str
-    base_frame: str
-    camera_frame: str
-    float_scale_m: float
-    uint16_scale_mm: float
-    tolerance_ms: float
-    tf_extrapolation_ms: float
-    map_keep_every_s: float
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @property
-    def tolerance_ns(self) -> int:
-        """Pairing tolerance (ns)."""
-        return round(self.tolerance_ms * 1e6)
-
-
-_PROFILE_KEYS: ProfileKeys = {
-    "dataset": {"name": "name", "source_format": "source_format"},
-    "topics": {
-        k: k for k in ("rgb", "depth", "camera_info", "tf", "tf_static", "map", "slam_pose")
-    },
-    "frames": {"map": "map_frame", "base": "base_frame", "camera": "camera_frame"},
-    "depth": {"float_scale_m": "float_scale_m", "uint16_scale_mm": "uint16_scale_mm"},
-    "pairing": {"tolerance_ms": "tolerance_ms", "tf_extrapolation_ms": "tf_extrapolation_ms"},
-    "map": {"keep_every_s": "map_keep_every_s"},
-    "camera": {"fx": "fx", "fy": "fy", "cx": "cx", "cy": "cy"},
-}
-
-
-def load_profile(path: Path | None = None) -> BagProfile:
-    """The profile in TOML file ``path`` over the default ENSTA profile (None = the default).
-
-    Keys missing from the file keep the default profile's values; unknown
-    sections or keys are errors.
-    """
-    default = resources.files(__package__) / "profile.toml"
-    return _load_profile(BagProfile, _PROFILE_KEYS, default, path)
 
 
 # -- opening ---------------------------------------------------------------------------
@@ -177,6 +114,7 @@ class _Topics:
     rgb: list[Any] = field(default_factory=list)
     depth: list[Any] = field(default_factory=list)
     camera_info: list[Any] = field(default_factory=list)
+    depth_camera_info: list[Any] = field(default_factory=list)
     tf: list[Any] = field(default_factory=list)
     tf_static: list[Any] = field(default_factory=list)
     map: list[Any] = field(default_factory=list)
@@ -235,13 +173,26 @@ def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
             why = "".join(f"; {t} cannot be read: {reader.unparsed[t]}" for t in unreadable)
             msg = (
                 f"{source}: no {role} topic (looked for {looked}){why}; the bag has: "
-                f"{_bag_topics(reader) or 'no topics'}. Name the right topic in a profile "
-                "(copy converters/ensta/profile.toml) and pass --profile"
+                f"{_bag_topics(reader) or 'no topics'}. No built-in camera profile fits "
+                "(`rliac-data profiles` lists them); start one with `rliac-data profiles show "
+                "openni > my.toml`, name the right topics and pass --profile my.toml"
             )
             raise ConversionError(msg)
+    infos = profile.depth_camera_info or (sibling_camera_info(chosen.names["depth"]),)
+    for topic in infos:
+        conns = [
+            c
+            for c in by_topic.get(topic, [])
+            if c.msgtype == "sensor_msgs/msg/CameraInfo" and c.msgcount
+        ]
+        if conns:
+            chosen.depth_camera_info = conns
+            chosen.names["depth_camera_info"] = topic
+            break
     roles: dict[str, list[str]] = {}
     for role, topic in chosen.names.items():
-        roles.setdefault(topic, []).append(role)
+        if role != "depth_camera_info":  # may be the rgb camera_info (kinect2: one for both)
+            roles.setdefault(topic, []).append(role)
     shared = {t: r for t, r in roles.items() if len(r) > 1}
     if shared:
         detail = "; ".join(f"{t} is both {' and '.join(r)}" for t, r in shared.items())
@@ -251,6 +202,39 @@ def _select(reader: Any, profile: BagProfile, source: Path) -> _Topics:
         )
         raise ConversionError(msg)
     return chosen
+
+
+def sibling_camera_info(image_topic: str) -> str:
+    """The camera_info topic beside ``image_topic`` (image_transport's rule).
+
+    ``/camera/depth/image_rect_raw`` and its ``/compressedDepth`` give
+    ``/camera/depth/camera_info``.
+    """
+    topic = image_topic
+    for suffix in ("/compressedDepth", "/compressed"):
+        if topic.endswith(suffix):
+            topic = topic[: -len(suffix)]
+    head, _, _ = topic.rpartition("/")
+    return f"{head}/camera_info"
+
+
+def _profile(reader: Any, options: ConvertOptions) -> tuple[BagProfile, str]:
+    """The profile of the conversion and the summary's first line about it.
+
+    ``--profile`` (a built-in name or a file) when given, else the first
+    built-in whose topics the bag has, else openni (whose refusal then lists
+    the bag's topics).
+    """
+    if options.profile is not None:
+        profile = load_profile(options.profile)
+        if is_file_value(str(options.profile)):
+            return profile, f"profile: {options.profile} (--profile)"
+        return profile, f"profile: {profile.label} (--profile {options.profile})"
+    topics = [c.topic for c in reader.connections if c.msgcount]
+    found = recognise(topics)
+    if found is None:
+        return load_profile(None), ""
+    return found[1], f"recognised: {found[1].label}"
 
 
 def _header_stamp_ns(raw: bytes | memoryview, is2: bool) -> int:
@@ -324,34 +308,163 @@ MOUNT_SEARCH_MESSAGES = 200
 def _base_to_camera(
     reader: Any, topics: _Topics, profile: BagProfile, camera_frame: str
 ) -> np.ndarray | None:
-    """``T_base_camera`` (m): from /tf_static, else from the first /tf messages.
+    """``T_base_camera`` (m) (:func:`_fixed_transform`)."""
+    return _fixed_transform(reader, topics, normalize_frame(profile.base_frame), camera_frame)
+
+
+def _fixed_transform(reader: Any, topics: _Topics, target: str, source: str) -> np.ndarray | None:
+    """``T_target_source`` (m) of a fixed mounting: from /tf_static, else the first /tf messages.
 
     Bags recorded before tf2 publish the fixed mounting on /tf
     (static_transform_publisher at 10 Hz); the first sample of it is used.
+    None when neither connects the two frames.
     """
-    base = normalize_frame(profile.base_frame)
     buffer = _static_buffer(reader, topics)
-    if base in buffer.frames and buffer.can_transform(base, camera_frame):
-        return buffer.lookup(base, camera_frame, 0)
+    if target in buffer.frames and buffer.can_transform(target, source):
+        return buffer.lookup(target, source, 0)
     if topics.tf:
         messages = reader.messages(connections=topics.tf)
         for _, (conn, _, raw) in zip(range(MOUNT_SEARCH_MESSAGES), messages, strict=False):
             buffer.add_message(reader.deserialize(raw, conn.msgtype))
-            latest = buffer.chain_latest_ns(base, camera_frame)
-            if base in buffer.frames and latest is not None:
+            latest = buffer.chain_latest_ns(target, source)
+            if target in buffer.frames and latest is not None:
                 try:
-                    return buffer.lookup(base, camera_frame, latest)
+                    return buffer.lookup(target, source, latest)
                 except TfLookupError:  # an edge of the chain starts later: read on
                     continue
     return None
 
 
+@dataclass(frozen=True, eq=False)
+class _DepthPlan:
+    """What happens to the depth images: registered here, or kept as recorded.
+
+    Attributes:
+        registration: the reprojection into the rgb camera, None = depth kept.
+        metadata: the ``rliac.depth`` metadata record.
+        note: the summary line.
+    """
+
+    registration: DepthRegistration | None
+    metadata: dict[str, str]
+    note: str
+
+
+def _depth_plan(
+    reader: Any,
+    topics: _Topics,
+    profile: BagProfile,
+    colour: Camera,
+    source: Path,
+    *,
+    register: bool,
+) -> _DepthPlan:
+    """Whether and how depth is registered to the rgb camera ``colour``.
+
+    Depth passes as recorded when ``register`` is False (``--no-register``),
+    when its topic says a driver registered it (``depth_registered``,
+    ``aligned_depth_to_color``, ``depth_to_rgb``), or when it is in the rgb
+    optical frame with the rgb intrinsics (or no intrinsics of its own).
+    Otherwise it is reprojected with the depth camera_info (or the
+    profile's ``[camera] depth_*``) and ``T_colour_depth`` from tf (or the
+    profile's ``[camera] depth_to_colour``).
+
+    Raises:
+        ConversionError: depth needs registering and its intrinsics or the
+            transform are missing (names the profile key that supplies them).
+    """
+    topic = topics.names["depth"]
+    meta = {"depth_topic": topic, "colour_frame": colour.frame_id}
+    if not register:
+        note = f"depth NOT registered (--no-register): {topic} kept pixel for pixel as recorded"
+        return _DepthPlan(None, {**meta, "registration": "none"}, note)
+    if registered_topic(topic):
+        note = f"depth registered to rgb by the driver ({topic}), kept as recorded"
+        return _DepthPlan(None, {**meta, "registration": "source"}, note)
+    info = _first(reader, topics.depth_camera_info) if topics.depth_camera_info else None
+    first = _first(reader, topics.depth)
+    if first is None:
+        msg = f"{source}: the depth topic {topic} has no messages"
+        raise ConversionError(msg)
+    frame = normalize_frame(
+        profile.depth_frame
+        or (str(info.header.frame_id) if info is not None else "")
+        or str(first.header.frame_id)
+    )
+    depth_cam: Camera | None = None
+    if info is not None:
+        try:
+            depth_cam = replace(camera_from_info(info), frame_id=frame)
+        except DatasetError as err:
+            name = topics.names["depth_camera_info"]
+            msg = f"{source}: {name}: {err}; give [camera] depth_fx, depth_fy, depth_cx, depth_cy in a profile"
+            raise ConversionError(msg) from err
+    elif all(
+        v > 0 for v in (profile.depth_fx, profile.depth_fy, profile.depth_cx, profile.depth_cy)
+    ):
+        w, h = _image_size(first)
+        depth_cam = Camera(
+            width=w,
+            height=h,
+            fx=profile.depth_fx,
+            fy=profile.depth_fy,
+            cx=profile.depth_cx,
+            cy=profile.depth_cy,
+            frame_id=frame,
+        )
+    same_frame = frame in ("", colour.frame_id)
+    if same_frame and (depth_cam is None or same_intrinsics(depth_cam, colour)):
+        why = "the rgb optical frame" + (" and intrinsics" if depth_cam is not None else "")
+        note = f"depth already registered to rgb ({topic} has {why}), kept as recorded"
+        return _DepthPlan(None, {**meta, "registration": "source"}, note)
+    where = f"depth on {topic} ({frame}) is not registered to rgb ({colour.frame_id})"
+    if depth_cam is None:
+        looked = ", ".join(profile.depth_camera_info or (sibling_camera_info(topic),))
+        msg = (
+            f"{source}: {where} and its intrinsics are missing: no depth camera_info (looked "
+            f"for {looked}); name it in a profile ([topics] depth_camera_info) or give [camera] "
+            "depth_fx, depth_fy, depth_cx, depth_cy, or pass --no-register to keep depth as recorded"
+        )
+        raise ConversionError(msg)
+    if profile.depth_to_colour:
+        given = profile.depth_to_colour
+        if len(given) != 7:
+            msg = (
+                f"Profile [camera] depth_to_colour: expected [x, y, z, qx, qy, qz, qw] (7 "
+                f"numbers), but got {len(given)}"
+            )
+            raise ConversionError(msg)
+        colour_from_depth = from_quaternion(np.array(given[:3]), np.array(given[3:]))
+        origin = "profile [camera] depth_to_colour"
+    elif same_frame:
+        colour_from_depth, origin = np.eye(4), "one optical frame"
+    else:
+        found = _fixed_transform(reader, topics, colour.frame_id, frame)
+        if found is None:
+            msg = (
+                f"{source}: {where} and the transform between them is missing: no tf from "
+                f"{frame} to {colour.frame_id} in /tf_static or /tf; give [camera] "
+                "depth_to_colour = [x, y, z, qx, qy, qz, qw] (m, T_colour_depth) in a profile, "
+                "or pass --no-register to keep depth as recorded"
+            )
+            raise ConversionError(msg)
+        colour_from_depth, origin = found, "tf"
+    registration = DepthRegistration(depth_cam, colour, colour_from_depth)
+    note = (
+        f"depth registered to rgb: {frame} -> {colour.frame_id} ({origin}, baseline "
+        f"{100 * registration.baseline_m:.1f} cm; depth {depth_cam.width}x{depth_cam.height} "
+        f"fx {depth_cam.fx:.1f} px -> rgb {colour.width}x{colour.height} fx {colour.fx:.1f} px)"
+    )
+    record = {**meta, "registration": "rliac", "transform": origin, **registration.describe()}
+    return _DepthPlan(registration, record, note)
+
+
 def probe(source: Path, options: ConvertOptions) -> SourceInfo:
     """Camera, mounting and names of bag ``source`` (reads camera_info and /tf_static)."""
     source = Path(source)
-    profile = load_profile(options.profile)
     reader = open_bag(source)
     try:
+        profile, _ = _profile(reader, options)
         topics = _select(reader, profile, source)
         camera, intrinsics = _camera(reader, topics, profile, source)
         base_to_camera = _base_to_camera(reader, topics, profile, camera.frame_id)
@@ -548,7 +661,9 @@ class _Converter:
 
     def __init__(self, source: Path, writer: DatasetWriter, options: ConvertOptions) -> None:
         self.source, self.writer, self.options = source, writer, options
-        self.profile = load_profile(options.profile)
+        self.profile = load_profile(None)  # set from the bag's topics in _run
+        self.recognised = ""
+        self.depth_plan: _DepthPlan | None = None
         self.stem = _stem(source)
         self.log = ConversionLog(source, NAME, options)
         self.maps_written = 0
@@ -584,8 +699,13 @@ class _Converter:
             reader.close()
 
     def _run(self, reader: Any) -> ConversionSummary:
+        self.profile, self.recognised = _profile(reader, self.options)
         profile, writer, options, log = self.profile, self.writer, self.options, self.log
         topics = _select(reader, profile, self.source)
+        self.depth_plan = _depth_plan(
+            reader, topics, profile, writer.camera, self.source, register=options.register_depth
+        )
+        writer.add_metadata(schema.DEPTH_METADATA_NAME, self.depth_plan.metadata)
         self.unparsed = dict(reader.unparsed)
         stream = _BagStream(reader, topics, profile, strict=options.strict)
         camera = writer.camera
@@ -649,6 +769,8 @@ class _Converter:
             depth = _decode_depth(
                 depth_msg, depth_conn.msgtype, depth_conn.topic, name, self.profile
             )
+            if self.depth_plan is not None and self.depth_plan.registration is not None:
+                depth = self.depth_plan.registration(depth)
         except DatasetError as err:
             self.log.skip(name, "unreadable depth", str(err))
             return None
@@ -661,7 +783,12 @@ class _Converter:
                 f"{self.source}: frame {name}: rgb is {rgb.shape[1]}x{rgb.shape[0]} "
                 f"({rgb_conn.topic}), depth is {depth.shape[1]}x{depth.shape[0]} "
                 f"({depth_conn.topic}), camera_info says {camera.width}x{camera.height}; "
-                "depth must be registered to rgb (use the depth_registered topic in the profile)"
+                + (
+                    "depth kept as recorded (--no-register) must be registered to rgb already"
+                    if not self.options.register_depth
+                    else "depth must be registered to rgb: give its camera_info "
+                    "([topics] depth_camera_info) and optical frame ([frames] depth) in a profile"
+                )
             )
             raise ConversionError(msg)
         return Frame(name=name, stamp_ns=stamp, rgb=rgb, depth_mm=depth, pose_map_camera=pose)
@@ -672,7 +799,7 @@ class _Converter:
         last = stream.last_map
         if last is not None and last is not self.last_written_map:
             self._write_map(last)  # the last grid is always kept
-        notes: list[str] = []
+        notes: list[str] = [self.depth_plan.note] if self.depth_plan is not None else []
         unmatched_depth = stream.pairer.unmatched_right
         if unmatched_depth:
             notes.append(f"depth messages without an rgb partner: {unmatched_depth}")
@@ -684,7 +811,8 @@ class _Converter:
             )
         for topic, why in sorted(self.unparsed.items()):
             notes.append(f"warning: topic {topic} left out: {why}")
-        return self.log.finish(self.writer, notes=notes)
+        summary = self.log.finish(self.writer, notes=notes)
+        return replace(summary, recognised=self.recognised)
 
 
 def convert(source: Path, writer: DatasetWriter, options: ConvertOptions) -> ConversionSummary:

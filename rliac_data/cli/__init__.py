@@ -10,7 +10,7 @@ from __future__ import annotations
 import click
 
 from rliac_data import __version__
-from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
+from rliac_data.cli import annotating, convert, export, info, profiles, segment, synth, verify
 from rliac_data.cli.base import RliacGroup
 
 
@@ -30,6 +30,7 @@ def main() -> None:
 COMMANDS: tuple[click.Command, ...] = (
     synth.synth,
     convert.convert,
+    profiles.profiles_group,
     info.info,
     verify.verify,
     segment.segment,

@@ -23,8 +23,17 @@ from rliac_data.converters import CONVERTERS
 )
 @click.option(
     "--profile",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="TOML profile: topics, frames, intrinsics, depth scale (default: the format's own).",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help=(
+        "Profile: a built-in name (rliac-data profiles) or a TOML file (a path with / or "
+        "ending in .toml) of topics, frames, intrinsics, depth scale; default: a ROS bag's "
+        "built-in profile found by its topics, a folder format's own."
+    ),
+)
+@click.option(
+    "--no-register",
+    is_flag=True,
+    help="Keep depth as recorded instead of registering it to rgb (other frame or intrinsics).",
 )
 @click.option("--every", type=int, default=1, show_default=True, help="Keep one frame in N.")
 @click.option("--rate", "rate_hz", type=float, help="Keep at most this many frames per second.")
@@ -63,6 +72,7 @@ def convert(
     out: Path,
     source_format: str,
     profile: Path | None,
+    no_register: bool,
     every: int,
     rate_hz: float | None,
     eval_split: Path | None,
@@ -83,6 +93,7 @@ def convert(
     Example:
       rliac-data convert office.bag office.mcap
       rliac-data convert robot.bag robot.mcap --profile my_robot.toml --rate 2
+      rliac-data convert d435_bag/ d435.mcap --profile realsense
       rliac-data convert rgbd-scenes/ scenes.mcap --from washington --estimate-poses
     """
     from rliac_data.converters import ConvertOptions, read_eval_split
@@ -98,6 +109,7 @@ def convert(
         quiet=quiet,
         compression=compression,
         chunk_size=round(chunk_mib * 2**20),
+        register_depth=not no_register,
     )
     summary, found = run_conversion(
         source, out, source_format=source_format, options=options, force=force
