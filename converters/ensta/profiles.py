@@ -177,6 +177,12 @@ def is_file_value(value: str) -> bool:
     return "/" in value or os.sep in value or value.endswith(".toml")
 
 
+def profile_option(value: str) -> Path:
+    """The ``--profile`` value as :class:`ConvertOptions` holds it: a name stays a bare name,
+    a file value becomes an absolute path (``./realsense`` must stay a file, not the name)."""
+    return Path(value).absolute() if is_file_value(value) else Path(value)
+
+
 def load_profile(path: Path | str | None = None) -> BagProfile:
     """The profile ``path`` names: None = openni, a built-in name, or a TOML file over openni.
 
@@ -262,6 +268,7 @@ __all__ = [
     "builtin",
     "is_file_value",
     "load_profile",
+    "profile_option",
     "recognise",
     "to_toml",
 ]

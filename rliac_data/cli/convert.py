@@ -23,7 +23,7 @@ from rliac_data.converters import CONVERTERS
 )
 @click.option(
     "--profile",
-    type=click.Path(dir_okay=False, path_type=Path),
+    metavar="NAME|FILE",
     help=(
         "Profile: a built-in name (rliac-data profiles) or a TOML file (a path with / or "
         "ending in .toml) of topics, frames, intrinsics, depth scale; default: a ROS bag's "
@@ -71,7 +71,7 @@ def convert(
     source: Path,
     out: Path,
     source_format: str,
-    profile: Path | None,
+    profile: str | None,
     no_register: bool,
     every: int,
     rate_hz: float | None,
@@ -97,10 +97,11 @@ def convert(
       rliac-data convert rgbd-scenes/ scenes.mcap --from washington --estimate-poses
     """
     from rliac_data.converters import ConvertOptions, read_eval_split
+    from rliac_data.converters.ensta.profiles import profile_option
     from rliac_data.converters.run import run_conversion
 
     options = ConvertOptions(
-        profile=profile,
+        profile=None if profile is None else profile_option(profile),
         every=every,
         rate_hz=rate_hz,
         eval_split=None if eval_split is None else read_eval_split(eval_split),
