@@ -14,8 +14,8 @@ colour pixel (a z-buffer, so a background point never shows through a
 foreground one). What it leaves empty is of two kinds:
 
 - holes of the change of resolution: where the colour camera samples the
-  scene more finely than the depth camera, a surface lands on every other
-  colour row or column. :func:`fill_resampling_holes` fills a hole pixel
+  scene more finely than the depth camera, a surface misses some colour
+  rows or columns. :func:`fill_resampling_holes` fills a hole pixel
   that has values on both sides along a row, a column or a diagonal within
   ``max_gap`` px, all within ``tolerance`` of each other (one surface), with
   their mean;
@@ -228,8 +228,9 @@ def fill_resampling_holes(
     sides hold a value within ``max_gap`` px, and every value of its
     ``(2 max_gap + 1)``-square window lies within ``tolerance`` (relative) of
     the smallest: the hole lies inside one surface. It gets the mean of those
-    values. Holes wider than ``2 max_gap`` px or beside an occlusion edge
-    (values on one side, or on two surfaces) stay 0.
+    values. So gaps up to ``max_gap`` px wide inside a surface close; beside
+    an occlusion edge (values on one side only, or on two surfaces) and in a
+    band wider than ``2 max_gap - 1`` px nothing is filled.
     """
     import cv2
 
