@@ -108,5 +108,5 @@ def test_a_fisheye_depth_camera_is_refused_in_one_line() -> None:
     fisheye = Camera(
         width=80, height=60, **K, distortion=(0.1, 0.01, 0.0, 0.0), distortion_model="equidistant"
     )
-    with pytest.raises(ConversionError, match="distortion model 'equidistant'.*--no-register"):
+    with pytest.raises(ConversionError, match=r"distortion model 'equidistant'.*--no-register"):
         DepthRegistration(fisheye, PLAIN, np.eye(4))
