@@ -10,7 +10,7 @@ from rliac_data.cli.base import RliacGroup
 @click.group(name="profiles", cls=RliacGroup, invoke_without_command=True)
 @click.pass_context
 def profiles_group(ctx: click.Context) -> None:
-    """List the built-in profiles ``convert`` picks from a bag's topics (or --profile NAME).
+    """List the built-in sensor profiles convert picks from a bag's topics (or --profile NAME).
 
     \b
     Example:
