@@ -75,6 +75,8 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
     )
     assert "rliac_data/mcap/msgdefs/vision_msgs/Detection2D.msg" in names
     assert "rliac_data/py.typed" in names
+    for camera in ("realsense", "azure_kinect", "orbbec", "oak_d", "zed", "kinect2"):
+        assert f"rliac_data/converters/ensta/cameras/{camera}.toml" in names
     for page in ("annotator.html", "annotator.js", "annotator.css"):  # the annotator's page
         assert f"rliac_data/annotations/{page}" in names
 
@@ -102,6 +104,8 @@ def test_wheel_installs_and_imports_every_module(tmp_path: Path) -> None:
         "assert 'vision_msgs/msg/Detection2DArray' in typestore().types\n"
         "from rliac_data.converters import ensta, washington, ciptadi, rliac_folder\n"
         "for fmt in (ensta, washington, ciptadi, rliac_folder): fmt.load_profile()\n"
+        "from rliac_data.converters.ensta.profiles import BUILTIN, builtin\n"
+        "for name in BUILTIN: builtin(name)\n"
         "from rliac_data.segmentation import SegmentationParams\n"
         "SegmentationParams.profile('floor'); SegmentationParams.profile('tabletop')\n"
         "print(len(mods))\n"
