@@ -11,6 +11,9 @@ from rliac_data.mcap.reader import Dataset
 def dataset_summary(ds: Dataset) -> dict[str, Any]:
     """Frames, duration (s), topics with counts and types, camera, poses, grid, GT coverage.
 
+    ``depth_registration`` is the ``rliac.depth`` record of a converted
+    recording (how depth was registered to rgb), None for other datasets.
+
     ``gt_box_frames`` counts the frames annotated with boxes (a box array,
     empty when the frame has no object), ``gt_frames_with_boxes`` those with
     at least one box.
@@ -43,6 +46,7 @@ def dataset_summary(ds: Dataset) -> dict[str, Any]:
         "intrinsics_source": ds.info.intrinsics,
         "poses": ds.info.poses,
         "depth_metric": ds.info.depth_metric,
+        "depth_registration": ds.metadata(schema.DEPTH_METADATA_NAME),
         "grid": None
         if grid is None
         else {
@@ -68,6 +72,20 @@ def _frames_with_boxes(ds: Dataset, counts: dict[str, int]) -> int:
     return sum(1 for f in frames if f.gt_boxes)
 
 
+def _registration_words(record: dict[str, str] | None) -> str:
+    """How depth came to be registered to rgb (the ``rliac.depth`` record), "" when unknown."""
+    if not record:
+        return ""
+    how = record.get("registration", "")
+    if how == "rliac":
+        return f", registered to rgb at conversion from {record.get('depth_frame', '?')}"
+    if how == "source":
+        return f", registered to rgb in the recording ({record.get('depth_topic', '?')})"
+    if how == "none":
+        return ", kept as recorded (--no-register): not checked to be registered to rgb"
+    return ""
+
+
 def format_summary(s: dict[str, Any]) -> str:
     """Human-readable lines of :func:`dataset_summary`."""
     lines = [
@@ -81,7 +99,8 @@ def format_summary(s: dict[str, Any]) -> str:
             if s["intrinsics_source"] == "assumed"
             else ""
         ),
-        f"depth        {'mm' if s['depth_metric'] else 'not metric'}",
+        f"depth        {'mm' if s['depth_metric'] else 'not metric'}"
+        + _registration_words(s.get("depth_registration")),
         f"poses        {s['poses']}",
     ]
     g = s["grid"]

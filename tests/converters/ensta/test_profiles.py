@@ -87,6 +87,31 @@ def test_each_driver_is_recognised_by_its_topics(tmp_path: Path, name: str) -> N
             np.testing.assert_array_equal(registered, recorded)
 
 
+def test_the_issues_realsense_bag_is_recognised_and_registered(tmp_path: Path) -> None:
+    """realsense-ros 4.x before 4.54: /camera/color/..., /camera/depth/image_rect_raw."""
+    from dataclasses import replace
+
+    layout = replace(
+        LAYOUTS["realsense"],
+        rgb="/camera/color/image_raw",
+        rgb_info="/camera/color/camera_info",
+        depth="/camera/depth/image_rect_raw",
+        depth_info="/camera/depth/camera_info",
+    )
+    depth = [np.full((OTHER.height, OTHER.width), 2000, np.uint16)] * FRAMES
+    rgb = [np.zeros((48, 64, 3), np.uint8)] * FRAMES
+    bag = camera_bag(tmp_path / "rec", layout, COLOUR, OTHER, _baseline(), rgb, depth)
+    res = CliRunner().invoke(main, ["convert", str(bag), str(tmp_path / "o.mcap"), "-q"])
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    summary = lines[lines.index(f"wrote {tmp_path / 'o.mcap'}") + 1 :]
+    assert summary[0] == "recognised: RealSense (realsense-ros 4.x topics)"
+    assert (
+        "depth registered to rgb: camera_depth_optical_frame -> camera_color_optical_frame "
+        "(tf, baseline 1.5 cm; depth 80x60 fx 55.0 px -> rgb 64x48 fx 60.0 px)"
+    ) in summary
+
+
 def test_recognise_prefers_the_driver_whose_topics_are_there() -> None:
     assert recognise(["/camera/color/image_raw", "/camera/depth/image_rect_raw"])[0] == "realsense"  # type: ignore[index]
     assert recognise(["/camera/color/image_raw", "/camera/depth/image_raw"])[0] == "orbbec"  # type: ignore[index]

@@ -123,6 +123,8 @@ def test_registered_depth_equals_the_colour_cameras_own(tmp_path: Path, kind: st
             json.loads(record["T_colour_depth"]), colour_from_depth(), atol=1e-6
         )
         got = [ds.read(i).depth_mm for i in range(len(ds))]
+    info = CliRunner().invoke(main, ["info", str(out)])
+    assert "registered to rgb at conversion from camera_depth_optical_frame" in info.output
     for registered, want, seen in zip(got, truth, measured, strict=True):
         assert registered.shape == want.shape == (COLOUR.height, COLOUR.width)
         r, t = registered.astype(np.int64), want.astype(np.int64)
@@ -192,6 +194,8 @@ def test_no_register_keeps_depth_as_recorded_and_says_so(tmp_path: Path) -> None
     with open_dataset(out) as ds:
         assert ds.metadata(DEPTH_METADATA_NAME)["registration"] == "none"
         np.testing.assert_array_equal(ds.read(0).depth_mm, shrunk[0])
+    info = runner.invoke(main, ["info", str(out)])
+    assert "kept as recorded (--no-register)" in info.output
 
 
 def test_missing_extrinsic_is_one_line_naming_the_profile_key(tmp_path: Path) -> None:
