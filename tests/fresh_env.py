@@ -90,6 +90,21 @@ class FreshEnv:
         )  # fmt: skip
 
 
+def _dependency_paths() -> list[str]:
+    """The project venv's site-packages, then the folders its ``.pth`` files name as plain
+    path lines (a venv whose dependencies live in another venv, as a worktree's may); import
+    lines (the editable rliac's finder) are left out, so the checkout stays invisible."""
+    site = Path(sysconfig.get_paths()["purelib"])
+    paths = [str(site)]
+    for pth in sorted(site.glob("*.pth")):
+        for line in pth.read_text().splitlines():
+            line = line.strip()
+            plain = line and not line.startswith(("#", "import ", "import\t"))
+            if plain and Path(line).is_dir() and Path(line).resolve() != ROOT and line not in paths:
+                paths.append(line)
+    return paths
+
+
 def make_fresh_env(where: Path, wheel: Path) -> FreshEnv:
     """A new venv under ``where`` (outside the checkout) with ``wheel`` installed."""
     root = where / "venv"
@@ -97,7 +112,7 @@ def make_fresh_env(where: Path, wheel: Path) -> FreshEnv:
     env = FreshEnv(root=root, cwd=where / "work")
     env.cwd.mkdir()
     env.site_packages().joinpath("rliac_deps.pth").write_text(
-        sysconfig.get_paths()["purelib"] + "\n"
+        "".join(f"{path}\n" for path in _dependency_paths())
     )
     env.install(wheel)
     return env
