@@ -81,7 +81,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="3 frames per case")
     args = parser.parse_args()
     frames = 3 if args.quick else 12
-    building = generate("short-corridor", frames=4 * frames, seed=0, size=(160, 120))
+    # the short corridor needs at least 30 frames; the cases use the first `frames` poses
+    building = generate("short-corridor", frames=max(30, 4 * frames), seed=0, size=(160, 120))
     poses = [p for s in building.sequences for p in s.poses][:frames]
     print(f"{len(poses)} frames per case, colour 320x240 fx 300 px")
     print("case              accuracy  coverage (no fill)  rel. error med / p99  smeared")
