@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 import typing
 from collections import Counter
@@ -383,6 +384,12 @@ def load_profile(
             text = Path(path).read_text(encoding="utf-8")
         except OSError as err:
             msg = f"Cannot read the profile {path}: {err.strerror or err}"
+            value = str(path)
+            if "/" not in value and os.sep not in value and not value.endswith(".toml"):
+                msg += (
+                    " (a name is a built-in profile of ROS bags, `rliac-data profiles`; "
+                    "this format takes a TOML file: ./name.toml)"
+                )
             raise ConversionError(msg) from err
         values.update(_profile_values(text, str(path), keys, hints))
     return cls(**values)

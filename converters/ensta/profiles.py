@@ -151,12 +151,13 @@ def _builtin_file(name: str) -> Traversable:
     return resources.files(__package__) / "cameras" / f"{name.replace('-', '_')}.toml"
 
 
-def _unknown(name: str) -> ConversionError:
+def _unknown(name: str, *, file_hint: bool) -> ConversionError:
     msg = (
         f"Unknown profile {name!r}; built-in profiles: {', '.join(BUILTIN)} (list them with "
-        "`rliac-data profiles`); a profile file needs a path separator or a .toml suffix "
-        "(./my_robot.toml)"
+        "`rliac-data profiles`)"
     )
+    if file_hint:
+        msg += "; a profile file needs a path separator or a .toml suffix (./my_robot.toml)"
     return ConversionError(msg)
 
 
@@ -167,7 +168,7 @@ def builtin(name: str) -> BagProfile:
         ConversionError: no built-in profile has that name.
     """
     if name not in BUILTIN:
-        raise _unknown(name)
+        raise _unknown(name, file_hint=False)
     with resources.as_file(_builtin_file(name)) as path:
         return _load_profile(BagProfile, PROFILE_KEYS, _base(), None if name == DEFAULT else path)
 
@@ -207,6 +208,8 @@ def load_profile(path: Path | str | None = None) -> BagProfile:
             + (f" or rename the file for the built-in {value}" if value in BUILTIN else "")
         )
         raise ConversionError(msg)
+    if value not in BUILTIN:
+        raise _unknown(value, file_hint=True)
     return builtin(value)
 
 

@@ -177,3 +177,27 @@ def test_an_unknown_layout_is_refused_naming_the_profiles_command(tmp_path: Path
     line = res.output.strip()
     assert "\n" not in line and "no rgb topic" in line and "/front/image" in line
     assert "rliac-data profiles" in line and "converters/ensta/profile.toml" not in line
+
+
+def test_a_builtin_name_given_to_a_folder_format_says_it_takes_a_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rliac_data.converters import washington
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConversionError) as err:
+        washington.load_profile(Path("realsense"))
+    line = str(err.value)
+    assert "\n" not in line and "Cannot read the profile realsense" in line
+    assert "built-in profile of ROS bags" in line and "./name.toml" in line
+    with pytest.raises(ConversionError) as err:
+        washington.load_profile(Path("missing.toml"))
+    assert "built-in" not in str(err.value)  # a file value: only the read error
+
+
+def test_profiles_show_of_an_unknown_name_lists_the_builtins_in_one_line() -> None:
+    res = CliRunner().invoke(main, ["profiles", "show", "d435"])
+    assert res.exit_code != 0
+    line = res.output.strip().splitlines()[-1]
+    assert "d435" in line and all(name in line for name in BUILTIN)
+    assert "path separator" not in line  # show takes names only
