@@ -90,18 +90,17 @@ class FreshEnv:
         )  # fmt: skip
 
 
-def _dependency_paths() -> list[str]:
-    """The project venv's site-packages, then the folders its ``.pth`` files name as plain
-    path lines (a venv whose dependencies live in another venv, as a worktree's may); import
-    lines (the editable rliac's finder) are left out, so the checkout stays invisible."""
-    site = Path(sysconfig.get_paths()["purelib"])
-    paths = [str(site)]
-    for pth in sorted(site.glob("*.pth")):
+def dependency_paths() -> list[Path]:
+    """The project venv's site-packages, and the plain folder lines of its ``.pth`` files (a
+    venv whose dependencies live in another venv's site-packages); ``import`` lines, such as
+    the editable rliac's finder, are left out."""
+    purelib = Path(sysconfig.get_paths()["purelib"])
+    paths = [purelib]
+    for pth in sorted(purelib.glob("*.pth")):
         for line in pth.read_text().splitlines():
-            line = line.strip()
-            plain = line and not line.startswith(("#", "import ", "import\t"))
-            if plain and Path(line).is_dir() and Path(line).resolve() != ROOT and line not in paths:
-                paths.append(line)
+            folder = line.strip()
+            if folder and not line.startswith(("#", "import")) and Path(folder).is_dir():
+                paths.append(Path(folder))
     return paths
 
 
@@ -112,7 +111,7 @@ def make_fresh_env(where: Path, wheel: Path) -> FreshEnv:
     env = FreshEnv(root=root, cwd=where / "work")
     env.cwd.mkdir()
     env.site_packages().joinpath("rliac_deps.pth").write_text(
-        "".join(f"{path}\n" for path in _dependency_paths())
+        "".join(f"{p}\n" for p in dependency_paths())
     )
     env.install(wheel)
     return env

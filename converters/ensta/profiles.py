@@ -141,6 +141,11 @@ BUILTIN = ("realsense", "azure-kinect", "orbbec", "oak-d", "zed", "kinect2", "op
 DEFAULT = "openni"
 
 
+def builtin_names() -> tuple[str, ...]:
+    """The built-in profile names, in :data:`BUILTIN` order (``--profile``'s help lists them)."""
+    return BUILTIN
+
+
 def _base() -> Traversable:
     return resources.files(__package__) / "profile.toml"
 
@@ -269,6 +274,7 @@ __all__ = [
     "PROFILE_KEYS",
     "BagProfile",
     "builtin",
+    "builtin_names",
     "is_file_value",
     "load_profile",
     "profile_option",

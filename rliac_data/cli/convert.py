@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import quiet_option
-from rliac_data.converters import CONVERTERS
+from rliac_data.cli.base import RegistryChoice, quiet_option, registry_option
 
 
 @click.command()
@@ -16,18 +15,20 @@ from rliac_data.converters import CONVERTERS
 @click.option(
     "--from",
     "source_format",
-    type=click.Choice(("auto", *CONVERTERS.names())),
+    type=RegistryChoice("rliac_data.converters:CONVERTERS", extra=("auto",)),
     default="auto",
     show_default=True,
     help="Source format; auto recognises the layout and says what it found.",
 )
-@click.option(
+@registry_option(
     "--profile",
+    registry="rliac_data.converters.ensta.profiles:builtin_names",
+    choice=False,
     metavar="NAME|FILE",
     help=(
-        "Profile: a built-in name (rliac-data profiles) or a TOML file (a path with / or "
-        "ending in .toml) of topics, frames, intrinsics, depth scale; default: a ROS bag's "
-        "built-in profile found by its topics, a folder format's own."
+        "Profile: a built-in name of ROS bags ({names}; rliac-data profiles) or a TOML file "
+        "(a path with / or ending in .toml) of topics, frames, intrinsics, depth scale; "
+        "default: a ROS bag's built-in profile found by its topics, a folder format's own."
     ),
 )
 @click.option(
