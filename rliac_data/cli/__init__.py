@@ -9,7 +9,17 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli import annotating, convert, export, info, recover, segment, synth, verify
+from rliac_data.cli import (
+    annotating,
+    convert,
+    export,
+    info,
+    profiles,
+    recover,
+    segment,
+    synth,
+    verify,
+)
 from rliac_data.cli.base import RliacGroup, version_option
 
 
@@ -29,6 +39,7 @@ def main() -> None:
 COMMANDS: tuple[click.Command, ...] = (
     synth.synth,
     convert.convert,
+    profiles.profiles_group,
     info.info,
     verify.verify,
     recover.recover,
