@@ -40,15 +40,25 @@ _DEFAULT_SHOW = warnings.showwarning
 def fail_cleanly(func: F) -> F:
     """Turn an :class:`RliacError` into one line on stderr and exit code 1.
 
-    :class:`RliacWarning` warnings are printed as ``warning: ...`` lines.
+    :class:`RliacWarning` warnings are printed as ``warning: ...`` lines. A
+    command that left out damaged frames (``--skip-damaged``) ends with one
+    line per file counting them.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
+            _lost_frames()  # none yet: the count is this command's
             with warnings.catch_warnings():
                 warnings.showwarning = _show_warning
-                return func(*args, **kwargs)
+                result = func(*args, **kwargs)
+            for path, (lost, total) in _lost_frames().items():
+                click.echo(
+                    f"skipped damaged data: {lost} of {total} frames of {path} left out; "
+                    f"results record it (content hash ...~lost{lost})",
+                    err=True,
+                )
+            return result
         except RliacError as err:
             click.echo(f"error: {err}", err=True)
             sys.exit(1)
@@ -57,6 +67,12 @@ def fail_cleanly(func: F) -> F:
             sys.exit(130)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _lost_frames() -> dict[str, tuple[int, int]]:
+    """(lost, total) frames per file left out since the last call (none when no dataset was read)."""
+    damage = sys.modules.get("rliac_data.mcap.damage")
+    return {} if damage is None else damage.take_lost()
 
 
 quiet_option = click.option(
@@ -96,6 +112,28 @@ def scheduler_option(
 ) -> Callable[[F], F]:
     """``--scheduler ADDRESS``: run on a Dask cluster instead of the process pool."""
     return click.option("--scheduler", metavar="ADDRESS", default=None, help=help)
+
+
+def _set_skip_damaged(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    from rliac_data.mcap.damage import set_skip_default
+
+    del param
+    set_skip_default(value)
+    ctx.call_on_close(lambda: set_skip_default(False))  # the choice is the command's only
+
+
+#: ``--skip-damaged``: datasets opened by the command (here and in its worker
+#: processes) leave out the frames of damaged chunks instead of failing; the
+#: lost frames are named in a warning and recorded in the content hash
+#: (``...~lost<N>``) that every result and layer keeps.
+skip_damaged_option = click.option(
+    "--skip-damaged",
+    is_flag=True,
+    expose_value=False,
+    callback=_set_skip_damaged,
+    help="Leave out the frames of damaged chunks (counted, and recorded in the results) "
+    "instead of failing; `rliac-data recover` repairs the file once for all.",
+)
 
 
 class Size(click.ParamType):
@@ -254,4 +292,5 @@ __all__ = [
     "registry_names",
     "registry_option",
     "scheduler_option",
+    "skip_damaged_option",
 ]

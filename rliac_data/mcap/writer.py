@@ -183,7 +183,7 @@ class DatasetWriter:
         else:
             try:
                 self._target.parent.mkdir(parents=True, exist_ok=True)
-                self._tmp = temp_path(self._target)
+                self._tmp = temp_path(self._target, clean=True)
                 self._stream = open(self._tmp, "wb")  # noqa: SIM115
             except OSError as err:
                 msg = f"{self.path}: cannot write in {self._target.parent} ({err.strerror or err})"

@@ -14,6 +14,7 @@ from rliac_data.cli.base import (
     quiet_option,
     registry_option,
     scheduler_option,
+    skip_damaged_option,
 )
 
 
@@ -177,6 +178,7 @@ def _strategies(
     help="--out holds runs of another environment: delete them and run this one.",
 )
 @quiet_option
+@skip_damaged_option
 def exploration(
     env: str,
     strategies: tuple[str, ...],

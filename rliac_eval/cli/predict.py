@@ -12,6 +12,7 @@ from rliac_data.cli.base import (
     quiet_option,
     registry_option,
     scheduler_option,
+    skip_damaged_option,
 )
 
 
@@ -62,6 +63,7 @@ from rliac_data.cli.base import (
     help="Class list for methods that take one (e.g. cam); passed as parameter `classes`.",
 )
 @quiet_option
+@skip_damaged_option
 def predict(
     dataset: tuple[str, ...],
     method: str,

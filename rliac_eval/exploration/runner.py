@@ -35,7 +35,15 @@ from rliac_data.errors import EvaluationError
 from rliac_data.files import atomic_path, atomic_write_text
 from rliac_data.parallel import run_tasks
 from rliac_eval import __version__
-from rliac_eval.exploration.curves import Curve, error_curves, format_table, lead, summary_table
+from rliac_eval.exploration.compare import comparison_markdown
+from rliac_eval.exploration.curves import (
+    Curve,
+    area_share,
+    error_curves,
+    format_table,
+    lead,
+    summary_table,
+)
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.learners import LearnerSpec
 from rliac_eval.exploration.logs import read_csv, write_csv, write_reference_log
@@ -393,7 +401,13 @@ def report(
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"
     (out_dir / "table.md").write_text(
-        caption + "\n" + format_table(table, target_error) + leads, encoding="utf-8"
+        caption
+        + "\n"
+        + format_table(table, target_error)
+        + leads
+        + "\n"
+        + comparison_markdown(curves),
+        encoding="utf-8",
     )
     results = {
         "task": "exploration",
@@ -429,7 +443,9 @@ def report(
                     "time_s": curve.time_s.tolist(),
                     "mean": curve.mean.tolist(),
                     "std": curve.std.tolist(),
-                }
+                },
+                # one value a run: what the tests over seeds compare
+                "runs": _per_run(curve, runs.get(name, ()), env.areas),
             },
             provenance=Provenance(
                 dataset_content_hash=env.source_hash,
@@ -452,6 +468,17 @@ def report(
     path.parent.mkdir(exist_ok=True)
     atomic_write_text(path, json.dumps(results, indent=1, default=str))
     return ExperimentReport(curves, table, path)
+
+
+def _per_run(
+    curve: Curve, runs: Sequence[Sequence[StepRecord]], areas: Sequence[str]
+) -> dict[str, list[float]]:
+    """One value a run: the error area, and the share of each area when every run is there."""
+    out = {"auc": np.asarray(curve.areas()).tolist()}
+    if len(runs) == curve.runs.shape[0]:
+        for area in areas:
+            out[f"share_{area}"] = [area_share([run], area) for run in runs]
+    return out
 
 
 __all__ = [
