@@ -7,7 +7,10 @@ each building's recording and segmented in order (plane tracking on):
 - precision of 'salient' pixels against the ground truth >= 0.95 (pixels the
   ground truth ignores do not count);
 - recall over ground-truth salient pixels that have valid depth within the
-  profile's range and whose object does not touch the image border band >= 0.80
+  profile's range and whose object is cut neither by the image border band nor
+  by the far end of the range (one of its pixels reads within ``border_range_m``
+  of ``max_range_m`` or beyond it), the two cuts the method's ``border``
+  filter rejects, >= 0.80
   (pixels without a depth reading, e.g. the generator's black and chrome
   objects, never count: depth cannot see them). The same recall is printed
   split by the object's support (generator truth): objects standing on the
@@ -21,6 +24,9 @@ each building's recording and segmented in order (plane tracking on):
 - speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
 
 Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N] [--style plain]``.
+``--corridors`` instead counts the corridor frames that get a salient pixel
+(short and long corridor, office; 160x120, seed 29, the issue's command):
+corridors hold nothing to learn, target >= 99 % of them without.
 Segmentation runs with one thread (OMP_NUM_THREADS=1, set before the imports);
 times are the process CPU time of each call, i.e. one core's work.
 """
@@ -42,6 +48,8 @@ RECALL_TARGET = 0.80
 PLANE_TARGET_M = 0.02
 SPEED_TARGET_MS = 50.0
 BUDGET_MS = 200.0
+#: share of corridor frames without a salient pixel (issue 22).
+CORRIDOR_TARGET = 0.99
 #: (building, profile, semantic code of the major plane).
 CASES = (("office", "floor", "FLOOR"), ("room", "tabletop", "TABLE"))
 
@@ -59,6 +67,8 @@ class Tally:
     found_on_plane: int = 0
     #: salient pixels off the border band without valid depth (not eligible).
     no_depth: int = 0
+    #: valid pixels of objects cut by the far end of the range (not eligible).
+    far_cut: int = 0
     #: eligible / missed pixels per object label, objects standing elsewhere.
     off_plane: dict[str, list[int]] = field(default_factory=dict)
     frames: int = 0
@@ -110,6 +120,7 @@ def evaluate(
     code = getattr(labels, support)
     band = border_band(size[1], size[0], params.border_px)
     tally = Tally()
+    far_mm = 1000.0 * (params.max_range_m - params.border_range_m)
     # lowest point of each instance's bounding box (map z, m); 0 = structure
     bottom_z = np.full(max(o.instance for o in b.objects) + 1, np.nan)
     labels_of = {o.instance: o.label for o in b.objects}
@@ -139,8 +150,16 @@ def evaluate(
             depth = frame.depth_mm
             valid = (depth > 0) & (depth <= params.max_range_m * 1000.0)
             objects = gt == GT_SALIENT
+            # objects cut by the image border band or by the far end of the range
+            # (a reading within border_range_m of max_range_m, or beyond it): the
+            # method rejects both as `border`, so neither can count as a miss
             touching = np.unique(view.instance_id[band & objects])
+            cut = np.unique(view.instance_id[objects & ~band & (depth >= far_mm)])
+            cut = np.setdiff1d(cut, touching)
             off_border = objects & ~np.isin(view.instance_id, touching)
+            far_cut = off_border & np.isin(view.instance_id, cut)
+            tally.far_cut += int(np.count_nonzero(far_cut & valid))
+            off_border &= ~far_cut
             eligible = off_border & valid
             tally.no_depth += int(np.count_nonzero(off_border & ~valid))
             tally.eligible += int(np.count_nonzero(eligible))
@@ -174,6 +193,52 @@ def evaluate(
     return tally
 
 
+@dataclass
+class CorridorTally:
+    """Corridor frames of one building: how many get salient pixels from the segmentation."""
+
+    frames: int = 0
+    salient: int = 0
+    #: frames with salient pixels that are not on a ground-truth object.
+    false: int = 0
+    #: frames whose ground truth has an object (seen through a door).
+    truth: int = 0
+
+
+def corridors(building: str, size: tuple[int, int], step: int, seed: int) -> CorridorTally:
+    """Segment every ``step``-th frame of the building's sequences that holds corridor frames.
+
+    Every frame is segmented in order (the plane is tracked); only the
+    corridor frames (area ``corridor``) are counted.
+    """
+    from rliac_data.schema import GT_SALIENT, SALIENT
+    from rliac_data.segmentation import SegmentationParams, Segmenter, up_from_pose
+    from rliac_data.synth.building import generate
+
+    b = generate(building, seed=seed, size=size)
+    params = SegmentationParams.profile(b.profile)
+    tally = CorridorTally()
+    for seq in b.sequences:
+        if "corridor" not in seq.areas:
+            continue
+        seg = Segmenter(b.camera, params)
+        for index in range(0, len(seq), step):
+            if seq.areas[index] != "corridor" and seq.spec.kind == "robot":
+                continue
+            frame = seq.view(index).frame
+            assert frame.pose_map_camera is not None and frame.gt_saliency is not None
+            salient = seg(frame.depth_mm, up_camera=up_from_pose(frame.pose_map_camera)).mask
+            salient = salient == SALIENT
+            if seq.areas[index] != "corridor":
+                continue
+            objects = frame.gt_saliency == GT_SALIENT
+            tally.frames += 1
+            tally.truth += int(objects.any())
+            tally.salient += int(salient.any())
+            tally.false += int((salient & ~objects).any())
+    return tally
+
+
 def main() -> None:
     from rliac_data.synth import STYLES
 
@@ -193,7 +258,15 @@ def main() -> None:
         default=None,
         help="look of the synthetic buildings (default: the generator's, the lab look)",
     )
+    parser.add_argument(
+        "--corridors",
+        action="store_true",
+        help="only the corridor frames of every building with a corridor (160x120, seed 29)",
+    )
     args = parser.parse_args()
+    if args.corridors:
+        print_corridors(3 if args.quick else 1)
+        return
     frames = 15 if args.quick else args.frames
     size = (args.width, args.height)
     pose = "without" if args.no_pose else "with"
@@ -217,7 +290,8 @@ def main() -> None:
         print(
             f"  recall (valid, off border)    {t.recall:.3f}  target >= {RECALL_TARGET}"
             f"  ratio {t.recall / RECALL_TARGET:.2f}  ({t.found} of {t.eligible} px;"
-            f" {t.no_depth} px without valid depth not counted)"
+            f" {t.no_depth} px without valid depth, {t.far_cut} px of objects cut by the far"
+            " limit not counted)"
         )
         off = t.eligible - t.eligible_on_plane
         print(
@@ -252,6 +326,20 @@ def main() -> None:
         f" ratio to 50 ms target {med / SPEED_TARGET_MS:.2f}, to 200 ms (5 Hz) budget"
         f" {med / BUDGET_MS:.2f}"
     )
+
+
+def print_corridors(step: int) -> None:
+    """Issue 22: corridor frames should get no salient pixel (target: at least 99 %)."""
+    print(f"corridor frames with salient pixels, 160x120, seed 29, every {step}. frame")
+    for building in ("short-corridor", "long-corridor", "office"):
+        t = corridors(building, (160, 120), step, 29)
+        empty = 1 - t.salient / max(t.frames, 1)
+        print(
+            f"  {building:15s} {t.salient:4d} of {t.frames:4d} frames with salient pixels;"
+            f" {100 * empty:5.1f} % without (target >= {100 * CORRIDOR_TARGET:.0f} %);"
+            f" {t.false} with salient pixels off ground-truth objects;"
+            f" {t.truth} frames see an object (through a door)"
+        )
 
 
 if __name__ == "__main__":
