@@ -17,13 +17,21 @@ each building's recording and segmented in order (plane tracking on):
   major plane (the floor, the table top of a room sequence) and objects
   standing elsewhere, e.g. the lab look's stools and bags on a room's floor,
   below the table top that the ``tabletop`` profile segments above, which the
-  method's one major plane cannot find (docs/benchmarks.md). The target is on
+  method's one major plane cannot find (docs/benchmarks.md; ``support_planes =
+  "all"`` clusters them). The target is on
   the whole recall;
 - major plane error < 2 cm: mean |distance| of the true plane's visible
   points (exact depth) to the found plane, averaged over frames;
 - speed <= 50 ms a 640x480 frame on one core (the robot's 5 Hz budget is 200 ms).
 
-Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N] [--style plain]``.
+Each building is measured twice: with the profile as it is (``support_planes =
+"major"``, the paper's one tracked plane, the figures the reproduction quotes)
+and with ``support_planes = "all"`` (objects above every support plane: the
+floor around the room's table as well), the option issue 22 asks for;
+``--support-planes major`` or ``all`` measures one of them.
+
+Run: ``.venv/bin/python benchmarks/segmentation.py [--quick] [--frames N] [--style plain]
+[--support-planes major|all|both]``.
 ``--corridors`` instead counts the corridor frames that get a salient pixel
 (short and long corridor, office; 160x120, seed 29, the issue's command):
 corridors hold nothing to learn, target >= 99 % of them without.
@@ -38,6 +46,8 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse
+import dataclasses
+import itertools
 import time
 from dataclasses import dataclass, field
 
@@ -105,6 +115,7 @@ def evaluate(
     size: tuple[int, int],
     use_pose: bool = True,
     style: str | None = None,
+    support_planes: str = "major",
 ) -> Tally:
     """Segment ``frames`` evenly spaced frames of ``building`` and count against ground truth."""
     import open3d  # noqa: F401  (imported before the first timed call)
@@ -116,7 +127,7 @@ def evaluate(
     from rliac_data.synth.building import DEFAULT_STYLE, generate
 
     b = generate(building, seed=0, size=size, style=style or DEFAULT_STYLE)
-    params = SegmentationParams.profile(profile)
+    params = dataclasses.replace(SegmentationParams.profile(profile), support_planes=support_planes)
     code = getattr(labels, support)
     band = border_band(size[1], size[0], params.border_px)
     tally = Tally()
@@ -259,6 +270,12 @@ def main() -> None:
         help="look of the synthetic buildings (default: the generator's, the lab look)",
     )
     parser.add_argument(
+        "--support-planes",
+        choices=("major", "all", "both"),
+        default="both",
+        help="the profile's one major plane (the paper), every support plane, or both (default)",
+    )
+    parser.add_argument(
         "--corridors",
         action="store_true",
         help="only the corridor frames of every building with a corridor (160x120, seed 29)",
@@ -275,14 +292,27 @@ def main() -> None:
         f" {pose} the up direction from the pose, {args.style or 'default'} look"
     )
     all_times: list[float] = []
-    for building, profile, support in CASES:
+    modes = ("major", "all") if args.support_planes == "both" else (args.support_planes,)
+    for (building, profile, support), mode in itertools.product(CASES, modes):
         t = evaluate(
-            building, profile, support, frames, size, use_pose=not args.no_pose, style=args.style
+            building,
+            profile,
+            support,
+            frames,
+            size,
+            use_pose=not args.no_pose,
+            style=args.style,
+            support_planes=mode,
         )
-        all_times += t.times_ms
+        if mode == "major":
+            all_times += t.times_ms
         plane = float(np.mean(t.plane_errors_m)) if t.plane_errors_m else float("nan")
         worst = float(np.max(t.plane_errors_m)) if t.plane_errors_m else float("nan")
-        print(f"\n{building} ({profile} profile): {t.frames} frames")
+        what = "the paper's one major plane" if mode == "major" else "every support plane"
+        print(
+            f"\n{building} ({profile} profile, support_planes = {mode!r}: {what}):"
+            f" {t.frames} frames"
+        )
         print(
             f"  precision of salient pixels   {t.precision:.3f}  target >= {PRECISION_TARGET}"
             f"  ratio {t.precision / PRECISION_TARGET:.2f}  ({t.tp} tp, {t.fp} fp px)"
@@ -320,9 +350,11 @@ def main() -> None:
         print(f"  wall time per frame median    {np.median(t.wall_ms):.1f} ms (shared machine)")
         print(f"  candidates: {dict(sorted(t.rejected.items()))}")
         print(f"  warnings: {dict(sorted(t.warnings.items())) or 'none'}")
+    if not all_times:
+        return
     med = float(np.median(all_times))
     print(
-        f"\nall frames: median {med:.1f} ms, mean {np.mean(all_times):.1f} ms a frame;"
+        f"\nall frames (support_planes 'major'): median {med:.1f} ms, mean {np.mean(all_times):.1f} ms a frame;"
         f" ratio to 50 ms target {med / SPEED_TARGET_MS:.2f}, to 200 ms (5 Hz) budget"
         f" {med / BUDGET_MS:.2f}"
     )

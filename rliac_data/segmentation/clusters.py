@@ -14,6 +14,7 @@ import numpy as np
 
 from rliac_data.frame import Box
 from rliac_data.segmentation.params import SegmentationParams
+from rliac_data.segmentation.plane import Plane
 from rliac_data.segmentation.walls import Wall
 
 #: Label of a kept candidate (its box label in SegBoxes).
@@ -68,6 +69,7 @@ def _first_rejection(
     box: tuple[int, int, int, int],
     size_m: float,
     height_range: tuple[float, float],
+    in_other_band: bool,
     at_far_limit: bool,
     centroid: np.ndarray,
     walls: tuple[Wall, ...],
@@ -86,7 +88,7 @@ def _first_rejection(
         return REJECT_TOO_SMALL
     if size_m > p.object_max_size_m:
         return REJECT_TOO_LARGE
-    if height_range[1] < p.plane_threshold_m:
+    if height_range[1] < p.plane_threshold_m or in_other_band:
         return REJECT_TOO_CLOSE
     if height_range[0] > p.object_max_plane_distance_m:
         return REJECT_TOO_FAR
@@ -108,6 +110,7 @@ def candidates_from_clusters(
     image_size: tuple[int, int],
     params: SegmentationParams,
     far_limit: np.ndarray | None = None,
+    other_planes: tuple[Plane, ...] = (),
 ) -> tuple[tuple[Candidate, ...], np.ndarray]:
     """Candidates of the clusters, and for each point its candidate index (-1 = none).
 
@@ -125,6 +128,10 @@ def candidates_from_clusters(
             ``Segmenter``); a candidate holding one is cut by the far end of the
             field of view (``border``). None: the points within
             ``border_range_m`` of ``max_range_m``.
+        other_planes: the frame's other support planes (``support_planes =
+            "all"``): a candidate that lies within the inlier band of one of
+            them is a piece of that surface beyond its hull (the part of a
+            second table top too small to be a support), ``too_close_to_plane``.
     """
     n_clusters = int(voxel_cluster.max()) + 1 if voxel_cluster.shape[0] else 0
     point_candidate = np.full(pixels.shape[0], -1, dtype=np.int64)
@@ -159,6 +166,11 @@ def candidates_from_clusters(
     p_max = np.stack([reduce(np.ascontiguousarray(pts[:, i]), np.maximum) for i in range(3)], 1)
     h_min, h_max = reduce(hs, np.minimum), reduce(hs, np.maximum)
     at_far = reduce(far, np.logical_or)
+    in_band = np.zeros(starts.shape[0], dtype=bool)
+    band = np.float32(params.plane_threshold_m)
+    for other in other_planes:
+        h_other = other.heights(pts)
+        in_band |= (reduce(h_other, np.minimum) > -band) & (reduce(h_other, np.maximum) < band)
     n_pixels = np.diff(np.r_[starts, sorted_cluster.shape[0]])
 
     candidates: list[Candidate] = []
@@ -175,6 +187,7 @@ def candidates_from_clusters(
             box=box_px,
             size_m=size,
             height_range=height_range,
+            in_other_band=bool(in_band[i]),
             at_far_limit=bool(at_far[i]),
             centroid=centroid,
             walls=walls,

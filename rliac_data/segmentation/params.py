@@ -23,6 +23,9 @@ from rliac_data.errors import SegmentationError
 REFERENCE_PIXELS = 640 * 480
 #: Ways to pick the major plane among the acceptable ones.
 MAJOR_PLANE_CHOICES = ("largest", "highest")
+#: Where objects are clustered: above the one major plane (the paper), or above
+#: every support plane found (floor and table tops).
+SUPPORT_PLANE_CHOICES = ("major", "all")
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,11 @@ class SegmentationParams:
         major_plane: which acceptable plane is the major plane when detecting:
             ``largest`` (the most RANSAC inliers, the paper) or ``highest`` (the
             one nearest the camera: a table top rather than the floor around it).
-        parallel_tolerance_rad: with ``highest``, a surface above the largest
+        support_planes: where objects are clustered: ``major`` (the paper: above
+            the one tracked major plane) or ``all`` (above every horizontal
+            support found in the frame, the floor and table tops; see
+            ``rliac_data.segmentation.supports``).
+        parallel_tolerance_rad: with ``highest`` or ``support_planes = "all"``, a surface above the largest
             plane must refit parallel to it within this angle.
         ransac_iterations: RANSAC iterations per plane search.
         ransac_max_points: voxel centroids given to RANSAC (plane and walls) at
@@ -110,6 +117,7 @@ class SegmentationParams:
     border_range_m: float = 0.02
     up_camera: tuple[float, float, float] = (0.0, -1.0, 0.0)
     major_plane: str = "largest"
+    support_planes: str = "major"
     parallel_tolerance_rad: float = 0.05
     ransac_iterations: int = 200
     ransac_max_points: int = 4000
@@ -174,6 +182,12 @@ class SegmentationParams:
         if self.major_plane not in MAJOR_PLANE_CHOICES:
             msg = f"Expected major_plane in {MAJOR_PLANE_CHOICES}, but got {self.major_plane!r}"
             raise SegmentationError(msg)
+        if self.support_planes not in SUPPORT_PLANE_CHOICES:
+            msg = (
+                f"Expected support_planes in {SUPPORT_PLANE_CHOICES}, but got"
+                f" {self.support_planes!r}"
+            )
+            raise SegmentationError(msg)
         up = tuple(float(v) for v in self.up_camera)
         if len(up) != 3 or not all(math.isfinite(v) for v in up) or math.hypot(*up) == 0.0:
             msg = f"Expected up_camera to be a non-zero 3-vector, but got {self.up_camera!r}"
@@ -218,4 +232,4 @@ def _load_profiles() -> Mapping[str, SegmentationParams]:
 #: Named parameter profiles, from ``profiles.toml``.
 PROFILES: Mapping[str, SegmentationParams] = _load_profiles()
 
-__all__ = ["PROFILES", "REFERENCE_PIXELS", "SegmentationParams"]
+__all__ = ["PROFILES", "REFERENCE_PIXELS", "SUPPORT_PLANE_CHOICES", "SegmentationParams"]

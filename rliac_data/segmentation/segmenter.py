@@ -28,6 +28,7 @@ from rliac_data.segmentation.clusters import Candidate, candidates_from_clusters
 from rliac_data.segmentation.mask import border_band, compose_mask
 from rliac_data.segmentation.params import SegmentationParams
 from rliac_data.segmentation.plane import Plane, PlaneTracker
+from rliac_data.segmentation.supports import find_supports
 from rliac_data.segmentation.walls import Wall, find_walls
 
 #: Warning of a frame without any usable depth (fixed text, so it can be counted).
@@ -46,6 +47,9 @@ class SegmentationResult:
             when no plane was found.
         walls: the walls found.
         warnings: what went wrong with this frame (fixed texts, countable).
+        support_planes_camera: the planes objects were clustered above, highest
+            (nearest the camera) first, as ``plane_camera``: the major plane
+            alone unless ``support_planes = "all"``.
     """
 
     mask: np.ndarray
@@ -53,6 +57,7 @@ class SegmentationResult:
     plane_camera: tuple[float, float, float, float] | None
     walls: tuple[Wall, ...] = ()
     warnings: tuple[str, ...] = ()
+    support_planes_camera: tuple[tuple[float, float, float, float], ...] = ()
 
     @property
     def boxes(self) -> tuple[Box, ...]:
@@ -146,8 +151,18 @@ class Segmenter:
         if plane is None:
             return self._empty(valid, warnings)
 
-        heights = plane.heights(cloud.points)
-        on_plane = np.abs(heights) < np.float32(p.plane_threshold_m)
+        threshold = np.float32(p.plane_threshold_m)
+        if p.support_planes == "all":
+            supports = find_supports(plane, surface, self._min_plane_points, p)
+            planes = supports.planes
+            support, heights = supports.assign(cloud.points, p)
+            on_plane = (support >= 0) & (np.abs(heights) < threshold)
+        else:
+            # the paper: everything not below the one major plane's band stands on it
+            planes = (plane,)
+            heights = plane.heights(cloud.points)
+            support = np.where(heights > -threshold, 0, -1)
+            on_plane = np.abs(heights) < threshold
         off_plane = np.abs(plane.heights(ransac_points)) >= p.plane_threshold_m
         walls = find_walls(ransac_points[off_plane], plane, p)
         on_wall = np.zeros(len(cloud), dtype=bool)
@@ -156,35 +171,55 @@ class Segmenter:
 
         far_limit = self._far_limit(depth_m, valid).reshape(-1)[cloud.pixels]
         step_k = depth_step_coefficient(depth_mm, valid)
-        candidates, salient_px = self._candidates(
-            cloud, heights, on_wall, plane, walls, far_limit, step_k
+        candidates: list[Candidate] = []
+        salient: list[np.ndarray] = []
+        for k, support_plane in enumerate(planes):
+            others = planes[:k] + planes[k + 1 :]
+            found, pixels = self._candidates(
+                cloud,
+                (support == k) & ~on_wall,
+                heights,
+                support_plane,
+                others,
+                walls,
+                far_limit,
+                step_k,
+            )
+            candidates += found
+            salient.append(pixels)
+        mask = compose_mask(
+            valid, self._band, cloud.pixels[on_plane | on_wall], np.concatenate(salient)
         )
-        mask = compose_mask(valid, self._band, cloud.pixels[on_plane | on_wall], salient_px)
         return SegmentationResult(
             mask=mask,
-            candidates=candidates,
+            candidates=tuple(candidates),
             plane_camera=plane.coefficients,
             walls=walls,
             warnings=tuple(warnings),
+            support_planes_camera=tuple(q.coefficients for q in planes),
         )
 
     def _candidates(
         self,
         cloud: PixelCloud,
+        zone: np.ndarray,
         heights: np.ndarray,
-        on_wall: np.ndarray,
         plane: Plane,
+        other_planes: tuple[Plane, ...],
         walls: tuple[Wall, ...],
         far_limit: np.ndarray,
         step_k: float,
     ) -> tuple[tuple[Candidate, ...], np.ndarray]:
-        """The candidates of a frame and the flat pixel indices of the kept ones."""
+        """The candidates standing on ``plane`` and the flat pixel indices of the kept ones.
+
+        ``zone`` holds the points standing on ``plane`` (not below its band, not
+        on a wall), ``heights`` every point's height above its support.
+        """
         p = self.params
-        # Voxels of everything not below the plane nor on a wall; seeds are the
-        # voxels whose centroid rises above object_min_plane_distance_m, so that
-        # per-pixel noise of the plane never seeds a candidate while the base of
-        # an object (its voxels mixing plane and object pixels) still joins it.
-        zone = (heights > np.float32(-p.plane_threshold_m)) & ~on_wall
+        # Voxels of the zone; seeds are the voxels whose centroid rises above
+        # object_min_plane_distance_m, so that per-pixel noise of the plane
+        # never seeds a candidate while the base of an object (its voxels
+        # mixing plane and object pixels) still joins it.
         voxels = voxelize(cloud.points[zone], p.voxel_leaf_m)
         seed = plane.heights(voxels.centroids) > p.object_min_plane_distance_m
         voxel_cluster = np.full(len(voxels), -1, dtype=np.int64)
@@ -209,6 +244,7 @@ class Segmenter:
             image_size=self.camera.size,
             params=p,
             far_limit=far_limit[zone_idx],
+            other_planes=other_planes,
         )
         # One False past the end: points of no candidate (index -1) are not salient.
         kept = np.array([c.kept for c in candidates] + [False], dtype=bool)
@@ -245,7 +281,7 @@ class Segmenter:
     def _empty(self, valid: np.ndarray, warnings: list[str]) -> SegmentationResult:
         empty = np.zeros(0, dtype=np.int64)
         mask = compose_mask(valid, self._band, empty, empty)
-        return SegmentationResult(mask, (), None, (), tuple(warnings))
+        return SegmentationResult(mask, (), None, (), tuple(warnings), ())
 
 
 def segment(
