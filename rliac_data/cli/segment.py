@@ -24,6 +24,16 @@ from rliac_data.cli.base import jobs_option, quiet_option, scheduler_option, ski
     default=None,
     help="Parameter profile; default the dataset's hint, else floor.",
 )
+@click.option(
+    "--support-planes",
+    type=click.Choice(["major", "all"]),
+    default=None,
+    help=(
+        "Cluster the objects above the profile's one tracked major plane (major, the paper)"
+        " or above every support plane found: the floor and the table tops (all); default"
+        " the profile's (major)."
+    ),
+)
 @jobs_option("Worker processes (frames split in contiguous chunks at sequence boundaries).")
 @scheduler_option("Dask scheduler (tcp://host:8786): the chunks run on its workers.")
 @click.option("--force", is_flag=True, help="Overwrite OUTPUT if it exists.")
@@ -34,6 +44,7 @@ def segment(
     file: str,
     output: str,
     profile: str | None,
+    support_planes: str | None,
     jobs: int,
     scheduler: str | None,
     force: bool,
@@ -51,13 +62,21 @@ def segment(
     \b
     Example:
       rliac-data segment office.mcap -o office.seg.mcap --jobs 2
+      rliac-data segment room.mcap -o room.seg.mcap --support-planes all
       rliac-data segment office.mcap -o office.seg.mcap --scheduler tcp://10.0.0.5:8786
       rliac-data info office.mcap office.seg.mcap
     """
     from rliac_data.segmentation.dataset import segment_dataset
 
     summary = segment_dataset(
-        file, output, profile=profile, jobs=jobs, scheduler=scheduler, force=force, quiet=quiet
+        file,
+        output,
+        profile=profile,
+        support_planes=support_planes,
+        jobs=jobs,
+        scheduler=scheduler,
+        force=force,
+        quiet=quiet,
     )
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))

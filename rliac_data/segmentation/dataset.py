@@ -162,6 +162,7 @@ def segment_dataset(
     *,
     profile: str | None = None,
     params: SegmentationParams | None = None,
+    support_planes: str | None = None,
     jobs: int = 1,
     scheduler: str | Any | None = None,
     force: bool = False,
@@ -175,6 +176,8 @@ def segment_dataset(
             merges it with the source by frame name.
         profile: ``floor`` or ``tabletop``; default the dataset's hint, else floor.
         params: explicit parameters (override the profile's).
+        support_planes: ``major`` (the paper's one tracked plane) or ``all``
+            (objects above every support plane); default the parameters' own.
         jobs: worker processes; the frames are cut into ``jobs`` pieces at
             most 200 frames long (each starts a fresh plane detection).
         scheduler: a Dask scheduler address or client: the chunks run there.
@@ -197,6 +200,8 @@ def segment_dataset(
         ds.need_metric_depth("the depth segmentation", error=SegmentationError)
         chosen = choose_profile(profile, ds.info.segmentation_profile)
         used = params if params is not None else SegmentationParams.profile(chosen)
+        if support_planes is not None:
+            used = dataclasses.replace(used, support_planes=support_planes)
         chunks = plan_chunks(ds.names, jobs)
         counts: Counter[str] = Counter()
         frames = candidates = kept = no_plane = 0

@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from segmentation.seg_scenes import FIRST_BOX, FLOOR, Scene
 
 from rliac_data.camera import Camera
+from rliac_data.cli import main
 from rliac_data.errors import SegmentationError
+from rliac_data.mcap.reader import open_dataset
 from rliac_data.schema import GT_NOT_SALIENT, GT_SALIENT, SALIENT
 from rliac_data.segmentation import SegmentationParams, Segmenter, segment, up_from_pose
+from rliac_data.segmentation.dataset import METADATA_NAME
 from rliac_data.synth.building import generate
 
 CAMERA = Camera.kinect(320, 240)
@@ -104,3 +110,32 @@ def test_a_generated_room_gains_recall_without_losing_precision() -> None:
     assert tp1 > 1.4 * tp0, counts  # the objects on the floor are found
     # measured 0.9997 and 0.998
     assert tp1 / (tp1 + fp1) >= min(0.99, tp0 / (tp0 + fp0)), counts
+
+
+def test_segment_cli_takes_support_planes(tmp_path: Path) -> None:
+    src = tmp_path / "room.mcap"
+    runner = CliRunner()
+    res = runner.invoke(
+        main, ["synth", str(src), "--building", "room", "--frames", "12", "--size", "160x120", "-q"]
+    )
+    assert res.exit_code == 0, res.output
+    found = {}
+    for mode in ("major", "all"):
+        out = tmp_path / f"room.{mode}.mcap"
+        args = ["segment", str(src), "-o", str(out), "-q"]
+        res = runner.invoke(main, args + ([] if mode == "major" else ["--support-planes", mode]))
+        assert res.exit_code == 0, res.output
+        salient = 0
+        with open_dataset([src, out]) as ds:
+            record = ds.metadata(METADATA_NAME)
+            assert record is not None
+            assert json.loads(record["params"])["support_planes"] == mode
+            for frame in ds.iter_frames(("segmentation",)):
+                assert frame.segmentation is not None
+                salient += int(np.count_nonzero(frame.segmentation == SALIENT))
+        found[mode] = salient
+    assert found["all"] > found["major"], found
+    res = runner.invoke(
+        main, ["segment", str(src), "-o", str(tmp_path / "x.mcap"), "--support-planes", "every"]
+    )
+    assert res.exit_code == 2 and "every" in res.output
