@@ -286,7 +286,10 @@ def _wall_spot(
     height: float,
     z0: float,
 ) -> tuple[int, float] | None:
-    """A free place (side, centre along the wall) for a wall item, clear of doors and items."""
+    """A free place (side, centre along the wall) for a wall item, clear of doors and items.
+
+    The place must have a wall behind it (``FloorPlan.wall_behind``).
+    """
     rect = plan.rooms[room].rect
     doors = [d.rect for d in plan.doors if d.room == room or d.corridor == room]
     items = [o for o in b.objects if o.semantic == DISTRACTOR and o.room == room]
@@ -300,7 +303,8 @@ def _wall_spot(
         lo, hi = fu.wall_box(rect, side, along, z0, width, height)
         lo_g = np.array(lo) - 0.08
         hi_g = np.array(hi) + 0.08
-        clash = False
+        # a wall behind it: not the open side of a corridor onto another one
+        clash = not plan.wall_behind(rect, side, along - width / 2, along + width / 2)
         for d in doors:
             door = np.array([d.x0, d.y0, 0.0]), np.array([d.x1, d.y1, 2.1])
             if (lo_g - 0.3 < door[1]).all() and (door[0] < hi_g + 0.3).all():

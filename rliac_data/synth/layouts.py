@@ -224,7 +224,12 @@ def _distractors(
     sockets: int,
     windows: int,
 ) -> None:
-    """Flat distractors on the walls of ``room``, clear of its doorways."""
+    """Flat distractors on the walls of ``room``, clear of its doorways.
+
+    A distractor needs a wall behind it: where two corridors meet, the side of
+    one that opens onto the other has none (a socket there would hang in the
+    air, an object to any depth segmentation).
+    """
     rect = plan.rooms[room].rect
     doors = _doors_on(plan, room)
     kinds = ["poster"] * posters + ["socket"] * sockets + ["window"] * windows
@@ -246,7 +251,7 @@ def _distractors(
                 continue
             along = start + rng.uniform(0.3 + width / 2, length - 0.3 - width / 2)
             lo_a, hi_a = along - width / 2 - 0.2, along + width / 2 + 0.2
-            clash = False
+            clash = not plan.wall_behind(rect, side, along - width / 2, along + width / 2)
             for d in doors:
                 d_lo, d_hi = (d.y0, d.y1) if side < 2 else (d.x0, d.x1)
                 on_side = (

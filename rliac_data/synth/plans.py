@@ -8,6 +8,7 @@ as the boxes of a rectangle decomposition of that band.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -202,6 +203,32 @@ class FloorPlan:
             data[self._cells(rect)] = OCCUPIED
         b = self.bounds
         return OccupancyGrid(data=data, resolution_m=RESOLUTION_M, origin_x_m=b.x0, origin_y_m=b.y0)
+
+    def is_wall(self, xy: np.ndarray) -> np.ndarray:
+        """Whether Nx2 points (m) lie in the wall band (False off the plan's bounds)."""
+        _, wall, _ = self.rasters()
+        b = self.bounds
+        xy = np.atleast_2d(xy)
+        col = np.floor((xy[:, 0] - b.x0) / RESOLUTION_M).astype(int)
+        row = np.floor((xy[:, 1] - b.y0) / RESOLUTION_M).astype(int)
+        inside = (col >= 0) & (col < wall.shape[1]) & (row >= 0) & (row < wall.shape[0])
+        out = np.zeros(xy.shape[0], dtype=bool)
+        out[inside] = wall[row[inside], col[inside]]
+        return out
+
+    def wall_behind(self, rect: Rect, side: int, lo_m: float, hi_m: float) -> bool:
+        """Whether side ``side`` of ``rect`` (0 west, 1 east, 2 south, 3 north) is wall
+        from ``lo_m`` to ``hi_m`` along it, not an opening onto another room or corridor.
+
+        Where two corridors meet, the side of one that opens onto the other has
+        no wall: a socket or a poster placed there would hang in the air.
+        """
+        along = np.linspace(lo_m, hi_m, max(2, math.ceil((hi_m - lo_m) / RESOLUTION_M) + 1))
+        out = RESOLUTION_M / 2  # the first raster cell beyond the inner face
+        across = {0: rect.x0 - out, 1: rect.x1 + out, 2: rect.y0 - out, 3: rect.y1 + out}[side]
+        fixed = np.full_like(along, across)
+        xy = np.stack([fixed, along] if side < 2 else [along, fixed], axis=1)
+        return bool(self.is_wall(xy).all())
 
     def room_at(self, xy: np.ndarray) -> np.ndarray:
         """Room index of Nx2 points (m); the nearest room for points off the floor."""

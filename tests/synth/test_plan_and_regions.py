@@ -8,6 +8,7 @@ import pytest
 from rliac_data.grid import FREE, OCCUPIED, UNKNOWN
 from rliac_data.regions import OPPOSITE, RegionLayout
 from rliac_data.synth import BUILDINGS, OBJECT, SyntheticBuilding, generate
+from rliac_data.synth.labels import DISTRACTOR
 
 
 @pytest.mark.parametrize("name", BUILDINGS)
@@ -197,3 +198,33 @@ def test_scene_points_refuse_a_cloud_too_large(office: SyntheticBuilding) -> Non
         office.scene_points("ensta", spacing_m=0.005)
     pts, _, labels = office.scene_points("ensta", spacing_m=0.2)
     assert len(pts) > 10_000 and (labels > 0).any()
+
+
+@pytest.mark.parametrize("name", BUILDINGS)
+def test_every_wall_distractor_has_a_wall_behind_it(name: str) -> None:
+    # where two corridors meet, the open side of one has no wall: a socket
+    # plate or a poster placed there hung in the air, and the segmentation
+    # found it as an object standing 0.3 m above the floor (issue 22)
+    b = generate(name, frames=150, seed=29, size=(32, 24))
+    plan = b.layout.plan
+    flat = [
+        o
+        for o in b.objects
+        if o.semantic == DISTRACTOR and min(o.size_m[:2]) <= 0.03 and o.center_m[2] > 0.1
+    ]
+    assert flat
+    for o in flat:
+        axis = int(np.argmin(o.size_m[:2]))
+        behind = np.array([o.center_m[:2], o.center_m[:2]], dtype=float)
+        behind[0, axis] -= 0.05
+        behind[1, axis] += 0.05
+        assert plan.is_wall(behind).any(), (o.label, o.center_m)
+
+
+def test_wall_behind_a_corridor_side_is_false_where_it_opens() -> None:
+    b = generate("long-corridor", frames=150, seed=29, size=(32, 24))
+    plan = b.layout.plan
+    a = plan.rooms[0].rect  # the first corridor; the second starts at its east end
+    assert plan.wall_behind(a, 2, a.x0 + 1.0, a.x0 + 3.0)  # its south wall
+    assert not plan.wall_behind(a, 3, a.x1 - 1.0, a.x1 - 0.2)  # opens north onto the second
+    assert not plan.wall_behind(a, 3, a.x1 - 3.0, a.x1 - 0.2)  # partly open: not a wall
