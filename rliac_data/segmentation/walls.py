@@ -132,6 +132,23 @@ def find_walls(sample: np.ndarray, major: Plane, params: SegmentationParams) -> 
             p.wall_link_along_m,
         )
         wall = _as_wall(inliers, up, p.wall_angle_tolerance_rad)
+        if wall is not None:
+            # The RANSAC plane through three samples may cross the wall at a
+            # slant and hold only a band of it; the wall's extent is measured
+            # on the inliers of the vertical plane itself (refit once).
+            near = np.flatnonzero(np.abs(wall.plane.heights(remaining)) < p.wall_threshold_m)
+            refit = _as_wall(
+                _largest_piece(
+                    remaining[near],
+                    p.wall_link_distance_m,
+                    np.asarray(wall.along),
+                    p.wall_link_along_m,
+                ),
+                up,
+                p.wall_angle_tolerance_rad,
+            )
+            if refit is not None and refit.diagonal_m > wall.diagonal_m:
+                wall, idx = refit, np.union1d(idx, near)
         if wall is not None and wall.diagonal_m >= p.wall_min_diagonal_m:
             walls.append(wall)
         remaining = np.delete(remaining, idx, axis=0)
