@@ -94,7 +94,13 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
     type=click.Path(exists=True, dir_okay=False, path_type=Path),
     help="A reference program's log to plot beside the runs (repeatable).",
 )
-@click.option("--frames", default=300, show_default=True, help="Frames of a generated building.")
+@click.option(
+    "--frames",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Frames of a generated building [default: the layout's own, PAPER.md 9: short "
+    "corridor ~1050, long corridor ~2780, office 4000].",
+)
 @click.option(
     "--size",
     default="160x120",
@@ -177,6 +183,27 @@ def _params(_ctx: click.Context, _param: click.Parameter, value: tuple[str, ...]
 )
 @click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
 @click.option(
+    "--planner",
+    type=click.Choice(["episodes", "exact"]),
+    default="episodes",
+    show_default=True,
+    help="RL-IAC's planner: the paper's 1000 episodes, or exact value iteration (same "
+    "rewards, same gamma).",
+)
+@click.option(
+    "--random-jumps/--random-edges",
+    default=True,
+    show_default=True,
+    help="Random decisions of rliac and schmidhuber jump to a random reachable region (the "
+    "reference code), or take one random edge (ablation).",
+)
+@click.option(
+    "--score-empty-frames",
+    is_flag=True,
+    help="Ablation: score frames without a salient label (0 if nothing predicted, else 1) "
+    "instead of the reference's rule (no error; left out of the overall error).",
+)
+@click.option(
     "--force",
     is_flag=True,
     help="--out holds runs of another environment: delete them and run this one.",
@@ -195,7 +222,7 @@ def exploration(
     cost_model: str,
     log_format: str,
     import_logs: tuple[Path, ...],
-    frames: int,
+    frames: int | None,
     size: tuple[int, int],
     learner: str,
     learner_params: dict[str, Any],
@@ -212,6 +239,9 @@ def exploration(
     eval_pixels: int,
     target_error: float | None,
     proto_size: float,
+    planner: str,
+    random_jumps: bool,
+    score_empty_frames: bool,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -219,7 +249,8 @@ def exploration(
 
     ENV is a dataset (.mcap with poses and a grid: regions are built from the
     map and the views, or taken from its region layout) or an artificial
-    building generated on the fly: short-corridor, long-corridor. The overall
+    building generated on the fly: short-corridor, long-corridor, office (at
+    the layout's own frame counts unless --frames says otherwise). The overall
     error is measured against the ground truth (the dataset's or a
     --ground-truth layer's) or, for a recording without any, against the depth
     segmentation of held-out frames; every output says which (reference).
@@ -271,6 +302,9 @@ def exploration(
         eval_pixels=eval_pixels,
         target_error=target_error,
         proto_size_m=proto_size,
+        planner=planner,
+        random_jumps=random_jumps,
+        score_empty_frames=score_empty_frames,
         force=force,
         quiet=quiet,
     )

@@ -2,7 +2,9 @@
 
 This is what ``rliac-eval exploration`` calls. The environment is a dataset
 path or the name of an artificial building (``short-corridor``,
-``long-corridor``), generated once into the output folder. Features come
+``long-corridor``, ``office``), generated once into the output folder with
+the layout's own frame counts (PAPER.md 9: about 1050, 2780 and 4000 frames)
+unless ``frames`` says otherwise. Features come
 from the ISL feature extractors (``make3d`` by default), the training signal
 from the dataset's segmentation layer or, when it has none, from the depth
 segmentation of :mod:`rliac_data.segmentation` run here (one plane tracker
@@ -48,8 +50,8 @@ from rliac_eval.exploration.simulator import CostModel, StepRecord
 
 #: Bumped whenever the content of a pixel cache changes for the same inputs.
 CACHE_VERSION = 3
-#: Artificial buildings generated on the fly.
-GENERATED = ("short-corridor", "long-corridor")
+#: Artificial buildings generated on the fly (the paper's short and long corridor, ENSTA).
+GENERATED = ("short-corridor", "long-corridor", "office")
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,7 @@ class ExperimentOptions:
     cost_model: str = "fixed"
     log_format: str = "csv"
     import_logs: tuple[Path, ...] = ()
-    frames: int = 300
+    frames: int | None = None
     size: tuple[int, int] = (160, 120)
     learner: str = "isl"
     learner_params: dict[str, Any] = field(default_factory=dict)
@@ -86,17 +88,30 @@ class ExperimentOptions:
     evaluation: str = "forward"
     target_error: float | None = None
     proto_size_m: float = 5.0
+    planner: str = "episodes"
+    random_jumps: bool = True
+    score_empty_frames: bool = False
     quiet: bool = False
 
 
 def generated_dataset(
-    building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
+    building: str,
+    out_dir: Path,
+    *,
+    frames: int | None,
+    size: tuple[int, int],
+    seed: int,
+    quiet: bool,
 ) -> Path:
-    """The MCAP of an artificial building, generated into ``out_dir`` unless already there."""
+    """The MCAP of an artificial building, generated into ``out_dir`` unless already there.
+
+    ``frames`` None: the layout's own frame counts (``rliac_data.synth.generate``'s default).
+    """
     from rliac_data.converters import write_native
     from rliac_data.synth import generate
 
-    path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}.mcap"
+    count = "layout" if frames is None else str(frames)
+    path = out_dir / f"{building}-f{count}-s{seed}-{size[0]}x{size[1]}.mcap"
     key = _generated_key(building, frames=frames, size=size, seed=seed, made="mcap")
     if not _made_with(key, path):
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -142,7 +157,13 @@ def _stamp(key: dict[str, Any], path: Path) -> None:
 
 
 def recorded_dataset(
-    building: str, out_dir: Path, *, frames: int, size: tuple[int, int], seed: int, quiet: bool
+    building: str,
+    out_dir: Path,
+    *,
+    frames: int | None,
+    size: tuple[int, int],
+    seed: int,
+    quiet: bool,
 ) -> tuple[Path, Path]:
     """An artificial building as a real robot recording would reach the benchmark.
 
@@ -161,7 +182,8 @@ def recorded_dataset(
     from rliac_data.converters.run import run_conversion
     from rliac_data.synth import generate
 
-    stem = f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}"
+    count = "layout" if frames is None else str(frames)
+    stem = f"{building}-f{count}-s{seed}-{size[0]}x{size[1]}"
     base, layer = out_dir / f"{stem}.bag.mcap", out_dir / f"{stem}.gt.mcap"
     key = _generated_key(building, frames=frames, size=size, seed=seed, made="ensta bag")
     if _made_with(key, base, layer):
@@ -385,6 +407,9 @@ def run_experiment(
         eval_every=options.eval_every,
         eval_pixels=options.eval_pixels,
         evaluation=options.evaluation,
+        planner=options.planner,
+        random_jumps=options.random_jumps,
+        score_empty_frames=options.score_empty_frames,
     )
     stage(f"{len(specs)} runs")
     summaries = execute(

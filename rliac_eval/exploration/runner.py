@@ -385,9 +385,17 @@ def report(
         region_area=env.region_area,
         title=f"{env.name}: regions and navigation graph",
     )
+    scored = next((s for s in summaries if "eval_frames" in s), None)
+    if scored is None:
+        counted = f"{len(env.eval_frames)} held-out frames"
+    else:  # the reference's rule: frames without a salient cell have no error
+        counted = (
+            f"{scored['eval_frames']} of the {len(env.eval_frames)} held-out frames, "
+            f"{scored['eval_frames_left_out']} without a salient cell left out,"
+        )
     caption = (
-        f"reference: {env.reference} (overall error of {len(env.eval_frames)} held-out "
-        f"frames against their {REFERENCE_WORDS[env.reference]})\n"
+        f"reference: {env.reference} (overall error of {counted} against their "
+        f"{REFERENCE_WORDS[env.reference]})\n"
     )
     caption += "".join(f"warning: {w}\n" for w in warnings)
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table

@@ -36,7 +36,7 @@ from rliac_data.errors import EvaluationError
 from rliac_eval.exploration.environment import Environment
 from rliac_eval.exploration.metalearner import MetaLearner
 from rliac_eval.exploration.pixels import PixelCache
-from rliac_eval.exploration.strategies import STRATEGIES, make_strategy
+from rliac_eval.exploration.strategies import STRATEGIES, StrategyOptions, make_strategy
 from rliac_eval.metrics.f1 import f1_error
 
 
@@ -107,6 +107,16 @@ class SimulationConfig:
         eval_pixels: labelled pixels per held-out frame used for the overall
             error (0 = all of the cache; the cache's pixels are a random subset,
             so the first ones are too).
+        planner: RL-IAC's planner, ``"episodes"`` (paper) or ``"exact"``
+            (:class:`~rliac_eval.exploration.strategies.StrategyOptions`).
+        random_jumps: random decisions jump to a random reachable region
+            (the reference's ``select_random``); False: one random edge.
+        score_empty_frames: False (the reference's rule, ``Evaluation.h``
+            ``getF1measure``): a frame with no salient label has no error (the
+            meta-learner repeats the region's last one) and held-out frames
+            without a salient cell are left out of the overall error. True:
+            such a frame scores 0 when nothing is predicted salient, else 1
+            (this code before issue 21).
     """
 
     strategy: str
@@ -120,8 +130,12 @@ class SimulationConfig:
     backward_frames: int = 11
     eval_pixels: int = 0
     meta_pixels: int = 500
+    planner: str = "episodes"
+    random_jumps: bool = True
+    score_empty_frames: bool = False
 
     def __post_init__(self) -> None:
+        StrategyOptions(self.planner, self.random_jumps)  # validates the planner
         if self.strategy not in STRATEGIES:
             msg = f"Unknown strategy {self.strategy!r}; expected one of {', '.join(STRATEGIES)}"
             raise EvaluationError(msg)
@@ -203,22 +217,38 @@ class SimulationResult:
 
 
 class _Evaluator:
-    """Overall error on the held-out frames with one prediction call."""
+    """Overall error on the held-out frames with one prediction call.
 
-    def __init__(self, env: Environment, pixels: PixelCache, limit: int = 0) -> None:
+    ``salient_only``: only frames with a salient cell among their scored cells
+    count (the reference's ``update_log_file`` skips NaN scores, and
+    ``getF1measure`` is NaN without a positive label); ``left_out`` counts
+    the others.
+    """
+
+    def __init__(
+        self, env: Environment, pixels: PixelCache, limit: int = 0, *, salient_only: bool = True
+    ) -> None:
         xs, ys, frame_of = [], [], []
-        self.frames = [f for f in env.eval_frames if (pixels.labels[f] >= 0).any()]
-        for k, f in enumerate(self.frames):
+        self.frames: list[int] = []
+        self.left_out = 0
+        for f in env.eval_frames:
+            if not (pixels.labels[f] >= 0).any():
+                continue
             x, y = pixels.samples(f)
             if limit > 0:
                 x, y = x[:limit], y[:limit]
+            if salient_only and not y.any():
+                self.left_out += 1
+                continue
             xs.append(x)
             ys.append(y)
-            frame_of.append(np.full(y.size, k))
+            frame_of.append(np.full(y.size, len(self.frames)))
+            self.frames.append(f)
         self.n = len(self.frames)
         if self.n == 0:
+            what = "a salient cell" if salient_only else "a labelled cell"
             msg = (
-                f"{env.name}: no held-out frame has a labelled cell "
+                f"{env.name}: no held-out frame has {what} "
                 f"(reference: {env.reference}), so no overall error"
             )
             raise EvaluationError(msg)
@@ -278,8 +308,13 @@ def simulate(
     costs = costs or CostModel()
     wall0 = time.perf_counter()
     rng = np.random.default_rng(config.seed)
-    strategy = make_strategy(config.strategy, env.table, rng, config.variant)
-    evaluator = _Evaluator(env, pixels, config.eval_pixels)
+    options = StrategyOptions(config.planner, config.random_jumps)
+    strategy = make_strategy(config.strategy, env.table, rng, config.variant, options)
+    evaluator = _Evaluator(
+        env, pixels, config.eval_pixels, salient_only=not config.score_empty_frames
+    )
+    no_error = not config.score_empty_frames  # a frame without a salient label has none
+    evaluated = {"eval_frames": evaluator.n, "eval_frames_left_out": evaluator.left_out}
     measured = config.cost_model == "measured"
     reference = config.variant == "reference"
     clock = time.process_time  # CPU time: what the compute costs, whatever else loads the host
@@ -329,7 +364,11 @@ def simulate(
             StepRecord(config.steps, horizon, -1, "", "", error),
         ]
         return SimulationResult(
-            config, tuple(records), np.stack([scores, scores]), time.perf_counter() - wall0
+            config,
+            tuple(records),
+            np.stack([scores, scores]),
+            time.perf_counter() - wall0,
+            evaluated,
         )
 
     with_frames = [r for r in range(env.n_regions) if env.region_frames[r]]
@@ -340,6 +379,11 @@ def simulate(
     region = int(rng.choice(with_frames))
     frame = int(rng.choice(env.region_frames[region]))
     stored: list[deque[int]] = [deque(maxlen=config.backward_frames) for _ in range(env.n_regions)]
+    # Coverage: the first step after which every region with training frames has had
+    # min_samples frames taken in it (history entries, repeated errors included).
+    taken = np.zeros(env.n_regions, dtype=np.int64)
+    uncovered = len(with_frames)
+    covered_step: int | None = None
     now = 0.0
     for step in range(1, config.steps + 1):
         # 1. grab the frame, evaluate it, update the meta-learner
@@ -353,14 +397,22 @@ def simulate(
                     x, y = pixels.samples(f)
                     if config.meta_pixels > 0:
                         x, y = x[: config.meta_pixels], y[: config.meta_pixels]
-                    errs.append(f1_error(y, _salient_proba(learner, x, trained) >= 0.5))
-                region_error = float(np.mean(errs))
+                    est = _salient_proba(learner, x, trained) >= 0.5
+                    errs.append(f1_error(y, est, nan_without_positive=no_error))
+                scored = [e for e in errs if math.isfinite(e)]
+                region_error = float(np.mean(scored)) if scored else math.nan
             else:
                 x, y = pixels.samples(frame)
                 if config.meta_pixels > 0:
                     x, y = x[: config.meta_pixels], y[: config.meta_pixels]
-                region_error = f1_error(y, _salient_proba(learner, x, trained) >= 0.5)
-            meta.update(region, region_error)
+                est = _salient_proba(learner, x, trained) >= 0.5
+                region_error = f1_error(y, est, nan_without_positive=no_error)
+            meta.update(region, region_error)  # NaN: the region's last error is repeated
+            taken[region] += 1
+            if taken[region] == meta.min_samples:
+                uncovered -= 1
+                if uncovered == 0:
+                    covered_step = step
         # 2-3. next region and position
         target = strategy.next_region(region, meta.progress())
         target_frames = env.region_frames[target]
@@ -403,8 +455,9 @@ def simulate(
         region, frame = target, next_frame
         if on_step is not None:
             on_step(step)
+    extra = {**evaluated, "coverage_step": covered_step, **strategy.summary()}
     return SimulationResult(
-        config, tuple(records), np.stack(score_rows), time.perf_counter() - wall0
+        config, tuple(records), np.stack(score_rows), time.perf_counter() - wall0, extra
     )
 
 

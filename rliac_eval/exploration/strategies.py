@@ -10,10 +10,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar, cast
 
 import networkx as nx
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from rliac_data.errors import EvaluationError
 from rliac_data.registry import Registry
@@ -22,6 +25,31 @@ from rliac_eval.exploration.navigation import ActionTable
 
 #: Known variants: the paper's parameters, or the reference C++ code's.
 VARIANTS = ("paper", "reference")
+#: RL-IAC's planners: the paper's simulated episodes, or exact value iteration.
+PLANNERS = ("episodes", "exact")
+
+
+@dataclass(frozen=True)
+class StrategyOptions:
+    """Switches of the strategies beyond their variant (the benchmark's ablations).
+
+    Attributes:
+        planner: RL-IAC's planner: ``"episodes"`` (the paper's 1000 simulated
+            episodes) or ``"exact"`` (discounted value iteration over the known
+            graph with the same rewards and gamma, :func:`plan_exact`).
+        random_jumps: RL-IAC's random decisions and Schmidhuber's random
+            positions go to a random region reachable in the whole graph, as
+            the reference code's ``select_random`` (``RL_IAC/ActionSelectionM.cpp``);
+            False: one random edge instead (this code before issue 21).
+    """
+
+    planner: str = "episodes"
+    random_jumps: bool = True
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            msg = f"Expected planner in {PLANNERS}, but got {self.planner!r}"
+            raise EvaluationError(msg)
 
 
 class Strategy(ABC):
@@ -31,6 +59,7 @@ class Strategy(ABC):
         table: the navigation graph as arrays.
         rng: the run's random generator (the only source of randomness).
         variant: ``"paper"`` or ``"reference"``.
+        options: planner and random-jump switches (:class:`StrategyOptions`).
 
     Class attributes:
         name: registry name.
@@ -44,7 +73,11 @@ class Strategy(ABC):
     offline: ClassVar[bool] = False
 
     def __init__(
-        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+        self,
+        table: ActionTable,
+        rng: np.random.Generator,
+        variant: str = "paper",
+        options: StrategyOptions | None = None,
     ) -> None:
         if variant not in VARIANTS:
             msg = f"Expected variant in {VARIANTS}, but got {variant!r}"
@@ -52,10 +85,27 @@ class Strategy(ABC):
         self.table = table
         self.rng = rng
         self.variant = variant
+        self.options = options or StrategyOptions()
         valid = table.valid
         self._n_valid = valid.sum(axis=1)
         # Per state, the valid action columns first (stable order).
         self._valid_first = np.argsort(~valid, axis=1, kind="stable")
+        self._component = _components(table)
+
+    def random_region(self, state: int) -> int:
+        """A uniformly random region reachable from ``state`` in the graph, ``state`` included.
+
+        The reference code's ``select_random`` over
+        ``WorldMapGraph::get_reachable_regions``: a jump anywhere in the
+        connected graph, not one edge (the move is costed by the loop like
+        every other, from the frame's position to the next one).
+        """
+        reachable = np.flatnonzero(self._component == self._component[state])
+        return int(reachable[self.rng.integers(reachable.size)])
+
+    def summary(self) -> dict[str, Any]:
+        """What the strategy measured during the run (JSON-able; empty by default)."""
+        return {}
 
     def random_action(self, state: int) -> int:
         """A uniformly random available action of ``state``, -1 when it has none."""
@@ -83,10 +133,70 @@ STRATEGIES: Registry[type[Strategy]] = Registry("strategy", error=EvaluationErro
 
 
 def make_strategy(
-    name: str, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+    name: str,
+    table: ActionTable,
+    rng: np.random.Generator,
+    variant: str = "paper",
+    options: StrategyOptions | None = None,
 ) -> Strategy:
     """Instantiate the registered strategy ``name``."""
-    return STRATEGIES.get(name)(table, rng, variant)
+    return STRATEGIES.get(name)(table, rng, variant, options)
+
+
+def _components(table: ActionTable) -> np.ndarray:
+    """Connected-component label of every state of the navigation graph."""
+    s, a = np.nonzero(table.valid)
+    adjacency = coo_matrix(
+        (np.ones(s.size), (s, table.next_state[s, a])), shape=(table.n_states, table.n_states)
+    )
+    return connected_components(adjacency, directed=False)[1]
+
+
+def plan_exact(
+    table: ActionTable,
+    rewards: np.ndarray,
+    *,
+    gamma: float = 0.9,
+    tol: float = 1e-12,
+    max_iter: int = 100_000,
+) -> np.ndarray:
+    """Exact Q-values of the navigation graph: discounted value iteration.
+
+    The fixed point of Q(s, a) = r(s') + gamma max Q(s', .) (s' the state
+    ``a`` reaches), the values the paper's episodes estimate by sampling,
+    with the same rewards and the same gamma and no episode budget: the
+    graph is known and deterministic, so every (s, a) is backed up at each
+    sweep. Iterates until no value moves by more than ``tol`` x (1 + the
+    largest value), which the contraction by ``gamma`` < 1 reaches in about
+    log(tol) / log(gamma) sweeps.
+
+    Args:
+        table: the navigation graph.
+        rewards: reward of arriving in each state (learning progress).
+        gamma: discount factor, in [0, 1).
+        tol: relative convergence tolerance.
+        max_iter: most sweeps.
+
+    Returns:
+        NxA Q-matrix, -inf for unavailable actions.
+    """
+    if not 0.0 <= gamma < 1.0:
+        msg = f"Expected gamma in [0, 1) for value iteration, but got {gamma}"
+        raise EvaluationError(msg)
+    valid = table.valid
+    nxt = np.where(valid, table.next_state, 0)
+    r = np.asarray(rewards, dtype=np.float64)[nxt]
+    has_action = valid.any(axis=1)
+    v = np.zeros(table.n_states)
+    q = np.where(valid, r, -np.inf)
+    for _ in range(max_iter):
+        q = np.where(valid, r + gamma * v[nxt], -np.inf)
+        new_v = np.where(has_action, q.max(axis=1, initial=-np.inf), 0.0)
+        done = np.abs(new_v - v).max(initial=0.0) <= tol * (1.0 + np.abs(new_v).max(initial=0.0))
+        v = new_v
+        if done:
+            break
+    return q
 
 
 def plan_q_learning(
@@ -221,17 +331,33 @@ class RlIac(Strategy):
     """RL-IAC: Q-learning planning before every move (PAPER.md 8).
 
     Paper: 1000 episodes of 1 km, epsilon 0.1, gamma 0.9, 10% random real
-    actions. Reference: episodes of 100 weight units, epsilon 0.5, gamma 0.3,
-    running-average Q re-drawn from U(0, 0.001) at each decision, rewards
-    under half the maximum set to 0.
+    decisions. Reference: episodes of 100 weight units, epsilon 0.5, gamma
+    0.3, running-average Q re-drawn from U(0, 0.001) at each decision,
+    rewards under half the maximum set to 0.
+
+    A random decision is drawn first, as the reference's ``select_RLIAC``
+    does, and goes to a random reachable region (``options.random_jumps``)
+    without planning. ``options.planner = "exact"`` replaces the episodes by
+    :func:`plan_exact` (same rewards, same gamma). With the episodes, every
+    planned decision with a choice is also solved exactly, to count how often
+    the episodes' action is one of the exact best ones (:meth:`summary`).
+
+    Attributes:
+        q_: the last plan's Q-matrix.
+        decisions_: planned decisions with more than one available action.
+        agreed_: those whose action is one of the exact plan's best.
     """
 
     plans = True
 
     def __init__(
-        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+        self,
+        table: ActionTable,
+        rng: np.random.Generator,
+        variant: str = "paper",
+        options: StrategyOptions | None = None,
     ) -> None:
-        super().__init__(table, rng, variant)
+        super().__init__(table, rng, variant, options)
         self.episodes = 1000
         self.random_moves = 0.1
         if variant == "paper":
@@ -239,13 +365,23 @@ class RlIac(Strategy):
         else:
             self.max_distance_m, self.epsilon, self.gamma = 100.0, 0.5, 0.3
         self.q_: np.ndarray | None = None
+        self.decisions_ = 0
+        self.agreed_ = 0
+
+    def rewards(self, progress: np.ndarray) -> np.ndarray:
+        """The planner's rewards: the progress (the reference zeroes those under max / 2)."""
+        rewards = np.asarray(progress, dtype=np.float64)
+        if self.variant == "reference":
+            rewards = np.where(rewards < rewards.max() / 2.0, 0.0, rewards)
+        return rewards
 
     def plan(self, current: int, progress: np.ndarray) -> np.ndarray:
         """Q-matrix for the current rewards (also kept in ``q_``)."""
-        rewards = np.asarray(progress, dtype=np.float64)
+        rewards = self.rewards(progress)
+        if self.options.planner == "exact":
+            self.q_ = plan_exact(self.table, rewards, gamma=self.gamma)
+            return self.q_
         reference = self.variant == "reference"
-        if reference:
-            rewards = np.where(rewards < rewards.max() / 2.0, 0.0, rewards)
         self.q_ = plan_q_learning(
             self.table,
             rewards,
@@ -261,12 +397,28 @@ class RlIac(Strategy):
         return self.q_
 
     def next_region(self, current: int, progress: np.ndarray) -> int:
-        q = self.plan(current, progress)
         if self._n_valid[current] == 0:
             return current
         if self.rng.random() < self.random_moves:
+            if self.options.random_jumps:
+                return self.random_region(current)
             return self.move(current, self.random_action(current))
-        return self.move(current, int(q[current].argmax()))
+        q = self.plan(current, progress)
+        action = int(q[current].argmax())
+        if self.options.planner == "episodes" and self._n_valid[current] > 1:
+            exact = plan_exact(self.table, self.rewards(progress), gamma=self.gamma)[current]
+            best = exact.max()
+            self.decisions_ += 1
+            self.agreed_ += bool(exact[action] >= best - 1e-9 * (1.0 + abs(best)))
+        return self.move(current, action)
+
+    def summary(self) -> dict[str, Any]:
+        """The planner and, for the episodes, their agreement with the exact plan."""
+        out: dict[str, Any] = {"planner": self.options.planner}
+        if self.options.planner == "episodes":
+            out["planner_decisions"] = self.decisions_
+            out["planner_agreement"] = self.agreed_ / self.decisions_ if self.decisions_ else None
+        return out
 
 
 @STRATEGIES.register("iac")
@@ -274,9 +426,13 @@ class Iac(Strategy):
     """IAC: go to the region of highest progress, wherever it is (10% random)."""
 
     def __init__(
-        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+        self,
+        table: ActionTable,
+        rng: np.random.Generator,
+        variant: str = "paper",
+        options: StrategyOptions | None = None,
     ) -> None:
-        super().__init__(table, rng, variant)
+        super().__init__(table, rng, variant, options)
         self.random_moves = 0.1
 
     def next_region(self, current: int, progress: np.ndarray) -> int:
@@ -291,9 +447,13 @@ class Uniform(Strategy):
     """Uniform coverage: a TSP tour over all regions, repeated (networkx Christofides)."""
 
     def __init__(
-        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+        self,
+        table: ActionTable,
+        rng: np.random.Generator,
+        variant: str = "paper",
+        options: StrategyOptions | None = None,
     ) -> None:
-        super().__init__(table, rng, variant)
+        super().__init__(table, rng, variant, options)
         self.tour_ = tsp_tour(table)
         self._pos: int | None = None
 
@@ -328,13 +488,25 @@ def tsp_tour(table: ActionTable) -> list[int]:
 
 @STRATEGIES.register("schmidhuber")
 class Schmidhuber(Strategy):
-    """One Q-matrix kept across steps, one update per arrival, 50% random actions."""
+    """One Q-matrix kept across steps, one update per arrival, 50% random actions.
+
+    As the reference's ``select_Schmidhuber``, 10 % of the decisions
+    (``RLIAC_RANDOM_POS_EPS``) are a random position: a jump to a random
+    reachable region (``options.random_jumps``; without it there are no such
+    decisions, as in this code before issue 21). A jump is no action, so
+    the arrival after it updates nothing.
+    """
 
     def __init__(
-        self, table: ActionTable, rng: np.random.Generator, variant: str = "paper"
+        self,
+        table: ActionTable,
+        rng: np.random.Generator,
+        variant: str = "paper",
+        options: StrategyOptions | None = None,
     ) -> None:
-        super().__init__(table, rng, variant)
+        super().__init__(table, rng, variant, options)
         self.epsilon = 0.5
+        self.random_positions = 0.1
         self.gamma = 0.9
         self.q_ = rng.uniform(0.0, 1e-6, size=table.next_state.shape)
         self.q_[~table.valid] = -np.inf
@@ -346,8 +518,11 @@ class Schmidhuber(Strategy):
             if self.table.next_state[s, a] == current:
                 best = self.q_[current].max() if self._n_valid[current] else 0.0
                 self.q_[s, a] = progress[current] + self.gamma * best
+        self._last = None
         if self._n_valid[current] == 0:
             return current
+        if self.options.random_jumps and self.rng.random() < self.random_positions:
+            return self.random_region(current)
         if self.rng.random() < self.epsilon:
             action = self.random_action(current)
         else:
@@ -375,6 +550,7 @@ class Offline(Strategy):
 
 
 __all__ = [
+    "PLANNERS",
     "STRATEGIES",
     "VARIANTS",
     "Iac",
@@ -383,8 +559,10 @@ __all__ = [
     "RlIac",
     "Schmidhuber",
     "Strategy",
+    "StrategyOptions",
     "Uniform",
     "make_strategy",
+    "plan_exact",
     "plan_q_learning",
     "tsp_tour",
 ]

@@ -56,3 +56,13 @@ def test_refuses_saliency_values_and_mismatched_shapes() -> None:
         f1_error(np.array([255, 0], np.uint8), o)
     with pytest.raises(EvaluationError, match="one shape"):
         f1_error(o, np.ones(3, bool))
+
+
+def test_the_reference_rule_leaves_frames_without_a_positive_undefined() -> None:
+    # Evaluation.h getF1measure: NaN when tp + fn = 0, whatever is estimated
+    none, some = np.zeros(4, bool), np.array([False, True, False, False])
+    assert math.isnan(f1_error(none, none, nan_without_positive=True))
+    assert math.isnan(f1_error(none, some, nan_without_positive=True))
+    assert math.isnan(f1_error(np.zeros(0, bool), np.zeros(0, bool), nan_without_positive=True))
+    assert f1_error(some, none, nan_without_positive=True) == 1.0
+    assert f1_error(some, some, nan_without_positive=True) == 0.0

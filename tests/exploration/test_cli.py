@@ -112,6 +112,7 @@ def test_cnn_features_need_weights_and_a_library_call_without_them_says_so(
     options = ExperimentOptions(
         env=str(room), out=tmp_path / "lib", strategies=("random",), runs=1, steps=3,
         learner="sgd", features="cnn", samples_per_frame=10, quiet=True,
+        score_empty_frames=True,  # 4x3 CNN cells at 64x48: the held-out frame has no salient one
     )  # fmt: skip
     with pytest.warns(RliacWarning, match="random initialisation"):
         run_experiment(options)

@@ -76,7 +76,80 @@ def test_offline_is_a_constant_line(env, pixels) -> None:  # type: ignore[no-unt
 
 def test_backward_evaluation_runs(env, pixels) -> None:  # type: ignore[no-untyped-def]
     r = run(env, pixels, "rliac", steps=10, variant="reference", evaluation="backward")
-    assert np.isfinite(r.column("region_error")[1:]).all()
+    corridor = r.column("area")[1:] == "corridor"  # the toy's corridors hold no salient cell
+    assert np.isfinite(r.column("region_error")[1:][~corridor]).all()
+    assert np.isnan(r.column("region_error")[1:][corridor]).all()
+
+
+class AllSalient:
+    """A learner that predicts every pixel salient once it has seen one frame."""
+
+    def partial_fit(self, x: np.ndarray, y: np.ndarray) -> None:
+        pass
+
+    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+        return np.ones(len(x))
+
+
+def test_frames_without_a_salient_label_have_no_error(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    from sklearn.metrics import f1_score
+
+    config = SimulationConfig("uniform", seed=4, steps=30, samples_per_frame=20)
+    r = simulate(env, pixels, AllSalient(), config)
+    corridor = r.column("area")[1:] == "corridor"
+    errors = r.column("region_error")[1:]
+    assert (
+        corridor.any() and np.isnan(errors[corridor]).all() and np.isfinite(errors[~corridor]).all()
+    )
+    # a corridor's history is its first error repeated (1, nothing seen): flat, zero progress
+    progress = r.column("progress")[1:]
+    regions = r.column("region")[1:]
+    for k in np.flatnonzero(corridor):
+        if (regions[: k + 1] == regions[k]).sum() >= 3:
+            assert progress[k] == 0.0
+    # the overall error: the mean over the held-out frames with a salient cell (sklearn's F1)
+    salient = [f for f in env.eval_frames if pixels.samples(f)[1].any()]
+    expected = np.mean(
+        [
+            1 - f1_score(pixels.samples(f)[1], np.ones(pixels.samples(f)[1].size, bool))
+            for f in salient
+        ]
+    )
+    assert r.records[-1].error == pytest.approx(expected)
+    summary = r.summary()
+    assert summary["eval_frames"] == len(salient)
+    assert summary["eval_frames_left_out"] == len(env.eval_frames) - len(salient) > 0
+    # this code before issue 21: scored 1 (false positives everywhere), none left out
+    old = simulate(
+        env,
+        pixels,
+        AllSalient(),
+        SimulationConfig("uniform", seed=4, steps=30, score_empty_frames=True),
+    )
+    assert np.isfinite(old.column("region_error")[1:]).all()
+    assert (old.column("region_error")[1:][corridor] == 1.0).all()
+    assert old.summary()["eval_frames_left_out"] == 0
+    expected_old = (expected * len(salient) + len(env.eval_frames) - len(salient)) / len(
+        env.eval_frames
+    )
+    assert old.records[-1].error == pytest.approx(expected_old)
+
+
+def test_coverage_step_is_when_every_region_had_three_frames(env, pixels) -> None:  # type: ignore[no-untyped-def]
+    for strategy in ("uniform", "rliac"):
+        r = run(env, pixels, strategy, steps=60, planner="exact")
+        regions = r.column("region")[1:]
+        counts = np.zeros(env.n_regions, int)
+        expected = None
+        for step, region in enumerate(regions, start=1):
+            counts[region] += 1
+            if expected is None and (counts >= 3).all():
+                expected = step
+        assert expected is not None and r.summary()["coverage_step"] == expected
+    assert run(env, pixels, "rliac", steps=2).summary()["coverage_step"] is None
+    assert run(env, pixels, "rliac", steps=2).summary()["planner"] == "episodes"
+    with pytest.raises(EvaluationError, match="planner"):
+        SimulationConfig("rliac", planner="sampled")
 
 
 class Spy:

@@ -10,7 +10,9 @@ from rliac_eval.exploration.navigation import ActionTable, graph_from_edges
 from rliac_eval.exploration.strategies import (
     STRATEGIES,
     Strategy,
+    StrategyOptions,
     make_strategy,
+    plan_exact,
     plan_q_learning,
     tsp_tour,
 )
@@ -67,11 +69,79 @@ def test_q_learning_matches_value_iteration_on_a_lattice() -> None:
 
 def test_rliac_heads_towards_high_progress() -> None:
     t = line_table(5)
-    s = make_strategy("rliac", t, np.random.default_rng(0))
     progress = np.array([0.0, 0.0, 0.0, 0.0, 0.9])
-    moves = Counter(s.next_region(2, progress) for _ in range(200))
+    edges = make_strategy(
+        "rliac", t, np.random.default_rng(0), options=StrategyOptions(random_jumps=False)
+    )
+    moves = Counter(edges.next_region(2, progress) for _ in range(200))
     assert moves[3] > 150  # 10% random moves at most go left
     assert set(moves) <= {1, 3}
+    # the reference's random decisions: a jump to any reachable region, itself included
+    s = make_strategy("rliac", t, np.random.default_rng(0))
+    moves = Counter(s.next_region(2, progress) for _ in range(2000))
+    jumps = (2000 - moves[3]) * 5 / 4  # a fifth of the jumps land on 3 too
+    assert set(moves) == {0, 1, 2, 3, 4} and 0.07 < jumps / 2000 < 0.13
+    assert all(moves[r] > 0.1 / 5 * 2000 * 0.5 for r in (0, 1, 2, 4))
+
+
+def test_random_jumps_stay_in_the_reachable_part_of_the_graph() -> None:
+    cent = {i: (5.0 * i, 0.0) for i in range(6)}
+    two_parts = ActionTable.from_graph(
+        graph_from_edges(cent, [(0, 1, "right"), (1, 2, "right"), (3, 4, "right"), (4, 5, "right")])
+    )
+    for name in ("rliac", "schmidhuber"):
+        s = make_strategy(name, two_parts, np.random.default_rng(1))
+        assert {s.random_region(4) for _ in range(200)} == {3, 4, 5}
+        assert {s.next_region(0, np.zeros(6)) for _ in range(300)} <= {0, 1, 2}
+    # Schmidhuber jumps 10 % of the time, and a jump is no action: the arrival updates nothing
+    s = make_strategy("schmidhuber", line_table(5), np.random.default_rng(2))
+    moves = Counter(s.next_region(2, np.zeros(5)) for _ in range(3000))
+    assert moves[0] + moves[2] + moves[4] == pytest.approx(3000 * 0.1 * 3 / 5, rel=0.25)
+
+
+def test_exact_plan_is_the_linear_program_optimum() -> None:
+    # independent reference: the MDP's optimal values as a linear program (scipy's HiGHS):
+    # min sum V s.t. V(s) >= r(s') + gamma V(s') for every edge s -> s'
+    from scipy.optimize import linprog
+
+    t = lattice_table(3, 4)
+    rng = np.random.default_rng(5)
+    rewards = rng.random(t.n_states)
+    gamma = 0.9
+    rows, rhs = [], []
+    for s_, a in zip(*np.nonzero(t.valid), strict=True):
+        nxt = t.next_state[s_, a]
+        row = np.zeros(t.n_states)
+        row[s_] -= 1.0
+        row[nxt] += gamma
+        rows.append(row)
+        rhs.append(-rewards[nxt])
+    lp = linprog(np.ones(t.n_states), A_ub=np.array(rows), b_ub=np.array(rhs), bounds=(None, None))
+    assert lp.success
+    q = plan_exact(t, rewards, gamma=gamma)
+    assert np.allclose(q.max(axis=1), lp.x, atol=1e-6)
+    nxt = np.maximum(t.next_state, 0)
+    assert np.allclose(q[t.valid], (rewards[nxt] + gamma * lp.x[nxt])[t.valid], atol=1e-6)
+    assert np.isneginf(q[~t.valid]).all()
+    with pytest.raises(EvaluationError, match="gamma"):
+        plan_exact(t, rewards, gamma=1.0)
+
+
+def test_exact_planner_reaches_far_progress_the_episodes_record_their_agreement() -> None:
+    t = line_table(30)
+    progress = np.zeros(30)
+    progress[29] = 1.0  # one region of high progress 28 hops away
+    progress[0] = 0.05  # a little next door
+    exact = make_strategy("rliac", t, np.random.default_rng(0), options=StrategyOptions("exact"))
+    moves = Counter(exact.next_region(1, progress) for _ in range(300))
+    assert moves[2] > 0.85 * 300  # 0.9^27 * 1 / (1 - 0.81) > 0.05 / (1 - 0.81): go right
+    assert exact.summary() == {"planner": "exact"}
+    episodes = make_strategy("rliac", t, np.random.default_rng(0))
+    for _ in range(20):
+        episodes.next_region(1, progress)
+    summary = episodes.summary()
+    assert summary["planner"] == "episodes" and 0 < summary["planner_decisions"] <= 20
+    assert 0.0 <= summary["planner_agreement"] <= 1.0
 
 
 def test_reference_rliac_runs_with_its_parameters() -> None:
