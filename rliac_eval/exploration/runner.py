@@ -397,6 +397,13 @@ def report(
         f"reference: {env.reference} (overall error of {counted} against their "
         f"{REFERENCE_WORDS[env.reference]})\n"
     )
+    if specs:  # which learner: the paper's forest, or a lighter one (reproduce --quick)
+        first = specs[0]
+        params = ", ".join(f"{k}={v}" for k, v in sorted(first.learner.params.items()))
+        caption += (
+            f"learner: {first.learner.name} ({params or 'defaults'}), "
+            f"{first.config.samples_per_frame} pixels learnt a frame\n"
+        )
     caption += "".join(f"warning: {w}\n" for w in warnings)
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"

@@ -187,7 +187,7 @@ def reproduce(
         [(int(n), float(a)) for n, a in p["points"]]
         for p in sorted((p for p in done if p["kind"] == "evolution"), key=lambda p: p["seed"])
     ]
-    claims = all_claims(entries, evolution)
+    claims = all_claims(entries, evolution, explore_learner=options.sizes.explore_learner)
     (root / CLAIMS_FILE).write_text(claims_markdown(claims), encoding="utf-8")
     (root / "claims.json").write_text(
         json.dumps([{**asdict(c), "verdict": c.verdict} for c in claims], indent=1),

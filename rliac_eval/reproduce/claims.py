@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -172,8 +172,12 @@ def _std(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else math.nan
 
 
-def exploration_claims(entries: Sequence[Entry]) -> list[Claim]:
-    """Error order of the strategies, RL-IAC lowest, less time in corridors than random."""
+def exploration_claims(entries: Sequence[Entry], learner: str = "") -> list[Claim]:
+    """Error order of the strategies, RL-IAC lowest, less time in corridors than random.
+
+    ``learner`` names the exploration runs' learner after each claim's
+    measured figures (``--quick`` runs a lighter forest than the paper's).
+    """
     out = []
     for building, panel in (
         ("synthetic-short-corridor", "short corridor"),
@@ -212,18 +216,23 @@ def exploration_claims(entries: Sequence[Entry]) -> list[Claim]:
                     bool(_mean(share["rliac"]) < _mean(share["random"])),
                 )
             )
+    if learner:
+        out = [replace(c, ours=f"{c.ours}; learner: {learner}") for c in out]
     return out
 
 
 def all_claims(
-    entries: Sequence[Entry], evolution: Sequence[Sequence[tuple[int, float]]] = ()
+    entries: Sequence[Entry],
+    evolution: Sequence[Sequence[tuple[int, float]]] = (),
+    *,
+    explore_learner: str = "",
 ) -> list[Claim]:
-    """Every claim, in the paper's order."""
+    """Every claim, in the paper's order (``explore_learner``: see :func:`exploration_claims`)."""
     return [
         *saliency_claims(entries),
         *boxes_claims(entries),
         *evolution_claim(evolution),
-        *exploration_claims(entries),
+        *exploration_claims(entries, explore_learner),
     ]
 
 

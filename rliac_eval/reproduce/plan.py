@@ -62,6 +62,13 @@ STAND_INS = (
 )
 
 
+#: The claims table's names of the exploration learners.
+PAPER_LEARNER = (
+    "the paper's ISL forest (50 trees, 4 retrained on 70 %, 100,000 samples, 500 px a frame)"
+)
+LIGHT_LEARNER = "a light ISL forest (10 trees, 1 retrained, 5,000 samples, 100 px a frame; --quick)"
+
+
 @dataclass(frozen=True)
 class Sizes:
     """How big each part is (``--quick`` or the full run).
@@ -72,8 +79,9 @@ class Sizes:
         checkpoints: training-frame counts of the saliency-evolution figure (ENSTA).
         explore_frames, explore_size: the exploration buildings' frames and image size.
         explore_steps: iterations of each exploration run.
-        learner_params: ISL forest of the exploration runs.
+        learner_params: ISL forest of the exploration runs ({} = the paper's).
         samples_per_frame: pixels learnt per exploration step.
+        explore_learner: how the claims table names that learner.
     """
 
     frames: dict[str, int]
@@ -83,13 +91,15 @@ class Sizes:
     explore_size: tuple[int, int]
     explore_steps: int
     learner_params: dict[str, Any] = field(default_factory=dict)
-    samples_per_frame: int = 100
+    samples_per_frame: int = 500
+    explore_learner: str = PAPER_LEARNER
 
 
-#: A lighter forest than the paper's (10 trees, 1 retrained a step, 5,000 samples), as
-#: `make demo`; it keeps a 3000-step run to minutes on this machine.
+#: A lighter forest than the paper's (10 trees, 1 retrained a step, 5,000 samples): only
+#: ``--quick`` uses it (it remembers about 50 frames, the paper's about 200).
 LIGHT_FOREST = {"n_trees": 10, "trees_per_update": 1, "max_samples": 5000}
 
+#: Small on purpose (minutes): the light forest; the claims table says so.
 QUICK = Sizes(
     frames={"ensta": 160, "rgbd-scenes": 140, "ciptadi": 40},
     size=(320, 240),
@@ -98,7 +108,10 @@ QUICK = Sizes(
     explore_size=(160, 120),
     explore_steps=200,
     learner_params=LIGHT_FOREST,
+    samples_per_frame=100,
+    explore_learner=LIGHT_LEARNER,
 )
+#: The paper's forest (Sizes' defaults) and its 3000 iterations.
 FULL = Sizes(
     frames={"ensta": 800, "rgbd-scenes": 1055, "ciptadi": 80},
     size=(320, 240),
@@ -106,7 +119,6 @@ FULL = Sizes(
     explore_frames=600,
     explore_size=(160, 120),
     explore_steps=3000,  # the paper's iterations
-    learner_params=LIGHT_FOREST,
 )
 
 
@@ -260,6 +272,8 @@ __all__ = [
     "FULL",
     "ISL_SETS",
     "LIGHT_FOREST",
+    "LIGHT_LEARNER",
+    "PAPER_LEARNER",
     "QUICK",
     "STAND_INS",
     "STATIC_SETS",

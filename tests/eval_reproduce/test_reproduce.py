@@ -14,7 +14,15 @@ from rliac_eval.cli import main
 from rliac_eval.leaderboard import build_entries
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
-from rliac_eval.reproduce.plan import QUICK, STRATEGIES, plan
+from rliac_eval.reproduce.plan import (
+    FULL,
+    LIGHT_FOREST,
+    LIGHT_LEARNER,
+    PAPER_LEARNER,
+    QUICK,
+    STRATEGIES,
+    plan,
+)
 from rliac_eval.results import Provenance, Results, load_results
 
 TINY = replace(QUICK, frames={"ensta": 60, "rgbd-scenes": 60, "ciptadi": 20}, size=(80, 60))
@@ -53,6 +61,16 @@ def test_plan_has_every_figure_and_keys_follow_their_inputs() -> None:
         == _part(waves, "saliency-ciptadi-bottom-up").key
     )
     assert _part(plan(QUICK, 3), "exploration-long-corridor").params["runs"] == 3
+
+
+def test_full_run_explores_with_the_papers_learner_and_quick_names_its_light_one() -> None:
+    # PAPER.md 3: 50 trees, 4 retrained on 70 % an update, 100,000 samples, 500 px a frame
+    full = _part(plan(FULL, 1), "exploration-long-corridor").params
+    assert full["learner_params"] == {} and full["samples_per_frame"] == 500
+    assert FULL.explore_learner == PAPER_LEARNER and "100,000 samples" in PAPER_LEARNER
+    quick = _part(plan(QUICK, 1), "exploration-long-corridor").params
+    assert quick["learner_params"] == LIGHT_FOREST and quick["samples_per_frame"] == 100
+    assert QUICK.explore_learner == LIGHT_LEARNER and "--quick" in LIGHT_LEARNER
 
 
 def test_parts_resume_and_record_their_ground_truth(tmp_path: Path) -> None:
@@ -182,6 +200,12 @@ def test_claims_hold_or_not_from_the_numbers() -> None:
     ]
     assert corridor.holds is True
     assert not any("short corridor" in c.figure for c in claims.values())  # no results, no claim
+    named = all_claims(entries, explore_learner=LIGHT_LEARNER)
+    explored = [c for c in named if "Exploration" in c.figure or "perCluster" in c.figure]
+    assert len(explored) == 3 and all(
+        c.ours.endswith("; learner: " + LIGHT_LEARNER) for c in explored
+    )
+    assert not any("learner:" in c.ours for c in named if c not in explored)
     [evo] = evolution_claim([[(10, 0.6), (80, 0.9)], [(10, 0.7), (80, 0.8)]])
     assert evo.holds is True and "0.650 ± 0.071 (n=2) after 10 frames" in evo.ours
     table = claims_markdown(list(claims.values()))

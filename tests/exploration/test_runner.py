@@ -96,6 +96,10 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
         RESULTS_FILE,
     ):
         assert (tmp_path / name).stat().st_size > 0
+    # the table names its learner (reproduce --quick runs a lighter one than the paper's)
+    assert (
+        "learner: sgd (defaults), 10 pixels learnt a frame\n" in (tmp_path / "table.md").read_text()
+    )
     results = json.loads((tmp_path / RESULTS_FILE).read_text())
     assert results["task"] == "exploration" and results["command"] == "test"
     assert results["environment_sha256"] == env.fingerprint()
