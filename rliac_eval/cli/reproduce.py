@@ -36,7 +36,10 @@ def reproduce(
     corridor, then writes OUT/report.html and the claims table (OUT/claims.md:
     each finding of the paper, its figure, ours with its spread, whether it
     holds). Finished parts whose inputs are unchanged are reused, so a
-    stopped run resumes.
+    stopped run resumes. The exploration runs learn with the paper's ISL
+    forest (50 trees, 4 retrained on 70 % an update, 100,000 samples, 500
+    pixels a frame); --quick with a light one (10 trees, 1 retrained, 5,000
+    samples, 100 pixels), named in the claims table.
 
     \b
     Example:
