@@ -396,17 +396,17 @@ class _ComparedRlIac(RlIac):
     log: ClassVar[list[dict[str, Any]]] = []
 
     def next_region(self, current: int, progress: np.ndarray) -> int:
-        lock = self.plan(current, progress)
         kw: dict[str, Any] = {
             "episodes": self.episodes, "max_distance_m": self.max_distance_m,
             "epsilon": self.epsilon, "gamma": self.gamma,
         }  # fmt: skip
+        lock = plan_q_learning(self.table, progress, current, self.rng, lockstep=True, **kw)
         k = len(self.log)
         seq = plan_q_learning(
             self.table, progress, current, np.random.default_rng(k), lockstep=False, **kw
         )
         again = plan_q_learning(
-            self.table, progress, current, np.random.default_rng(10**6 + k), **kw
+            self.table, progress, current, np.random.default_rng(10**6 + k), lockstep=True, **kw
         )
         best = {
             name: int(q[current].argmax())

@@ -211,7 +211,8 @@ def plan_q_learning(
     gamma: float = 0.9,
     running_average: bool = False,
     q_init_high: float = 1e-6,
-    lockstep: bool = True,
+    lockstep: bool = False,
+    compiled: bool = True,
 ) -> np.ndarray:
     """Batch Q-learning on the navigation graph with rewards held constant.
 
@@ -221,18 +222,22 @@ def plan_q_learning(
     (``running_average``: Q(s, a) is the mean of all such targets, as the
     reference code).
 
-    ``lockstep`` (default): the episodes advance together, one compiled step
-    for all of them. Within a step every episode reads Q as it was before
-    the step (its greedy action and its target max Q(s', .)), then all write:
-    a synchronous update of the batch, like a Jacobi sweep. Two writes to
-    one (s, a) in a step carry the same target (the graph is deterministic
-    and the reads are shared), so the order of the writes does not matter,
-    but the result is *not* that of running the episodes one after the
-    other: a later episode does not see what an earlier one learnt in the
-    same step. With one episode the two are the same. ``lockstep=False``
-    runs the episodes one after the other (each step sees every earlier
-    write; plain Python, about 100 times slower), to measure the difference
-    (``benchmarks/exploration.py``).
+    The episodes run one after the other (default; each step sees every
+    earlier write, as Q-learning does; a compiled loop, ``compiled=False``
+    the same in plain Python, bit for bit, about 100 times slower).
+
+    ``lockstep`` (this code's planner before issue 21, kept to measure it):
+    the episodes advance together, one compiled step for all of them. Within
+    a step every episode reads Q as it was before the step (its greedy
+    action and its target max Q(s', .)), then all write: a synchronous
+    update of the batch, like a Jacobi sweep. A later episode never sees
+    what an earlier one learnt, so all 1000 leave the start region in the
+    first steps, before anything far away is known, and values come back
+    towards it only when an episode happens to return: on the long
+    corridor's chains the start's Q towards regions still at R-MAX 8 hops
+    away stays at a third of its exact value whatever the budget
+    (docs/exploration.md, "Why the episodes missed far regions"). With one
+    episode the two are the same.
 
     Args:
         table: the navigation graph.
@@ -245,7 +250,8 @@ def plan_q_learning(
         gamma: discount factor.
         running_average: average the targets instead of overwriting.
         q_init_high: Q starts uniform in [0, q_init_high) (breaks ties).
-        lockstep: advance the episodes together (see above) or one after the other.
+        lockstep: advance the episodes together (see above) instead of one after the other.
+        compiled: the sequential episodes in compiled code (False: plain Python).
 
     Returns:
         NxA Q-matrix, -inf for unavailable actions.
@@ -267,6 +273,29 @@ def plan_q_learning(
     first_flat = valid_first.reshape(-1)
     sums = np.zeros(n * n_act)
     counts = np.zeros(n * n_act)
+    if not lockstep and compiled:
+        # One episode after the other, compiled; random numbers drawn in blocks, then the
+        # generator is put where drawing 2 a step would have left it (as the Python loop).
+        before = rng.bit_generator.state
+        where = np.array([float(start), 0.0])
+        u = np.empty(1 << 15)
+        left, used, drawn = episodes, u.size, 0
+        nxt64, cost64 = nxt_flat.astype(np.int64), cost_flat.astype(np.float64)
+        first64, valid64 = first_flat.astype(np.int64), n_valid.astype(np.int64)
+        while left:
+            if used + 2 > u.size:
+                drawn += used
+                rest = u.size - used
+                u[:rest] = u[used:]
+                rng.random(out=u[rest:])
+                used = 0
+            left, used = _planning.sequential(
+                q, sums, counts, rewards, nxt64, cost64, first64, valid64, int(start), where,
+                left, u, used, float(epsilon), float(gamma), float(max_distance_m),
+                bool(running_average),
+            )  # fmt: skip
+        _rewind(rng, before, drawn + used - u.size)
+        return q
     if not lockstep:
         # The same draws and rules, one episode at a time, each step seeing every write.
         for _ in range(episodes):

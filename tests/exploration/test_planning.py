@@ -1,4 +1,4 @@
-"""The compiled lockstep planner against the numpy lockstep it replaces: same Q, same stream after."""
+"""The compiled planners against the numpy lockstep and the Python sequential loop: same Q, same stream after."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def test_compiled_lockstep_equals_numpy(
         b = np.random.Generator(bit_generator(seed))
         a.integers(10), b.integers(10)  # a buffered 32-bit half in the generators' state
         q_ref = numpy_lockstep(table, rewards, start, a, **variant)  # type: ignore[arg-type]
-        q = plan_q_learning(table, rewards, start, b, **variant)  # type: ignore[arg-type]
+        q = plan_q_learning(table, rewards, start, b, lockstep=True, **variant)  # type: ignore[arg-type]
         np.testing.assert_array_equal(q, q_ref)
         # the stream goes on where the numpy planner left it, 32-bit half included
         np.testing.assert_array_equal(b.integers(1 << 20, size=9), a.integers(1 << 20, size=9))
@@ -94,6 +94,35 @@ def test_nan_rewards_propagate_as_in_numpy() -> None:
     rewards[table.next_state[s, a]] = np.inf
     with np.errstate(invalid="ignore"):
         q_ref = numpy_lockstep(table, rewards, 0, np.random.default_rng(1), **REFERENCE)  # type: ignore[arg-type]
-    q = plan_q_learning(table, rewards, 0, np.random.default_rng(1), **REFERENCE)  # type: ignore[arg-type]
+    q = plan_q_learning(table, rewards, 0, np.random.default_rng(1), lockstep=True, **REFERENCE)  # type: ignore[arg-type]
     assert np.isnan(q_ref).any()
     np.testing.assert_array_equal(q, q_ref)
+    with np.errstate(invalid="ignore"):
+        slow = plan_q_learning(
+            table, rewards, 0, np.random.default_rng(1), compiled=False, **REFERENCE
+        )  # type: ignore[arg-type]
+    fast = plan_q_learning(table, rewards, 0, np.random.default_rng(1), **REFERENCE)  # type: ignore[arg-type]
+    assert np.isnan(slow).any()
+    np.testing.assert_array_equal(fast, slow)
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.MT19937])
+@pytest.mark.parametrize("variant", [{"episodes": 30}, {**REFERENCE, "episodes": 30}])
+@pytest.mark.parametrize("shape", [(1, 4), (6, 5)])
+def test_compiled_sequential_equals_python(
+    bit_generator: type, variant: dict[str, object], shape: tuple[int, int]
+) -> None:
+    table = random_table(*shape, seed=shape[0])
+    for seed in range(3):
+        rewards = np.random.default_rng(seed).random(table.n_states)
+        if seed == 2:
+            rewards[:] = 1.0
+        start = seed % table.n_states
+        a = np.random.Generator(bit_generator(seed))
+        b = np.random.Generator(bit_generator(seed))
+        a.integers(10), b.integers(10)
+        q_ref = plan_q_learning(table, rewards, start, a, compiled=False, **variant)  # type: ignore[arg-type]
+        q = plan_q_learning(table, rewards, start, b, **variant)  # type: ignore[arg-type]
+        np.testing.assert_array_equal(q, q_ref)
+        np.testing.assert_array_equal(b.integers(1 << 20, size=9), a.integers(1 << 20, size=9))
+        np.testing.assert_array_equal(b.random(9), a.random(9))

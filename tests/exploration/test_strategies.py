@@ -62,9 +62,13 @@ def test_q_learning_matches_value_iteration_on_a_lattice() -> None:
     for _ in range(500):
         nxt = np.maximum(t.next_state, 0)
         ref = np.where(t.valid, rewards[nxt] + 0.9 * ref.max(axis=1)[nxt], -np.inf)
-    # the greedy values and actions agree (rarely explored pairs may lag behind)
-    assert np.allclose(q.max(axis=1), ref.max(axis=1), atol=1e-3)
-    assert (q.argmax(axis=1) == ref.argmax(axis=1)).all()
+    # the greedy values and actions agree (a rarely visited corner's last write may lag
+    # behind its neighbours' later values: 5.957 against 5.976 here)
+    assert np.allclose(q.max(axis=1), ref.max(axis=1), rtol=1e-2)
+    # actions agree where the exact best is more than 1 % above the runner-up
+    ranked = np.sort(ref, axis=1)
+    clear = ranked[:, -1] > 1.01 * ranked[:, -2]
+    assert clear.sum() >= 6 and (q.argmax(axis=1) == ref.argmax(axis=1))[clear].all()
 
 
 def test_rliac_heads_towards_high_progress() -> None:
@@ -240,8 +244,36 @@ def test_lockstep_reads_q_from_before_the_step_one_episode_is_sequential() -> No
     line = line_table(3)
     r = np.array([0.0, 0.0, 1.0])
     kw = {"episodes": 2, "epsilon": 0.0, "max_distance_m": 9.0, "q_init_high": 1e-9}
-    lock = plan_q_learning(line, r, 0, np.random.default_rng(0), **kw)
-    seq = plan_q_learning(line, r, 0, np.random.default_rng(0), lockstep=False, **kw)
+    lock = plan_q_learning(line, r, 0, np.random.default_rng(0), lockstep=True, **kw)
+    seq = plan_q_learning(line, r, 0, np.random.default_rng(0), **kw)
     assert lock[1, 3] == seq[1, 3] == pytest.approx(1.0)
     assert lock[0, 3] == pytest.approx(0.0, abs=1e-8)
     assert seq[0, 3] == pytest.approx(0.9, rel=1e-6)
+
+
+def test_compiled_episodes_are_the_python_loop_and_reach_far_on_a_chain() -> None:
+    t = lattice_table(3, 4)
+    rewards = np.random.default_rng(4).random(t.n_states)
+    for kw in ({}, {"running_average": True, "epsilon": 0.5, "gamma": 0.3, "max_distance_m": 60.0}):
+        a_rng, b_rng = np.random.default_rng(9), np.random.default_rng(9)
+        fast = plan_q_learning(t, rewards, 5, a_rng, episodes=7, **kw)
+        slow = plan_q_learning(t, rewards, 5, b_rng, episodes=7, compiled=False, **kw)
+        assert np.array_equal(fast, slow)
+        assert a_rng.random() == b_rng.random()  # the generator left at the same place
+    # A 30-region chain, 5 m edges, the robot at one end, R-MAX (1) beyond 4 hops, 0.02
+    # before: the episodes one after the other carry the far values back to the start
+    # (5.3 of the exact 6.6); in lockstep all 1000 leave it before anything far is known
+    # (2.9; issue 21). Beyond 8 hops both fall short (1.0 and 0.2 of 4.4): epsilon 0.1.
+    chain = line_table(30)
+    r = np.where(np.arange(30) > 4, 1.0, 0.02)
+    exact = plan_exact(chain, r)[0].max()
+    seq = np.mean(
+        [plan_q_learning(chain, r, 0, np.random.default_rng(k))[0].max() for k in range(5)]
+    )
+    lock = np.mean(
+        [
+            plan_q_learning(chain, r, 0, np.random.default_rng(k), lockstep=True)[0].max()
+            for k in range(5)
+        ]
+    )
+    assert seq > 0.75 * exact and lock < 0.5 * exact
