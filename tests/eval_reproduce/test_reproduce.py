@@ -19,8 +19,8 @@ from rliac_eval.reproduce.plan import (
     LIGHT_FOREST,
     LIGHT_LEARNER,
     PAPER_LEARNER,
+    PAPER_STRATEGIES,
     QUICK,
-    STRATEGIES,
     plan,
 )
 from rliac_eval.results import Provenance, Results, load_results
@@ -144,7 +144,7 @@ def test_claims_hold_or_not_from_the_numbers() -> None:
             runs=5,
             auc_std=0.01,
         )
-        for s in STRATEGIES
+        for s in PAPER_STRATEGIES
     ]
     entries = build_entries([(Path(f"{k}.json"), r) for k, r in enumerate(rows)])
     claims = {
