@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import pickle
 import platform
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -324,6 +325,59 @@ class ExperimentReport:
     results_path: Path
 
 
+#: What the benchmark must show to tell strategies apart (issue 21 item 4): uniform's error
+#: on the room frames falls by at least this much between step 1000 and step 3000.
+ROOM_FALL_EXPECTED = 0.05
+
+
+def discrimination(
+    summaries: Sequence[Mapping[str, Any]], table: Sequence[Mapping[str, Any]]
+) -> str:
+    """One line: can this benchmark discriminate? (issue 21 item 4; says so when it fails).
+
+    How much uniform's mean error on the held-out room frames falls between
+    step 1000 and step 3000 (expected at least :data:`ROOM_FALL_EXPECTED`),
+    and the gap between the best and the worst exploring strategy's area
+    under the error curve in standard errors (sqrt(se_best^2 + se_worst^2),
+    se = auc_std / sqrt(runs - 1), auc_std being over the runs with ddof 0).
+    """
+    falls = []
+    for s in summaries:
+        room = s.get("room_error") or {}
+        if s.get("config", {}).get("strategy") == "uniform" and "1000" in room and "3000" in room:
+            falls.append(float(room["1000"]) - float(room["3000"]))
+    falls = [f for f in falls if math.isfinite(f)]
+    if falls:
+        fall = float(np.mean(falls))
+        verdict = "holds" if fall >= ROOM_FALL_EXPECTED else "FAILS: little left to learn"
+        room_part = (
+            f"uniform's room-frame error falls {fall:.3f} from step 1000 to 3000 "
+            f"(n={len(falls)}; expected >= {ROOM_FALL_EXPECTED}: {verdict})"
+        )
+    else:
+        room_part = "uniform's room-frame fall from step 1000 to 3000 not measured (no uniform run evaluated at both)"
+    rows = [
+        r for r in table
+        if r.get("strategy") in STRATEGIES and not STRATEGIES.get(str(r["strategy"])).offline
+        and isinstance(r.get("runs"), int) and math.isfinite(float(r.get("auc_mean", math.nan)))
+    ]  # fmt: skip
+    if len(rows) >= 2:
+        best = min(rows, key=lambda r: float(r["auc_mean"]))
+        worst = max(rows, key=lambda r: float(r["auc_mean"]))
+        se = math.sqrt(
+            sum(float(r["auc_std"]) ** 2 / max(int(r["runs"]) - 1, 1) for r in (best, worst))
+        )
+        gap = float(worst["auc_mean"]) - float(best["auc_mean"])
+        sigmas = f"{gap / se:.1f}" if se > 0 and math.isfinite(se) else "-"
+        gap_part = (
+            f"best - worst area gap {gap:.4f} = {sigmas} standard errors "
+            f"({best['strategy']} against {worst['strategy']})"
+        )
+    else:
+        gap_part = "best - worst gap not measured (fewer than two exploring strategies)"
+    return f"discrimination: {room_part}; {gap_part}"
+
+
 def report(
     out_dir: Path,
     env: Environment,
@@ -404,6 +458,7 @@ def report(
             f"learner: {first.learner.name} ({params or 'defaults'}), "
             f"{first.config.samples_per_frame} pixels learnt a frame\n"
         )
+    caption += discrimination(summaries, table) + "\n"
     caption += "".join(f"warning: {w}\n" for w in warnings)
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"

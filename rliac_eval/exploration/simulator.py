@@ -216,6 +216,11 @@ class SimulationResult:
         }
 
 
+#: Steps at which a run's summary keeps the error on the held-out room frames (when
+#: evaluated there): the benchmark's discrimination check compares uniform's at 1000 and 3000.
+ROOM_ERROR_STEPS = (300, 1000, 3000)
+
+
 class _Evaluator:
     """Overall error on the held-out frames with one prediction call.
 
@@ -257,6 +262,19 @@ class _Evaluator:
         self.frame_of = np.concatenate(frame_of)
         self.region_of = env.frame_region[np.array(self.frames)]
         self.n_regions = env.n_regions
+        valid = self.region_of >= 0
+        counted = np.bincount(self.region_of[valid], minlength=self.n_regions)
+        room = np.array([a != "corridor" for a in env.region_area], dtype=bool)
+        #: Held-out frames of each room region (0 for corridors): weights of the room error.
+        self.room_frames = np.where(room, counted, 0).astype(np.float64)
+
+    def room_error(self, per_region: np.ndarray) -> float:
+        """Mean 1 - F1 over the held-out frames taken in rooms (not corridors); NaN without any."""
+        total = self.room_frames.sum()
+        if total == 0:
+            return math.nan
+        f1 = np.where(self.room_frames > 0, per_region, 0.0)
+        return float(1.0 - (self.room_frames * f1).sum() / total)
 
     def scores(self, proba: np.ndarray) -> tuple[float, np.ndarray]:
         """(overall error, per-region mean F1) for salient probabilities of all pixels."""
@@ -350,6 +368,7 @@ def simulate(
 
     error, scores = overall()
     records = [StepRecord(0, 0.0, -1, "", "", error)]
+    room_errors: dict[str, float] = {}  # step -> error on the room frames (issue 21 item 4)
     score_rows = [scores]
 
     if strategy.offline:
@@ -437,6 +456,8 @@ def simulate(
         now += compute + max(move_s, learn_s)
         if step % config.eval_every == 0 or step == config.steps:
             error, scores = overall()
+            if step in ROOM_ERROR_STEPS:
+                room_errors[str(step)] = evaluator.room_error(scores)
         records.append(
             StepRecord(
                 step=step,
@@ -455,7 +476,12 @@ def simulate(
         region, frame = target, next_frame
         if on_step is not None:
             on_step(step)
-    extra = {**evaluated, "coverage_step": covered_step, **strategy.summary()}
+    extra = {
+        **evaluated,
+        "coverage_step": covered_step,
+        "room_error": room_errors,
+        **strategy.summary(),
+    }
     return SimulationResult(
         config, tuple(records), np.stack(score_rows), time.perf_counter() - wall0, extra
     )

@@ -148,3 +148,26 @@ def test_an_output_folder_of_another_environment_is_refused_unless_forced(
     assert is_finished(tmp_path, sp[0])
     assert not is_finished(tmp_path, replace(sp[0], pixels="p2"))
     assert not is_finished(tmp_path, replace(sp[0], environment="another"))
+
+
+def test_discrimination_says_when_the_benchmark_cannot_tell_strategies_apart() -> None:
+    from rliac_eval.exploration.runner import discrimination
+
+    def uniform(at_1000: float, at_3000: float) -> dict:  # type: ignore[type-arg]
+        return {"config": {"strategy": "uniform"}, "room_error": {"1000": at_1000, "3000": at_3000}}
+
+    table = [
+        {"strategy": "rliac", "runs": 5, "auc_mean": 0.40, "auc_std": 0.02},
+        {"strategy": "uniform", "runs": 5, "auc_mean": 0.42, "auc_std": 0.02},
+        {"strategy": "offline", "runs": 1, "auc_mean": 0.10, "auc_std": 0.0},
+    ]
+    flat = discrimination([uniform(0.50, 0.48), uniform(0.52, 0.50)], table)
+    assert "falls 0.020 from step 1000 to 3000 (n=2; expected >= 0.05: FAILS" in flat
+    # se = 0.02 / sqrt(4) each; gap 0.02 / sqrt(2 x 0.01^2) = 1.4 standard errors; offline left out
+    assert "gap 0.0200 = 1.4 standard errors (rliac against uniform)" in flat
+    falling = discrimination([uniform(0.60, 0.50)], table)
+    assert "falls 0.100" in falling and "holds" in falling
+    short = discrimination(
+        [{"config": {"strategy": "uniform"}, "room_error": {"300": 0.5}}], table[:1]
+    )
+    assert "not measured" in short and "fewer than two" in short

@@ -188,3 +188,18 @@ def test_rejects_bad_config_and_mismatched_cache(env, pixels) -> None:  # type: 
     other = type(pixels)(pixels.frame_names[::-1], pixels.features, pixels.labels)
     with pytest.raises(EvaluationError, match="other frames"):
         simulate(env, other, LearnerSpec("sgd").build(0), SimulationConfig("random", steps=2))
+
+
+def test_room_error_is_kept_at_the_benchmarks_steps(env, pixels, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from rliac_eval.exploration import simulator
+
+    monkeypatch.setattr(simulator, "ROOM_ERROR_STEPS", (5, 10, 99))
+    r = run(env, pixels, "uniform", steps=10)
+    room = r.summary()["room_error"]
+    assert set(room) == {"5", "10"}  # step 99 never reached
+    # the corridors' held-out frames have no salient cell and are left out, so the
+    # overall error is the room frames' error
+    by_step = {rec.step: rec.error for rec in r.records}
+    assert room["5"] == pytest.approx(by_step[5]) and room["10"] == pytest.approx(by_step[10])
+    scored = run(env, pixels, "uniform", steps=10, score_empty_frames=True)
+    assert scored.summary()["room_error"]["10"] == pytest.approx(room["10"])
