@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 import typing
 from collections import Counter
@@ -292,7 +293,7 @@ def atomic_folder(out: Path, *, force: bool = False) -> Iterator[Path]:
     """
     out = Path(out)
     check_output(out, force=force)
-    with atomic_path(out) as tmp:
+    with atomic_path(out, clean=True) as tmp:
         tmp.mkdir()
         yield tmp
 
@@ -345,6 +346,7 @@ _KINDS: dict[Any, str] = {
     float: "a number",
     bool: "true or false",
     tuple[str, ...]: "a string or a list of strings",
+    tuple[float, ...]: "a list of numbers",
 }
 
 
@@ -357,8 +359,9 @@ def load_profile(
     every attribute; a user's profile sets any of them, the others keep the
     default's values. Unknown sections and keys are errors, so every key a
     file holds is honoured. A value must have its attribute's type: ``str``,
-    ``int``, ``float`` (an integer is accepted), ``bool`` or ``tuple[str,
-    ...]`` (one string or a list of strings).
+    ``int``, ``float`` (an integer is accepted), ``bool``, ``tuple[str,
+    ...]`` (one string or a list of strings) or ``tuple[float, ...]`` (a
+    list of numbers).
 
     Args:
         cls: the profile dataclass, built with one keyword argument per attribute.
@@ -381,6 +384,12 @@ def load_profile(
             text = Path(path).read_text(encoding="utf-8")
         except OSError as err:
             msg = f"Cannot read the profile {path}: {err.strerror or err}"
+            value = str(path)
+            if "/" not in value and os.sep not in value and not value.endswith(".toml"):
+                msg += (
+                    " (a name is a built-in profile of ROS bags, `rliac-data profiles`; "
+                    "this format takes a TOML file: ./name.toml)"
+                )
             raise ConversionError(msg) from err
         values.update(_profile_values(text, str(path), keys, hints))
     return cls(**values)
@@ -438,6 +447,11 @@ def _typed(value: Any, kind: Any, what: str, where: str) -> Any:
             return (value,)
         if isinstance(value, list) and all(isinstance(v, str) for v in value):
             return tuple(value)
+    numbers = isinstance(value, list) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    )
+    if kind == tuple[float, ...] and numbers:
+        return tuple(float(v) for v in value)
     msg = f"Profile {where}: expected {what} to be {_KINDS[kind]}, but got {value!r}"
     raise ConversionError(msg)
 

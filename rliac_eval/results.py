@@ -7,12 +7,22 @@ One file per task x dataset x method::
      "main_metric": "auc", "higher_is_better": true,
      "metrics": {"auc": 0.81, ...},
      "curves": {"roc": {"fpr": [...], "tpr": [...], "thresholds": [...]}},
+     "intervals": {"auc": {"estimate": 0.81, "low": 0.78, "high": 0.84,
+                           "level": 0.95, "resamples": 1000, "n": 40,
+                           "unit": "frame", "seed": 0, "method": "..."}},
+     "comparisons": {"sr": {"auc": {"difference": 0.05, "low": 0.01,
+                                    "high": 0.09, "p": 0.012, "p_min": 0.002,
+                                    "n": 40, "resamples": 1000, ...}}},
      "provenance": {"dataset_content_hash": "...", "tool": "rliac",
                     "tool_version": "0.1.0", "parameters": {...}, "seed": null,
                     "created": "2026-01-01T00:00:00Z",
                     "ground_truth_hash": "...", "ground_truth": "layer"}}
 
-NaN and infinities are written as ``null`` (strict JSON).
+``intervals`` (optional) holds a metric's interval over the evaluated
+frames (:mod:`rliac_eval.stats.bootstrap`); ``comparisons`` (optional) the
+paired difference of this method minus another one scored in the same run,
+on the frames both have (``n``), per metric: the leaderboard's significance
+marks come from them. NaN and infinities are written as ``null`` (strict JSON).
 """
 
 from __future__ import annotations
@@ -21,10 +31,10 @@ import json
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from rliac_data import __version__
 from rliac_data.errors import EvaluationError
@@ -32,8 +42,18 @@ from rliac_data.files import atomic_write_text
 
 RESULTS_FORMAT = "rliac-results"
 RESULTS_VERSION = 1
+#: Suffix of the per-frame file written beside a results JSON (``<stem>.frames.npz``).
+FRAMES_SUFFIX = ".frames.npz"
 
 Scalar = float | int | str | bool | None
+
+
+class FramesFile(Protocol):
+    """What a results record may carry beside it: its per-frame state (a ``FrameSample``)."""
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write it to ``path``."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -168,6 +188,14 @@ class Results:
         main_metric: key of ``metrics`` that ranks methods, for tasks no module
             registered with :func:`register_task` ("" = the registered one).
         higher_is_better: direction of ``main_metric``.
+        intervals: metric -> its interval record (estimate, low, high, level,
+            resamples, n, unit, seed, method); empty when none was computed.
+        comparisons: other method -> metric -> paired difference record
+            (difference = this method minus the other, low, high, p, p_min,
+            n, resamples, level, test).
+        frames: the per-frame state behind ``intervals`` (written beside the
+            JSON by :meth:`save`, as ``<stem>.frames.npz``), or None.
+        frames_file: name of that file next to the JSON ("" = none), as read.
     """
 
     task: str
@@ -178,6 +206,10 @@ class Results:
     provenance: Provenance
     main_metric: str = ""
     higher_is_better: bool = True
+    intervals: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    comparisons: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(default_factory=dict)
+    frames: FramesFile | None = field(default=None, compare=False, repr=False)
+    frames_file: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN and infinities as None)."""
@@ -195,6 +227,9 @@ class Results:
                 name: {col: [_clean(x) for x in vals] for col, vals in cols.items()}
                 for name, cols in self.curves.items()
             },
+            **({"intervals": _clean_tree(self.intervals)} if self.intervals else {}),
+            **({"comparisons": _clean_tree(self.comparisons)} if self.comparisons else {}),
+            **({"frames_file": self.frames_file} if self.frames_file else {}),
             "provenance": {
                 "dataset_content_hash": prov.dataset_content_hash,
                 "tool": prov.tool,
@@ -232,6 +267,12 @@ class Results:
             curves={k: dict(v) for k, v in data.get("curves", {}).items()},
             main_metric=str(data.get("main_metric", "")),
             higher_is_better=bool(data.get("higher_is_better", True)),
+            intervals={str(k): dict(v) for k, v in (data.get("intervals") or {}).items()},
+            comparisons={
+                str(k): {str(m): dict(r) for m, r in v.items()}
+                for k, v in (data.get("comparisons") or {}).items()
+            },
+            frames_file=str(data.get("frames_file") or ""),
             provenance=Provenance(
                 dataset_content_hash=str(prov.get("dataset_content_hash", "")),
                 tool=str(prov.get("tool", "rliac")),
@@ -246,9 +287,13 @@ class Results:
         )
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the JSON file (atomically: temporary file, then rename)."""
+        """Write the JSON file (atomically: temporary file, then rename), and ``frames`` beside it."""
         target = Path(path)
-        atomic_write_text(target, json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
+        record = self
+        if self.frames is not None:
+            sidecar = self.frames.save(target.with_name(f"{target.stem}{FRAMES_SUFFIX}"))
+            record = replace(self, frames_file=sidecar.name)
+        atomic_write_text(target, json.dumps(record.to_dict(), indent=1, allow_nan=False) + "\n")
         return target
 
 
@@ -313,8 +358,10 @@ def _clean_tree(value: Any) -> Any:
 
 
 __all__ = [
+    "FRAMES_SUFFIX",
     "RESULTS_FORMAT",
     "RESULTS_VERSION",
+    "FramesFile",
     "Provenance",
     "Results",
     "TaskSpec",

@@ -9,7 +9,17 @@ from __future__ import annotations
 
 import click
 
-from rliac_data.cli import annotating, convert, export, info, segment, synth, verify
+from rliac_data.cli import (
+    annotating,
+    convert,
+    export,
+    info,
+    profiles,
+    recover,
+    segment,
+    synth,
+    verify,
+)
 from rliac_data.cli.base import RliacGroup, version_option
 
 
@@ -29,8 +39,10 @@ def main() -> None:
 COMMANDS: tuple[click.Command, ...] = (
     synth.synth,
     convert.convert,
+    profiles.profiles_group,
     info.info,
     verify.verify,
+    recover.recover,
     segment.segment,
     export.export,
     annotating.annotate,

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from rliac_data.cli.base import RegistryChoice, quiet_option
+from rliac_data.cli.base import RegistryChoice, quiet_option, registry_option
 
 
 @click.command()
@@ -20,10 +20,21 @@ from rliac_data.cli.base import RegistryChoice, quiet_option
     show_default=True,
     help="Source format; auto recognises the layout and says what it found.",
 )
-@click.option(
+@registry_option(
     "--profile",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="TOML profile: topics, frames, intrinsics, depth scale (default: the format's own).",
+    registry="rliac_data.converters.ensta.profiles:builtin_names",
+    choice=False,
+    metavar="NAME|FILE",
+    help=(
+        "Profile: a built-in name of ROS bags ({names}; rliac-data profiles) or a TOML file "
+        "(a path with / or ending in .toml) of topics, frames, intrinsics, depth scale; "
+        "default: a ROS bag's built-in profile found by its topics, a folder format's own."
+    ),
+)
+@click.option(
+    "--no-register",
+    is_flag=True,
+    help="Keep depth as recorded instead of registering it to rgb (other frame or intrinsics).",
 )
 @click.option("--every", type=int, default=1, show_default=True, help="Keep one frame in N.")
 @click.option("--rate", "rate_hz", type=float, help="Keep at most this many frames per second.")
@@ -61,7 +72,8 @@ def convert(
     source: Path,
     out: Path,
     source_format: str,
-    profile: Path | None,
+    profile: str | None,
+    no_register: bool,
     every: int,
     rate_hz: float | None,
     eval_split: Path | None,
@@ -82,13 +94,15 @@ def convert(
     Example:
       rliac-data convert office.bag office.mcap
       rliac-data convert robot.bag robot.mcap --profile my_robot.toml --rate 2
+      rliac-data convert d435_bag/ d435.mcap --profile realsense
       rliac-data convert rgbd-scenes/ scenes.mcap --from washington --estimate-poses
     """
     from rliac_data.converters import ConvertOptions, read_eval_split
+    from rliac_data.converters.ensta.profiles import profile_option
     from rliac_data.converters.run import run_conversion
 
     options = ConvertOptions(
-        profile=profile,
+        profile=None if profile is None else profile_option(profile),
         every=every,
         rate_hz=rate_hz,
         eval_split=None if eval_split is None else read_eval_split(eval_split),
@@ -97,6 +111,7 @@ def convert(
         quiet=quiet,
         compression=compression,
         chunk_size=round(chunk_mib * 2**20),
+        register_depth=not no_register,
     )
     summary, found = run_conversion(
         source, out, source_format=source_format, options=options, force=force

@@ -14,6 +14,7 @@ from rliac_data.cli.base import (
     quiet_option,
     registry_option,
     scheduler_option,
+    skip_damaged_option,
 )
 
 
@@ -82,8 +83,9 @@ def _strategies(
     "--frames",
     type=click.IntRange(min=1),
     default=None,
-    help="Frames of a generated building [default: the layout's own, PAPER.md 9: short "
-    "corridor ~1050, long corridor ~2780, office 4000].",
+    help="Frames of a generated building [default: its layout's own, the paper's sizes: "
+    "short-corridor ~1050, long-corridor ~2780, office 4000 (5 Hz); at least 25 training "
+    "frames a region].",
 )
 @click.option(
     "--size",
@@ -197,6 +199,7 @@ def _strategies(
     help="--out holds runs of another environment: delete them and run this one.",
 )
 @quiet_option
+@skip_damaged_option
 def exploration(
     env: str,
     strategies: tuple[str, ...],
@@ -237,8 +240,9 @@ def exploration(
 
     ENV is a dataset (.mcap with poses and a grid: regions are built from the
     map and the views, or taken from its region layout) or an artificial
-    building generated on the fly: short-corridor, long-corridor, office (at
-    the layout's own frame counts unless --frames says otherwise). The overall
+    building generated on the fly at its own size unless --frames says
+    otherwise: short-corridor, long-corridor, office (the ENSTA-like robot
+    tour). The overall
     error is measured against the ground truth (the dataset's or a
     --ground-truth layer's) or, for a recording without any, against the depth
     segmentation of held-out frames; every output says which (reference).
@@ -252,6 +256,8 @@ def exploration(
     Example:
       rliac-eval exploration long-corridor --strategy rliac,uniform,random \\
           --runs 5 --steps 500 --out results/explore --jobs 2
+      rliac-eval exploration short-corridor --frames 300 --runs 2 --steps 300 \\
+          --out results/small
       rliac-eval exploration ensta.mcap --ground-truth ensta.gt.mcap --out results/ensta
     """
     from rliac_data.progress import progress
@@ -306,6 +312,9 @@ def exploration(
         if not quiet:
             click.echo(f"[{text}]", err=True)
 
-    rep = run_experiment(options, on_stage=stage, on_run=tick)
+    def notice(text: str) -> None:
+        click.echo(f"exploration: {text}", err=True)
+
+    rep = run_experiment(options, on_stage=stage, on_run=tick, on_notice=notice)
     click.echo((out / "table.md").read_text(encoding="utf-8"), nl=False)
     click.echo(f"results: {rep.results_path}")
