@@ -173,6 +173,27 @@ def _strategies(
 )
 @click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
 @click.option(
+    "--planner",
+    type=click.Choice(["episodes", "exact"]),
+    default="episodes",
+    show_default=True,
+    help="RL-IAC's planner: the paper's 1000 episodes, or exact value iteration (same "
+    "rewards, same gamma).",
+)
+@click.option(
+    "--random-jumps/--random-edges",
+    default=True,
+    show_default=True,
+    help="Random decisions of rliac and schmidhuber jump to a random reachable region (the "
+    "reference code), or take one random edge (ablation).",
+)
+@click.option(
+    "--score-empty-frames",
+    is_flag=True,
+    help="Ablation: score frames without a salient label (0 if nothing predicted, else 1) "
+    "instead of the reference's rule (no error; left out of the overall error).",
+)
+@click.option(
     "--force",
     is_flag=True,
     help="--out holds runs of another environment: delete them and run this one.",
@@ -209,6 +230,9 @@ def exploration(
     eval_pixels: int,
     target_error: float | None,
     proto_size: float,
+    planner: str,
+    random_jumps: bool,
+    score_empty_frames: bool,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -272,6 +296,9 @@ def exploration(
         eval_pixels=eval_pixels,
         target_error=target_error,
         proto_size_m=proto_size,
+        planner=planner,
+        random_jumps=random_jumps,
+        score_empty_frames=score_empty_frames,
         force=force,
         quiet=quiet,
     )

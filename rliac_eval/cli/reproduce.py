@@ -71,7 +71,11 @@ def reproduce(
     each finding of the paper, its figure, ours with its spread, the test
     with n and its p-values, and a verdict: holds, does not hold or
     inconclusive, after Holm's correction over the table). Finished parts
-    whose inputs are unchanged are reused, so a stopped run resumes.
+    whose inputs are unchanged are reused, so a stopped run resumes. The
+    exploration runs learn with the paper's ISL forest (50 trees, 4 retrained
+    on 70 % an update, 100,000 samples, 500 pixels a frame); --quick with a
+    light one (10 trees, 1 retrained, 5,000 samples, 100 pixels), named in
+    the claims table.
 
     \b
     Example:

@@ -19,7 +19,15 @@ from rliac_eval.metrics import ProposalMetrics, SaliencyMetrics
 from rliac_eval.reproduce import evolution_band
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
 from rliac_eval.reproduce.parts import PartTask, finished, run_part
-from rliac_eval.reproduce.plan import PAPER_STRATEGIES, QUICK, plan
+from rliac_eval.reproduce.plan import (
+    FULL,
+    LIGHT_FOREST,
+    LIGHT_LEARNER,
+    PAPER_LEARNER,
+    PAPER_STRATEGIES,
+    QUICK,
+    plan,
+)
 from rliac_eval.results import Provenance, Results, load_results
 from rliac_eval.stats import boxes_sample, holm, saliency_sample, with_frame_statistics
 
@@ -59,6 +67,16 @@ def test_plan_has_every_figure_and_keys_follow_their_inputs() -> None:
         == _part(waves, "saliency-ciptadi-bottom-up").key
     )
     assert _part(plan(QUICK, 3), "exploration-long-corridor").params["runs"] == 3
+
+
+def test_full_run_explores_with_the_papers_learner_and_quick_names_its_light_one() -> None:
+    # PAPER.md 3: 50 trees, 4 retrained on 70 % an update, 100,000 samples, 500 px a frame
+    full = _part(plan(FULL, 1), "exploration-long-corridor").params
+    assert full["learner_params"] == {} and full["samples_per_frame"] == 500
+    assert FULL.explore_learner == PAPER_LEARNER and "100,000 samples" in PAPER_LEARNER
+    quick = _part(plan(QUICK, 1), "exploration-long-corridor").params
+    assert quick["learner_params"] == LIGHT_FOREST and quick["samples_per_frame"] == 100
+    assert QUICK.explore_learner == LIGHT_LEARNER and "--quick" in LIGHT_LEARNER
 
 
 def test_parts_resume_and_record_their_ground_truth(tmp_path: Path) -> None:
@@ -208,6 +226,12 @@ def test_claims_have_three_verdicts_from_their_tests() -> None:
     order = claims[("error order RL-IAC < uniform < Schmidhuber < random", long)]
     assert order.p == pytest.approx(2 / 252)
     assert not any("short corridor" in c.figure for c in claims.values())  # no results, no claim
+    named = all_claims(entries, explore_learner=LIGHT_LEARNER)
+    explored = [c for c in named if "Exploration" in c.figure or "perCluster" in c.figure]
+    assert len(explored) == 3 and all(
+        c.ours.endswith("; learner: " + LIGHT_LEARNER) for c in explored
+    )
+    assert not any("learner:" in c.ours for c in named if c not in explored)
     [evo] = evolution_claim(evolution)
     assert evo.test == "exact sign-flip" and evo.p_min == pytest.approx(0.5)
     assert claims[("the saliency model improves as frames are observed (chronological order)",
