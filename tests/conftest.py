@@ -9,12 +9,18 @@ from typing import Any
 import numpy as np
 import pytest
 from fresh_env import FreshEnv, build_dists, make_fresh_env
+from hypothesis import settings
 
 from rliac_data.camera import Camera
 from rliac_data.frame import Box, Frame
 from rliac_data.grid import OccupancyGrid
 from rliac_data.mcap.writer import DatasetWriter
 from rliac_eval.report import CHROMIUM_FLAGS
+
+# No hypothesis deadline anywhere: these machines are shared and noisy, a first example pays for
+# numba's compilation, and speed is measured in benchmarks/, never in unit tests.
+settings.register_profile("rliac", deadline=None)
+settings.load_profile("rliac")
 
 
 def make_frames(n: int, *, width: int = 64, height: int = 48, seed: int = 0) -> list[Frame]:
