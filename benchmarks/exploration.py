@@ -359,7 +359,7 @@ def bench_findings(
             claim_output(folder, env, force=True)
             prepare_output(folder, env, pixels)
             specs = make_specs(
-                FINDINGS_STRATEGIES, runs=seeds, seed=0, environment=env.fingerprint(),
+                FINDINGS_STRATEGIES, runs=seeds, seed=0, environment=env.fingerprint,
                 pixels=pixels.key, learner=LearnerSpec("isl", LIGHT_FOREST), steps=steps,
                 eval_every=5, eval_pixels=300, samples_per_frame=LIGHT_SAMPLES_PER_FRAME,
                 cost_model=cost,

@@ -147,10 +147,12 @@ class Environment:
         """Distinct area names, sorted."""
         return tuple(sorted(set(self.region_area)))
 
+    @cached_property
     def fingerprint(self) -> str:
         """sha256 of the source, frames, resolution, regions, split and reference.
 
-        What a finished run and a pixel cache are checked against before reuse.
+        What a finished run and a pixel cache are checked against before reuse: the run key,
+        computed once per environment (it is frozen) and read by every stage after.
         """
         h = hashlib.sha256()
         h.update(self.name.encode())

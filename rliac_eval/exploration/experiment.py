@@ -299,7 +299,7 @@ def pixel_cache_key(paths: Sequence[Path], env: Environment, options: Experiment
     weights = file_hash(options.weights) if options.weights is not None else "no weights"
     return cache_key(
         f"v{CACHE_VERSION}",
-        env.fingerprint(),
+        env.fingerprint,
         "+".join(hashes),
         profile,
         options.features,
@@ -414,7 +414,7 @@ def run_experiment(
         options.strategies,
         runs=options.runs,
         seed=options.seed,
-        environment=env.fingerprint(),
+        environment=env.fingerprint,
         pixels=pixels.key,
         learner=LearnerSpec(options.learner, learner_params),
         costs=CostModel(),

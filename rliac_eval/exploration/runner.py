@@ -90,7 +90,7 @@ class RunSpec:
         learner: the learner.
         costs: the cost model.
         log_format: ``csv`` or ``reference``.
-        environment: fingerprint of the environment (:meth:`Environment.fingerprint`).
+        environment: fingerprint of the environment (:attr:`Environment.fingerprint`).
         pixels: key of the pixel cache (:attr:`PixelCache.key`).
     """
 
@@ -240,7 +240,7 @@ def claim_output(out_dir: Path, env: Environment, *, force: bool = False) -> Non
         EvaluationError: ``out_dir`` holds runs of another environment and
             ``force`` is False.
     """
-    fingerprint = env.fingerprint()
+    fingerprint = env.fingerprint
     stale: list[Path] = []
     for path in sorted((out_dir / RUNS_DIR).glob("*.json")):
         try:
@@ -269,7 +269,7 @@ def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = 
     """Write the environment (if changed) and the pixel cache (if given) the runs read."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env_path = out_dir / ENV_FILE
-    fingerprint = env.fingerprint()
+    fingerprint = env.fingerprint
     stamp = out_dir / "environment.sha256"
     if not (env_path.exists() and stamp.exists() and stamp.read_text() == fingerprint):
         with atomic_path(env_path) as tmp, tmp.open("wb") as fh:
@@ -485,7 +485,7 @@ def report(
         "tool_version": __version__,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "environment": env.summary(),
-        "environment_sha256": env.fingerprint(),
+        "environment_sha256": env.fingerprint,
         "dataset_content_hash": env.source_hash,
         "reference": env.reference,
         "ground_truth": env.ground_truth,
@@ -523,7 +523,7 @@ def report(
                     "target_error": target_error,
                     "reference": env.reference,
                     "warnings": list(warnings),
-                    "environment_sha256": env.fingerprint(),
+                    "environment_sha256": env.fingerprint,
                     "runs": [s.as_dict() for s in specs if s.config.strategy == name],
                 },
                 seed=(provenance or {}).get("seed"),

@@ -102,7 +102,7 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
     )
     results = json.loads((tmp_path / RESULTS_FILE).read_text())
     assert results["task"] == "exploration" and results["command"] == "test"
-    assert results["environment_sha256"] == env.fingerprint()
+    assert results["environment_sha256"] == env.fingerprint
     assert {row["strategy"] for row in results["table"]} == {"rliac", "random", "offline"}
     assert len(results["runs"]) == 6
     assert rep.curves["offline"].constant
@@ -123,7 +123,7 @@ def test_an_output_folder_of_another_environment_is_refused_unless_forced(
     from rliac_data.errors import EvaluationError
     from rliac_eval.exploration.runner import claim_output
 
-    sp = specs(strategies=["random"], runs=2, environment=env.fingerprint(), pixels="p1")
+    sp = specs(strategies=["random"], runs=2, environment=env.fingerprint, pixels="p1")
     prepare_output(tmp_path, env, pixels)
     execute(sp, tmp_path)
     report(
@@ -134,7 +134,7 @@ def test_an_output_folder_of_another_environment_is_refused_unless_forced(
     )
     claim_output(tmp_path, env)  # its own runs: nothing to say
     other = replace(env, eval_frames=env.eval_frames[:-1])  # another split: another environment
-    assert other.fingerprint() != env.fingerprint()
+    assert other.fingerprint != env.fingerprint
     before = sorted(p.name for p in tmp_path.rglob("*"))
     with pytest.raises(EvaluationError, match="another environment"):
         claim_output(tmp_path, other)
