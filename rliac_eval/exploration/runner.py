@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import pickle
 import platform
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -89,7 +90,7 @@ class RunSpec:
         learner: the learner.
         costs: the cost model.
         log_format: ``csv`` or ``reference``.
-        environment: fingerprint of the environment (:meth:`Environment.fingerprint`).
+        environment: fingerprint of the environment (:attr:`Environment.fingerprint`).
         pixels: key of the pixel cache (:attr:`PixelCache.key`).
     """
 
@@ -239,7 +240,7 @@ def claim_output(out_dir: Path, env: Environment, *, force: bool = False) -> Non
         EvaluationError: ``out_dir`` holds runs of another environment and
             ``force`` is False.
     """
-    fingerprint = env.fingerprint()
+    fingerprint = env.fingerprint
     stale: list[Path] = []
     for path in sorted((out_dir / RUNS_DIR).glob("*.json")):
         try:
@@ -268,7 +269,7 @@ def prepare_output(out_dir: Path, env: Environment, pixels: PixelCache | None = 
     """Write the environment (if changed) and the pixel cache (if given) the runs read."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env_path = out_dir / ENV_FILE
-    fingerprint = env.fingerprint()
+    fingerprint = env.fingerprint
     stamp = out_dir / "environment.sha256"
     if not (env_path.exists() and stamp.exists() and stamp.read_text() == fingerprint):
         with atomic_path(env_path) as tmp, tmp.open("wb") as fh:
@@ -332,6 +333,59 @@ class ExperimentReport:
     results_path: Path
 
 
+#: What the benchmark must show to tell strategies apart (issue 21 item 4): uniform's error
+#: on the room frames falls by at least this much between step 1000 and step 3000.
+ROOM_FALL_EXPECTED = 0.05
+
+
+def discrimination(
+    summaries: Sequence[Mapping[str, Any]], table: Sequence[Mapping[str, Any]]
+) -> str:
+    """One line: can this benchmark discriminate? (issue 21 item 4; says so when it fails).
+
+    How much uniform's mean error on the held-out room frames falls between
+    step 1000 and step 3000 (expected at least :data:`ROOM_FALL_EXPECTED`),
+    and the gap between the best and the worst exploring strategy's area
+    under the error curve in standard errors (sqrt(se_best^2 + se_worst^2),
+    se = auc_std / sqrt(runs - 1), auc_std being over the runs with ddof 0).
+    """
+    falls = []
+    for s in summaries:
+        room = s.get("room_error") or {}
+        if s.get("config", {}).get("strategy") == "uniform" and "1000" in room and "3000" in room:
+            falls.append(float(room["1000"]) - float(room["3000"]))
+    falls = [f for f in falls if math.isfinite(f)]
+    if falls:
+        fall = float(np.mean(falls))
+        verdict = "holds" if fall >= ROOM_FALL_EXPECTED else "FAILS: little left to learn"
+        room_part = (
+            f"uniform's room-frame error falls {fall:.3f} from step 1000 to 3000 "
+            f"(n={len(falls)}; expected >= {ROOM_FALL_EXPECTED}: {verdict})"
+        )
+    else:
+        room_part = "uniform's room-frame fall from step 1000 to 3000 not measured (no uniform run evaluated at both)"
+    rows = [
+        r for r in table
+        if r.get("strategy") in STRATEGIES and not STRATEGIES.get(str(r["strategy"])).offline
+        and isinstance(r.get("runs"), int) and math.isfinite(float(r.get("auc_mean", math.nan)))
+    ]  # fmt: skip
+    if len(rows) >= 2:
+        best = min(rows, key=lambda r: float(r["auc_mean"]))
+        worst = max(rows, key=lambda r: float(r["auc_mean"]))
+        se = math.sqrt(
+            sum(float(r["auc_std"]) ** 2 / max(int(r["runs"]) - 1, 1) for r in (best, worst))
+        )
+        gap = float(worst["auc_mean"]) - float(best["auc_mean"])
+        sigmas = f"{gap / se:.1f}" if se > 0 and math.isfinite(se) else "-"
+        gap_part = (
+            f"best - worst area gap {gap:.4f} = {sigmas} standard errors "
+            f"({best['strategy']} against {worst['strategy']})"
+        )
+    else:
+        gap_part = "best - worst gap not measured (fewer than two exploring strategies)"
+    return f"discrimination: {room_part}; {gap_part}"
+
+
 def report(
     out_dir: Path,
     env: Environment,
@@ -393,10 +447,26 @@ def report(
         region_area=env.region_area,
         title=f"{env.name}: regions and navigation graph",
     )
+    scored = next((s for s in summaries if "eval_frames" in s), None)
+    if scored is None:
+        counted = f"{len(env.eval_frames)} held-out frames"
+    else:  # the reference's rule: frames without a salient cell have no error
+        counted = (
+            f"{scored['eval_frames']} of the {len(env.eval_frames)} held-out frames, "
+            f"{scored['eval_frames_left_out']} without a salient cell left out,"
+        )
     caption = (
-        f"reference: {env.reference} (overall error of {len(env.eval_frames)} held-out "
-        f"frames against their {REFERENCE_WORDS[env.reference]})\n"
+        f"reference: {env.reference} (overall error of {counted} against their "
+        f"{REFERENCE_WORDS[env.reference]})\n"
     )
+    if specs:  # which learner: the paper's forest, or a lighter one (reproduce --quick)
+        first = specs[0]
+        params = ", ".join(f"{k}={v}" for k, v in sorted(first.learner.params.items()))
+        caption += (
+            f"learner: {first.learner.name} ({params or 'defaults'}), "
+            f"{first.config.samples_per_frame} pixels learnt a frame\n"
+        )
+    caption += discrimination(summaries, table) + "\n"
     caption += "".join(f"warning: {w}\n" for w in warnings)
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"
@@ -415,7 +485,7 @@ def report(
         "tool_version": __version__,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "environment": env.summary(),
-        "environment_sha256": env.fingerprint(),
+        "environment_sha256": env.fingerprint,
         "dataset_content_hash": env.source_hash,
         "reference": env.reference,
         "ground_truth": env.ground_truth,
@@ -453,7 +523,7 @@ def report(
                     "target_error": target_error,
                     "reference": env.reference,
                     "warnings": list(warnings),
-                    "environment_sha256": env.fingerprint(),
+                    "environment_sha256": env.fingerprint,
                     "runs": [s.as_dict() for s in specs if s.config.strategy == name],
                 },
                 seed=(provenance or {}).get("seed"),

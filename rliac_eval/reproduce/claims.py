@@ -265,8 +265,14 @@ def _std(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else math.nan
 
 
-def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None) -> list[Claim]:
-    """Error order of the strategies, RL-IAC lowest, less time in corridors than random."""
+def exploration_claims(
+    entries: Sequence[Entry], store: FrameStore | None = None, learner: str = ""
+) -> list[Claim]:
+    """Error order of the strategies, RL-IAC lowest, less time in corridors than random.
+
+    ``learner`` names the exploration runs' learner after each claim's
+    measured figures (``--quick`` runs a lighter forest than the paper's).
+    """
     store = store or FrameStore()
     out = []
     for building, panel in (
@@ -311,6 +317,8 @@ def exploration_claims(entries: Sequence[Entry], store: FrameStore | None = None
             )
             parts = [_Part(found["rliac"], found["random"], "share_corridor", False)]
             out.append(_tested(claim, parts, store))
+    if learner:
+        out = [replace(c, ours=f"{c.ours}; learner: {learner}") for c in out]
     return out
 
 
@@ -326,16 +334,22 @@ def with_verdicts(claims: Sequence[Claim]) -> list[Claim]:
 
 
 def all_claims(
-    entries: Sequence[Entry], evolution: Sequence[Sequence[tuple[int, float]]] = ()
+    entries: Sequence[Entry],
+    evolution: Sequence[Sequence[tuple[int, float]]] = (),
+    *,
+    explore_learner: str = "",
 ) -> list[Claim]:
-    """Every claim, in the paper's order, tested and Holm-corrected over the table."""
+    """Every claim, in the paper's order, tested and Holm-corrected over the table.
+
+    ``explore_learner``: see :func:`exploration_claims`.
+    """
     store = FrameStore()
     return with_verdicts(
         [
             *saliency_claims(entries, store),
             *boxes_claims(entries, store),
             *evolution_claim(evolution),
-            *exploration_claims(entries, store),
+            *exploration_claims(entries, store, explore_learner),
         ]
     )
 
