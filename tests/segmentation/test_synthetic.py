@@ -73,3 +73,24 @@ def schema_topics_present(types: dict[str, str]) -> bool:
     }.items() <= types.items() and any(
         t.startswith("/segmentation/") and "Annotations" in ty for t, ty in types.items()
     )
+
+
+def test_the_short_corridor_holds_nothing_to_learn() -> None:
+    # issue 22: at least 99 % of corridor frames without a salient cell (the
+    # issue's command: 160x120, seed 29); measured 1 of 105 frames
+    b = generate("short-corridor", seed=29, size=SIZE)
+    params = SegmentationParams.profile(b.profile)
+    frames = salient = 0
+    for seq in b.sequences:
+        if "corridor" not in seq.areas:
+            continue
+        seg = Segmenter(b.camera, params)
+        for index in range(len(seq)):
+            frame = seq.view(index).frame
+            assert frame.pose_map_camera is not None
+            mask = seg(frame.depth_mm, up_camera=up_from_pose(frame.pose_map_camera)).mask
+            if seq.areas[index] == "corridor":
+                frames += 1
+                salient += int((mask == SALIENT).any())
+    assert frames >= 100
+    assert salient <= 0.01 * frames, (salient, frames)
