@@ -235,6 +235,9 @@ def run_exploration(part: Part, root: Path, *, jobs: int, scheduler: str | None)
         size=(int(p["size"][0]), int(p["size"][1])),
         learner_params=dict(p["learner_params"]),
         samples_per_frame=int(p["samples_per_frame"]),
+        # the part owns its folder: runs of an older environment (e.g. a building the
+        # generator now makes differently) are deleted, runs of this one still resume
+        force=True,
         quiet=True,
     )
     rep = run_experiment(options)

@@ -18,7 +18,7 @@ from rliac_eval.leaderboard import build_entries
 from rliac_eval.metrics import ProposalMetrics, SaliencyMetrics
 from rliac_eval.reproduce import evolution_band
 from rliac_eval.reproduce.claims import all_claims, claims_markdown, evolution_claim
-from rliac_eval.reproduce.parts import PartTask, finished, run_part
+from rliac_eval.reproduce.parts import STAMP, PartTask, finished, run_part
 from rliac_eval.reproduce.plan import (
     FULL,
     LIGHT_FOREST,
@@ -294,3 +294,22 @@ def test_a_part_reading_a_damaged_dataset_names_the_damage(tmp_path: Path) -> No
     with pytest.raises(DamagedFileError, match=rf"{dataset}: damaged: chunk .*rliac-data recover"):
         run_part(PartTask(scores, str(tmp_path)))
     assert finished(scores, tmp_path) is None  # no stamp: the part is not taken as done
+
+
+def test_exploration_part_replaces_runs_of_an_older_environment(tmp_path: Path) -> None:
+    """A part owns its folder: runs of another environment (a building the generator now
+    makes differently) are replaced, not a refusal that stops the whole reproduction."""
+    sizes = replace(TINY, explore_frames=120, explore_size=(64, 48), explore_steps=5)
+    part = _part(plan(sizes, 1), "exploration-short-corridor")
+    part = replace(part, params={**part.params, "strategies": ["random"]})
+    first = run_part(PartTask(part, str(tmp_path)))
+    [run] = sorted((part.folder(tmp_path) / "runs").glob("*.json"))
+    doc = json.loads(run.read_text())
+    doc["spec"]["environment"] = "0" * 64  # as if written for an older building
+    run.write_text(json.dumps(doc))
+    (part.folder(tmp_path) / STAMP).unlink()  # the part's key changed: it runs again
+    again = run_part(PartTask(part, str(tmp_path)))
+    assert not again["reused"]
+    rerun = json.loads(run.read_text())
+    assert rerun["spec"]["environment"] != "0" * 64
+    assert again["results"] == first["results"]
