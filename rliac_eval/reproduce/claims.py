@@ -34,7 +34,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rliac_eval.leaderboard import Entry, Summary
-from rliac_eval.leaderboard.pairwise import ALPHA, FrameStore, RawTest, pair_test
+from rliac_eval.leaderboard.pairwise import ALPHA, FrameStore, RawTest, pair_test, run_values
+from rliac_eval.leaderboard.stats import summarize
 from rliac_eval.reproduce.plan import BOTTOM_UP, PAPER_STRATEGIES
 from rliac_eval.stats import holm, sign_flip_test
 
@@ -108,6 +109,12 @@ def _metric(
 ) -> Summary | None:
     e = _find(entries, task, dataset, method)
     return None if e is None else e.metrics.get(metric)
+
+
+def _run_summary(entry: Entry | None, metric: str) -> Summary | None:
+    """``metric`` over the runs behind ``entry`` (what its test compares), or None."""
+    values = [] if entry is None else run_values(entry, metric)
+    return summarize(values) if values else None
 
 
 def _mean(s: Summary | None) -> float:
@@ -302,8 +309,9 @@ def exploration_claims(
         chain = list(itertools.pairwise(PAPER_STRATEGIES))
         parts = [_Part(found[a], found[b], "auc_mean", False) for a, b in chain]
         out.append(_tested(claim, parts, store))
-        share = {
-            s: _metric(entries, "exploration", building, s, "share_corridor")
+        share = {  # per run where the file keeps its runs (what the test compares)
+            s: _run_summary(found[s], "share_corridor")
+            or _metric(entries, "exploration", building, s, "share_corridor")
             for s in PAPER_STRATEGIES
         }
         if share["rliac"] is not None and share["random"] is not None:
