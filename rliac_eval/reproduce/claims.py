@@ -139,13 +139,13 @@ def _tested(claim: Claim, parts: Sequence[_Part], store: FrameStore) -> Claim:
         p = min(1.0, k * min(t.p for t in against))
         p_min = min(1.0, k * min(t.p_min for t in against))
         return replace(
-            claim, test=", ".join(names), n="; ".join(ns), p=p, p_min=p_min, against=True
+            claim, test="; ".join(names), n="; ".join(ns), p=p, p_min=p_min, against=True
         )
     if len(done) < len(parts):  # a comparison without a test: the claim cannot hold
-        return replace(claim, test=", ".join(names), n="; ".join(ns), p=1.0, p_min=1.0)
+        return replace(claim, test="; ".join(names), n="; ".join(ns), p=1.0, p_min=1.0)
     return replace(
         claim,
-        test=", ".join(names),
+        test="; ".join(names),
         n="; ".join(ns),
         p=max(t.p for t, _ in favour),
         p_min=max(t.p_min for t, _ in favour),
