@@ -150,6 +150,7 @@ class SyntheticBuilding:
         size: tuple[int, int],
         threads: int,
         style: str = "plain",
+        empty_share: float = 0.0,
     ) -> None:
         self.building = layout.building
         self.seed = seed
@@ -164,7 +165,18 @@ class SyntheticBuilding:
         self.threads = threads
         self.kinect = KinectModel()
         self._bindex = BUILDINGS.index(layout.building)
-        self.geometry: SceneGeometry = layout.builder.build(self._seed_list(3))
+        builder = layout.builder
+        #: Rooms whose salient objects were removed (``empty_share``; beyond the paper).
+        self.empty_rooms: tuple[int, ...] = _empty_rooms(
+            builder.objects, empty_share, np.random.default_rng(self._seed_list(7))
+        )
+        self.empty_share = float(empty_share)
+        parts, objects = tuple(builder.parts), tuple(builder.objects)
+        if self.empty_rooms:
+            gone = set(self.empty_rooms)
+            parts = tuple(p for p in parts if not (p.semantic == OBJECT and p.room in gone))
+            objects = tuple(o for o in objects if not (o.salient and o.room in gone))
+        self.geometry: SceneGeometry = SceneGeometry(parts, objects, self._seed_list(3))
         self.objects: tuple[SceneObject, ...] = self.geometry.objects
         self._object_by_instance = {o.instance: o for o in self.objects}
         plan = layout.plan
@@ -564,6 +576,24 @@ class SyntheticBuilding:
         return points, colors, instance.astype(np.int32)
 
 
+def _empty_rooms(
+    objects: list[SceneObject] | tuple[SceneObject, ...], share: float, rng: np.random.Generator
+) -> tuple[int, ...]:
+    """The rooms made empty: ``round(share x n)`` of the n rooms holding salient objects.
+
+    Drawn with ``rng`` (the building's seed), so the same seed and share give
+    the same rooms; every region of such a room then has no salient pixel.
+    """
+    if not 0.0 <= share <= 1.0:
+        msg = f"Expected an empty-room share between 0 and 1, but got {share}"
+        raise DatasetError(msg)
+    rooms = sorted({o.room for o in objects if o.salient})
+    k = round(share * len(rooms))
+    if k == 0:
+        return ()
+    return tuple(sorted(int(r) for r in rng.choice(rooms, size=k, replace=False)))
+
+
 def _touch(a: Rect, b: Rect) -> bool:
     eps = 1e-6
     return a.x0 <= b.x1 + eps and b.x0 <= a.x1 + eps and a.y0 <= b.y1 + eps and b.y0 <= a.y1 + eps
@@ -659,6 +689,7 @@ def generate(
     *,
     threads: int = 1,
     style: str = DEFAULT_STYLE,
+    empty_share: float = 0.0,
 ) -> SyntheticBuilding:
     """Build a synthetic building (scene, trajectories, ground truth); renders nothing yet.
 
@@ -673,6 +704,10 @@ def generate(
         style: the look, one of :data:`STYLES`; ``plain`` gives the arrays of
             the earlier generator, ``lab`` dresses the same plan, trajectories
             and plain objects (docs/synth.md).
+        empty_share: share of the rooms holding salient objects whose salient
+            objects are removed (uninformative rooms: their regions have no
+            salient pixel; beyond the paper, for the exploration benchmark's
+            sweep), rounded to whole rooms and chosen with ``seed``; 0 = none.
     """
     if building not in TEMPLATES:
         msg = f"Unknown building {building!r}; expected one of: {', '.join(BUILDINGS)}"
@@ -692,7 +727,9 @@ def generate(
     if style != "plain":
         decor = np.random.default_rng([seed, index, GENERATOR_VERSION, 6, STYLES.index(style)])
     layout = TEMPLATES[building](rng, decor)
-    return SyntheticBuilding(layout, seed, frames, (int(size[0]), int(size[1])), threads, style)
+    return SyntheticBuilding(
+        layout, seed, frames, (int(size[0]), int(size[1])), threads, style, empty_share
+    )
 
 
 __all__ = [

@@ -90,6 +90,7 @@ class ExperimentOptions:
     planner: str = "episodes"
     random_jumps: bool = True
     score_empty_frames: bool = False
+    empty_share: float = 0.0  # a generated building's share of emptied rooms (beyond the paper)
     quiet: bool = False
 
 
@@ -102,6 +103,7 @@ def generated_dataset(
     seed: int,
     quiet: bool,
     announce: Callable[[str], None] | None = None,
+    empty_share: float = 0.0,
 ) -> Path:
     """The MCAP of an artificial building, generated into ``out_dir`` unless already there.
 
@@ -109,14 +111,19 @@ def generated_dataset(
         frames: total frames, None for the building's own (its layout's counts:
             the paper's sizes, see docs/synth.md).
         announce: told the expected size and time before a long generation.
+        empty_share: share of the rooms made empty (:func:`rliac_data.synth.generate`);
+            a nonzero share is in the file's name and its key.
     """
     from rliac_data.converters import write_native
     from rliac_data.synth import generate
 
-    b = generate(building, frames=frames, seed=seed, size=size)  # the plan only: cheap
+    # the plan only: cheap
+    b = generate(building, frames=frames, seed=seed, size=size, empty_share=empty_share)
     frames = b.frame_count
-    path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}.mcap"
-    key = _generated_key(building, frames=frames, size=size, seed=seed, made="mcap")
+    empty = f"-e{round(100 * empty_share)}" if empty_share else ""
+    path = out_dir / f"{building}-f{frames}-s{seed}-{size[0]}x{size[1]}{empty}.mcap"
+    extra = {"empty_share": float(empty_share)} if empty_share else {}
+    key = _generated_key(building, frames=frames, size=size, seed=seed, made="mcap", **extra)
     if not _made_with(key, path):
         out_dir.mkdir(parents=True, exist_ok=True)
         _key_path(path).unlink(missing_ok=True)
@@ -268,6 +275,7 @@ def dataset_paths(
             seed=options.seed,
             quiet=options.quiet,
             announce=announce,
+            empty_share=options.empty_share,
         )
     else:
         base = Path(options.env)
