@@ -48,6 +48,45 @@ class StrategyTest:
         return math.isfinite(self.p_holm) and self.p_holm < ALPHA
 
 
+@dataclass(frozen=True)
+class Gap:
+    """Mean area of a minus mean area of b over their runs, with its 95 % Welch t interval.
+
+    Attributes:
+        difference: mean(a) - mean(b) (negative: a's error falls faster).
+        se: standard error of the difference, sqrt(var_a / n_a + var_b / n_b) (ddof 1).
+        low, high: Welch's t interval (Welch-Satterthwaite degrees of freedom;
+            NaN with fewer than 2 runs on a side).
+        p: two-sided exact permutation test of the means (:func:`permutation_test`).
+        p_min: the smallest p that test can give at these n.
+    """
+
+    difference: float
+    se: float
+    low: float
+    high: float
+    p: float
+    p_min: float
+
+
+def area_gap(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> Gap:
+    """The :class:`Gap` of the run areas ``a`` against ``b`` (independent runs, as :func:`area_tests`)."""
+    from scipy import stats
+
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    test = permutation_test(a, b)
+    diff = float(a.mean() - b.mean())
+    if a.size < 2 or b.size < 2:
+        return Gap(diff, math.nan, math.nan, math.nan, test.p, test.p_min)
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    se = float(math.sqrt(va + vb))
+    if se == 0.0:
+        return Gap(diff, 0.0, diff, diff, test.p, test.p_min)
+    dof = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
+    half = float(stats.t.ppf(0.5 + level / 2.0, dof)) * se
+    return Gap(diff, se, diff - half, diff + half, test.p, test.p_min)
+
+
 def area_tests(curves: Mapping[str, Curve]) -> list[StrategyTest]:
     """Every pair of exploring strategies (constant curves left out), Holm-corrected."""
     names = [k for k, c in curves.items() if not c.constant]
@@ -91,4 +130,4 @@ def comparison_markdown(curves: Mapping[str, Curve]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["ALPHA", "StrategyTest", "area_tests", "comparison_markdown"]
+__all__ = ["ALPHA", "Gap", "StrategyTest", "area_gap", "area_tests", "comparison_markdown"]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from rliac_eval.exploration.compare import area_tests, comparison_markdown
+from rliac_eval.exploration.compare import area_gap, area_tests, comparison_markdown
 from rliac_eval.exploration.curves import Curve
 from rliac_eval.stats import holm, permutation_test
 
@@ -48,3 +48,14 @@ def test_two_runs_cannot_be_significant() -> None:
     curves = {"a": _curve("a", 0.3, 2, 0), "b": _curve("b", 0.5, 2, 1)}
     [t] = area_tests(curves)
     assert t.p == pytest.approx(1 / 3) == t.p_min and not t.significant
+
+
+def test_area_gap_is_welchs_interval_with_the_permutation_test() -> None:
+    a, b = np.array([0.30, 0.32, 0.31, 0.29]), np.array([0.40, 0.41, 0.39, 0.42, 0.38])
+    g = area_gap(a, b)
+    ref = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert g.difference == pytest.approx(a.mean() - b.mean())
+    assert (g.low, g.high) == pytest.approx((ref.low, ref.high))
+    assert g.p == pytest.approx(g.p_min)  # complete separation: the smallest p at 4 vs 5
+    one = area_gap(a[:1], b)
+    assert np.isnan(one.low) and np.isnan(one.se)
