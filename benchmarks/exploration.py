@@ -7,21 +7,20 @@ paper gives one, how many times faster than the paper's timing it is.
     .venv/bin/python benchmarks/exploration.py            # planning, meta, run, dask (~2 min)
     .venv/bin/python benchmarks/exploration.py --quick    # smaller run and Dask parts
     .venv/bin/python benchmarks/exploration.py --parts speed  # issue 17: vs the baseline commit
-    .venv/bin/python benchmarks/exploration.py --findings --seeds 10 --steps 1500 --jobs 2
     .venv/bin/python benchmarks/exploration.py --parts lockstep
+    .venv/bin/python benchmarks/exploration.py --findings --jobs 2   # issue 21 item 5 (hours)
+    .venv/bin/python benchmarks/exploration.py --ablation --jobs 2
+    .venv/bin/python benchmarks/exploration.py --sweep --jobs 2
 
-The findings (the paper's: area under the error curve per strategy, share of
-frames in corridors) are measured on both paths to the benchmark: ``layout``,
-the generated long-corridor with the generator's region layout, and
-``built``, the same building as a converted ENSTA-style bag (no layout, no
-truth) whose regions and graph are built from the map and the views, with
-the generator's truth committed as a ground-truth layer; each with the
-fixed cost model and with the measured one (CPU time of the compute, moves
-at 0.5 m/s), over ``--seeds`` seeds. ``lockstep`` compares the batch
-Q-learning planner's decisions with those of the same episodes run one
-after the other.
+``--findings``, ``--ablation`` and ``--sweep`` (benchmarks/_findings.py):
+the area under the error curve per strategy on the three buildings at the
+paper's 10 runs x 3000 steps and learner; the RL-IAC - uniform gap on the
+long corridor (5 runs) with each of issue 21's changes switched back; that
+gap against the share of rooms made empty. ``--runs``, ``--steps``,
+``--frames``, ``--size``, ``--strategies``, ``--buildings`` shrink them,
+and every table then says "NOT the paper's sizes".
 
-The synthetic long-corridor building (default 300 frames, 160x120) and its
+The other parts' synthetic long-corridor building (300 frames, 160x120) and its
 pixel caches are made once under ``--cache`` (default /tmp/rliac-bench-exploration).
 Everything runs on one core per process (BLAS/OpenMP threads = 1).
 """
@@ -42,14 +41,13 @@ from typing import Any, ClassVar  # noqa: E402
 
 import numpy as np  # noqa: E402
 from _exploration_speed import bench_speed  # noqa: E402  (benchmarks/)
+from _findings import add_arguments, run_modes  # noqa: E402  (benchmarks/)
 
-from rliac_eval.exploration.curves import error_curves, summary_table  # noqa: E402
 from rliac_eval.exploration.environment import Environment, environment_from_dataset  # noqa: E402
 from rliac_eval.exploration.experiment import (  # noqa: E402
     ExperimentOptions,
     dataset_paths,
     pixel_cache,
-    recorded_dataset,
 )
 from rliac_eval.exploration.learners import LearnerSpec  # noqa: E402
 from rliac_eval.exploration.metalearner import MetaLearner  # noqa: E402
@@ -57,10 +55,8 @@ from rliac_eval.exploration.navigation import ActionTable, graph_from_edges  # n
 from rliac_eval.exploration.runner import (  # noqa: E402
     claim_output,
     execute,
-    load_runs,
     make_specs,
     prepare_output,
-    report,
     warm_up,
 )
 from rliac_eval.exploration.simulator import SimulationConfig, simulate  # noqa: E402
@@ -74,11 +70,11 @@ META_PAPER_S = (0.100, 0.150)
 RUN_TARGET_S = 20 * 60.0
 SPEEDUP_TARGET = 1.7
 
-#: The lighter ISL forest of the Dask and findings runs (see docs/exploration.md): on this
+#: The lighter ISL forest of the Dask runs (see docs/exploration.md): on this
 #: shared 2-core machine 20 runs of the paper's forest (50 trees, 4 retrained per frame on
 #: up to 100,000 samples) do not fit in an hour.
 LIGHT_FOREST = {"n_trees": 10, "trees_per_update": 1, "max_samples": 5000}
-#: Pixels learnt per frame in the findings runs (paper 500).
+#: Pixels learnt per frame in the Dask and lockstep runs (paper 500).
 LIGHT_SAMPLES_PER_FRAME = 100
 
 
@@ -257,139 +253,6 @@ def bench_dask(cache: Path, runs: int, steps: int) -> dict[str, float]:
     return out
 
 
-FINDINGS_STRATEGIES = ("rliac", "uniform", "schmidhuber", "random")
-PATHS = ("layout", "built")
-COST_MODELS = ("fixed", "measured")
-
-
-def setup_built(cache: Path, frames: int, size: tuple[int, int]) -> tuple[Environment, Any]:
-    """The same building as a converted bag + ground-truth layer; regions from map and views."""
-    folder = cache / "built"
-    t0 = time.process_time()
-    base, truth = recorded_dataset(
-        "long-corridor", folder, frames=frames, size=size, seed=0, quiet=True
-    )
-    options = ExperimentOptions(env=str(base), ground_truth=truth, out=folder, quiet=True)
-    paths = dataset_paths(options)
-    env = environment_from_dataset(paths)
-    pixels = pixel_cache(paths, env, options)
-    print(f"setup built: {env.summary()} ({time.process_time() - t0:.1f} s CPU)", flush=True)
-    return env, pixels
-
-
-def _cpu_s() -> float:
-    """CPU time (s) of this process and of its finished child processes (the pool's workers)."""
-    import resource
-
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
-
-
-def _z(a: np.ndarray, b: np.ndarray) -> float:
-    """(mean a - mean b) over the standard error of the difference (Welch)."""
-    se = float(np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size))
-    return float((a.mean() - b.mean()) / se) if se > 0 else float("nan")
-
-
-def findings_rows(
-    env: Environment, runs: dict[str, list[Any]], max_step: int | None = None
-) -> dict[str, dict[str, Any]]:
-    """Table rows (AUC of every run, corridor share) of the runs, cut after ``max_step`` if given.
-
-    A run cut after step n is the run of n steps (same seed, same draws).
-    """
-    if max_step is not None:
-        runs = {
-            k: [tuple(r for r in run if r.step <= max_step) for run in v] for k, v in runs.items()
-        }
-    curves = error_curves(runs)
-    table = summary_table(curves, runs, target_error=0.0, areas=env.areas)
-    rows = {str(r["strategy"]): dict(r) for r in table}
-    for name, curve in curves.items():
-        rows[name]["auc_runs"] = curve.areas().tolist()
-        rows[name]["horizon_s"] = float(curve.time_s[-1])
-    return rows
-
-
-def print_findings(label: str, rows: dict[str, dict[str, Any]]) -> list[str]:
-    """Print one table; return the strategies ordered by AUC (best first)."""
-    order = sorted(rows, key=lambda n: rows[n]["auc_mean"])
-    horizon = next(iter(rows.values()))["horizon_s"]
-    print(f"{label} (horizon {horizon:.0f} s simulated)")
-    print(f"  {'strategy':<12} {'AUC mean':>9} {'AUC std':>8} {'final':>7} {'corridor share':>15}")
-    for name in FINDINGS_STRATEGIES:
-        r = rows[name]
-        print(
-            f"  {name:<12} {r['auc_mean']:9.4f} {r['auc_std']:8.4f} {r['final_error']:7.4f} "
-            f"{r['share_corridor']:15.3f}"
-        )
-    rl = np.array(rows["rliac"]["auc_runs"])
-    for other in FINDINGS_STRATEGIES[1:]:
-        o = np.array(rows[other]["auc_runs"])
-        print(
-            f"    RL-IAC AUC < {other:<11}: {bool(rl.mean() < o.mean())!s:<5} "
-            f"({rl.mean():.4f} vs {o.mean():.4f}; difference {(rl.mean() - o.mean()):+.4f} = "
-            f"{_z(rl, o):+.1f} standard errors)"
-        )
-    print(f"    ordering by AUC: {' < '.join(order)}", flush=True)
-    return order
-
-
-def bench_findings(
-    cache: Path, env_layout: Environment, pixels_layout: Any, seeds: int, steps: int, jobs: int,
-    frames: int, size: tuple[int, int],
-) -> dict[str, Any]:  # fmt: skip
-    """The paper's findings on both paths and with both cost models, over ``seeds`` seeds."""
-    envs = {"layout": (env_layout, pixels_layout), "built": setup_built(cache, frames, size)}
-    out: dict[str, Any] = {
-        "seeds": seeds,
-        "steps": steps,
-        "jobs": jobs,
-        "light_forest": LIGHT_FOREST,
-    }
-    orders: dict[str, list[str]] = {}
-    wall0 = time.perf_counter()
-    runs_cpu = 0.0
-    for path in PATHS:
-        env, pixels = envs[path]
-        out[f"{path}_environment"] = env.summary()
-        for cost in COST_MODELS:
-            folder = cache / f"findings-{path}-{cost}-{seeds}x{steps}"
-            claim_output(folder, env, force=True)
-            prepare_output(folder, env, pixels)
-            specs = make_specs(
-                FINDINGS_STRATEGIES, runs=seeds, seed=0, environment=env.fingerprint,
-                pixels=pixels.key, learner=LearnerSpec("isl", LIGHT_FOREST), steps=steps,
-                eval_every=5, eval_pixels=300, samples_per_frame=LIGHT_SAMPLES_PER_FRAME,
-                cost_model=cost,
-            )  # fmt: skip
-            t0, cpu0 = time.perf_counter(), _cpu_s()
-            summaries = execute(specs, folder, jobs=jobs)
-            wall, cpu = time.perf_counter() - t0, _cpu_s() - cpu0
-            runs_cpu += cpu
-            report(folder, env, specs, summaries)
-            runs = load_runs(folder, specs)
-            for cut in (None, 600):
-                if cut is not None and cut >= steps:
-                    continue
-                key = f"{path}/{cost}/{cut or steps} steps"
-                rows = findings_rows(env, runs, cut)
-                orders[key] = print_findings(f"findings {key}", rows)
-                out[key] = rows
-            print(f"  ({len(specs)} runs in {wall:.0f} s wall, {cpu:.0f} s CPU; {folder})")
-    print("orderings by AUC (best first):")
-    for key, order in orders.items():
-        print(f"  {key:<30} {' < '.join(order)}")
-    first = f"layout/fixed/{steps} steps"
-    differ = [k for k, o in orders.items() if o != orders[first]]
-    print(f"  differ from {first}: {', '.join(differ) or 'none'}")
-    out["orders"] = orders
-    out["findings_cpu_s"] = runs_cpu
-    out["findings_wall_s"] = time.perf_counter() - wall0
-    return out
-
-
 class _ComparedRlIac(RlIac):
     """RL-IAC that also plans each decision with the episodes one after the other (logged)."""
 
@@ -471,7 +334,10 @@ def main() -> None:
     )
     parser.add_argument("--quick", action="store_true", help="smaller run and Dask parts")
     parser.add_argument("--cache", type=Path, default=Path("/tmp/rliac-bench-exploration"))
-    parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument(
+        "--frames", type=int, default=None,
+        help="building frames (findings: each building's own; the other parts: 300)",
+    )  # fmt: skip
     parser.add_argument("--size", default="160x120")
     parser.add_argument(
         "--run-steps",
@@ -480,14 +346,13 @@ def main() -> None:
         help="steps of the timed run (default 240, quick 120)",
     )
     parser.add_argument(
-        "--findings", action="store_true", help="only the reproduction of the paper's findings"
+        "--steps", type=int, default=3000, help="steps of the findings runs (paper 3000)"
     )
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--steps", type=int, default=1500, help="steps of the findings runs")
     parser.add_argument(
         "--lockstep-steps", type=int, default=150, help="steps of each run of the lockstep part"
     )
     parser.add_argument("--jobs", type=int, default=2, help="processes of the findings runs")
+    add_arguments(parser)
     parser.add_argument(
         "--parts",
         default="planning,meta,run,dask",
@@ -508,16 +373,16 @@ def main() -> None:
     )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = parser.parse_args()
-    w, h = (int(v) for v in args.size.split("x"))
+    try:
+        w, h = (int(v) for v in args.size.split("x"))
+    except ValueError:
+        parser.error(f"--size: expected WxH, e.g. 160x120, but got {args.size!r}")
     args.cache.mkdir(parents=True, exist_ok=True)
     figures: dict[str, Any] = {}
-    env, pixels, _ = setup(args.cache, args.frames, (w, h))
-    if args.findings:
-        figures.update(
-            bench_findings(args.cache, env, pixels, args.seeds, args.steps, args.jobs,
-                           args.frames, (w, h))
-        )  # fmt: skip
+    if args.findings or args.ablation or args.sweep:
+        figures.update(run_modes(args))
     else:
+        env, pixels, _ = setup(args.cache, args.frames or 300, (w, h))
         parts = set(args.parts.split(","))
         if "planning" in parts:
             figures.update(bench_planning(repeats=10 if args.quick else 30))
