@@ -220,7 +220,8 @@ FACTORS = (
     Factor("defaults (issue 21 items 1-3, issue 22's buildings)", {}),
     Factor("item 1 back: frames without salient label scored 0/1", {"score_empty_frames": True}),
     Factor("item 1 back: random decisions take one edge, no jumps", {"random_jumps": False}),
-    Factor("item 2: --planner exact instead of the episodes", {"planner": "exact"}),
+    Factor("item 2 back: the episodes in lockstep", {"planner": "lockstep"}),
+    Factor("item 2's alternative: --planner exact", {"planner": "exact"}),
     Factor(
         "item 3 back: the light forest (10 trees, 5,000 samples, 100 px)",
         {"learner_params": dict(LIGHT_FOREST), "samples_per_frame": 100},

@@ -174,11 +174,11 @@ def _strategies(
 @click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
 @click.option(
     "--planner",
-    type=click.Choice(["episodes", "exact"]),
+    type=click.Choice(["episodes", "exact", "lockstep"]),
     default="episodes",
     show_default=True,
-    help="RL-IAC's planner: the paper's 1000 episodes, or exact value iteration (same "
-    "rewards, same gamma).",
+    help="RL-IAC's planner: the paper's 1000 episodes, exact value iteration (same "
+    "rewards, same gamma), or the episodes in lockstep (before issue 21; for ablations).",
 )
 @click.option(
     "--random-jumps/--random-edges",

@@ -107,7 +107,7 @@ class SimulationConfig:
         eval_pixels: labelled pixels per held-out frame used for the overall
             error (0 = all of the cache; the cache's pixels are a random subset,
             so the first ones are too).
-        planner: RL-IAC's planner, ``"episodes"`` (paper) or ``"exact"``
+        planner: RL-IAC's planner, ``"episodes"`` (paper), ``"exact"`` or ``"lockstep"``
             (:class:`~rliac_eval.exploration.strategies.StrategyOptions`).
         random_jumps: random decisions jump to a random reachable region
             (the reference's ``select_random``); False: one random edge.

@@ -25,8 +25,9 @@ from rliac_eval.exploration.navigation import ActionTable
 
 #: Known variants: the paper's parameters, or the reference C++ code's.
 VARIANTS = ("paper", "reference")
-#: RL-IAC's planners: the paper's simulated episodes, or exact value iteration.
-PLANNERS = ("episodes", "exact")
+#: RL-IAC's planners: the paper's simulated episodes, exact value iteration, or the episodes
+#: in lockstep (this code's planner before issue 21, kept for the benchmark's ablation).
+PLANNERS = ("episodes", "exact", "lockstep")
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,9 @@ class StrategyOptions:
     Attributes:
         planner: RL-IAC's planner: ``"episodes"`` (the paper's 1000 simulated
             episodes) or ``"exact"`` (discounted value iteration over the known
-            graph with the same rewards and gamma, :func:`plan_exact`).
+            graph with the same rewards and gamma, :func:`plan_exact`) or
+            ``"lockstep"`` (the episodes advanced together, ``plan_q_learning(...,
+            lockstep=True)``: this code before issue 21).
         random_jumps: RL-IAC's random decisions and Schmidhuber's random
             positions go to a random region reachable in the whole graph, as
             the reference code's ``select_random`` (``RL_IAC/ActionSelectionM.cpp``);
@@ -424,6 +427,7 @@ class RlIac(Strategy):
             gamma=self.gamma,
             running_average=reference,
             q_init_high=1e-3 if reference else 1e-6,
+            lockstep=self.options.planner == "lockstep",
         )
         return self.q_
 
@@ -436,7 +440,7 @@ class RlIac(Strategy):
             return self.move(current, self.random_action(current))
         q = self.plan(current, progress)
         action = int(q[current].argmax())
-        if self.options.planner == "episodes" and self._n_valid[current] > 1:
+        if self.options.planner != "exact" and self._n_valid[current] > 1:
             exact = plan_exact(self.table, self.rewards(progress), gamma=self.gamma)[current]
             best = exact.max()
             self.decisions_ += 1
@@ -446,7 +450,7 @@ class RlIac(Strategy):
     def summary(self) -> dict[str, Any]:
         """The planner and, for the episodes, their agreement with the exact plan."""
         out: dict[str, Any] = {"planner": self.options.planner}
-        if self.options.planner == "episodes":
+        if self.options.planner != "exact":
             out["planner_decisions"] = self.decisions_
             out["planner_agreement"] = self.agreed_ / self.decisions_ if self.decisions_ else None
         return out

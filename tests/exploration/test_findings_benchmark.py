@@ -53,6 +53,7 @@ def test_ablation_and_sweep_print_the_gap_per_factor_and_share(tmp_path: Path) -
     )  # the 300-frame row needs no --frames
     assert any("frames without salient label" in x for x in labels)
     assert any("light forest" in x for x in labels) and any("planner exact" in x for x in labels)
+    assert any("lockstep" in x for x in labels)
     assert "not run (--frames 120 given" in text
     for r in rows:
         assert r["low"] <= r["gap"] <= r["high"]

@@ -148,6 +148,20 @@ def test_exact_planner_reaches_far_progress_the_episodes_record_their_agreement(
     assert 0.0 <= summary["planner_agreement"] <= 1.0
 
 
+def test_lockstep_planner_is_the_episodes_in_lockstep() -> None:
+    """``--planner lockstep`` (issue 21's ablation) plans as this code did before issue 21."""
+    t = line_table(12)
+    progress = np.where(np.arange(12) > 6, 1.0, 0.02)
+    s = make_strategy("rliac", t, np.random.default_rng(3), options=StrategyOptions("lockstep"))
+    q = s.plan(0, progress)
+    ref = plan_q_learning(t, progress, 0, np.random.default_rng(3), lockstep=True)
+    assert np.array_equal(q, ref)
+    assert not np.array_equal(q, plan_q_learning(t, progress, 0, np.random.default_rng(3)))
+    for _ in range(5):
+        s.next_region(1, progress)
+    assert s.summary()["planner"] == "lockstep" and "planner_agreement" in s.summary()
+
+
 def test_reference_rliac_runs_with_its_parameters() -> None:
     s = make_strategy("rliac", lattice_table(2, 3), np.random.default_rng(0), variant="reference")
     assert (s.max_distance_m, s.epsilon, s.gamma) == (100.0, 0.5, 0.3)
