@@ -194,6 +194,14 @@ def _strategies(
     "instead of the reference's rule (no error; left out of the overall error).",
 )
 @click.option(
+    "--empty-share",
+    type=click.FloatRange(0.0, 1.0),
+    default=0.0,
+    show_default=True,
+    help="Generated buildings: this share of the rooms loses its salient objects (chosen "
+    "with --seed; uninformative regions, beyond the paper).",
+)
+@click.option(
     "--force",
     is_flag=True,
     help="--out holds runs of another environment: delete them and run this one.",
@@ -233,6 +241,7 @@ def exploration(
     planner: str,
     random_jumps: bool,
     score_empty_frames: bool,
+    empty_share: float,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -299,6 +308,7 @@ def exploration(
         planner=planner,
         random_jumps=random_jumps,
         score_empty_frames=score_empty_frames,
+        empty_share=empty_share,
         force=force,
         quiet=quiet,
     )

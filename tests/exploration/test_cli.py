@@ -54,6 +54,10 @@ def test_exploration_cli_errors_are_one_line(tmp_path: Path) -> None:
         main, ["exploration", "long-corridor", "-s", "nope", "--out", str(tmp_path)]
     )
     assert res.exit_code == 2 and "unknown strategies" in res.output
+    res = CliRunner().invoke(
+        main, ["exploration", "long-corridor", "--empty-share", "1.5", "--out", str(tmp_path)]
+    )
+    assert res.exit_code == 2 and "--empty-share" in res.output and "Traceback" not in res.output
 
 
 def test_runs_are_reused_only_from_the_same_inputs(tmp_path: Path) -> None:
