@@ -99,7 +99,11 @@ def sizes_from(args: Any, paper_runs: int) -> Sizes:
     out = []
     if runs != paper_runs:
         whose = "paper" if paper_runs == PAPER_RUNS else "issue 21"
-        out.append(f"--runs {runs} ({whose} {paper_runs})")
+        out.append(
+            f"--runs {runs} ({whose}: {paper_runs})"
+            if whose != "paper"
+            else f"--runs {runs} (paper {paper_runs})"
+        )
     if args.steps != PAPER_STEPS:
         out.append(f"--steps {args.steps} (paper {PAPER_STEPS})")
     if args.frames is not None:

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+FACTORS = 7  # benchmarks/_findings.py's FACTORS (defaults + 6 switched back or on)
 TINY = ["--frames", "120", "--size", "32x24", "--steps", "5", "--runs", "2", "--jobs", "1"]
 
 
@@ -45,12 +46,11 @@ def test_findings_prints_every_strategy_with_intervals_and_the_label(tmp_path: P
 @pytest.mark.slow
 def test_ablation_and_sweep_print_the_gap_per_factor_and_share(tmp_path: Path) -> None:
     text, figures = _bench(tmp_path, "--ablation", "--sweep")
-    assert "NOT the paper's sizes: --runs 2 (issue 21 5)" in text
+    assert "NOT the paper's sizes: --runs 2 (issue 21: 5)" in text
     rows = figures["ablation"]["rows"]
     labels = [r["label"] for r in rows]
-    assert (
-        labels[0].startswith("defaults") and len(rows) == 5
-    )  # the 300-frame row needs no --frames
+    assert labels[0].startswith("defaults")
+    assert len(rows) == FACTORS - 1  # the 300-frame row is left out under --frames
     assert any("frames without salient label" in x for x in labels)
     assert any("light forest" in x for x in labels) and any("planner exact" in x for x in labels)
     assert any("lockstep" in x for x in labels)
