@@ -144,14 +144,17 @@ def _run(options: ExperimentOptions, what: str) -> tuple[ExperimentReport, float
 _INPUTS = ("*.mcap", "*.mcap.key", "pixels.npz", "pixels.key")
 
 
-def _seed_folder(donor: Path, folder: Path) -> None:
-    """Give ``folder`` the building and pixel cache of ``donor`` (same building, same cache).
+def _seed_folder(folder: Path, *donors: Path) -> None:
+    """Give ``folder`` the building and pixel cache of the first of ``donors`` that has them.
 
     The experiment checks their keys and makes them again if they do not
     match, so this only saves generating and featurising the same building
     once per ablation row (hours at the paper's sizes). Keys are copied
     after their files.
     """
+    donor = next((d for d in donors if (d / "pixels.key").exists()), None)
+    if donor is None or donor == folder:
+        return
     folder.mkdir(parents=True, exist_ok=True)
     for pattern in _INPUTS:
         for src in donor.glob(pattern):
@@ -259,7 +262,10 @@ def ablation(s: Sizes) -> dict[str, Any]:
             continue
         folder = s.cache / "ablation" / f"factor{k}"
         if not ({"frames", "empty_share"} & set(change)):
-            _seed_folder(s.cache / "ablation" / "factor0", folder)  # the defaults' row ran first
+            # the defaults' row ran first; --findings' long corridor is the same building
+            _seed_folder(
+                folder, s.cache / "ablation" / "factor0", s.cache / "findings" / "long-corridor"
+            )
         options = replace(
             _options(s, "long-corridor", folder, ("rliac", "uniform")),
             **change,
@@ -291,6 +297,10 @@ def sweep(s: Sizes, shares: Sequence[float] = SWEEP_SHARES) -> dict[str, Any]:
     for share in shares:
         what, _ = emptied("long-corridor", share, s)
         folder = s.cache / "sweep" / f"empty{round(100 * share)}"
+        if share == 0.0:  # the defaults' building: made already by --findings or --ablation
+            _seed_folder(
+                folder, s.cache / "ablation" / "factor0", s.cache / "findings" / "long-corridor"
+            )
         options = _options(s, "long-corridor", folder, ("rliac", "uniform"), empty_share=share)
         rep, wall = _run(options, f"sweep {share:.0%} empty")
         reps.append((f"{share:.0%} of the rooms empty ({what})", rep, wall))
