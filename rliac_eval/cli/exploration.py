@@ -174,11 +174,11 @@ def _strategies(
 @click.option("--proto-size", default=5.0, show_default=True, help="Proto-region edge (m).")
 @click.option(
     "--planner",
-    type=click.Choice(["episodes", "exact"]),
+    type=click.Choice(["episodes", "exact", "lockstep"]),
     default="episodes",
     show_default=True,
-    help="RL-IAC's planner: the paper's 1000 episodes, or exact value iteration (same "
-    "rewards, same gamma).",
+    help="RL-IAC's planner: the paper's 1000 episodes, exact value iteration (same "
+    "rewards, same gamma), or the episodes in lockstep (before issue 21; for ablations).",
 )
 @click.option(
     "--random-jumps/--random-edges",
@@ -192,6 +192,14 @@ def _strategies(
     is_flag=True,
     help="Ablation: score frames without a salient label (0 if nothing predicted, else 1) "
     "instead of the reference's rule (no error; left out of the overall error).",
+)
+@click.option(
+    "--empty-share",
+    type=click.FloatRange(0.0, 1.0),
+    default=0.0,
+    show_default=True,
+    help="Generated buildings: this share of the rooms loses its salient objects (chosen "
+    "with --seed; uninformative regions, beyond the paper).",
 )
 @click.option(
     "--force",
@@ -233,6 +241,7 @@ def exploration(
     planner: str,
     random_jumps: bool,
     score_empty_frames: bool,
+    empty_share: float,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -299,6 +308,7 @@ def exploration(
         planner=planner,
         random_jumps=random_jumps,
         score_empty_frames=score_empty_frames,
+        empty_share=empty_share,
         force=force,
         quiet=quiet,
     )
