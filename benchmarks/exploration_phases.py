@@ -18,7 +18,7 @@ share of it (target printed: <= 1.5 h, half the budget, since the ISL and
 data waves take most of the rest; see docs/benchmarks.md).
 
     .venv/bin/python benchmarks/exploration_phases.py                # RL-IAC and uniform, 1000 steps
-    .venv/bin/python benchmarks/exploration_phases.py --out /tmp/lc --strategy rliac --steps 300
+    .venv/bin/python benchmarks/exploration_phases.py --out /tmp/lc --strategy rliac --steps 500
 
 The first call generates the building and its pixel cache into ``--out``
 (about 1 min CPU for the long corridor's 2780 frames); later calls reuse them.
@@ -134,9 +134,17 @@ def time_run(building: str, strategy: str, steps: int, out: Path) -> dict[str, A
         )
     finally:
         restore()
-    last = max(phases.samples)
-    flat = [b for b in phases.samples if phases.samples[b] == phases.samples[last] and b < last]
-    flat = flat[-5:] or [last]
+    # Block b holds steps 100 b + 1 .. 100 b + 100; samples[b] is the dataset's size at the
+    # last step counted under b. A block is flat when the dataset was already full before it.
+    full = phases.samples[max(phases.samples)]
+    complete = range(1, steps // 100)
+    flat = [b for b in complete if phases.samples.get(b - 1) == full][-5:]
+    if not flat:
+        msg = (
+            f"{strategy}: the learner's dataset ({full} samples at the end) was not full before a "
+            f"complete 100-step block of the {steps} steps; run more --steps (500 or more)"
+        )
+        raise SystemExit(msg)
     per_step = {
         label: sum(phases.acc.get(label, {}).get(b, 0.0) for b in flat) / (100 * len(flat))
         for label in PHASES
