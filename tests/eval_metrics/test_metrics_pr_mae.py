@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from sklearn.metrics import precision_recall_curve
@@ -77,19 +77,23 @@ def test_summary_combines_all() -> None:
 
 @settings(max_examples=50, deadline=None)
 @given(arrays(np.uint8, st.integers(2, 80)), st.integers(0, 2**31 - 1))
+@example(np.array([1, 1] + [0] * 19, np.uint8), 19)  # F = 13/38 at both codes 1 and 0
 def test_property_f_measure_and_mae_brute_force(pred: np.ndarray, seed: int) -> None:
     target = np.random.default_rng(seed).random(pred.shape) < 0.4
     target[0] = True
-    best, best_t = -1.0, None
+    f_at = {}  # F-measure at each threshold of the map (codes 0..255)
     for t in np.unique(pred)[::-1]:
         hit = pred >= t
         tp = float((hit & target).sum())
         p, r = tp / hit.sum(), tp / target.sum()
-        f = 0.0 if p + r == 0 else 1.3 * p * r / (0.3 * p + r)
-        if f > best + 1e-15:
-            best, best_t = f, t
+        f_at[int(t)] = 0.0 if p + r == 0 else 1.3 * p * r / (0.3 * p + r)
+    best = max(f_at.values())
     got = max_f_measure(pred, target)
     assert 0.0 <= got.value <= 1.0
     assert got.value == pytest.approx(best, abs=1e-12)
-    assert got.threshold == pytest.approx(best_t / 255.0)
+    # a threshold of the map that reaches the best F (thresholds tied in exact arithmetic, e.g.
+    # F = 13/38 at two codes, differ in the last bit: either one is right)
+    code = round(got.threshold * 255.0)
+    assert got.threshold == pytest.approx(code / 255.0)
+    assert f_at[code] == pytest.approx(best, abs=1e-12)
     assert mae(pred, target) == pytest.approx(np.abs(pred / 255.0 - target).mean(), abs=1e-12)
