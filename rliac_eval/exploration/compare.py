@@ -22,30 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rliac_eval.exploration.curves import Curve
-from rliac_eval.stats import holm, permutation_test
+from rliac_eval.stats import PairTest, holm, permutation_test
 from rliac_eval.stats.seeds import mean_interval
-
-#: Family-wise error rate of the "significant" column.
-ALPHA = 0.05
-
-
-@dataclass(frozen=True)
-class StrategyTest:
-    """Strategy a against b on the area under the error curve (difference a - b)."""
-
-    a: str
-    b: str
-    difference: float
-    p: float
-    p_holm: float
-    p_min: float
-    n: str
-    test: str
-
-    @property
-    def significant(self) -> bool:
-        """Holm-adjusted p below :data:`ALPHA`."""
-        return math.isfinite(self.p_holm) and self.p_holm < ALPHA
 
 
 @dataclass(frozen=True)
@@ -87,7 +65,7 @@ def area_gap(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> Gap:
     return Gap(diff, se, diff - half, diff + half, test.p, test.p_min)
 
 
-def area_tests(curves: Mapping[str, Curve]) -> list[StrategyTest]:
+def area_tests(curves: Mapping[str, Curve]) -> list[PairTest]:
     """Every pair of exploring strategies (constant curves left out), Holm-corrected."""
     names = [k for k, c in curves.items() if not c.constant]
     raw = []
@@ -96,7 +74,7 @@ def area_tests(curves: Mapping[str, Curve]) -> list[StrategyTest]:
             raw.append((a, b, permutation_test(curves[a].areas(), curves[b].areas())))
     adjusted = holm([t.p for _, _, t in raw])
     return [
-        StrategyTest(a, b, t.difference, t.p, float(q), t.p_min, t.n, t.test)
+        PairTest(a, b, "area", t.difference, t.p, float(q), t.p_min, t.n, t.test)
         for (a, b, t), q in zip(raw, adjusted, strict=True)
     ]
 
@@ -130,4 +108,4 @@ def comparison_markdown(curves: Mapping[str, Curve]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["ALPHA", "Gap", "StrategyTest", "area_gap", "area_tests", "comparison_markdown"]
+__all__ = ["Gap", "area_gap", "area_tests", "comparison_markdown"]

@@ -29,45 +29,15 @@ import numpy as np
 
 from rliac_eval.leaderboard.entries import RUNS_METRIC, Entry
 from rliac_eval.results import Results
-from rliac_eval.stats import FrameSample, frame_bootstrap, frames_of, holm, permutation_test
-
-#: Family-wise error rate of the significance marks.
-ALPHA = 0.05
-
-
-@dataclass(frozen=True)
-class PairTest:
-    """One pair of rows tested on one metric.
-
-    Attributes:
-        a, b: the methods; ``difference`` is a minus b.
-        metric: the metric tested.
-        difference: a minus b (on the shared frames for the frame bootstrap).
-        p: the test's two-sided p-value.
-        p_holm: Holm-adjusted over the table's tests.
-        p_min: the smallest p-value the test can give at this n.
-        n: frames (frame bootstrap) or runs (``5 vs 5``) behind the test.
-        test: which test.
-    """
-
-    a: str
-    b: str
-    metric: str
-    difference: float
-    p: float
-    p_holm: float
-    p_min: float
-    n: str
-    test: str
-
-    @property
-    def significant(self) -> bool:
-        """Holm-adjusted p below :data:`ALPHA`."""
-        return math.isfinite(self.p_holm) and self.p_holm < ALPHA
-
-    def winner(self, higher: bool) -> str:
-        """The better method of the pair (meaningful when significant)."""
-        return self.a if (self.difference > 0) == higher else self.b
+from rliac_eval.stats import (
+    ALPHA,
+    FrameSample,
+    PairTest,
+    frame_bootstrap,
+    frames_of,
+    holm,
+    permutation_test,
+)
 
 
 def run_values(entry: Entry, metric: str) -> list[float]:
@@ -216,9 +186,7 @@ def tests_note(tests: Sequence[PairTest], metric: str) -> str:
 
 
 __all__ = [
-    "ALPHA",
     "FrameStore",
-    "PairTest",
     "RawTest",
     "beats",
     "pair_test",

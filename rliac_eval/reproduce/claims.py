@@ -34,10 +34,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rliac_eval.leaderboard import Entry, Summary
-from rliac_eval.leaderboard.pairwise import ALPHA, FrameStore, RawTest, pair_test, run_values
+from rliac_eval.leaderboard.pairwise import FrameStore, RawTest, pair_test, run_values
 from rliac_eval.leaderboard.stats import summarize
 from rliac_eval.reproduce.plan import BOTTOM_UP, PAPER_STRATEGIES
-from rliac_eval.stats import holm, sign_flip_test
+from rliac_eval.stats import ALPHA, holm, sign_flip_test
 
 
 @dataclass(frozen=True)

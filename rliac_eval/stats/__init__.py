@@ -5,7 +5,7 @@
   of the leaderboard's intervals and tests;
 - :mod:`~rliac_eval.stats.delong`: DeLong's test of correlated AUCs (its
   check on independent units);
-- :mod:`~rliac_eval.stats.multiple`: Holm's correction over one table;
+- :mod:`~rliac_eval.stats.multiple`: Holm's correction over one table, and a tested pair of it;
 - :mod:`~rliac_eval.stats.seeds`: exact permutation tests over seeds.
 """
 
@@ -26,11 +26,12 @@ from rliac_eval.stats.bootstrap import (
     saliency_sample,
 )
 from rliac_eval.stats.delong import DeLongTest, delong_covariance, delong_test
-from rliac_eval.stats.multiple import holm
+from rliac_eval.stats.multiple import ALPHA, PairTest, holm
 from rliac_eval.stats.records import frames_of, with_frame_statistics
 from rliac_eval.stats.seeds import SeedTest, permutation_test, sign_flip_test, smallest_p
 
 __all__ = [
+    "ALPHA",
     "BOOTSTRAP_METHOD",
     "DEFAULT_LEVEL",
     "DEFAULT_RESAMPLES",
@@ -40,6 +41,7 @@ __all__ = [
     "FrameBootstrap",
     "FrameSample",
     "Interval",
+    "PairTest",
     "SeedTest",
     "boxes_sample",
     "delong_covariance",

@@ -1,10 +1,50 @@
-"""Holm's step-down correction of a family of p-values."""
+"""Holm's step-down correction of a family of p-values, and one tested pair of it."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
+
+#: Family-wise error rate of the significance marks.
+ALPHA = 0.05
+
+
+@dataclass(frozen=True)
+class PairTest:
+    """One pair of rows tested on one metric.
+
+    Attributes:
+        a, b: the methods; ``difference`` is a minus b.
+        metric: the metric tested.
+        difference: a minus b (on the shared frames for the frame bootstrap).
+        p: the test's two-sided p-value.
+        p_holm: Holm-adjusted over the table's tests.
+        p_min: the smallest p-value the test can give at this n.
+        n: frames (frame bootstrap) or runs (``5 vs 5``) behind the test.
+        test: which test.
+    """
+
+    a: str
+    b: str
+    metric: str
+    difference: float
+    p: float
+    p_holm: float
+    p_min: float
+    n: str
+    test: str
+
+    @property
+    def significant(self) -> bool:
+        """Holm-adjusted p below :data:`ALPHA`."""
+        return math.isfinite(self.p_holm) and self.p_holm < ALPHA
+
+    def winner(self, higher: bool) -> str:
+        """The better method of the pair (meaningful when significant)."""
+        return self.a if (self.difference > 0) == higher else self.b
 
 
 def holm(p_values: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -28,4 +68,4 @@ def holm(p_values: Sequence[float] | np.ndarray) -> np.ndarray:
     return out
 
 
-__all__ = ["holm"]
+__all__ = ["ALPHA", "PairTest", "holm"]
