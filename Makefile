@@ -1,7 +1,7 @@
 # make demo   set up, then run the main job on the synthetic default and write a leaderboard
 # make test   set up, then lint (ruff), type-check (mypy) and run the tests (pytest)
 # make bench  set up, then run every benchmark in benchmarks/ (each prints figures, targets and ratios)
-# make lock   refresh requirements/lock.txt to today's newest versions (pip-compile, hashes)
+# make lock   refresh requirements.txt to today's newest versions (pip-compile, hashes)
 # make test-latest  resolve today's newest versions into a throwaway venv and run the whole suite there
 
 VENV ?= .venv
@@ -33,7 +33,7 @@ bench: setup
 lock: setup
 	$(VENV)/bin/pip-compile -q --upgrade --extra dev --extra dist --extra web --extra cnn \
 	  --generate-hashes --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links \
-	  -o requirements/lock.txt pyproject.toml
+	  -o requirements.txt pyproject.toml
 	$(PY) tools/lock.py pyproject
 
 test-latest:

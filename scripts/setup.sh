@@ -3,7 +3,7 @@
 # - Debian packages (not lockable: apt serves what the distribution has today): libusb-1.0,
 #   which open3d loads, and chromium, which the annotator's browser tests drive; their
 #   versions are checked against the least this project relies on;
-# - a virtual environment holding exactly requirements/lock.txt (pip-compile's output, exact
+# - a virtual environment holding exactly requirements.txt (pip-compile's output, exact
 #   pins and sha256 hashes; torch is the CPU file 2.13.0+cpu that pip finds on this machine's
 #   disk, pinned by that file's hash), then the project itself, editable, without dependencies;
 # - the npm packages of the Foxglove interop test, exactly as tests/interop/package-lock.json
@@ -14,7 +14,7 @@ cd "$(dirname "$0")/.."
 
 VENV=${VENV:-.venv}
 PYTHON=${PYTHON:-python3}
-LOCK=requirements/lock.txt
+LOCK=requirements.txt
 CHROMIUM_MIN=120   # Playwright drives Debian's chromium over CDP; older majors lack what it uses
 
 need_apt=()

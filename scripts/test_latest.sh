@@ -11,7 +11,7 @@ echo "test-latest: resolving today's versions into $env_dir (not the lock)" >&2
 "$PYTHON" -m venv "$env_dir"
 "$env_dir/bin/python" -m pip install -q --disable-pip-version-check --upgrade pip
 "$env_dir/bin/python" -m pip install -q --disable-pip-version-check -e '.[dev,dist,web,cnn]'
-"$env_dir/bin/python" tools/lock.py venv || echo "test-latest: the versions above differ from requirements/lock.txt (make lock adopts them)" >&2
+"$env_dir/bin/python" tools/lock.py venv || echo "test-latest: the versions above differ from requirements.txt (make lock adopts them)" >&2
 "$env_dir/bin/ruff" check .
 "$env_dir/bin/ruff" format --check .
 "$env_dir/bin/mypy" rliac_data rliac_eval converters annotations tools

@@ -1,4 +1,4 @@
-"""The dependency lock (requirements/lock.txt): what it pins, and whether others agree with it.
+"""The dependency lock (requirements.txt): what it pins, and whether others agree with it.
 
 The lock is pip-compile's output over pyproject.toml with every extra (``make lock``). Two
 checks read it:
@@ -29,7 +29,7 @@ from packaging.utils import canonicalize_name
 from packaging.version import Version
 
 ROOT = Path(__file__).resolve().parents[1]
-LOCK = ROOT / "requirements" / "lock.txt"
+LOCK = ROOT / "requirements.txt"
 PYPROJECT = ROOT / "pyproject.toml"
 PROJECT = "rliac"
 

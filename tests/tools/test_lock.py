@@ -1,4 +1,4 @@
-"""requirements/lock.txt pins what pyproject.toml asks for, with hashes, as `make lock` makes it."""
+"""requirements.txt pins what pyproject.toml asks for, with hashes, as `make lock` makes it."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from packaging.requirements import Requirement
 from packaging.version import Version
 
 ROOT = Path(__file__).resolve().parents[2]
-LOCK = ROOT / "requirements" / "lock.txt"
+LOCK = ROOT / "requirements.txt"
 
 
 def test_pyproject_and_the_lock_agree(lock_tool: ModuleType) -> None:
