@@ -53,6 +53,7 @@ from rliac_eval.exploration.render import plot_error_curves, plot_time_allocatio
 from rliac_eval.exploration.simulator import CostModel, SimulationConfig, StepRecord, simulate
 from rliac_eval.exploration.strategies import STRATEGIES
 from rliac_eval.results import Provenance, Results, TaskSpec, register_task
+from rliac_eval.stats.seeds import mean_interval
 
 ENV_FILE = "environment.pkl"
 PIXELS_FILE = "pixels.npz"
@@ -386,6 +387,51 @@ def discrimination(
     return f"discrimination: {room_part}; {gap_part}"
 
 
+#: The steps whose overall errors the memory check compares (issue 21 item 3): a learner
+#: that keeps what it learnt ends a 3000-step run no worse than it was at step 300.
+MEMORY_STEPS = (300, 3000)
+
+
+def memory_check(runs: Mapping[str, Sequence[Sequence[StepRecord]]]) -> str:
+    """One line: does the learner keep what it learnt? (issue 21 item 3; says so when it fails).
+
+    For every exploring strategy, the mean over its runs of the overall error
+    logged at step :data:`MEMORY_STEPS` [0] and at step [1] (each the latest
+    evaluation at or before that step), and the mean of the per-run
+    differences (late - early) with its 95 % Student's t interval. It holds
+    when no strategy's mean difference is above 0; strategies whose runs end
+    before step [1] (e.g. ``reproduce --quick``) are named as not measured.
+    """
+    early, late = MEMORY_STEPS
+    parts, failed, unmeasured = [], [], []
+    for name, records in runs.items():
+        if name not in STRATEGIES or STRATEGIES.get(name).offline or not records:
+            continue
+        pairs = []
+        for run in records:
+            at = {r.step: r.error for r in run}
+            if early in at and late in at and math.isfinite(at[early]) and math.isfinite(at[late]):
+                pairs.append((at[early], at[late]))
+        if len(pairs) < len(records):
+            unmeasured.append(name)
+            continue
+        e, lt = np.array(pairs).T
+        diff, low, high = mean_interval((lt - e).tolist())
+        ci = f" [{low:+.3f}, {high:+.3f}]" if math.isfinite(low) else ""
+        parts.append(f"{name} {e.mean():.3f} -> {lt.mean():.3f} ({diff:+.3f}{ci}, n={len(pairs)})")
+        if diff > 0:
+            failed.append(name)
+    head = f"memory: mean error at step {late} against step {early}"
+    if not parts:
+        reach = ", ".join(unmeasured) or "no exploring strategy"
+        return f"{head} not measured ({reach}: runs end before step {late})"
+    verdict = f"FAILS for {', '.join(failed)} (error above)" if failed else "holds (not above)"
+    line = f"{head}: {'; '.join(parts)}: {verdict}"
+    if unmeasured:
+        line += f"; not measured: {', '.join(unmeasured)}"
+    return line
+
+
 def report(
     out_dir: Path,
     env: Environment,
@@ -466,7 +512,8 @@ def report(
             f"learner: {first.learner.name} ({params or 'defaults'}), "
             f"{first.config.samples_per_frame} pixels learnt a frame\n"
         )
-    caption += discrimination(summaries, table) + "\n"
+    checks = {"discrimination": discrimination(summaries, table), "memory": memory_check(runs)}
+    caption += "".join(line + "\n" for line in checks.values())
     caption += "".join(f"warning: {w}\n" for w in warnings)
     ahead = lead(curves, runs, "rliac")  # the paper's claim, in one line under the table
     leads = "" if ahead is None else "\n" + ahead.line() + "\n"
@@ -495,6 +542,7 @@ def report(
         "host_cpus": os.cpu_count(),
         "target_error": target_error,
         "table": table,
+        "checks": checks,
         "rliac_lead": None if ahead is None else {**asdict(ahead), "leads": ahead.leads},
         "runs": list(summaries),
         "imported": sorted(imported or {}),
@@ -553,6 +601,7 @@ def _per_run(
 
 __all__ = [
     "ENV_FILE",
+    "MEMORY_STEPS",
     "PIXELS_FILE",
     "REFERENCE_WORDS",
     "RESULTS_FILE",
@@ -560,10 +609,12 @@ __all__ = [
     "ExperimentReport",
     "RunSpec",
     "claim_output",
+    "discrimination",
     "execute",
     "is_finished",
     "load_runs",
     "make_specs",
+    "memory_check",
     "prepare_output",
     "report",
     "run_one",

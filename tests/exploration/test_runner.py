@@ -105,6 +105,10 @@ def test_report_writes_curves_table_and_results(tmp_path, env, pixels) -> None: 
     assert results["environment_sha256"] == env.fingerprint
     assert {row["strategy"] for row in results["table"]} == {"rliac", "random", "offline"}
     assert len(results["runs"]) == 6
+    # the checks of issue 21 items 3-4, in the results and under the table (15 steps: not measured)
+    assert results["checks"]["memory"].startswith("memory: mean error at step 3000")
+    assert "not measured (rliac, random: runs end before step 3000)" in results["checks"]["memory"]
+    assert results["checks"]["memory"] + "\n" in (tmp_path / "table.md").read_text()
     assert rep.curves["offline"].constant
     # one shared-schema results file per strategy, readable by the leaderboard
     shared = load_results(tmp_path / "exploration-rliac.json")
@@ -171,3 +175,30 @@ def test_discrimination_says_when_the_benchmark_cannot_tell_strategies_apart() -
         [{"config": {"strategy": "uniform"}, "room_error": {"300": 0.5}}], table[:1]
     )
     assert "not measured" in short and "fewer than two" in short
+
+
+def test_memory_check_compares_each_strategy_at_step_300_and_3000() -> None:
+    from rliac_eval.exploration.runner import memory_check
+    from rliac_eval.exploration.simulator import StepRecord
+
+    def run(at_300: float, at_3000: float, steps: int = 3000) -> tuple[StepRecord, ...]:
+        # the error is logged every step, carried between evaluations
+        return tuple(
+            StepRecord(
+                k, 10.0 * k, 0, "room", "f", 0.9 if k < 300 else at_300 if k < 3000 else at_3000
+            )
+            for k in range(steps + 1)
+        )
+
+    # uniform: differences -0.10 and -0.20: mean -0.15, t interval -0.15 +- 12.706 x 0.05
+    keeps = memory_check({"uniform": [run(0.6, 0.5), run(0.6, 0.4)], "offline": [run(0.1, 0.9)]})
+    assert "uniform 0.600 -> 0.450 (-0.150 [-0.785, +0.485], n=2)" in keeps
+    assert keeps.endswith("holds (not above)") and "offline" not in keeps
+    forgets = memory_check({"rliac": [run(0.5, 0.6)], "uniform": [run(0.6, 0.5)]})
+    assert "rliac 0.500 -> 0.600 (+0.100, n=1)" in forgets  # one run: no interval
+    assert "FAILS for rliac (error above)" in forgets
+    short = memory_check({"rliac": [run(0.5, 0.5, steps=400)], "uniform": [run(0.6, 0.5)]})
+    assert "holds" in short and short.endswith("not measured: rliac")
+    assert "not measured (rliac: runs end before step 3000)" in memory_check(
+        {"rliac": [run(0.5, 0.5, steps=400)]}
+    )
