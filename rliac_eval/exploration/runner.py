@@ -399,7 +399,8 @@ def memory_check(runs: Mapping[str, Sequence[Sequence[StepRecord]]]) -> str:
     logged at step :data:`MEMORY_STEPS` [0] and at step [1] (each the latest
     evaluation at or before that step), and the mean of the per-run
     differences (late - early) with its 95 % Student's t interval. It holds
-    when no strategy's mean difference is above 0; strategies whose runs end
+    when no strategy's mean difference is above 0 (a failure says whether
+    that interval lies above 0 or includes it); strategies whose runs end
     before step [1] (e.g. ``reproduce --quick``) are named as not measured.
     """
     early, late = MEMORY_STEPS
@@ -419,13 +420,13 @@ def memory_check(runs: Mapping[str, Sequence[Sequence[StepRecord]]]) -> str:
         diff, low, high = mean_interval((lt - e).tolist())
         ci = f" [{low:+.3f}, {high:+.3f}]" if math.isfinite(low) else ""
         parts.append(f"{name} {e.mean():.3f} -> {lt.mean():.3f} ({diff:+.3f}{ci}, n={len(pairs)})")
-        if diff > 0:
-            failed.append(name)
+        if diff > 0:  # is the rise beyond the runs' noise? (its interval above 0)
+            failed.append(f"{name}, significant" if low > 0 else f"{name}, interval includes 0")
     head = f"memory: mean error at step {late} against step {early}"
     if not parts:
         reach = ", ".join(unmeasured) or "no exploring strategy"
         return f"{head} not measured ({reach}: runs end before step {late})"
-    verdict = f"FAILS for {', '.join(failed)} (error above)" if failed else "holds (not above)"
+    verdict = f"FAILS: error above for {'; '.join(failed)}" if failed else "holds (not above)"
     line = f"{head}: {'; '.join(parts)}: {verdict}"
     if unmeasured:
         line += f"; not measured: {', '.join(unmeasured)}"

@@ -196,7 +196,11 @@ def test_memory_check_compares_each_strategy_at_step_300_and_3000() -> None:
     assert keeps.endswith("holds (not above)") and "offline" not in keeps
     forgets = memory_check({"rliac": [run(0.5, 0.6)], "uniform": [run(0.6, 0.5)]})
     assert "rliac 0.500 -> 0.600 (+0.100, n=1)" in forgets  # one run: no interval
-    assert "FAILS for rliac (error above)" in forgets
+    assert "FAILS: error above for rliac, interval includes 0" in forgets  # n = 1: no interval
+    rises = memory_check({"rliac": [run(0.5, 0.6), run(0.5, 0.62)]})
+    assert "(+0.110 [-0.017, +0.237], n=2)" in rises and "interval includes 0" in rises
+    clear = memory_check({"rliac": [run(0.5, 0.6), run(0.5, 0.61), run(0.5, 0.6)]})
+    assert clear.endswith("FAILS: error above for rliac, significant")
     short = memory_check({"rliac": [run(0.5, 0.5, steps=400)], "uniform": [run(0.6, 0.5)]})
     assert "holds" in short and short.endswith("not measured: rliac")
     assert "not measured (rliac: runs end before step 3000)" in memory_check(
