@@ -16,7 +16,7 @@ a common condition that two strategies would share.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,22 +47,85 @@ class Gap:
     p_min: float
 
 
-def area_gap(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> Gap:
-    """The :class:`Gap` of the run areas ``a`` against ``b`` (independent runs, as :func:`area_tests`)."""
+def welch_contrast(
+    groups: Sequence[np.ndarray], weights: Sequence[float], level: float = 0.95
+) -> tuple[float, float, float, float, float]:
+    """A linear contrast of the means of independent groups with its Welch t interval.
+
+    ``sum_i w_i mean(g_i)``, its standard error ``sqrt(sum_i w_i^2 var_i / n_i)``
+    (ddof 1) and the Welch-Satterthwaite degrees of freedom
+    ``se^4 / sum_i (w_i^2 var_i / n_i)^2 / (n_i - 1)``; with two groups and
+    weights (1, -1) this is Welch's two-sample t. Returns (estimate, se, low,
+    high, dof); se and the bounds are NaN where a group has fewer than 2
+    values, the interval collapses to the estimate where every group is
+    constant (dof NaN).
+    """
     from scipy import stats
 
+    arrays = [np.asarray(g, dtype=float) for g in groups]
+    estimate = float(sum(w * g.mean() for w, g in zip(weights, arrays, strict=True)))
+    if min(g.size for g in arrays) < 2:
+        return estimate, math.nan, math.nan, math.nan, math.nan
+    parts = np.array([w * w * g.var(ddof=1) / g.size for w, g in zip(weights, arrays, strict=True)])
+    se = float(math.sqrt(parts.sum()))
+    if se == 0.0:
+        return estimate, 0.0, estimate, estimate, math.nan
+    dof = float(
+        parts.sum() ** 2 / sum(v * v / (g.size - 1) for v, g in zip(parts, arrays, strict=True))
+    )
+    half = float(stats.t.ppf(0.5 + level / 2.0, dof)) * se
+    return estimate, se, estimate - half, estimate + half, dof
+
+
+def area_gap(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> Gap:
+    """The :class:`Gap` of the run areas ``a`` against ``b`` (independent runs, as :func:`area_tests`)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     test = permutation_test(a, b)
-    diff = float(a.mean() - b.mean())
-    if a.size < 2 or b.size < 2:
-        return Gap(diff, math.nan, math.nan, math.nan, test.p, test.p_min)
-    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
-    se = float(math.sqrt(va + vb))
-    if se == 0.0:
-        return Gap(diff, 0.0, diff, diff, test.p, test.p_min)
-    dof = (va + vb) ** 2 / (va**2 / (a.size - 1) + vb**2 / (b.size - 1))
-    half = float(stats.t.ppf(0.5 + level / 2.0, dof)) * se
-    return Gap(diff, se, diff - half, diff + half, test.p, test.p_min)
+    diff, se, low, high, _ = welch_contrast([a, b], [1.0, -1.0], level)
+    return Gap(diff, se, low, high, test.p, test.p_min)
+
+
+@dataclass(frozen=True)
+class GapChange:
+    """How much a condition moves the gap of a against b: (a - b) there minus (a - b) at a baseline.
+
+    Four independent groups of runs (a and b under the condition, a and b at
+    the baseline). The change is the contrast
+    ``mean(a) - mean(b) - mean(a0) + mean(b0)`` with its Welch t interval
+    (:func:`welch_contrast`) and the two-sided Welch t test of "the
+    condition leaves the gap where it was". A t test, not a permutation test:
+    the null hypothesis of an unchanged gap does not make the runs
+    exchangeable between the four groups. With 5 runs a group it leans on
+    the areas being roughly normal, which so few runs cannot check.
+
+    Attributes:
+        change: the contrast (negative: the condition makes a's lead over b larger).
+        se, low, high: its standard error and 95 % interval (NaN below 2 runs a group).
+        dof: Welch-Satterthwaite degrees of freedom.
+        p: two-sided p of the t test (NaN where se is NaN or 0).
+    """
+
+    change: float
+    se: float
+    low: float
+    high: float
+    dof: float
+    p: float
+
+
+def gap_change(
+    a: np.ndarray, b: np.ndarray, a0: np.ndarray, b0: np.ndarray, level: float = 0.95
+) -> GapChange:
+    """The :class:`GapChange` of the gap ``a - b`` against the baseline's ``a0 - b0``."""
+    from scipy import stats
+
+    change, se, low, high, dof = welch_contrast([a, b, a0, b0], [1.0, -1.0, -1.0, 1.0], level)
+    p = (
+        float(2.0 * stats.t.sf(abs(change) / se, dof))
+        if math.isfinite(dof) and se > 0
+        else math.nan
+    )
+    return GapChange(change, se, low, high, dof, p)
 
 
 def area_tests(curves: Mapping[str, Curve]) -> list[PairTest]:
@@ -108,4 +171,12 @@ def comparison_markdown(curves: Mapping[str, Curve]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["Gap", "area_gap", "area_tests", "comparison_markdown"]
+__all__ = [
+    "Gap",
+    "GapChange",
+    "area_gap",
+    "area_tests",
+    "comparison_markdown",
+    "gap_change",
+    "welch_contrast",
+]
