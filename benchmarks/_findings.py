@@ -36,10 +36,11 @@ from typing import Any
 import numpy as np
 
 from rliac_data.synth import generate
-from rliac_eval.exploration.compare import area_gap
+from rliac_eval.exploration.compare import area_gap, gap_change
 from rliac_eval.exploration.experiment import ExperimentOptions, ExperimentReport, run_experiment
 from rliac_eval.exploration.strategies import STRATEGIES
 from rliac_eval.reproduce.plan import LIGHT_FOREST
+from rliac_eval.stats import holm
 from rliac_eval.stats.seeds import mean_interval
 
 #: Every strategy of the paper's figure plus IAC and the offline line, in the registry's names.
@@ -237,23 +238,59 @@ FACTORS = (
 )
 
 
-def _gap_row(label: str, rep: ExperimentReport, wall: float) -> dict[str, Any]:
-    g = area_gap(np.asarray(rep.curves["rliac"].areas()), np.asarray(rep.curves["uniform"].areas()))
-    print(f"  {label:<66} {g.difference:+8.4f} {_fmt(g.se):>7} [{_fmt(g.low, '+.4f')}, "
-          f"{_fmt(g.high, '+.4f')}]  p {g.p:.3g} (min {g.p_min:.3g})  {wall:5.0f} s", flush=True)  # fmt: skip
-    return {"label": label, "gap": g.difference, "se": g.se, "low": g.low, "high": g.high,
-            "p": g.p, "p_min": g.p_min, "wall_s": wall}  # fmt: skip
+def _areas(rep: ExperimentReport, strategy: str) -> np.ndarray:
+    return np.asarray(rep.curves[strategy].areas(), dtype=float)
 
 
-def _gap_header(title: str, s: Sizes) -> None:
+def _gap_table(
+    title: str,
+    s: Sizes,
+    reps: Sequence[tuple[str, ExperimentReport, float]],
+    *,
+    against_first: bool,
+) -> list[dict[str, Any]]:
+    """Print the RL-IAC - uniform gap of each row (Holm over the rows); return the rows.
+
+    ``against_first``: also print how much each later row moves the gap from
+    the first row's (:func:`gap_change`, Holm over those rows), the
+    ablation's question "which factor moves the gap".
+    """
+    gaps = [area_gap(_areas(r, "rliac"), _areas(r, "uniform")) for _, r, _ in reps]
+    adjusted = holm([g.p for g in gaps])
     print(f"\n{title}; {s.label()}")
-    print(f"  {'':<66} {'gap':>8} {'se':>7} {'95% Welch t interval':>20}  permutation test  wall")
+    print(f"  {'':<66} {'gap':>8} {'se':>7} {'95% Welch t interval':>20}  "
+          f"permutation test     Holm   wall")  # fmt: skip
+    rows = []
+    for (label, _, wall), g, q in zip(reps, gaps, adjusted, strict=True):
+        print(f"  {label:<66} {g.difference:+8.4f} {_fmt(g.se):>7} [{_fmt(g.low, '+.4f')}, "
+              f"{_fmt(g.high, '+.4f')}]  p {g.p:.3g} (min {g.p_min:.3g})  {q:6.3g}  {wall:5.0f} s")  # fmt: skip
+        rows.append({"label": label, "gap": g.difference, "se": g.se, "low": g.low,
+                     "high": g.high, "p": g.p, "p_min": g.p_min, "p_holm": float(q),
+                     "wall_s": wall})  # fmt: skip
+    if against_first and len(reps) > 1:
+        base = reps[0][1]
+        changes = [
+            gap_change(_areas(r, "rliac"), _areas(r, "uniform"),
+                       _areas(base, "rliac"), _areas(base, "uniform"))
+            for _, r, _ in reps[1:]
+        ]  # fmt: skip
+        moved = holm([c.p for c in changes])
+        print(f"\n  how much each row moves the gap from the first row's "
+              f"({reps[0][0]}): Welch t of the four groups' contrast, Holm over {len(changes)} rows")  # fmt: skip
+        print(
+            f"  {'':<66} {'change':>8} {'se':>7} {'95% Welch t interval':>20}  {'t test p':>9}  Holm"
+        )
+        for (label, _, _), c, q, row in zip(reps[1:], changes, moved, rows[1:], strict=True):
+            print(f"  {label:<66} {c.change:+8.4f} {_fmt(c.se):>7} [{_fmt(c.low, '+.4f')}, "
+                  f"{_fmt(c.high, '+.4f')}]  {_fmt(c.p, '.3g'):>9}  {_fmt(float(q), '.3g'):>6}")  # fmt: skip
+            row.update({"change": c.change, "change_se": c.se, "change_low": c.low,
+                        "change_high": c.high, "change_p": c.p, "change_p_holm": float(q)})  # fmt: skip
+    return rows
 
 
 def ablation(s: Sizes) -> dict[str, Any]:
     """The RL-IAC - uniform gap on the long corridor with each change switched back alone."""
     print(f"ablation: {s.label()}", flush=True)
-    rows = []
     reps: list[tuple[str, ExperimentReport, float]] = []
     for k, f in enumerate(FACTORS):
         change = dict(f.change)
@@ -272,11 +309,10 @@ def ablation(s: Sizes) -> dict[str, Any]:
         )
         rep, wall = _run(options, f"ablation {f.name}")
         reps.append((f.name, rep, wall))
-    _gap_header(
-        "ablation, long corridor: RL-IAC - uniform area (negative: RL-IAC learns faster)", s
-    )
-    for name, rep, wall in reps:
-        rows.append(_gap_row(name, rep, wall))
+    rows = _gap_table(
+        "ablation, long corridor: RL-IAC - uniform area (negative: RL-IAC learns faster)",
+        s, reps, against_first=True,
+    )  # fmt: skip
     return {"label": s.label(), "rows": rows}
 
 
@@ -304,8 +340,8 @@ def sweep(s: Sizes, shares: Sequence[float] = SWEEP_SHARES) -> dict[str, Any]:
         options = _options(s, "long-corridor", folder, ("rliac", "uniform"), empty_share=share)
         rep, wall = _run(options, f"sweep {share:.0%} empty")
         reps.append((f"{share:.0%} of the rooms empty ({what})", rep, wall))
-    _gap_header("sweep, long corridor: RL-IAC - uniform area against the share of empty rooms", s)
-    return {"label": s.label(), "rows": [_gap_row(n, r, w) for n, r, w in reps]}
+    title = "sweep, long corridor: RL-IAC - uniform area against the share of empty rooms"
+    return {"label": s.label(), "rows": _gap_table(title, s, reps, against_first=False)}
 
 
 MODES: dict[str, tuple[Callable[[Sizes], dict[str, Any]], int]] = {

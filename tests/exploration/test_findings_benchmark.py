@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -56,7 +57,13 @@ def test_ablation_and_sweep_print_the_gap_per_factor_and_share(tmp_path: Path) -
     assert any("lockstep" in x for x in labels)
     assert "not run (--frames 120 given" in text
     for r in rows:
-        assert r["low"] <= r["gap"] <= r["high"]
+        assert r["low"] <= r["gap"] <= r["high"] and r["p"] <= r["p_holm"] <= 1.0
+    # every row but the defaults says how far it moves the defaults' gap
+    assert "change" not in rows[0]
+    for r in rows[1:]:
+        assert r["change"] == pytest.approx(r["gap"] - rows[0]["gap"])
+        assert r["change_p"] <= r["change_p_holm"] <= 1.0 or np.isnan(r["change_p"])
+    assert "how much each row moves the gap" in text
     shares = [r["label"] for r in figures["sweep"]["rows"]]
     assert [x.split(" ")[0] for x in shares] == ["0%", "25%", "50%", "75%"]
     assert "2 rooms" in shares[1] and "room regions" in shares[1]
