@@ -178,6 +178,32 @@ def _fmt(x: float, spec: str = ".4f") -> str:
     return format(x, spec) if math.isfinite(x) else "-"
 
 
+def _areas(rep: ExperimentReport, strategy: str) -> np.ndarray:
+    return np.asarray(rep.curves[strategy].areas(), dtype=float)
+
+
+def _rliac_gaps(rep: ExperimentReport) -> list[dict[str, Any]]:
+    """Print RL-IAC's area minus every other strategy's (Holm over the pairs); return them.
+
+    The offline line (one constant curve, no runs to resample) has no test.
+    """
+    if "rliac" not in rep.curves:
+        return []
+    others = [n for n, c in rep.curves.items() if n != "rliac" and not c.constant]
+    gaps = [area_gap(_areas(rep, "rliac"), _areas(rep, n)) for n in others]
+    adjusted = holm([g.p for g in gaps])
+    print(f"  RL-IAC - each (negative: RL-IAC learns faster); exact permutation test, "
+          f"Holm over the {len(gaps)} pairs")  # fmt: skip
+    rows = []
+    for name, g, q in zip(others, gaps, adjusted, strict=True):
+        print(f"    RL-IAC - {name:<11} {g.difference:+.4f} [{_fmt(g.low, '+.4f')}, "
+              f"{_fmt(g.high, '+.4f')}] (permutation p {g.p:.3g}, smallest possible {g.p_min:.3g}; "
+              f"Holm {q:.3g})")  # fmt: skip
+        rows.append({"against": name, "gap": g.difference, "se": g.se, "low": g.low,
+                     "high": g.high, "p": g.p, "p_min": g.p_min, "p_holm": float(q)})  # fmt: skip
+    return rows
+
+
 def findings(s: Sizes) -> dict[str, Any]:
     """Area under the error curve per strategy and building, with intervals and corridor share."""
     print(f"findings: {s.label()}", flush=True)
@@ -200,16 +226,9 @@ def findings(s: Sizes) -> dict[str, Any]:
                   f"{'[' + _fmt(low) + ', ' + _fmt(high) + ']':>20} {_fmt(share, '.3f'):>15}")  # fmt: skip
             table.append({"strategy": name, "runs": int(areas.size), "area": mean, "se": se,
                           "low": low, "high": high, "share_corridor": share})  # fmt: skip
-        if "rliac" in rep.curves:
-            rl = np.asarray(rep.curves["rliac"].areas())
-            for name, curve in rep.curves.items():
-                if name == "rliac" or curve.constant:
-                    continue
-                g = area_gap(rl, np.asarray(curve.areas()))
-                print(f"    RL-IAC - {name:<11} {g.difference:+.4f} [{_fmt(g.low, '+.4f')}, "
-                      f"{_fmt(g.high, '+.4f')}] (permutation p {g.p:.3g}, smallest possible {g.p_min:.3g})")  # fmt: skip
+        gaps = _rliac_gaps(rep)
         print(f"  ({building}: {wall:.0f} s wall)", flush=True)
-        out[building] = {"table": table, "wall_s": wall}
+        out[building] = {"table": table, "gaps": gaps, "wall_s": wall}
     out["wall_s"] = time.perf_counter() - total
     print(f"findings: {time.perf_counter() - total:.0f} s wall in all", flush=True)
     return out
@@ -236,10 +255,6 @@ FACTORS = (
     ),
     Factor(f"issue 22 back: {SMALL_FRAMES}-frame buildings", {"frames": SMALL_FRAMES}),
 )
-
-
-def _areas(rep: ExperimentReport, strategy: str) -> np.ndarray:
-    return np.asarray(rep.curves[strategy].areas(), dtype=float)
 
 
 def _gap_table(

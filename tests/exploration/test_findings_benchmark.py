@@ -41,7 +41,13 @@ def test_findings_prints_every_strategy_with_intervals_and_the_label(tmp_path: P
             assert r["runs"] == 2 and r["low"] <= r["area"] <= r["high"]
         assert 0.0 <= rows["uniform"]["share_corridor"] <= 1.0
         assert f"({building}: " in text and "s wall)" in text
+        gaps = {g["against"]: g for g in figures["findings"][building]["gaps"]}
+        assert set(gaps) == {"iac", "uniform", "schmidhuber", "random"}  # offline: no runs
+        for name, g in gaps.items():
+            assert g["gap"] == pytest.approx(rows["rliac"]["area"] - rows[name]["area"])
+            assert g["p_min"] <= g["p"] <= g["p_holm"] <= 1.0
     assert "RL-IAC - uniform" in text and "95% t interval" in text
+    assert "Holm over the 4 pairs" in text
 
 
 @pytest.mark.slow
