@@ -29,8 +29,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib
-import inspect
+import importlib.machinery
+import importlib.util
 import os
+import pkgutil
 import re
 import secrets
 import shutil
@@ -314,11 +316,28 @@ def file_hash(path: str | os.PathLike[str]) -> str:
 
 @functools.lru_cache(maxsize=8)
 def code_hash(*modules: str) -> str:
-    """sha256 (hex) of the source files of ``modules``: an edited algorithm gets new cache keys."""
+    """sha256 (hex) of the source files of ``modules``: an edited algorithm gets new cache keys.
+
+    A package stands for its ``__init__`` and then every module below it,
+    sorted by name.
+    """
     digest = hashlib.sha256()
     for name in modules:
-        digest.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
+        names = [name]
+        below = _spec(name).submodule_search_locations
+        if below is not None:
+            names += sorted(m.name for m in pkgutil.walk_packages(list(below), f"{name}."))
+        for each in names:
+            digest.update(Path(str(_spec(each).origin)).read_bytes())
     return digest.hexdigest()
+
+
+def _spec(name: str) -> importlib.machinery.ModuleSpec:
+    """Where module ``name`` lives, found without running it."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or spec.origin is None:
+        raise ModuleNotFoundError(f"no source for module {name}")
+    return spec
 
 
 __all__ = [

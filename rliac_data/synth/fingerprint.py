@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import pkgutil
-from pathlib import Path
 
 from rliac_data.files import code_hash
 from rliac_data.synth.building import GENERATOR_VERSION
@@ -21,9 +19,7 @@ from rliac_data.synth.building import GENERATOR_VERSION
 def generator_fingerprint() -> str:
     """sha256 (hex) of ``GENERATOR_VERSION`` and the source of every ``rliac_data.synth`` module."""
     package = __name__.rpartition(".")[0]  # rliac_data.synth
-    found = pkgutil.walk_packages([str(Path(__file__).parent)], f"{package}.")
-    modules = sorted(m.name for m in found)
-    text = f"generator {GENERATOR_VERSION} {code_hash(package, *modules)}"
+    text = f"generator {GENERATOR_VERSION} {code_hash(package)}"
     return hashlib.sha256(text.encode()).hexdigest()
 
 

@@ -20,6 +20,7 @@ from rliac_data.files import (
     atomic_path,
     atomic_write_bytes,
     atomic_write_text,
+    code_hash,
     file_hash,
     read_png,
     remove_stale,
@@ -231,3 +232,30 @@ def test_file_hash_is_sha256_of_the_bytes(tmp_path: Path) -> None:
     assert file_hash(tmp_path / "w.bin") == hashlib.sha256(data).hexdigest()
     with pytest.raises(DatasetError, match="cannot read"):
         file_hash(tmp_path / "none.bin")
+
+
+def test_code_hash_of_a_package_covers_every_module_below_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pkg = tmp_path / "hashed_pkg"
+    (pkg / "inner").mkdir(parents=True)
+    sources = {
+        pkg / "__init__.py": b"A = 1\n",
+        pkg / "zeta.py": b"Z = 1\n",
+        pkg / "alpha.py": b"raise RuntimeError('hashing must not run a module')\n",
+        pkg / "inner" / "__init__.py": b"",
+        pkg / "inner" / "deep.py": b"D = 1\n",
+    }
+    for path, text in sources.items():
+        path.write_bytes(text)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    # the package's __init__, then every module below it by name
+    order = ["__init__.py", "alpha.py", "inner/__init__.py", "inner/deep.py", "zeta.py"]
+    expected = hashlib.sha256(b"".join((pkg / p).read_bytes() for p in order)).hexdigest()
+    assert code_hash("hashed_pkg") == expected
+    assert code_hash("hashed_pkg.zeta") == hashlib.sha256(b"Z = 1\n").hexdigest()
+    (pkg / "inner" / "deep.py").write_bytes(b"D = 2\n")  # an edit deep down is a new hash
+    code_hash.cache_clear()  # (one hash a process: its source is read once)
+    assert code_hash("hashed_pkg") != expected
+    with pytest.raises(ModuleNotFoundError):
+        code_hash("hashed_pkg.missing")
