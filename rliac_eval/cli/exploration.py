@@ -256,7 +256,7 @@ def exploration(
     --ground-truth layer's) or, for a recording without any, against the depth
     segmentation of held-out frames; every output says which (reference).
     Finished runs in --out are reused only when made from the same environment,
-    pixel cache, learner, costs and seed, so a stopped experiment resumes.
+    pixel cache, learner, costs, seed and code, so a stopped experiment resumes.
     Writes runs/*.csv, error_curves.png, time_allocation.png, regions.png,
     table.md, exploration-<strategy>.json (results for rliac-eval leaderboard)
     and report/exploration_results.json.

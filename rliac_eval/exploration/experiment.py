@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from rliac_data.errors import EvaluationError, RliacWarning
-from rliac_data.files import atomic_write_text, file_hash
+from rliac_data.files import atomic_write_text, code_hash, file_hash
 from rliac_data.frame import Frame
 from rliac_data.schema import SEG_MASK
 from rliac_eval.exploration.environment import Environment, environment_from_dataset
@@ -49,6 +49,17 @@ from rliac_eval.exploration.simulator import CostModel, StepRecord
 
 #: Bumped whenever the content of a pixel cache changes for the same inputs.
 CACHE_VERSION = 3
+#: The code that makes a pixel cache: this module (its feature and segmenter
+#: wrappers), the cache's builder, the features, superpixels and reference grid,
+#: and the depth segmentation of frames segmented here (part of the cache's key).
+PIXEL_CODE_MODULES = (
+    "rliac_eval.exploration.experiment",
+    "rliac_eval.exploration.pixels",
+    "rliac_eval.isl.features",
+    "rliac_eval.isl.superpixels",
+    "rliac_eval.isl.learner",
+    "rliac_data.segmentation",
+)
 #: Artificial buildings generated on the fly (the office is the ENSTA-like robot tour).
 GENERATED = ("short-corridor", "long-corridor", "office")
 
@@ -296,7 +307,8 @@ def pixel_cache_key(paths: Sequence[Path], env: Environment, options: Experiment
     The environment's fingerprint, every input file's content hash (the
     segmentation and ground-truth layers included), the segmentation profile
     of frames segmented here, the features and their weights file, the
-    cells kept per frame and the seed.
+    cells kept per frame, the seed, and the source of the code that makes
+    the cache (:data:`PIXEL_CODE_MODULES`).
     """
     from rliac_data.mcap.reader import open_dataset
     from rliac_data.segmentation.dataset import choose_profile
@@ -314,6 +326,7 @@ def pixel_cache_key(paths: Sequence[Path], env: Environment, options: Experiment
         weights,
         str(options.max_pixels),
         str(options.seed),
+        code_hash(*PIXEL_CODE_MODULES),
     )
 
 

@@ -5,8 +5,9 @@ The environment and its pixel cache are written once to the output folder
 writes ``runs/<strategy>-run<k>.csv`` (plus ``.log`` in the reference format
 on request) and, last, ``runs/<strategy>-run<k>.json``, its summary. A run
 whose summary exists with the same parameters (the environment's
-fingerprint, the pixel cache's key, the learner, the costs, the seed and the
-loop's settings) is finished and skipped, so an interrupted experiment
+fingerprint, the pixel cache's key, the learner, the costs, the seed, the
+loop's settings and the code that computes a run, :func:`run_code_fingerprint`)
+is finished and skipped, so an interrupted experiment
 resumes where it stopped; any other run is computed again. An output folder
 holding runs of another environment is refused (:func:`claim_output`)
 unless forced, which deletes them.
@@ -81,6 +82,50 @@ register_task(
 )
 
 
+#: The modules whose code decides a run's step records: the loop, the
+#: strategies, planners and meta-learner, the learners and the forest, the
+#: environment's and pixel cache's methods, the error score, and the region
+#: and grid code whose constants (the robot's speed) the moves are costed with.
+RUN_CODE_MODULES = (
+    "rliac_data.grid",
+    "rliac_data.regions",
+    "rliac_eval.exploration._planning",
+    "rliac_eval.exploration.environment",
+    "rliac_eval.exploration.learners",
+    "rliac_eval.exploration.metalearner",
+    "rliac_eval.exploration.navigation",
+    "rliac_eval.exploration.pixels",
+    "rliac_eval.exploration.simulator",
+    "rliac_eval.exploration.strategies",
+    "rliac_eval.isl._kernels",
+    "rliac_eval.isl.forest",
+    "rliac_eval.isl.learner",
+    "rliac_eval.metrics.f1",
+)
+#: The numerical libraries a run computes with (their versions are part of its code).
+RUN_LIBRARIES = ("numpy", "scipy", "sklearn", "numba", "networkx", "cv2")
+
+
+@functools.cache
+def run_code_fingerprint() -> str:
+    """sha256 (hex) of the source of :data:`RUN_CODE_MODULES` and the versions of :data:`RUN_LIBRARIES`.
+
+    Part of every run's parameters (:meth:`RunSpec.as_dict`): a finished run
+    is reused only by the code that made it, so an edited loop, strategy or
+    learner computes its runs again instead of reading stale ones.
+    """
+    import hashlib
+    import importlib
+
+    from rliac_data.files import code_hash
+
+    versions = " ".join(
+        f"{name} {importlib.import_module(name).__version__}" for name in RUN_LIBRARIES
+    )
+    text = f"{code_hash(*RUN_CODE_MODULES)} {versions}"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One run: a simulation config, a learner, and how to log it.
@@ -117,6 +162,7 @@ class RunSpec:
             "costs": asdict(self.costs),
             "environment": self.environment,
             "pixels": self.pixels,
+            "code": run_code_fingerprint(),
         }
 
 
@@ -607,6 +653,8 @@ __all__ = [
     "REFERENCE_WORDS",
     "RESULTS_FILE",
     "RUNS_DIR",
+    "RUN_CODE_MODULES",
+    "RUN_LIBRARIES",
     "ExperimentReport",
     "RunSpec",
     "claim_output",
@@ -618,6 +666,7 @@ __all__ = [
     "memory_check",
     "prepare_output",
     "report",
+    "run_code_fingerprint",
     "run_one",
     "run_seed",
     "warm_up",

@@ -60,7 +60,9 @@ def test_exploration_cli_errors_are_one_line(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "--empty-share" in res.output and "Traceback" not in res.output
 
 
-def test_runs_are_reused_only_from_the_same_inputs(tmp_path: Path) -> None:
+def test_runs_are_reused_only_from_the_same_inputs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     out = tmp_path / "out"
     base = ["exploration", "short-corridor", "-s", "rliac,random", "--runs", "1", "--steps", "6"]
     base += ["--size", "64x48", "--learner", "sgd", "--samples-per-frame", "20", "--out", str(out)]
@@ -97,6 +99,20 @@ def test_runs_are_reused_only_from_the_same_inputs(tmp_path: Path) -> None:
     keys = {r["spec"]["pixels"] for r in json.loads(
         (out / "report" / "exploration_results.json").read_text())["runs"]}  # fmt: skip
     assert keys == {(out / "pixels.key").read_text()}
+    # edited feature or segmentation code: another pixel cache, so the runs are made again
+    import rliac_eval.exploration.experiment as experiment
+
+    made = {(out / "pixels.key").read_text()}
+    real = experiment.code_hash
+    monkeypatch.setattr(
+        experiment, "code_hash",
+        lambda *m: "edited" if m == experiment.PIXEL_CODE_MODULES else real(*m),
+    )  # fmt: skip
+    code, output, edited = run(
+        "--frames", "50", "--learner-param", "alpha=0.01", "--max-pixels", "200"
+    )
+    assert code == 0 and all(edited[k] != again[k] for k in again)
+    assert {(out / "pixels.key").read_text()} != made
 
 
 def test_cnn_features_need_weights_and_a_library_call_without_them_says_so(

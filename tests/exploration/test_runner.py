@@ -1,6 +1,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import distributed
 import pytest
@@ -152,6 +154,54 @@ def test_an_output_folder_of_another_environment_is_refused_unless_forced(
     assert is_finished(tmp_path, sp[0])
     assert not is_finished(tmp_path, replace(sp[0], pixels="p2"))
     assert not is_finished(tmp_path, replace(sp[0], environment="another"))
+
+
+def test_a_run_made_by_other_code_is_computed_again(tmp_path, env, pixels, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import rliac_eval.exploration.runner as runner
+
+    prepare_output(tmp_path, env, pixels)
+    sp = specs(strategies=["uniform"], runs=1)
+    execute(sp, tmp_path)
+    stored = json.loads((tmp_path / RUNS_DIR / f"{sp[0].key}.json").read_text())
+    assert stored["spec"]["code"] == runner.run_code_fingerprint()
+    assert is_finished(tmp_path, sp[0])
+    monkeypatch.setattr(runner, "run_code_fingerprint", lambda: "an edited simulator")
+    assert not is_finished(tmp_path, sp[0])
+    done_now: list[str] = []
+    execute(sp, tmp_path, on_done=lambda summary: done_now.append(summary["key"]))
+    assert done_now == [sp[0].key]  # computed again, and stamped with the code that made it
+    again = json.loads((tmp_path / RUNS_DIR / f"{sp[0].key}.json").read_text())
+    assert again["spec"]["code"] == "an edited simulator"
+
+
+def test_the_run_code_fingerprint_covers_every_module_the_loop_runs() -> None:
+    """Every rliac module that the loop and its learners load is hashed, or is said not to decide a run."""
+    from rliac_eval.exploration.runner import RUN_CODE_MODULES
+
+    # read by the loop only through files made and keyed before it (the environment, whose
+    # fingerprint is its content, and the pixel cache), or loaded by a package's __init__
+    # without the loop calling them
+    not_deciding = (
+        "rliac_data",
+        "rliac_eval.isl.features",
+        "rliac_eval.isl.superpixels",
+        "rliac_eval.metrics",
+    )
+    code = (
+        "import sys; import rliac_eval.exploration.simulator, rliac_eval.exploration.learners;"
+        " print(' '.join(m for m in sys.modules if m.startswith('rliac')))"
+    )
+    loaded = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+    packages = {m.rpartition(".")[0] for m in loaded}
+    modules = [m for m in loaded if m not in packages and m != "rliac_eval.metrics.f1"]
+    missing = [
+        m for m in modules
+        if m not in RUN_CODE_MODULES and not m.startswith(not_deciding)
+    ]  # fmt: skip
+    assert "rliac_eval.exploration.simulator" in modules and not missing
+    assert "rliac_eval.metrics.f1" in RUN_CODE_MODULES  # the error score is the loop's
 
 
 def test_discrimination_says_when_the_benchmark_cannot_tell_strategies_apart() -> None:
