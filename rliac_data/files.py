@@ -319,7 +319,8 @@ def code_hash(*modules: str) -> str:
     """sha256 (hex) of the source files of ``modules``: an edited algorithm gets new cache keys.
 
     A package stands for its ``__init__`` and then every module below it,
-    sorted by name.
+    sorted by name. Modules are read, not run (``pkgutil.walk_packages``
+    imports the sub-packages it looks inside).
     """
     digest = hashlib.sha256()
     for name in modules:
