@@ -45,6 +45,12 @@ class SklearnPixelLearner:
         self.n_samples_ += len(y)
         return self
 
+    def fit(self, x: np.ndarray, y: np.ndarray) -> SklearnPixelLearner:
+        """Train the estimator once on a whole dataset (the offline model)."""
+        self.estimator.fit(x, np.asarray(y, dtype=bool))
+        self.n_samples_ = len(y)
+        return self
+
     def predict_proba(self, x: np.ndarray) -> np.ndarray:
         """Nx2 probabilities (column 1 = salient)."""
         p = np.asarray(self.estimator.predict_proba(x))

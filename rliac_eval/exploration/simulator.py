@@ -41,7 +41,11 @@ from rliac_eval.metrics.f1 import f1_error
 
 
 class PixelLearner(Protocol):
-    """What the loop needs of a saliency learner (sklearn-style, on pixel samples)."""
+    """What the loop needs of a saliency learner (sklearn-style, on pixel samples).
+
+    The offline strategy also uses ``fit(x, y)`` (train once on a whole
+    dataset) where the learner has one.
+    """
 
     def partial_fit(self, x: np.ndarray, y: np.ndarray) -> Any:
         """Add NxD samples with N boolean labels (salient) and update the model."""
@@ -353,15 +357,19 @@ def simulate(
             return evaluator.scores(held_out.predict_salient())
         return evaluator.scores(_salient_proba(learner, evaluator.x, trained))
 
-    def train(frame: int) -> None:
-        nonlocal trained, n_samples
+    def frame_samples(frame: int) -> tuple[np.ndarray, np.ndarray]:
         # The reference code learns the labelled cells of a fixed 20x20 grid of the frame.
         x, y = pixels.grid_samples(frame) if reference else pixels.samples(frame)
-        if y.size == 0:
-            return
         if not reference and y.size > config.samples_per_frame:
             pick = rng.choice(y.size, size=config.samples_per_frame, replace=False)
             x, y = x[pick], y[pick]
+        return x, y
+
+    def train(frame: int) -> None:
+        nonlocal trained, n_samples
+        x, y = frame_samples(frame)
+        if y.size == 0:
+            return
         learner.partial_fit(x, y)
         trained = True
         n_samples = min(n_samples + y.size, costs.learner_full_samples)
@@ -372,9 +380,21 @@ def simulate(
     score_rows = [scores]
 
     if strategy.offline:
-        # The offline model: trained once on every training frame, constant in time.
-        for frames in env.region_frames:
-            for f in frames:
+        # The offline model (the reference's run_offline_learning): every training frame in
+        # recording order gives the samples an exploring run's update would take of it, and
+        # the learner is trained once on all of them (its ``fit``: the ISL forest keeps a
+        # uniform random share within its cap and grows every tree). A learner without
+        # ``fit`` is updated frame by frame in recording order. Constant in time.
+        order = sorted(f for frames in env.region_frames for f in frames)
+        fit = getattr(learner, "fit", None)
+        if callable(fit):
+            batches = [frame_samples(f) for f in order]
+            xs = [x for x, y in batches if y.size]
+            if xs:
+                fit(np.concatenate(xs), np.concatenate([y for _, y in batches if y.size]))
+                trained = True
+        else:
+            for f in order:
                 train(f)
         error, scores = overall()
         horizon = config.steps * 10.0  # the paper's average iteration (s)

@@ -339,6 +339,19 @@ def _from_sklearn(tree: Any, classes: np.ndarray) -> TreeArrays:
     )
 
 
+def _checked_samples(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """X as n x d float32 and y as n labels in {0, 1}, or one clear error."""
+    X = np.asarray(X, dtype=np.float32)
+    y = np.asarray(y)
+    if X.ndim != 2 or y.shape != (X.shape[0],):
+        msg = f"Expected X of n x d and y of n, but got {X.shape} and {y.shape}"
+        raise EvaluationError(msg)
+    if y.size and not np.isin(y, (0, 1)).all():
+        msg = "Expected labels in {0, 1} (1 = salient), but got other values"
+        raise EvaluationError(msg)
+    return X, y
+
+
 class OnlineForest(ClassifierMixin, BaseEstimator):
     """Random forest retrained a few trees at a time on a bounded dataset.
 
@@ -472,14 +485,7 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
     def add_samples(self, X: np.ndarray, y: np.ndarray) -> OnlineForest:
         """Add one frame's samples (at most ``samples_per_frame``, drawn at random); no training."""
         p = self.resolved_params()
-        X = np.asarray(X, dtype=np.float32)
-        y = np.asarray(y)
-        if X.ndim != 2 or y.shape != (X.shape[0],):
-            msg = f"Expected X of n x d and y of n, but got {X.shape} and {y.shape}"
-            raise EvaluationError(msg)
-        if y.size and not np.isin(y, (0, 1)).all():
-            msg = "Expected labels in {0, 1} (1 = salient), but got other values"
-            raise EvaluationError(msg)
+        X, y = _checked_samples(X, y)
         if not hasattr(self, "rng_"):
             self._init_state(X.shape[1], int(p["n_trees"]))
         elif X.shape[1] != self.n_features_in_:
@@ -500,6 +506,34 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
             return self
         self._retrain(p)
         self.n_updates_ += 1
+        return self
+
+    def fit(self, X: np.ndarray, y: np.ndarray) -> OnlineForest:
+        """Train the whole forest once on the dataset ``(X, y)``: the offline model.
+
+        Earlier samples and trees are dropped. The rows enter the dataset as
+        one batch: beyond ``max_samples`` rows are removed at random, so each
+        row is equally likely to be kept whatever its place in ``X``
+        (``samples_per_frame`` does not apply: ``X`` is a dataset, not a
+        frame). Then every one of the ``n_trees`` trees is grown on its own
+        random ``subsample`` of the dataset, as the reference trains its
+        offline model once after feeding it every input
+        (``run_offline_learning``).
+
+        Args:
+            X: n x d features (any float), one row per labelled pixel.
+            y: n labels in {0, 1} (1 = salient).
+
+        Returns:
+            self.
+        """
+        p = self.resolved_params()
+        X, y = _checked_samples(X, y)
+        self._init_state(X.shape[1], int(p["n_trees"]))
+        if X.shape[0]:
+            self._append(X, y.astype(np.uint8), p["max_samples"])
+            self._retrain(p, len(self.trees_))
+            self.n_updates_ += 1
         return self
 
     def _init_state(self, n_features: int, n_trees: int) -> None:
@@ -618,12 +652,13 @@ class OnlineForest(ClassifierMixin, BaseEstimator):
             slots = slots.astype(np.int64)
             _kernels.bin_rows(self._X, slots, self._edges, self._codes, slots)
 
-    def _retrain(self, p: dict[str, Any]) -> None:
+    def _retrain(self, p: dict[str, Any], k: int | None = None) -> None:
+        # k trees (default: trees_per_update) drawn at random are regrown.
         n = self._n
         if n == 0:
             return
         n_trees = len(self.trees_)
-        k = min(int(p["trees_per_update"]), n_trees)
+        k = min(int(p["trees_per_update"]) if k is None else k, n_trees)
         which = self.rng_.choice(n_trees, size=k, replace=False)
         m = self._n_max_features(self.n_features_in_, p["max_features"])
         n_rows = max(1, round(float(p["subsample"]) * n))

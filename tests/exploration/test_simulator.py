@@ -203,3 +203,86 @@ def test_room_error_is_kept_at_the_benchmarks_steps(env, pixels, monkeypatch) ->
     assert room["5"] == pytest.approx(by_step[5]) and room["10"] == pytest.approx(by_step[10])
     scored = run(env, pixels, "uniform", steps=10, score_empty_frames=True)
     assert scored.summary()["room_error"]["10"] == pytest.approx(room["10"])
+
+
+class Recorder:
+    """A learner that keeps what it is given; with ``fits`` it also has ``fit``."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, np.ndarray, np.ndarray]] = []
+
+    def partial_fit(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.calls.append(("partial_fit", x.copy(), y.copy()))
+
+    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+        return np.zeros(len(x))
+
+
+class FitRecorder(Recorder):
+    def fit(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.calls.append(("fit", x.copy(), y.copy()))
+
+
+def recording_order(env, pixels):  # type: ignore[no-untyped-def]
+    """Every training frame's labelled samples, frames in recording order (the frame index)."""
+    frames = sorted(f for fs in env.region_frames for f in fs)
+    pairs = [pixels.samples(f) for f in frames]
+    return [p for p in pairs if p[1].size]
+
+
+@pytest.fixture
+def revisited():  # type: ignore[no-untyped-def]
+    """The toy recorded as a robot passing each region four times: region order is not time order."""
+    from rliac_eval.exploration.environment import environment_from_layout
+
+    from .conftest import grid_layout, toy_pixels
+
+    layout = grid_layout(2, 3)
+    names = sorted(layout["frame_region"], key=lambda n: (n.split("/")[1], n))  # f0s, f1s, ...
+    pos = np.array([layout["centroids_m"][layout["frame_region"][n]] for n in names], float)
+    env = environment_from_layout(
+        "toy", layout=layout, frame_names=names, positions_m=pos,
+        eval_names=[n for n in names if n.endswith("/f0")],
+    )  # fmt: skip
+    by_region = [f for fs in env.region_frames for f in fs]
+    assert sorted(by_region) != by_region
+    return env, toy_pixels(env)
+
+
+def test_offline_fits_once_on_every_training_frame_in_recording_order(revisited) -> None:  # type: ignore[no-untyped-def]
+    env, pixels = revisited
+    # samples_per_frame above a frame's labelled pixels: each frame gives all of them
+    config = SimulationConfig("offline", seed=1, steps=10, samples_per_frame=1000)
+    learner = FitRecorder()
+    simulate(env, pixels, learner, config)
+    assert [c[0] for c in learner.calls] == ["fit"]
+    pairs = recording_order(env, pixels)
+    assert np.array_equal(learner.calls[0][1], np.concatenate([x for x, _ in pairs]))
+    assert np.array_equal(learner.calls[0][2], np.concatenate([y for _, y in pairs]))
+    # without fit: one update a frame, same frames, same order
+    plain = Recorder()
+    simulate(env, pixels, plain, config)
+    assert [c[0] for c in plain.calls] == ["partial_fit"] * len(pairs)
+    for (_, x, y), (ex, ey) in zip(plain.calls, pairs, strict=True):
+        assert np.array_equal(x, ex) and np.array_equal(y, ey)
+
+
+def test_offline_error_is_that_of_a_forest_fitted_by_hand(revisited) -> None:  # type: ignore[no-untyped-def]
+    from sklearn.metrics import f1_score
+
+    from rliac_eval.isl.forest import OnlineForest
+
+    env, pixels = revisited
+    config = SimulationConfig("offline", seed=1, steps=10, samples_per_frame=1000)
+    r = simulate(env, pixels, OnlineForest(n_trees=5, random_state=7), config)
+    pairs = recording_order(env, pixels)
+    hand = OnlineForest(n_trees=5, random_state=7).fit(
+        np.concatenate([x for x, _ in pairs]), np.concatenate([y for _, y in pairs])
+    )
+    errors = []
+    for f in env.eval_frames:
+        x, y = pixels.samples(f)
+        if y.any():
+            errors.append(1 - f1_score(y, hand.predict_proba(x)[:, 1] >= 0.5))
+    assert r.records[0].error == r.records[-1].error < 0.5  # one trained model, constant
+    assert r.records[-1].error == pytest.approx(np.mean(errors))

@@ -328,3 +328,24 @@ def test_cached_rows_rerun_only_retrained_trees(monkeypatch: pytest.MonkeyPatch)
 def test_min_samples_leaf_must_be_positive() -> None:
     with pytest.raises(EvaluationError, match="min_samples_leaf"):
         OnlineForest(min_samples_leaf=0).resolved_params()
+
+
+def test_fit_grows_every_tree_on_a_uniform_share_of_the_dataset() -> None:
+    X, y = blobs(3000)
+    forest = OnlineForest(n_trees=6, max_samples=1000, random_state=0)
+    forest.partial_fit(*blobs(400, seed=5))  # earlier samples and trees are dropped
+    X[:, 0] = np.arange(3000)  # the row's place in X
+    forest.fit(X, y)
+    kept, _ = forest.dataset()
+    assert kept.shape == (1000, 6) and forest.n_seen_ == 3000  # samples_per_frame does not apply
+    assert len(forest.fitted_trees_) == 6 and forest.n_updates_ == 1
+    # each third of X keeps about a third of the dataset (binomial sd about 15)
+    thirds = np.bincount((kept[:, 0] // 1000).astype(int), minlength=3)
+    assert (np.abs(thirds - 1000 / 3) < 60).all()
+    # frame by frame, the cap's random replacement keeps mostly the last frames
+    online = OnlineForest(n_trees=6, samples_per_frame=None, max_samples=1000, random_state=0)
+    for k in range(0, 3000, 100):
+        online.partial_fit(X[k : k + 100], y[k : k + 100])
+    assert (online.dataset()[0][:, 0] >= 2000).sum() > 600
+    same = OnlineForest(n_trees=6, max_samples=1000, random_state=0).fit(X, y)
+    assert np.array_equal(same.predict_proba(X), forest.predict_proba(X))
