@@ -46,8 +46,16 @@ class SklearnPixelLearner:
         return self
 
     def fit(self, x: np.ndarray, y: np.ndarray) -> SklearnPixelLearner:
-        """Train the estimator once on a whole dataset (the offline model)."""
-        self.estimator.fit(x, np.asarray(y, dtype=bool))
+        """Train the estimator once on a whole dataset (the offline model).
+
+        A dataset of one class goes through ``partial_fit`` with both classes
+        named (sklearn's ``fit`` of a linear model refuses a single class).
+        """
+        y = np.asarray(y, dtype=bool)
+        if np.unique(y).size < 2:
+            self.estimator.partial_fit(x, y, classes=_CLASSES)
+        else:
+            self.estimator.fit(x, y)
         self.n_samples_ = len(y)
         return self
 

@@ -388,10 +388,11 @@ def simulate(
         order = sorted(f for frames in env.region_frames for f in frames)
         fit = getattr(learner, "fit", None)
         if callable(fit):
-            batches = [frame_samples(f) for f in order]
-            xs = [x for x, y in batches if y.size]
-            if xs:
-                fit(np.concatenate(xs), np.concatenate([y for _, y in batches if y.size]))
+            batches = [(x, y) for x, y in map(frame_samples, order) if y.size]
+            if batches:
+                fit(
+                    np.concatenate([x for x, _ in batches]), np.concatenate([y for _, y in batches])
+                )
                 trained = True
         else:
             for f in order:

@@ -286,3 +286,14 @@ def test_offline_error_is_that_of_a_forest_fitted_by_hand(revisited) -> None:  #
             errors.append(1 - f1_score(y, hand.predict_proba(x)[:, 1] >= 0.5))
     assert r.records[0].error == r.records[-1].error < 0.5  # one trained model, constant
     assert r.records[-1].error == pytest.approx(np.mean(errors))
+
+
+def test_sklearn_fit_takes_a_dataset_of_one_class() -> None:
+    # sklearn's SGD fit refuses one class; the offline model of a building without a
+    # salient training pixel must still be a model (it says "not salient" everywhere)
+    x = np.random.default_rng(0).normal(size=(50, 3))
+    learner = LearnerSpec("sgd").build(0)
+    learner.fit(x, np.zeros(50, bool))
+    assert (learner.predict_proba(x)[:, 1] < 0.5).all()
+    learner.fit(x, x[:, 0] > 0)  # two classes: sklearn's own fit, on this dataset only
+    assert ((learner.predict_proba(x)[:, 1] >= 0.5) == (x[:, 0] > 0)).mean() > 0.9
